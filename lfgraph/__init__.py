@@ -1,0 +1,13 @@
+"""lfgraph: a batch engine for plenoptic captures.
+
+The engine (this package) knows no particular stage: it defines the hooks, the stage contract,
+config models, the compiler from pipeline YAML to a Dask graph, zarr stores and the CLI. The
+built-in stages live in the ``lfgraph_plugins`` distribution folder ``plugins/`` and register
+through the ``lfgraph`` entry-point group, as any third-party plugin does.
+"""
+
+from lfgraph.hookspecs import hookimpl
+from lfgraph.stage import Params, Reader, Stage, StageContext
+
+__all__ = ["hookimpl", "Params", "Reader", "Stage", "StageContext"]
+__version__ = "0.1.0"

@@ -1,0 +1,197 @@
+"""The light-field conventions every stage shares: dims, coordinates, attrs and α.
+
+This module is the single authoritative definition. Stages import from here rather than
+spelling dimension names or attribute keys themselves.
+
+Light field
+-----------
+An :class:`xarray.Dataset` with data variable ``lf`` of dims ``("u", "v", "y", "x", "channel")``,
+float32, radiometrically linear, nominally in [0, 1]:
+
+* ``u`` is the view row (top → bottom) and ``v`` the view column (left → right). Their
+  coordinates are view offsets from the optical centre: ``-7 … 7`` for 15 views, ``-6 … 6`` for
+  13 and half-integers for even counts (``-4.5 … 4.5`` for 10). Dropping border views is a
+  coordinate selection.
+* ``y`` / ``x`` are the pixel row / column of each sub-aperture image.
+* ``channel`` is labelled ``"R", "G", "B"`` (or ``"L"`` for mono).
+
+An optional ``weight`` variable (dims ``u, v, y, x``, float32 in [0, 1]) gives each sample's
+confidence; refocus and filters normalise by it.
+
+α, the refocus parameter
+------------------------
+α is a shift in pixels per unit view offset (a disparity). The refocused image is the weighted
+mean over views of view ``(u, v)`` sampled at ``(y + α·u, x + α·v)``. A scene point at ``p`` in
+the centre view and at ``p + d·(u, v)`` in view ``(u, v)`` is sharp at ``α = d``; α = 0 keeps the
+captured focal plane. For the HCI 4D benchmark (u = view row, v = view column) the sharp α is
+**minus** the HCI disparity. LFToolbox's ``LFFiltShiftSum`` slope ``m`` shifts by ``m·N/(N−1)``
+per view step: see :func:`alpha_from_lftoolbox_shiftsum_slope`.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Iterable
+
+import numpy as np
+import xarray as xr
+
+LF_VAR = "lf"
+WEIGHT_VAR = "weight"
+STACK_VAR = "stack"
+RAW_VAR = "raw"
+
+LF_DIMS = ("u", "v", "y", "x", "channel")
+WEIGHT_DIMS = ("u", "v", "y", "x")
+STACK_DIMS = ("alpha", "y", "x", "channel")
+IMAGE_DIMS = ("y", "x", "channel")
+RAW_DIMS = ("row", "col")
+
+RGB = ("R", "G", "B")
+MONO = ("L",)
+
+# Provenance attrs written by the engine on every store.
+ATTR_STAGE = "lfgraph:stage"
+ATTR_STAGE_VERSION = "lfgraph:stage_version"
+ATTR_PARAMS = "lfgraph:params"
+ATTR_FINGERPRINT = "lfgraph:fingerprint"
+ATTR_INPUTS = "lfgraph:inputs"
+ATTR_COMPLETE = "lfgraph:complete"
+ATTR_CAPTURE = "lfgraph:capture"
+ATTR_SECONDS = "lfgraph:seconds"
+# Domain attrs shared by stages.
+ATTR_CAMERA = "camera"
+ATTR_GRID = "lenslet_grid"
+ATTR_GROUND_TRUTH = "ground_truth"
+
+
+def view_offsets(n: int) -> np.ndarray:
+    """Return the view-offset coordinates for ``n`` views along one angular axis.
+
+    Parameters
+    ----------
+    n : int
+        Number of views (≥ 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``n`` float64 offsets centred on 0 with unit spacing: ``-7 … 7`` for 15 and
+        ``-4.5 … 4.5`` for 10.
+    """
+    if n < 1:
+        raise ValueError(f"need at least one view, got {n}")
+    return np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+
+
+def make_light_field(
+    lf: np.ndarray,
+    *,
+    weight: np.ndarray | None = None,
+    channels: Iterable[str] | None = None,
+    attrs: dict[str, Any] | None = None,
+) -> xr.Dataset:
+    """Wrap a ``(u, v, y, x, channel)`` array as a light-field dataset.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        5-D array ``(u, v, y, x, channel)``; converted to float32.
+    weight : numpy.ndarray, optional
+        ``(u, v, y, x)`` confidence in [0, 1].
+    channels : iterable of str, optional
+        Channel labels; default ``RGB`` for 3 channels, ``MONO`` for 1.
+    attrs : dict, optional
+        JSON-serialisable dataset attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    lf = np.asarray(lf)
+    if lf.ndim != 5:
+        raise ValueError(f"light field must be 5-D (u, v, y, x, channel), got shape {lf.shape}")
+    nu, nv, ny, nx, nc = lf.shape
+    if channels is None:
+        channels = RGB if nc == 3 else MONO if nc == 1 else tuple(f"C{i}" for i in range(nc))
+    channels = tuple(channels)
+    if len(channels) != nc:
+        raise ValueError(f"{len(channels)} channel labels for {nc} channels")
+    coords = {
+        "u": view_offsets(nu),
+        "v": view_offsets(nv),
+        "y": np.arange(ny),
+        "x": np.arange(nx),
+        "channel": list(channels),
+    }
+    data = {LF_VAR: (LF_DIMS, lf.astype(np.float32, copy=False))}
+    if weight is not None:
+        weight = np.asarray(weight, dtype=np.float32)
+        if weight.shape != lf.shape[:4]:
+            raise ValueError(f"weight shape {weight.shape} does not match views {lf.shape[:4]}")
+        data[WEIGHT_VAR] = (WEIGHT_DIMS, weight)
+    return xr.Dataset(data, coords=coords, attrs=dict(attrs or {}))
+
+
+def check_light_field(ds: xr.Dataset, *, what: str = "light field") -> None:
+    """Raise ``ValueError`` naming the problem if ``ds`` breaks the light-field convention.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Candidate light field.
+    what : str, keyword-only
+        Name used in the message (e.g. the input's name).
+    """
+    if LF_VAR not in ds:
+        raise ValueError(f"{what}: no variable {LF_VAR!r} (has {sorted(ds.data_vars)})")
+    dims = ds[LF_VAR].dims
+    if tuple(dims) != LF_DIMS:
+        raise ValueError(f"{what}: {LF_VAR!r} has dims {dims}, expected {LF_DIMS}")
+    if WEIGHT_VAR in ds and tuple(ds[WEIGHT_VAR].dims) != WEIGHT_DIMS:
+        raise ValueError(f"{what}: {WEIGHT_VAR!r} has dims {ds[WEIGHT_VAR].dims}, expected {WEIGHT_DIMS}")
+
+
+def lf_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """Return ``(lf, weight, u, v)`` numpy arrays of a light-field dataset.
+
+    ``weight`` is ``None`` when the dataset has none; ``u`` / ``v`` are the view offsets.
+    """
+    check_light_field(ds)
+    lf = np.asarray(ds[LF_VAR].values, dtype=np.float32)
+    weight = np.asarray(ds[WEIGHT_VAR].values, dtype=np.float32) if WEIGHT_VAR in ds else None
+    return lf, weight, np.asarray(ds["u"].values, float), np.asarray(ds["v"].values, float)
+
+
+def alpha_from_lftoolbox_shiftsum_slope(slope: float, n_views: int) -> float:
+    """Convert an LFToolbox ``LFFiltShiftSum`` slope to lfgraph's α.
+
+    LFToolbox offsets view ``t`` by ``linspace(-0.5, 0.5, N)·slope·N``: a shift of
+    ``slope·N/(N−1)`` pixels per view step, applied at ``+offset`` where lfgraph samples at
+    ``+α·u``. Both sample the view at ``coordinate + shift``, so ``α = slope·N/(N−1)``.
+    """
+    if n_views < 2:
+        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
+    return float(slope) * n_views / (n_views - 1)
+
+
+def lftoolbox_shiftsum_slope_from_alpha(alpha: float, n_views: int) -> float:
+    """Inverse of :func:`alpha_from_lftoolbox_shiftsum_slope`."""
+    if n_views < 2:
+        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
+    return float(alpha) * (n_views - 1) / n_views
+
+
+def json_attr(value: Any) -> Any:
+    """Return ``value`` made JSON-serialisable (numpy scalars and arrays become lists)."""
+    return json.loads(json.dumps(value, default=_json_default))
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, (set, tuple)):
+        return list(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")

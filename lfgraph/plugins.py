@@ -1,0 +1,110 @@
+"""Tolerant plugin discovery through the ``lfgraph`` entry-point group.
+
+pluggy's ``load_setuptools_entrypoints`` lets one broken plugin take the tool down, so — like
+xarray's backend loader and napari's npe2 — each entry point is loaded here on its own: a
+failure becomes a warning and a record that ``lfgraph plugins`` shows, and the CLI keeps
+working. ``LFGRAPH_DISABLE_PLUGINS=name,name`` skips the named entry points.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib.metadata import entry_points
+
+import pluggy
+
+from lfgraph import hookspecs
+from lfgraph.registry import Registry
+
+ENTRY_POINT_GROUP = "lfgraph"
+DISABLE_ENV = "LFGRAPH_DISABLE_PLUGINS"
+
+
+class PluginLoadWarning(UserWarning):
+    """A plugin failed to import or register; the others still load."""
+
+
+@dataclass(frozen=True)
+class PluginInfo:
+    """One discovered entry point and what became of it."""
+
+    name: str
+    value: str
+    distribution: str
+    version: str
+    status: str  # "loaded", "disabled" or "failed"
+    error: str = ""
+
+
+@dataclass
+class Plugins:
+    """The plugin manager, the filled registry and the load record."""
+
+    manager: pluggy.PluginManager
+    registry: Registry
+    infos: list[PluginInfo] = field(default_factory=list)
+
+
+def disabled_names() -> set[str]:
+    """Entry-point names listed in ``LFGRAPH_DISABLE_PLUGINS``."""
+    return {n.strip() for n in os.environ.get(DISABLE_ENV, "").split(",") if n.strip()}
+
+
+def load_plugins() -> Plugins:
+    """Discover, import and register every ``lfgraph`` entry point.
+
+    Returns
+    -------
+    Plugins
+        The manager, a registry of stages and readers, and one :class:`PluginInfo` per entry
+        point. Import or registration errors are recorded and warned about, never raised.
+    """
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    registry = Registry()
+    infos: list[PluginInfo] = []
+    disabled = disabled_names()
+    seen: set[str] = set()
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        if ep.name in seen:  # the same distribution found twice on sys.path
+            continue
+        seen.add(ep.name)
+        dist = ep.dist.name if ep.dist else "?"
+        version = ep.dist.version if ep.dist else "?"
+        if ep.name in disabled:
+            infos.append(PluginInfo(ep.name, ep.value, dist, version, "disabled"))
+            continue
+        try:
+            module = ep.load()
+            pm.register(module, name=ep.name)
+            _call_register_hooks(pm, module, ep.name, registry)
+        except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the CLI
+            message = f"{type(exc).__name__}: {exc}"
+            warnings.warn(f"lfgraph plugin {ep.name!r} ({ep.value}) failed to load: {message}",
+                          PluginLoadWarning, stacklevel=2)
+            infos.append(PluginInfo(ep.name, ep.value, dist, version, "failed", message))
+            if pm.has_plugin(ep.name):
+                pm.unregister(name=ep.name)
+            continue
+        infos.append(PluginInfo(ep.name, ep.value, dist, version, "loaded"))
+    for problem in registry.errors:
+        warnings.warn(f"lfgraph: {problem}", PluginLoadWarning, stacklevel=2)
+    return Plugins(pm, registry, infos)
+
+
+def _call_register_hooks(pm: pluggy.PluginManager, module, name: str, registry: Registry) -> None:
+    """Call this one plugin's register hooks, attributing each registration to it."""
+    for hook_name, add in (("lfgraph_register_stages", registry.register_stage),
+                           ("lfgraph_register_readers", registry.register_reader)):
+        impl = getattr(module, hook_name, None)
+        if impl is not None:
+            impl(register=lambda cls, _add=add: _add(cls, plugin=name))
+
+
+@lru_cache(maxsize=1)
+def default_plugins() -> Plugins:
+    """Load the plugins once per process (workers resolve nothing: tasks carry stages)."""
+    return load_plugins()

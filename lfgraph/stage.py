@@ -1,0 +1,103 @@
+"""The stage contract: id, version, a parameter model, declared inputs/outputs, a pure run.
+
+A stage never opens a zarr store or a Dask client: the engine hands it in-memory
+``xarray.Dataset`` inputs and validated parameters, and stores what it returns. Its numerical
+work lives in a pure numpy kernel that tests call directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, Mapping
+
+import xarray as xr
+from pydantic import BaseModel, ConfigDict
+
+
+class Params(BaseModel):
+    """Base class of every stage's parameter model: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class NoParams(Params):
+    """Parameter model of a stage that takes none."""
+
+
+@dataclass(frozen=True)
+class StageContext:
+    """What the engine tells a stage about the node it runs.
+
+    Attributes
+    ----------
+    capture : str
+        The capture (catalog source) name.
+    node : str
+        The pipeline's name for this stage.
+    metadata : dict
+        The catalog entry's ``metadata`` (ROIs, ground truth, camera facts …).
+    artifact_dir : pathlib.Path
+        A folder the stage may write side files into (PNG, HTML); created on demand.
+    catalog_dir : pathlib.Path
+        The folder of the data catalog, for resolving relative paths.
+    """
+
+    capture: str
+    node: str
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+    artifact_dir: Path = Path(".")
+    catalog_dir: Path = Path(".")
+
+    def artifact(self, name: str) -> Path:
+        """Return ``artifact_dir / name``, creating the folder."""
+        self.artifact_dir.mkdir(parents=True, exist_ok=True)
+        return self.artifact_dir / name
+
+
+class Stage:
+    """Base class of a processing stage.
+
+    Subclasses set the class attributes and implement :meth:`run`.
+
+    Attributes
+    ----------
+    id : str
+        Plugin id the pipeline names (``plugin: focal-stack``).
+    version : str
+        Bumped when results change; part of the cache fingerprint.
+    Params : type[Params]
+        The validated parameter model.
+    inputs : tuple of str
+        Required input names (keys of the pipeline's ``inputs:`` mapping).
+    optional_inputs : tuple of str
+        Inputs that may be omitted.
+    outputs : dict
+        Output variable → dims, for documentation and ``lfgraph plugins``.
+    """
+
+    id: ClassVar[str] = ""
+    version: ClassVar[str] = "1"
+    description: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = NoParams
+    inputs: ClassVar[tuple[str, ...]] = ()
+    optional_inputs: ClassVar[tuple[str, ...]] = ()
+    outputs: ClassVar[dict[str, tuple[str, ...]]] = {}
+
+    def run(self, inputs: Mapping[str, xr.Dataset], params: Params, ctx: StageContext) -> xr.Dataset:
+        """Compute this stage's output dataset from in-memory inputs."""
+        raise NotImplementedError
+
+    def source_files(self, params: Params, ctx: StageContext) -> list[Path]:
+        """Files read from outside the workdir; they join the cache fingerprint."""
+        return []
+
+
+class Reader(Stage):
+    """A stage with no inputs that a data-catalog ``driver`` names.
+
+    ``args`` of the catalog entry are validated by :attr:`Params`; ``patterns`` lists the file
+    patterns a camera opens (shown by ``lfgraph plugins``).
+    """
+
+    patterns: ClassVar[tuple[str, ...]] = ()
