@@ -92,6 +92,10 @@ class Stage:
         """Files read from outside the workdir; they join the cache fingerprint."""
         return []
 
+    def summarize(self, ds: xr.Dataset, ctx: StageContext) -> list[str]:
+        """Lines for the end-of-run report (e.g. the α found per object); default none."""
+        return []
+
 
 class Reader(Stage):
     """A stage with no inputs that a data-catalog ``driver`` names.

@@ -1,0 +1,215 @@
+"""Pipeline + catalog + registry → a plan of (capture × stage) nodes in topological order.
+
+Every problem is collected with its ``file:line:col`` and key path before failing, with a
+did-you-mean for unknown plugins, stages, inputs, params and sources.
+"""
+
+from __future__ import annotations
+
+import graphlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lfgraph.config.errors import ConfigError, ConfigErrors
+from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec,
+                                   template_catalog_dir, validate_model)
+from lfgraph.config.yamlpos import PositionedYaml, load_yaml
+from lfgraph.fingerprint import node_fingerprint
+from lfgraph.registry import Registry, did_you_mean
+from lfgraph.stage import Params, Stage, StageContext
+
+
+@dataclass(frozen=True)
+class NodeTask:
+    """Everything a worker needs to compute one node: plain, picklable data."""
+
+    capture: str
+    node: str
+    stage: Stage
+    params: Params
+    inputs: dict[str, str]  # input name → upstream node name
+    fingerprint: str
+    store: Path
+    input_stores: dict[str, Path]
+    context: StageContext
+
+
+@dataclass
+class Plan:
+    """The compiled pipeline."""
+
+    pipeline_file: Path
+    workdir: Path
+    captures: list[str]
+    node_order: list[str]  # pipeline node names incl. "source", toposorted
+    tasks: dict[tuple[str, str], NodeTask] = field(default_factory=dict)
+    sinks: list[str] = field(default_factory=list)
+
+
+def display_path(path: Path) -> str:
+    """A path relative to the working directory when possible (for messages)."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
+                     sources: list[str] | None = None, workdir: str | Path | None = None) -> Plan:
+    """Load, validate and compile a pipeline file.
+
+    Parameters
+    ----------
+    pipeline_file : path
+        The pipeline YAML.
+    registry : Registry
+        Stages and readers from the loaded plugins.
+    sources : list of str, keyword-only, optional
+        Override the pipeline's source selection.
+    workdir : path, keyword-only, optional
+        Override the pipeline's workdir.
+
+    Raises
+    ------
+    ConfigErrors
+        With every problem found, each located in its file.
+    """
+    pipeline_file = Path(pipeline_file)
+    doc = load_yaml(pipeline_file, display=display_path(pipeline_file))
+    errors: list[ConfigError] = []
+    spec = validate_model(PipelineSpec, doc.data, doc, (), errors)
+    if spec is None:
+        raise ConfigErrors(errors)
+    base = pipeline_file.resolve().parent
+    catalog_file = (base / spec.catalog).resolve()
+    try:
+        cat_doc = load_yaml(catalog_file, display=display_path(catalog_file))
+        catalog = validate_model(CatalogSpec, cat_doc.data, cat_doc, (), errors)
+    except ConfigErrors as exc:
+        errors.append(doc.error(("catalog",), f"cannot load catalog {spec.catalog!r}"))
+        errors.extend(exc.errors)
+        cat_doc, catalog = None, None
+
+    stages = _check_stages(spec, doc, registry, errors)
+    order = _toposort(spec, doc, errors)
+    selected = _select_sources(spec, doc, catalog, sources, errors)
+    readers = _check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
+    if errors:
+        raise ConfigErrors(errors)
+
+    plan = Plan(pipeline_file, Path(workdir) if workdir else (base / spec.workdir).resolve(),
+                selected, order)
+    consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
+    plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
+    for capture in selected:
+        _plan_capture(plan, capture, catalog.sources[capture].metadata, readers[capture], stages,
+                      spec, catalog_file.parent)
+    return plan
+
+
+def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
+                  errors: list[ConfigError]) -> dict[str, tuple[Stage, Params]]:
+    out = {}
+    if SOURCE_NODE in spec.stages:
+        errors.append(doc.error(("stages", SOURCE_NODE), f"{SOURCE_NODE!r} is reserved for the capture's reader"))
+    for name, stage_spec in spec.stages.items():
+        path = ("stages", name)
+        try:
+            cls = registry.stage(stage_spec.plugin)
+        except KeyError as exc:
+            errors.append(doc.error(path + ("plugin",), exc.args[0]))
+            continue
+        stage = cls()
+        params = validate_model(cls.Params, stage_spec.params, doc, path + ("params",), errors)
+        _check_inputs(name, stage_spec, stage, spec, doc, errors)
+        if params is not None:
+            out[name] = (stage, params)
+    return out
+
+
+def _check_inputs(name: str, stage_spec: StageSpec, stage: Stage, spec: PipelineSpec,
+                  doc: PositionedYaml, errors: list[ConfigError]) -> None:
+    path = ("stages", name, "inputs")
+    allowed = set(stage.inputs) | set(stage.optional_inputs)
+    for input_name, upstream in stage_spec.inputs.items():
+        if input_name not in allowed:
+            errors.append(doc.error(path + (input_name,),
+                                    f"stage {stage.id!r} has no input {input_name!r}{did_you_mean(input_name, allowed)}"
+                                    f" (inputs: {', '.join(sorted(allowed)) or 'none'})"))
+        if upstream != SOURCE_NODE and upstream not in spec.stages:
+            known = [SOURCE_NODE, *spec.stages]
+            errors.append(doc.error(path + (input_name,),
+                                    f"unknown node {upstream!r}{did_you_mean(upstream, known)} "
+                                    f"(use {SOURCE_NODE!r} or a stage name)"))
+    for required in stage.inputs:
+        if required not in stage_spec.inputs:
+            errors.append(doc.error(path if stage_spec.inputs else ("stages", name),
+                                    f"stage {stage.id!r} needs input {required!r}"))
+
+
+def _toposort(spec: PipelineSpec, doc: PositionedYaml, errors: list[ConfigError]) -> list[str]:
+    graph = {SOURCE_NODE: set()}
+    for name, s in spec.stages.items():
+        graph[name] = {u for u in s.inputs.values() if u == SOURCE_NODE or u in spec.stages}
+    try:
+        return list(graphlib.TopologicalSorter(graph).static_order())
+    except graphlib.CycleError as exc:
+        cycle = exc.args[1]
+        errors.append(doc.error(("stages", cycle[0], "inputs"), "cycle: " + " → ".join(reversed(cycle))))
+        return []
+
+
+def _select_sources(spec, doc, catalog, override, errors) -> list[str]:
+    if catalog is None:
+        return []
+    chosen = override if override is not None else spec.sources
+    if chosen is None:
+        return list(catalog.sources)
+    out = []
+    for i, name in enumerate(chosen):
+        if name in catalog.sources:
+            out.append(name)
+        else:
+            errors.append(doc.error(("sources", i), f"no source {name!r} in the catalog{did_you_mean(name, catalog.sources)}"))
+    if not out and not errors:
+        errors.append(doc.error(("sources",), "no sources selected"))
+    return out
+
+
+def _check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors):
+    out = {}
+    for name in selected:
+        source = catalog.sources[name]
+        path = ("sources", name)
+        try:
+            cls = registry.reader(source.driver)
+        except KeyError as exc:
+            errors.append(cat_doc.error(path + ("driver",), exc.args[0]))
+            continue
+        args = template_catalog_dir(source.args, catalog_dir)
+        params = validate_model(cls.Params, args, cat_doc, path + ("args",), errors)
+        if params is not None:
+            out[name] = (cls(), params)
+    return out
+
+
+def _plan_capture(plan: Plan, capture: str, metadata: dict, reader, stages, spec, catalog_dir) -> None:
+    fingerprints: dict[str, str] = {}
+    for node in plan.node_order:
+        if node == SOURCE_NODE:
+            stage, params = reader
+            inputs: dict[str, str] = {}
+        else:
+            stage, params = stages[node]
+            inputs = dict(spec.stages[node].inputs)
+        ctx = StageContext(capture=capture, node=node, metadata=metadata,
+                           artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)
+        fp = node_fingerprint(stage_id=stage.id, version=stage.version,
+                              params=params.model_dump(mode="json"),
+                              inputs={k: fingerprints[v] for k, v in inputs.items()},
+                              files=stage.source_files(params, ctx), metadata=metadata)
+        fingerprints[node] = fp
+        plan.tasks[(capture, node)] = NodeTask(
+            capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
+            {k: plan.workdir / capture / f"{v}.zarr" for k, v in inputs.items()}, ctx)

@@ -1,0 +1,173 @@
+"""Plan → one Dask graph over all captures × stages, run locally or on dask.distributed.
+
+Each node is one task that opens its inputs' stores, runs the stage's pure function and writes
+its own store. A failing node fails its capture's dependents (reported as ``skipped``) and
+nothing else, unless ``fail_fast`` is set. Tasks carry only picklable data (the stage object,
+validated params, paths): no plugin manager travels to workers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Iterator
+
+import dask
+import xarray as xr
+
+from lfgraph.compile import NodeTask, Plan
+from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_INPUTS, ATTR_PARAMS, ATTR_SECONDS,
+                           ATTR_STAGE, ATTR_STAGE_VERSION)
+from lfgraph.fingerprint import canonical_json
+from lfgraph.store import is_complete, write_store
+
+COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
+
+
+@dataclass(frozen=True)
+class NodeResult:
+    """What happened to one node."""
+
+    capture: str
+    node: str
+    status: str
+    seconds: float
+    worker: str
+    error: str = ""
+    detail: str = ""
+
+
+class NodeFailed(RuntimeError):
+    """Raised (with ``fail_fast``) when a node fails."""
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}:{threading.current_thread().name}"
+
+
+def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeResult) -> NodeResult:
+    """Compute (or reuse) one node's store; never raises unless ``fail_fast``."""
+    start = time.perf_counter()
+    worker = _worker_name()
+    bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
+    if bad:
+        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker,
+                          f"upstream {bad[0].node!r} {bad[0].status}")
+    if not force and is_complete(task.store, task.fingerprint):
+        return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
+    try:
+        inputs = {name: xr.open_zarr(str(path)).load() for name, path in task.input_stores.items()}
+        out = task.stage.run(inputs, task.params, task.context)
+        if not isinstance(out, xr.Dataset):
+            raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
+        seconds = time.perf_counter() - start
+        write_store(out, task.store, provenance=_provenance(task, seconds))
+    except Exception as exc:  # noqa: BLE001 - reported per node
+        message = f"{type(exc).__name__}: {exc}"
+        if fail_fast:
+            raise NodeFailed(f"{task.capture}/{task.node}: {message}") from exc
+        return NodeResult(task.capture, task.node, FAILED, time.perf_counter() - start, worker,
+                          message, traceback.format_exc())
+    return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker)
+
+
+def _provenance(task: NodeTask, seconds: float) -> dict:
+    return {
+        ATTR_STAGE: task.stage.id,
+        ATTR_STAGE_VERSION: task.stage.version,
+        ATTR_PARAMS: canonical_json(task.params.model_dump(mode="json")),
+        ATTR_FINGERPRINT: task.fingerprint,
+        ATTR_INPUTS: {name: {"node": node, "store": str(task.input_stores[name])}
+                      for name, node in task.inputs.items()},
+        ATTR_CAPTURE: task.capture,
+        ATTR_SECONDS: round(seconds, 4),
+    }
+
+
+def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False) -> dict:
+    """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph."""
+    delayed: dict = {}
+    for capture in plan.captures:
+        for node in plan.node_order:
+            task = plan.tasks[(capture, node)]
+            deps = [delayed[(capture, up)] for up in dict.fromkeys(task.inputs.values())]
+            delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
+                task, force, fail_fast, *deps, dask_key_name=f"{node}-{capture}")
+    return delayed
+
+
+def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = None,
+             force: bool = False, fail_fast: bool = False, progress: bool | None = None) -> list[NodeResult]:
+    """Execute the plan and return one :class:`NodeResult` per node.
+
+    Parameters
+    ----------
+    scheduler : str
+        ``threads`` (default), ``processes``, ``synchronous``, ``distributed`` (a new
+        LocalCluster) or a scheduler address ``tcp://HOST:PORT``.
+    workers : int, optional
+        Worker count (local pools or the LocalCluster; ``workers`` alone implies a LocalCluster).
+    progress : bool, optional
+        Show a progress bar; default when stderr is a terminal.
+    """
+    graph = build_graph(plan, force=force, fail_fast=fail_fast)
+    keys = list(graph)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    with _scheduler(scheduler, workers) as (client, local):
+        if client is not None:
+            futures = client.compute([graph[k] for k in keys])
+            if progress:
+                from distributed import progress as dist_progress
+
+                dist_progress(futures)
+            values = client.gather(futures)
+        else:
+            with _local_progress(progress):
+                values = dask.compute(*[graph[k] for k in keys], **local)
+    return list(values)
+
+
+@contextlib.contextmanager
+def _scheduler(scheduler: str, workers: int | None) -> Iterator:
+    if scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        from distributed import Client
+
+        with Client(scheduler) as client:
+            yield client, None
+    elif scheduler == "distributed":
+        from distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            yield client, None
+    elif scheduler in ("threads", "processes", "synchronous"):
+        local = {"scheduler": scheduler}
+        if workers and scheduler != "synchronous":
+            local["num_workers"] = workers
+        yield None, local
+    else:
+        raise ValueError(f"unknown scheduler {scheduler!r}: use threads, processes, synchronous, "
+                         f"distributed or tcp://HOST:PORT")
+
+
+@contextlib.contextmanager
+def _local_progress(show: bool) -> Iterator[None]:
+    if show:
+        from dask.diagnostics import ProgressBar
+
+        with ProgressBar(out=sys.stderr):
+            yield
+    else:
+        yield

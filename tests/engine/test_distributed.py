@@ -1,0 +1,50 @@
+"""dask.distributed: a real LocalCluster with 2 workers, and a scheduler address."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.cli import main
+
+distributed = pytest.importorskip("distributed")
+
+
+def _slow_catalog(proj):
+    text = "sources:\n" + "".join(
+        f"  cap-{i}:\n    driver: toy-ramp\n    args: {{seed: {i}, delay: 0.5}}\n" for i in range(6))
+    (proj / "catalog.yaml").write_text(text)
+    (proj / "pipeline.yaml").write_text((proj / "pipeline.yaml").read_text().replace(
+        "sources: [cap-a, cap-b, cap-c, cap-d]\n", ""))
+
+
+def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_path, monkeypatch):
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.execute import COMPUTED, run_plan
+    from lfgraph.plugins import load_plugins
+
+    _slow_catalog(toy_project)
+    registry = load_plugins().registry
+    pipeline = toy_project / "pipeline.yaml"
+    plan = compile_pipeline(pipeline, registry, workdir=tmp_path / "cluster")
+    results = run_plan(plan, scheduler="distributed", workers=2, progress=False)
+    assert {r.status for r in results} == {COMPUTED}
+    workers = {r.worker for r in results}
+    assert len(workers) == 2 and all(w.startswith("tcp://") for w in workers), workers
+
+    ref = compile_pipeline(pipeline, registry, workdir=tmp_path / "threads")
+    run_plan(ref, scheduler="threads", progress=False)
+    for cap in plan.captures:
+        for node in ("source", "scaled", "mean"):
+            a = xr.open_zarr(tmp_path / "cluster" / cap / f"{node}.zarr")
+            b = xr.open_zarr(tmp_path / "threads" / cap / f"{node}.zarr")
+            for var in a.data_vars:
+                np.testing.assert_array_equal(a[var].values, b[var].values)
+
+
+def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys):
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
+                                  dashboard_address=None) as cluster:
+        code = main(["run", str(toy_project / "pipeline.yaml"), "--no-progress",
+                     "--scheduler", cluster.scheduler_address, "--workdir", str(tmp_path / "w")])
+    assert code == 0
+    assert "12 computed, 0 reused, 0 failed" in capsys.readouterr().out

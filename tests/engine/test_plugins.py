@@ -1,0 +1,60 @@
+"""Plugin discovery: entry points, tolerant loading, the disable list, the plugins command."""
+
+import warnings
+
+import pytest
+
+from lfgraph.cli import main
+from lfgraph.plugins import DISABLE_ENV, PluginLoadWarning, load_plugins
+
+
+def test_third_party_plugin_is_discovered_through_entry_points(toy_plugin):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plugins = load_plugins()
+    assert "toy-ramp" in plugins.registry.readers
+    assert {"toy-scale", "toy-mean"} <= set(plugins.registry.stages)
+    assert plugins.registry.owner["stage:toy-scale"] == "toy"
+    # the built-in stages come through the same entry-point group
+    assert plugins.registry.owner["stage:select-views"] == "views"
+
+
+def test_broken_plugin_warns_and_is_recorded(toy_plugin):
+    with pytest.warns(PluginLoadWarning, match=r"'broken'.*ImportError: needs libfoo 3"):
+        plugins = load_plugins()
+    info = {i.name: i for i in plugins.infos}["broken"]
+    assert info.status == "failed" and "needs libfoo 3" in info.error
+    assert "toy-scale" in plugins.registry.stages  # the others still load
+
+
+def test_disable_env_skips_plugins(toy_plugin, monkeypatch):
+    monkeypatch.setenv(DISABLE_ENV, "toy, broken")
+    plugins = load_plugins()
+    status = {i.name: i.status for i in plugins.infos}
+    assert status["toy"] == "disabled" and status["broken"] == "disabled"
+    assert "toy-scale" not in plugins.registry.stages
+
+
+def test_plugins_command_lists_stages_and_errors(toy_plugin, capsys):
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "toy (toyplug) [toyplug 0.1]: loaded" in out
+    assert "stage toy-scale v1 inputs ['lf']" in out
+    assert "broken (brokenplug) [brokenplug 0.1]: failed — ImportError: needs libfoo 3" in out
+
+
+def test_duplicate_stage_id_is_a_registration_error():
+    from lfgraph.registry import Registry
+    from lfgraph.stage import Stage
+
+    class A(Stage):
+        id = "same"
+
+    class B(Stage):
+        id = "same"
+
+    reg = Registry()
+    reg.register_stage(A, plugin="one")
+    reg.register_stage(B, plugin="two")
+    assert reg.stages["same"] is A
+    assert reg.errors == ["plugin 'two': stage id 'same' is already registered by 'one'"]

@@ -1,0 +1,107 @@
+"""Running pipelines: stores, caching, failure isolation, schedulers."""
+
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.cli import main
+from lfgraph.compile import compile_pipeline
+from lfgraph.execute import COMPUTED, FAILED, REUSED, SKIPPED, run_plan
+from lfgraph.plugins import load_plugins
+from lfgraph.store import is_complete, read_attrs
+
+
+@pytest.fixture
+def registry(toy_plugin):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_plugins().registry
+
+
+def statuses(results):
+    return {(r.capture, r.node): r.status for r in results}
+
+
+def test_run_writes_complete_stores_with_provenance(toy_project, registry):
+    plan = compile_pipeline(toy_project / "pipeline.yaml", registry)
+    results = run_plan(plan, progress=False)
+    assert set(statuses(results).values()) == {COMPUTED}
+    store = toy_project / "work" / "cap-a" / "mean.zarr"
+    ds = xr.open_zarr(store)
+    rng = np.random.default_rng(1)
+    lf = rng.random((3, 3, 8, 10, 1)).astype(np.float32)
+    expected = 3.0 * lf.mean((0, 1)) + lf.mean((0, 1))
+    np.testing.assert_allclose(ds["image"].values, expected, rtol=1e-5)
+    attrs = read_attrs(store)
+    assert attrs["lfgraph:complete"] is True and attrs["lfgraph:stage"] == "toy-mean"
+    assert attrs["lfgraph:inputs"]["lf"]["node"] == "scaled"
+    src = xr.open_zarr(toy_project / "work" / "cap-a" / "source.zarr")
+    assert src["lf"].encoding["chunks"] == (1, 1, 8, 10, 1)  # chunked by view
+
+
+def test_rerun_reuses_and_param_edit_recomputes_only_dependents(toy_project, registry, capsys):
+    pipeline = toy_project / "pipeline.yaml"
+    assert main(["run", str(pipeline), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["run", str(pipeline), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "0 computed, 12 reused, 0 failed" in out
+    assert "cap-a/mean: mean" in out  # the stage's own summary line
+
+    pipeline.write_text(pipeline.read_text().replace("factor: 3.0", "factor: 4.0"))
+    results = run_plan(compile_pipeline(pipeline, registry), progress=False)
+    s = statuses(results)
+    for cap in ("cap-a", "cap-b", "cap-c", "cap-d"):
+        assert s[(cap, "source")] == REUSED
+        assert s[(cap, "scaled")] == COMPUTED and s[(cap, "mean")] == COMPUTED
+    results = run_plan(compile_pipeline(pipeline, registry), progress=False, force=True)
+    assert set(statuses(results).values()) == {COMPUTED}
+
+
+def test_failing_capture_does_not_stop_the_others(toy_project, registry, capsys):
+    pipeline = toy_project / "pipeline.yaml"
+    assert main(["run", str(pipeline), "--no-progress"]) == 0
+    before = {p: read_attrs(p) for p in (toy_project / "work").glob("*/*.zarr")}
+    capsys.readouterr()
+    code = main(["run", str(pipeline), "--no-progress", "--sources", "cap-a,cap-bad,cap-b"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "FAILED cap-bad/source: ValueError: capture cap-bad: told to fail" in out
+    assert "2/3 captures ok" in out
+    bad = toy_project / "work" / "cap-bad"
+    assert not is_complete(bad / "source.zarr") and not is_complete(bad / "mean.zarr")
+    assert not list(bad.glob(".*tmp*")), "no half-written store left behind"
+    after = {p: read_attrs(p) for p in (toy_project / "work").glob("*/*.zarr")}
+    for p, attrs in before.items():
+        assert after[p] == attrs, f"{p} changed"
+    results = run_plan(compile_pipeline(pipeline, registry, sources=["cap-bad", "cap-a"]), progress=False)
+    s = statuses(results)
+    assert s[("cap-bad", "source")] == FAILED and s[("cap-bad", "mean")] == SKIPPED
+    assert s[("cap-a", "mean")] == REUSED
+
+
+def test_fail_fast_stops_with_error(toy_project, capsys):
+    code = main(["run", str(toy_project / "pipeline.yaml"), "--no-progress", "--fail-fast",
+                 "--sources", "cap-bad"])
+    assert code == 1
+    assert "cap-bad/source: ValueError: capture cap-bad: told to fail" in capsys.readouterr().err
+
+
+def test_processes_scheduler_gives_the_same_result(toy_project, registry, tmp_path):
+    plan = compile_pipeline(toy_project / "pipeline.yaml", registry, workdir=tmp_path / "p")
+    results = run_plan(plan, scheduler="processes", workers=2, progress=False)
+    assert set(statuses(results).values()) == {COMPUTED}
+    ref = compile_pipeline(toy_project / "pipeline.yaml", registry, workdir=tmp_path / "t")
+    run_plan(ref, progress=False)
+    for cap in plan.captures:
+        a = xr.open_zarr(tmp_path / "p" / cap / "mean.zarr")["image"].values
+        b = xr.open_zarr(tmp_path / "t" / cap / "mean.zarr")["image"].values
+        np.testing.assert_array_equal(a, b)
+
+
+def test_unknown_scheduler_is_an_error(toy_project, registry):
+    plan = compile_pipeline(toy_project / "pipeline.yaml", registry)
+    with pytest.raises(ValueError, match="unknown scheduler 'gpu'"):
+        run_plan(plan, scheduler="gpu", progress=False)
