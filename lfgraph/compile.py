@@ -133,7 +133,7 @@ def _check_inputs(name: str, stage_spec: StageSpec, stage: Stage, spec: Pipeline
     path = ("stages", name, "inputs")
     allowed = set(stage.inputs) | set(stage.optional_inputs)
     for input_name, upstream in stage_spec.inputs.items():
-        if input_name not in allowed:
+        if input_name not in allowed and not stage.variadic_inputs:
             errors.append(doc.error(path + (input_name,),
                                     f"stage {stage.id!r} has no input {input_name!r}{did_you_mean(input_name, allowed)}"
                                     f" (inputs: {', '.join(sorted(allowed)) or 'none'})"))

@@ -23,9 +23,9 @@ import xarray as xr
 
 from lfgraph.compile import NodeTask, Plan
 from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_INPUTS, ATTR_PARAMS, ATTR_SECONDS,
-                           ATTR_STAGE, ATTR_STAGE_VERSION)
+                           ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
 from lfgraph.fingerprint import canonical_json
-from lfgraph.store import is_complete, write_store
+from lfgraph.store import is_complete, store_bytes, write_store
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -67,7 +67,7 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
     if not force and is_complete(task.store, task.fingerprint):
         return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
     try:
-        inputs = {name: xr.open_zarr(str(path)).load() for name, path in task.input_stores.items()}
+        inputs = {name: _load_input(path) for name, path in task.input_stores.items()}
         out = task.stage.run(inputs, task.params, task.context)
         if not isinstance(out, xr.Dataset):
             raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
@@ -80,6 +80,13 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
         return NodeResult(task.capture, task.node, FAILED, time.perf_counter() - start, worker,
                           message, traceback.format_exc())
     return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker)
+
+
+def _load_input(path) -> xr.Dataset:
+    """Open an upstream store into memory; its on-disk size joins the attrs."""
+    ds = xr.open_zarr(str(path)).load()
+    ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
+    return ds
 
 
 def _provenance(task: NodeTask, seconds: float) -> dict:

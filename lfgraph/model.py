@@ -59,6 +59,7 @@ ATTR_INPUTS = "lfgraph:inputs"
 ATTR_COMPLETE = "lfgraph:complete"
 ATTR_CAPTURE = "lfgraph:capture"
 ATTR_SECONDS = "lfgraph:seconds"
+ATTR_STORE_BYTES = "lfgraph:store_bytes"  # set on inputs handed to a stage
 # Domain attrs shared by stages.
 ATTR_CAMERA = "camera"
 ATTR_GRID = "lenslet_grid"

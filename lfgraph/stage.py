@@ -72,6 +72,8 @@ class Stage:
         Required input names (keys of the pipeline's ``inputs:`` mapping).
     optional_inputs : tuple of str
         Inputs that may be omitted.
+    variadic_inputs : bool
+        Accept any input names besides the declared ones (a report gathering many nodes).
     outputs : dict
         Output variable → dims, for documentation and ``lfgraph plugins``.
     """
@@ -82,6 +84,7 @@ class Stage:
     Params: ClassVar[type[Params]] = NoParams
     inputs: ClassVar[tuple[str, ...]] = ()
     optional_inputs: ClassVar[tuple[str, ...]] = ()
+    variadic_inputs: ClassVar[bool] = False  # any input names accepted (e.g. a report)
     outputs: ClassVar[dict[str, tuple[str, ...]]] = {}
 
     def run(self, inputs: Mapping[str, xr.Dataset], params: Params, ctx: StageContext) -> xr.Dataset:

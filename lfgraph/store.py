@@ -55,6 +55,11 @@ def open_store(path: Path) -> xr.Dataset:
     return xr.open_zarr(str(path))
 
 
+def store_bytes(path: Path) -> int:
+    """Bytes on disk of a store (all its files)."""
+    return sum(f.stat().st_size for f in Path(path).rglob("*") if f.is_file())
+
+
 def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> None:
     """Write ``ds`` to ``path`` atomically and mark it complete.
 
@@ -77,7 +82,8 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
             if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
                 ds[name] = ds[name].astype(object)
         encoding = {name: {"chunks": chunk_plan(ds[name])} for name in ds.data_vars if ds[name].ndim}
-        ds.attrs = {k: v for k, v in ds.attrs.items() if k != ATTR_COMPLETE}
+        # engine attrs of the inputs never leak into an output: provenance is written afresh
+        ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
         ds.to_zarr(str(tmp), mode="w", encoding=encoding, consolidated=False, compute=True)
         group = zarr.open_group(str(tmp), mode="r+")
         group.attrs.update({**provenance, ATTR_COMPLETE: True})
