@@ -83,8 +83,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
 
 
 def _load_input(path) -> xr.Dataset:
-    """Open an upstream store into memory; its on-disk size joins the attrs."""
-    ds = xr.open_zarr(str(path)).load()
+    """Open an upstream store lazily (numpy on access, no Dask inside a task); its size joins the attrs."""
+    ds = xr.open_zarr(str(path), chunks=None)
     ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
     return ds
 
