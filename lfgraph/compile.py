@@ -33,6 +33,7 @@ class NodeTask:
     store: Path
     input_stores: dict[str, Path]
     context: StageContext
+    error: str = ""  # a problem found while planning (e.g. a reader's files are unreadable)
 
 
 @dataclass
@@ -205,11 +206,15 @@ def _plan_capture(plan: Plan, capture: str, metadata: dict, reader, stages, spec
             inputs = dict(spec.stages[node].inputs)
         ctx = StageContext(capture=capture, node=node, metadata=metadata,
                            artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)
+        try:
+            files, error = stage.source_files(params, ctx), ""
+        except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
+            files, error = [], f"{type(exc).__name__}: {exc}"
         fp = node_fingerprint(stage_id=stage.id, version=stage.version,
                               params=params.model_dump(mode="json"),
                               inputs={k: fingerprints[v] for k, v in inputs.items()},
-                              files=stage.source_files(params, ctx), metadata=metadata)
+                              files=files, metadata=metadata)
         fingerprints[node] = fp
         plan.tasks[(capture, node)] = NodeTask(
             capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
-            {k: plan.workdir / capture / f"{v}.zarr" for k, v in inputs.items()}, ctx)
+            {k: plan.workdir / capture / f"{v}.zarr" for k, v in inputs.items()}, ctx, error)

@@ -64,6 +64,10 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
     if bad:
         return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker,
                           f"upstream {bad[0].node!r} {bad[0].status}")
+    if task.error:
+        if fail_fast:
+            raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
+        return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
     if not force and is_complete(task.store, task.fingerprint):
         return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
     try:

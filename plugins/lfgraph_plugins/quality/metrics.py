@@ -1,4 +1,9 @@
-"""Kernels: blind image-quality metrics of the seed paper (§2.3.1) on 2-D grey images."""
+"""Kernels: blind image-quality metrics of the seed paper (§2.3.1, eq. 12 and 13).
+
+All metrics take a ``(y, x)`` or ``(y, x, channel)`` image (a ROI), reduce colour to Rec. 601
+luma and are computed over the pixels of that image (borders replicated), so the α search and
+the BIQA stage score a ROI identically.
+"""
 
 from __future__ import annotations
 
@@ -42,3 +47,98 @@ def tenengrad(image: np.ndarray) -> float:
     """
     gx, gy = sobel_gradients(to_grey(image))
     return float(np.mean(gx.astype(np.float64) ** 2 + gy.astype(np.float64) ** 2))
+
+
+def laplacian(grey: np.ndarray) -> np.ndarray:
+    """4-neighbour Laplacian ``f(y−1,x) + f(y+1,x) + f(y,x−1) + f(y,x+1) − 4·f(y,x)``, replicated borders.
+
+    This is ``cv2.Laplacian(…, ksize=1)`` (kernel ``[[0, 1, 0], [1, −4, 1], [0, 1, 0]]``).
+    """
+    grey = np.ascontiguousarray(grey, dtype=np.float32)
+    return cv2.Laplacian(grey, cv2.CV_32F, ksize=1, borderType=cv2.BORDER_REPLICATE)
+
+
+def variance_of_laplacian(image: np.ndarray) -> float:
+    """LoV sharpness δ (paper §2.3.1, ref. 71 — Bansal et al. 2016, ``cv2.Laplacian(img).var()``).
+
+    δ = (1/N) Σ (L − L̄)², the population variance over the ROI of the 4-neighbour Laplacian
+    ``L`` of the luma image (see :func:`laplacian`; replicated borders, as :func:`tenengrad`).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(y, x)`` or ``(y, x, channel)`` image (a ROI); colour is reduced to luma first.
+
+    Returns
+    -------
+    float
+    """
+    lap = laplacian(to_grey(image)).astype(np.float64)
+    return float(np.var(lap))
+
+
+def mean_gradient_magnitude(image: np.ndarray) -> float:
+    """Gradient-magnitude sharpness G (paper §2.3.1, ref. 72 — Sobel edge magnitude).
+
+    G = (1/N) Σ √(gx² + gy²) with the same unnormalised 3×3 Sobel derivatives (replicated
+    borders) as :func:`tenengrad`, so ``tenengrad = mean(|∇|²) ≥ G²``.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(y, x)`` or ``(y, x, channel)`` image (a ROI); colour is reduced to luma first.
+
+    Returns
+    -------
+    float
+    """
+    gx, gy = sobel_gradients(to_grey(image))
+    return float(np.mean(np.hypot(gx.astype(np.float64), gy.astype(np.float64))))
+
+
+def mean_intensity(image: np.ndarray) -> float:
+    """Grey-level intensity In (paper §2.3.1): the mean of the Rec. 601 luma over the ROI.
+
+    In the data's own units (lfgraph light fields are linear, nominally [0, 1]).
+    """
+    return float(np.mean(to_grey(image), dtype=np.float64))
+
+
+#: The BIQA metrics of the paper, in the order of the ``metric`` coordinate.
+BIQA_METRICS = {
+    "tenengrad": tenengrad,
+    "lov": variance_of_laplacian,
+    "gradient": mean_gradient_magnitude,
+    "intensity": mean_intensity,
+}
+
+
+def biqa_metrics(image: np.ndarray) -> np.ndarray:
+    """Return ``[tenengrad, lov, gradient, intensity]`` of one image (order of :data:`BIQA_METRICS`)."""
+    return np.array([fn(image) for fn in BIQA_METRICS.values()], dtype=np.float64)
+
+
+def diff_percent(test: np.ndarray, original: np.ndarray) -> np.ndarray:
+    """Paper eq. 13: ``Diff % = (M_test − M_orig) / M_orig × 100`` elementwise.
+
+    Positive means the test (corrected / uncorrected) image scores higher than the original.
+    Where ``M_orig == 0`` the ratio is undefined and the result is NaN.
+
+    Parameters
+    ----------
+    test, original : array_like
+        Metric values of the same shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 percentages.
+    """
+    test = np.asarray(test, dtype=np.float64)
+    original = np.asarray(original, dtype=np.float64)
+    if test.shape != original.shape:
+        raise ValueError(f"Diff %: test metrics have shape {test.shape}, original {original.shape}")
+    out = np.full(test.shape, np.nan)
+    ok = original != 0
+    out[ok] = (test[ok] - original[ok]) / original[ok] * 100.0
+    return out

@@ -1,0 +1,145 @@
+"""Stages ``export-png`` and ``plot-sharpness``: side files for people to look at."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+import xarray as xr
+from pydantic import Field
+
+from lfgraph import Params, Stage
+from lfgraph.model import IMAGE_DIMS, STACK_DIMS, STACK_VAR, json_attr
+from lfgraph_plugins.export.plot import plot_sharpness
+from lfgraph_plugins.export.png import safe_name, write_png
+
+REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
+EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, STACK_VAR: STACK_DIMS}
+
+
+def _listing(ctx, files: list[str], extra: dict | None = None) -> xr.Dataset:
+    sizes = [ctx.artifact_dir.joinpath(f).stat().st_size for f in files]
+    return xr.Dataset(
+        {"file_bytes": (("file",), np.asarray(sizes, dtype=np.int64))},
+        coords={"file": files},
+        attrs=json_attr({"files": files, "artifact_dir": str(ctx.artifact_dir), **(extra or {})}),
+    )
+
+
+class ExportPngParams(Params):
+    transfer: Annotated[Literal["srgb", "linear"], Field(description="srgb: IEC 61966-2-1 curve; linear: clip only")] = "srgb"
+    exposure: Annotated[float, Field(gt=0, description="multiplier before clipping to [0, 1]")] = 1.0
+    bit_depth: Literal[8, 16] = 8
+    variables: Annotated[
+        list[Literal["refocused", "image", "stack"]] | None, Field(description="which to write; null: all present")
+    ] = None
+
+
+class ExportPng(Stage):
+    id = "export-png"
+    version = "1"
+    description = "Write refocused images (one PNG per ROI), an image and / or a focal stack as sRGB or linear PNGs."
+    Params = ExportPngParams
+    inputs = ("images",)
+    outputs = {"file_bytes": ("file",)}
+
+    def run(self, inputs, params, ctx):
+        ds = inputs["images"]
+        wanted = params.variables or [v for v in EXPORTABLE if v in ds]
+        if not wanted:
+            raise ValueError(
+                f"input 'images': nothing to export — no 'refocused' {REFOCUSED_DIMS}, 'image' {IMAGE_DIMS} "
+                f"or 'stack' {STACK_DIMS} (has {sorted(ds.data_vars)})"
+            )
+        enc = {"transfer": params.transfer, "exposure": params.exposure, "bit_depth": params.bit_depth}
+        files: list[str] = []
+        for var in wanted:
+            if var not in ds:
+                raise ValueError(f"input 'images': no variable {var!r} to export (has {sorted(ds.data_vars)})")
+            da = ds[var]
+            if tuple(da.dims) != EXPORTABLE[var]:
+                raise ValueError(f"input 'images': {var!r} has dims {da.dims}, expected {EXPORTABLE[var]}")
+            values = np.asarray(da.values, dtype=np.float32)
+            if var == "image":
+                labels = [None]
+                values = values[None]
+            elif var == "refocused":
+                n = values.shape[0]
+                labels = [str(r) for r in da["roi"].values] if "roi" in da.coords else [str(i) for i in range(n)]
+            else:
+                alphas = da["alpha"].values if "alpha" in da.coords else np.arange(values.shape[0], dtype=float)
+                labels = [f"{i:03d}_alpha{a:+.3f}" for i, a in enumerate(alphas)]
+            for label, img in zip(labels, values):
+                name = f"{var}.png" if label is None else f"{var}_{safe_name(label)}.png"
+                if name in files:
+                    raise ValueError(f"input 'images': two {var!r} images map to the file name {name!r}")
+                write_png(ctx.artifact(name), img, **enc)
+                files.append(name)
+        return _listing(ctx, files, {"encoding": enc})
+
+
+class PlotSharpnessParams(Params):
+    file_name: Annotated[str, Field(pattern=r"^[A-Za-z0-9._+-]+\.png$")] = "sharpness.png"
+    metric_label: str | None = None
+
+
+def _ground_truth(metadata, names) -> dict[str, float]:
+    objects = ((metadata or {}).get("ground_truth") or {}).get("objects") or {}
+    out = {}
+    for name in names:
+        entry = objects.get(name)
+        if isinstance(entry, dict) and entry.get("alpha") is not None:
+            out[name] = float(entry["alpha"])
+    return out
+
+
+class PlotSharpness(Stage):
+    id = "plot-sharpness"
+    version = "1"
+    description = "PNG of sharpness vs α per ROI with the chosen α (and ground-truth α from the catalog) marked."
+    Params = PlotSharpnessParams
+    inputs = ("search",)
+    outputs = {"file_bytes": ("file",)}
+
+    def run(self, inputs, params, ctx):
+        ds = inputs["search"]
+        if "sharpness" not in ds:
+            raise ValueError(f"input 'search': no variable 'sharpness' (roi, alpha) (has {sorted(ds.data_vars)})")
+        sh = ds["sharpness"]
+        if set(sh.dims) != {"roi", "alpha"}:
+            raise ValueError(f"input 'search': 'sharpness' has dims {sh.dims}, expected ('roi', 'alpha')")
+        sh = sh.transpose("roi", "alpha")
+        names = [str(r) for r in sh["roi"].values] if "roi" in sh.coords else [str(i) for i in range(sh.shape[0])]
+        alphas = sh["alpha"].values if "alpha" in sh.coords else np.arange(sh.shape[1], dtype=float)
+
+        def per_roi(var):
+            if var not in ds:
+                return None
+            da = ds[var]
+            if tuple(da.dims) != ("roi",):
+                raise ValueError(f"input 'search': {var!r} has dims {da.dims}, expected ('roi',)")
+            return np.asarray(da.values, dtype=float)
+
+        gt = _ground_truth(ctx.metadata, names)
+        best = per_roi("alpha_best")
+        fine_a = fine_s = None
+        if best is not None and "sharpness_fine" in ds and set(ds["sharpness_fine"].dims) == {"roi", "refine_offset"}:
+            fine = ds["sharpness_fine"].transpose("roi", "refine_offset")
+            fine_s = np.asarray(fine.values, dtype=float)
+            fine_a = best[:, None] + np.asarray(fine["refine_offset"].values, dtype=float)[None, :]
+        described = str(ds.attrs.get("metric", ""))
+        label = params.metric_label or ("Tenengrad (eq. 12)" if "tenengrad" in described.lower() or not described else described)
+        plot_sharpness(
+            ctx.artifact(params.file_name),
+            alphas=alphas,
+            sharpness=sh.values,
+            names=names,
+            alpha_best=best,
+            alpha_refined=per_roi("alpha_refined"),
+            ground_truth=gt,
+            fine_alphas=fine_a,
+            fine_sharpness=fine_s,
+            title=f"{ctx.capture}: sharpness vs α",
+            metric=label,
+        )
+        return _listing(ctx, [params.file_name], {"ground_truth_alpha": gt})
