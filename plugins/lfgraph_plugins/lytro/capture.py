@@ -1,0 +1,98 @@
+"""Kernel of the ``lytro-lfr`` reader: a Lytro capture (Illum ``.LFR`` / F01 raw ``.lfp``) as a
+raw dataset, optionally with its white image from a white-image database.
+
+Output (see :mod:`lfgraph_plugins.lytro.generic` for the shared raw-dataset attrs):
+``raw`` uint16 ``(row, col)`` unpacked from ``frame.imageRef`` with the packing, mosaic and
+levels of ``frame.metadataRef``; attrs add ``camera`` (make, model, firmware, serial),
+``lens`` (zoomStep, focusStep, focalLength, fNumber), ``camera_metadata`` /
+``private_metadata`` (JSON strings), ``container`` (section count and the sections not
+interpreted) and ``lenslet_hint`` (:func:`lenslet_hint`). With ``white_images``, variable ``white`` ``(row, col)`` is the white image the
+database selects (serial → nearest zoomStep → nearest focusStep); its attrs describe it and
+``white_image`` in the dataset attrs names it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import xarray as xr
+
+from lfgraph_plugins.lytro.container import LytroContainer, LytroFormatError, read_container
+from lfgraph_plugins.lytro.generic import raw_dataset
+from lfgraph_plugins.lytro.raw import decode_payload, lookup
+from lfgraph_plugins.lytro.white_db import WhiteEntry, capture_keys, load_white_image, select_white_image
+
+
+def select_white_for(container: LytroContainer, folder: str | Path) -> WhiteEntry:
+    """Return the database entry matching a capture's serial, zoom and focus steps."""
+    if container.metadata is None:
+        raise LytroFormatError(f"{container.path}: no frame metadata section, cannot choose a white image")
+    serial, zoom, focus = capture_keys(container.metadata, container.private_metadata, what=str(container.path))
+    return select_white_image(folder, serial=serial, zoom_step=zoom, focus_step=focus)
+
+
+def load_lfr(path: str | Path, *, white_images: str | Path | None = None) -> xr.Dataset:
+    """Read a Lytro capture's raw frame (and its white image) as a raw dataset.
+
+    Parameters
+    ----------
+    path : str or Path
+        An Illum ``.LFR`` or an F01 raw ``.lfp``.
+    white_images : str or Path, keyword-only, optional
+        A white-image folder (see :mod:`lfgraph_plugins.lytro.white_db`).
+
+    Raises
+    ------
+    LytroFormatError
+        Container errors, or no raw frame / no metadata in the file.
+    ValueError
+        Missing metadata keys (named by key path), a raw payload of the wrong size, no
+        matching white image, or a white image of another size.
+    """
+    c = read_container(path)
+    payload = c.require_raw()
+    if c.metadata is None:
+        raise LytroFormatError(f"{path}: the frame's metadataRef section is missing: cannot unpack the raw frame")
+    raw, fmt = decode_payload(payload, c.metadata, what=f"{path}: raw image")
+    md, pm = c.metadata, c.private_metadata or {}
+    camera = {k: lookup(md, f"camera.{k}", required=False) for k in ("make", "model", "firmware")}
+    camera["serial"] = lookup(pm, "camera.serialNumber", required=False)
+    lens = {k: lookup(md, f"devices.lens.{k}", required=False)
+            for k in ("zoomStep", "focusStep", "focalLength", "fNumber")}
+    unused = [{k: s[k] for k in ("index", "sha1", "length", "paths", "content")} for s in c.unused_sections]
+    attrs = {"driver": "lytro-lfr", "source_file": str(path), **fmt.to_attrs(),
+             "camera": {k: v for k, v in camera.items() if v is not None},
+             "lens": {k: v for k, v in lens.items() if v is not None},
+             "camera_metadata": json.dumps(md), "private_metadata": json.dumps(pm),
+             "container": {"sections": len(c.sections), "unused_sections": unused}}
+    hint = lenslet_hint(md)
+    if hint:
+        attrs["lenslet_hint"] = hint
+    frames = {}
+    if white_images is not None:
+        entry = select_white_for(c, white_images)
+        white, wattrs = load_white_image(entry, shape=raw.shape)
+        frames["white"] = (white, wattrs)
+        attrs["white_image"] = {k: wattrs[k] for k in ("file", "serial", "zoomStep", "focusStep")}
+    return raw_dataset(raw, attrs, frames=frames)
+
+
+def lenslet_hint(metadata: dict) -> dict:
+    """Approximate lenslet grid from the metadata: ``{kind, pitch (px), rotation (rad)}`` or ``{}``.
+
+    ``pitch = devices.mla.lensPitch / devices.sensor.pixelPitch`` (≈ 14.29 px on the Illum);
+    ``kind`` is ``"hex"`` for a ``hex…`` tiling, else ``"square"``. Decode's grid estimation
+    reads it as the ``lenslet_hint`` attr.
+    """
+    lens_pitch = lookup(metadata, "devices.mla.lensPitch", required=False)
+    pixel_pitch = lookup(metadata, "devices.sensor.pixelPitch", required=False)
+    if not lens_pitch or not pixel_pitch:
+        return {}
+    tiling = str(lookup(metadata, "devices.mla.tiling", required=False) or "")
+    hint = {"kind": "hex" if tiling.lower().startswith("hex") else "square",
+            "pitch": float(lens_pitch) / float(pixel_pitch)}
+    rotation = lookup(metadata, "devices.mla.rotation", required=False)
+    if rotation is not None:
+        hint["rotation"] = float(rotation)
+    return hint

@@ -1,0 +1,352 @@
+"""Lytro raw payloads: bit unpacking / packing and the raw format described by the metadata.
+
+Packings (row-major pixel stream, no row padding):
+
+* **Illum, 10 bit** — every 5 bytes hold 4 pixels: pixel ``k`` (0…3) is
+  ``(byte[k] << 2) | ((byte[4] >> 2k) & 3)``. A 7728 × 5368 frame is 51,854,880 bytes.
+* **F01, 12 bit** — every 3 bytes hold 2 pixels: ``a = b0 << 4 | b1 >> 4``,
+  ``b = (b1 & 0xF) << 8 | b2``. A 3280 × 3280 frame is 16,137,600 bytes.
+* **16 bit** — plain ``uint16`` in the endianness the metadata names.
+
+:func:`raw_format` reads what a decoder needs from a frame's metadata JSON, accepting the
+three shapes met in practice: the Illum picture metadata (``image.pixelFormat``,
+``image.mosaic``, ``image.pixelPacking``), the white-image / F01 shape (``image.rawDetails.*``)
+and a whole white-image ``.TXT`` document (``master.picture.frameArray[0].frame.metadata``).
+
+Bayer pattern strings name the colours of the 2 × 2 sites ``(0,0) (0,1) (1,0) (1,1)``:
+the Illum's ``tile "r,gr:gb,b"`` with upper-left pixel ``"gr"`` is ``"GRBG"``; the F01's
+upper-left ``"b"`` is ``"BGGR"``. Per-channel values (black, white, white balance) are
+returned both by Lytro channel name (``r, gr, gb, b``) and as 2 × 2 per-site lists.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+ILLUM_SHAPE = (5368, 7728)  # (rows, cols)
+F01_SHAPE = (3280, 3280)
+
+_CHANNEL_LETTER = {"r": "R", "gr": "G", "gb": "G", "b": "B"}
+_LYTRO_CHANNELS = ("r", "gr", "gb", "b")
+
+
+# --------------------------------------------------------------------------- packing
+
+def packed_size(n_pixels: int, bits: int) -> int:
+    """Return the payload size in bytes of ``n_pixels`` pixels packed at ``bits`` bits."""
+    if bits == 10:
+        return n_pixels * 5 // 4
+    if bits == 12:
+        return n_pixels * 3 // 2
+    if bits == 16:
+        return n_pixels * 2
+    raise ValueError(f"unsupported raw packing: {bits} bits per pixel (supported: 10, 12, 16)")
+
+
+def _check_payload(payload, *, width: int, height: int, bits: int, what: str) -> np.ndarray:
+    group = {10: 4, 12: 2, 16: 1}.get(bits)
+    if group is None:
+        raise ValueError(f"{what}: unsupported raw packing: {bits} bits per pixel (supported: 10, 12, 16)")
+    if width <= 0 or height <= 0:
+        raise ValueError(f"{what}: invalid frame size {width}×{height}")
+    n = width * height
+    if n % group:
+        raise ValueError(f"{what}: {width}×{height} = {n} pixels is not a multiple of {group}, "
+                         f"as the {bits}-bit packing needs")
+    expected = packed_size(n, bits)
+    buf = np.frombuffer(payload, dtype=np.uint8)
+    if buf.size != expected:
+        raise ValueError(f"{what}: payload is {buf.size:,} bytes but a {width}×{height} frame packed at "
+                         f"{bits} bits needs {expected:,} bytes")
+    return buf
+
+
+def unpack_10bit(payload, *, width: int, height: int, what: str = "raw payload") -> np.ndarray:
+    """Unpack an Illum 10-bit payload (5 bytes → 4 pixels) to a ``(height, width)`` uint16 array.
+
+    Parameters
+    ----------
+    payload : bytes-like
+        Exactly ``width·height·5/4`` bytes.
+    width, height : int, keyword-only
+        Frame size in pixels.
+    what : str, keyword-only
+        Name used in error messages (e.g. the file).
+
+    Raises
+    ------
+    ValueError
+        When the payload size does not match, giving expected and actual bytes.
+    """
+    b = _check_payload(payload, width=width, height=height, bits=10, what=what).reshape(-1, 5)
+    out = np.empty((b.shape[0], 4), dtype=np.uint16)
+    np.left_shift(b[:, :4], 2, out=out, dtype=np.uint16)
+    lsb = b[:, 4]
+    for k in range(4):
+        out[:, k] |= (lsb >> (2 * k)) & 3
+    return out.reshape(height, width)
+
+
+def pack_10bit(image: np.ndarray) -> bytes:
+    """Pack a 2-D array of 10-bit values (0…1023) into the Illum 10-bit payload."""
+    flat = _check_image(image, bits=10, group=4).reshape(-1, 4)
+    out = np.empty((flat.shape[0], 5), dtype=np.uint8)
+    out[:, :4] = flat >> 2
+    low = flat & 3
+    out[:, 4] = low[:, 0] | (low[:, 1] << 2) | (low[:, 2] << 4) | (low[:, 3] << 6)
+    return out.tobytes()
+
+
+def unpack_12bit(payload, *, width: int, height: int, what: str = "raw payload") -> np.ndarray:
+    """Unpack an F01 12-bit payload (3 bytes → 2 pixels) to a ``(height, width)`` uint16 array.
+
+    Raises
+    ------
+    ValueError
+        When the payload size does not match, giving expected and actual bytes.
+    """
+    b = _check_payload(payload, width=width, height=height, bits=12, what=what).reshape(-1, 3)
+    out = np.empty((b.shape[0], 2), dtype=np.uint16)
+    b1 = b[:, 1]
+    np.left_shift(b[:, 0], 4, out=out[:, 0], dtype=np.uint16)
+    out[:, 0] |= b1 >> 4
+    np.left_shift(b1 & 0xF, 8, out=out[:, 1], dtype=np.uint16)
+    out[:, 1] |= b[:, 2]
+    return out.reshape(height, width)
+
+
+def pack_12bit(image: np.ndarray) -> bytes:
+    """Pack a 2-D array of 12-bit values (0…4095) into the F01 12-bit payload."""
+    flat = _check_image(image, bits=12, group=2).reshape(-1, 2)
+    a, c = flat[:, 0], flat[:, 1]
+    out = np.empty((flat.shape[0], 3), dtype=np.uint8)
+    out[:, 0] = a >> 4
+    out[:, 1] = ((a & 0xF) << 4) | (c >> 8)
+    out[:, 2] = c & 0xFF
+    return out.tobytes()
+
+
+def unpack_raw(payload, *, width: int, height: int, bits: int, endianness: str = "little",
+               what: str = "raw payload") -> np.ndarray:
+    """Unpack a raw payload of 10, 12 or 16 bits per pixel to ``(height, width)`` uint16."""
+    if bits == 10:
+        return unpack_10bit(payload, width=width, height=height, what=what)
+    if bits == 12:
+        return unpack_12bit(payload, width=width, height=height, what=what)
+    buf = _check_payload(payload, width=width, height=height, bits=bits, what=what)
+    dtype = "<u2" if endianness == "little" else ">u2"
+    return buf.view(dtype).astype(np.uint16).reshape(height, width)
+
+
+def pack_raw(image: np.ndarray, *, bits: int, endianness: str = "little") -> bytes:
+    """Pack a 2-D integer array at 10, 12 or 16 bits per pixel (inverse of :func:`unpack_raw`)."""
+    if bits == 10:
+        return pack_10bit(image)
+    if bits == 12:
+        return pack_12bit(image)
+    flat = _check_image(image, bits=bits, group=1)
+    return flat.astype("<u2" if endianness == "little" else ">u2").tobytes()
+
+
+def _check_image(image: np.ndarray, *, bits: int, group: int) -> np.ndarray:
+    if bits not in (10, 12, 16):
+        raise ValueError(f"unsupported raw packing: {bits} bits per pixel (supported: 10, 12, 16)")
+    image = np.asarray(image)
+    if image.ndim != 2:
+        raise ValueError(f"a raw frame must be 2-D (rows, cols), got shape {image.shape}")
+    if image.dtype.kind not in "ui":
+        raise ValueError(f"a raw frame must hold integers, got dtype {image.dtype}")
+    if image.size % group:
+        raise ValueError(f"{image.shape[0]}×{image.shape[1]} = {image.size} pixels is not a multiple of "
+                         f"{group}, as the {bits}-bit packing needs")
+    if image.size and (int(image.min()) < 0 or int(image.max()) >= 1 << bits):
+        raise ValueError(f"raw values span {int(image.min())}…{int(image.max())}, outside the "
+                         f"{bits}-bit range 0…{(1 << bits) - 1}")
+    return image.astype(np.uint16).reshape(-1)
+
+
+# --------------------------------------------------------------------------- metadata
+
+def lookup(doc: Mapping[str, Any], paths: str | Iterable[str], *, what: str = "metadata",
+           required: bool = True) -> Any:
+    """Return the value at the first dotted key path present in ``doc``.
+
+    Parameters
+    ----------
+    doc : mapping
+        A JSON document.
+    paths : str or iterable of str
+        Dotted paths (``"image.pixelFormat.black"``) tried in order.
+    what : str, keyword-only
+        Name of the document for the error message.
+    required : bool, keyword-only
+        When False, return ``None`` instead of raising.
+
+    Raises
+    ------
+    ValueError
+        Naming every key path tried, when none is present and ``required``.
+    """
+    paths = [paths] if isinstance(paths, str) else list(paths)
+    for path in paths:
+        node: Any = doc
+        for key in path.split("."):
+            if isinstance(node, Mapping) and key in node:
+                node = node[key]
+            else:
+                break
+        else:
+            return node
+    if required:
+        tried = " or ".join(repr(p) for p in paths)
+        raise ValueError(f"{what}: missing required key {tried}")
+    return None
+
+
+def frame_metadata(doc: Mapping[str, Any]) -> tuple[dict, dict | None]:
+    """Return ``(metadata, private_metadata)`` of a frame document.
+
+    A white-image ``.TXT`` (``master.picture.frameArray[0].frame``) is unwrapped; any other
+    document is taken as the frame metadata itself (private metadata ``None``).
+    """
+    frames = lookup(doc, "master.picture.frameArray", required=False)
+    if isinstance(frames, list) and frames and isinstance(frames[0], Mapping) and "frame" in frames[0]:
+        frame = frames[0]["frame"]
+        return dict(frame.get("metadata") or {}), frame.get("privateMetadata")
+    return dict(doc), None
+
+
+def bayer_pattern(tile: str, upper_left: str) -> tuple[str, list[list[str]]]:
+    """Return ``(pattern, sites)`` for a Lytro mosaic ``tile`` and its ``upperLeftPixel``.
+
+    ``sites`` gives the Lytro channel name (``r, gr, gb, b``) of the 2 × 2 sites starting at
+    pixel (0, 0); ``pattern`` their colours (``"GRBG"``), or ``"mono"`` for a monochrome tile.
+    """
+    if tile.strip().lower() in ("monochrome", "mono"):
+        return "mono", [["l", "l"], ["l", "l"]]
+    rows = [[c.strip().lower() for c in row.split(",")] for row in tile.split(":")]
+    names = sorted(c for row in rows for c in row)
+    if len(rows) != 2 or any(len(r) != 2 for r in rows) or names != sorted(_LYTRO_CHANNELS):
+        raise ValueError(f"mosaic tile {tile!r} is not a 2×2 Bayer tile of r, gr, gb, b")
+    ul = upper_left.strip().lower()
+    where = [(i, j) for i in range(2) for j in range(2) if rows[i][j] == ul]
+    if not where:
+        raise ValueError(f"mosaic upperLeftPixel {upper_left!r} is not in the tile {tile!r}")
+    i0, j0 = where[0]
+    sites = [[rows[(i0 + y) % 2][(j0 + x) % 2] for x in range(2)] for y in range(2)]
+    return "".join(_CHANNEL_LETTER[c] for row in sites for c in row), sites
+
+
+@dataclass(frozen=True)
+class RawFormat:
+    """What a decoder needs to interpret a Lytro raw frame (see :func:`raw_format`)."""
+
+    width: int
+    height: int
+    bits: int
+    endianness: str
+    pattern: str                      # "GRBG", "BGGR", … or "mono"
+    sites: list                       # 2×2 Lytro channel names per CFA site
+    black: dict                       # per Lytro channel name
+    white: dict
+    white_balance: dict | None = None
+    ccm: list | None = None           # 3×3, row-major
+    exposure_bias: float | None = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the frame."""
+        return self.height, self.width
+
+    @property
+    def payload_bytes(self) -> int:
+        """Size of the packed payload."""
+        return packed_size(self.width * self.height, self.bits)
+
+    def per_site(self, values: Mapping[str, float]) -> list[list[float]]:
+        """Map per-channel values (``r, gr, gb, b``) to a 2 × 2 per-site list."""
+        return [[float(values[c]) for c in row] for row in self.sites]
+
+    def to_attrs(self) -> dict:
+        """Return the JSON-serialisable attrs shared by the raw readers."""
+        attrs = {"bayer_pattern": self.pattern, "black": self.per_site(self.black),
+                 "white": self.per_site(self.white), "bit_depth": int(self.bits)}
+        if self.white_balance is not None:
+            attrs["white_balance"] = self.per_site(self.white_balance)
+        if self.ccm is not None:
+            attrs["ccm"] = self.ccm
+        if self.exposure_bias is not None:
+            attrs["exposure_bias"] = float(self.exposure_bias)
+        return attrs
+
+
+def raw_format(doc: Mapping[str, Any], *, what: str = "metadata") -> RawFormat:
+    """Read the raw frame format from Lytro metadata JSON.
+
+    Parameters
+    ----------
+    doc : mapping
+        Frame metadata (Illum picture shape or ``image.rawDetails`` shape) or a whole
+        white-image ``.TXT`` document.
+    what : str, keyword-only
+        Name of the document for error messages.
+
+    Returns
+    -------
+    RawFormat
+
+    Raises
+    ------
+    ValueError
+        Naming the key path of a missing required key (size, packing, mosaic, black, white).
+    """
+    md, _ = frame_metadata(doc)
+    width = int(lookup(md, ("image.width", "devices.sensor.pixelWidth"), what=what))
+    height = int(lookup(md, ("image.height", "devices.sensor.pixelHeight"), what=what))
+    bits = int(lookup(md, ("image.pixelPacking.bitsPerPixel", "image.rawDetails.pixelPacking.bitsPerPixel",
+                           "devices.sensor.bitsPerPixel"), what=what))
+    endian = lookup(md, ("image.pixelPacking.endianness", "image.rawDetails.pixelPacking.endianness"),
+                    what=what, required=False) or ("big" if bits == 12 else "little")
+    mosaic = lookup(md, ("image.mosaic", "image.rawDetails.mosaic", "devices.sensor.mosaic"), what=what)
+    tile = lookup(mosaic, "tile", what=f"{what} mosaic")
+    upper_left = lookup(mosaic, "upperLeftPixel", what=f"{what} mosaic")
+    pattern, sites = bayer_pattern(str(tile), str(upper_left))
+    channels = ("l",) if pattern == "mono" else _LYTRO_CHANNELS
+    levels = {}
+    for name in ("black", "white"):
+        paths = (f"image.pixelFormat.{name}", f"image.rawDetails.pixelFormat.{name}")
+        levels[name] = _per_channel(lookup(md, paths, what=what), channels, what=f"{what} {paths[0]}")
+    wb = lookup(md, ("algorithms.awb.computed.gain", "image.color.whiteBalanceGain"), what=what, required=False)
+    ccm = lookup(md, ("image.color.ccm", "image.color.ccmRgbToSrgbArray"), what=what, required=False)
+    if ccm is not None:
+        ccm = np.asarray(ccm, dtype=float)
+        if ccm.size != 9:
+            raise ValueError(f"{what}: colour matrix has {ccm.size} values, expected 9")
+        ccm = ccm.reshape(3, 3).tolist()
+    bias = lookup(md, "image.modulationExposureBias", what=what, required=False)
+    return RawFormat(width=width, height=height, bits=bits, endianness=str(endian), pattern=pattern,
+                     sites=sites, black=levels["black"], white=levels["white"],
+                     white_balance=None if wb is None else _per_channel(wb, channels, what=f"{what} gain"),
+                     ccm=ccm, exposure_bias=None if bias is None else float(bias))
+
+
+def _per_channel(value: Any, channels: tuple[str, ...], *, what: str) -> dict:
+    if isinstance(value, Mapping):
+        missing = [c for c in channels if c not in value]
+        if missing:
+            raise ValueError(f"{what}: missing required key(s) {', '.join(missing)}")
+        return {c: float(value[c]) for c in channels}
+    if isinstance(value, (int, float)):
+        return {c: float(value) for c in channels}
+    raise ValueError(f"{what}: expected a number or a per-channel mapping, got {value!r}")
+
+
+def decode_payload(payload, doc: Mapping[str, Any], *, what: str = "raw payload") -> tuple[np.ndarray, RawFormat]:
+    """Unpack ``payload`` with the format :func:`raw_format` reads from ``doc``."""
+    fmt = raw_format(doc, what=f"{what} metadata")
+    image = unpack_raw(payload, width=fmt.width, height=fmt.height, bits=fmt.bits,
+                       endianness=fmt.endianness, what=what)
+    return image, fmt

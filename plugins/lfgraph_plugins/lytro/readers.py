@@ -1,0 +1,101 @@
+"""The readers (catalog drivers) of this package: thin :class:`lfgraph.Reader` wrappers.
+
+* ``lytro-lfr`` — :func:`lfgraph_plugins.lytro.capture.load_lfr`
+* ``raw-image`` — :func:`lfgraph_plugins.lytro.generic.load_raw_image`
+* ``rawpy`` — :func:`lfgraph_plugins.lytro.generic.load_rawpy`
+
+Relative paths in ``args`` are taken relative to the catalog's folder.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from lfgraph import Params, Reader
+from lfgraph.model import RAW_DIMS
+from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
+from lfgraph_plugins.lytro.container import read_container
+from lfgraph_plugins.lytro.generic import load_raw_image, load_rawpy
+
+Levels = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
+
+
+def _path(ctx, value: str | None) -> Path | None:
+    if value is None:
+        return None
+    p = Path(value).expanduser()
+    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
+
+
+class LytroLfrParams(Params):
+    path: str = Field(description="Illum .LFR or F01 raw .lfp file")
+    white_images: str | None = Field(None, description="folder of white images (*.RAW + *.TXT)")
+
+
+class LytroLfrReader(Reader):
+    id = "lytro-lfr"
+    version = "1"
+    description = "Lytro Illum .LFR / F01 raw .lfp: verified container, unpacked raw mosaic, optional white image."
+    Params = LytroLfrParams
+    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS}
+    patterns = ("*.lfr", "*.LFR", "*.lfp", "*.LFP")
+
+    def run(self, inputs, params, ctx):
+        return load_lfr(_path(ctx, params.path), white_images=_path(ctx, params.white_images))
+
+    def source_files(self, params, ctx):
+        files = [_path(ctx, params.path)]
+        if params.white_images is not None:
+            entry = select_white_for(read_container(files[0]), _path(ctx, params.white_images))
+            files += [entry.path, entry.sidecar]
+        return files
+
+
+class RawImageParams(Params):
+    path: str = Field(description="raw lenslet image (PNG, TIFF, JPEG), one mosaic channel")
+    white: str | None = Field(None, description="white (flat-field) frame of the same size")
+    dark: str | None = Field(None, description="dark frame of the same size")
+    bayer: Literal["mono", "RGGB", "GRBG", "GBRG", "BGGR"] = "mono"
+    black_level: Levels | None = None
+    white_level: Levels | None = None
+    bit_depth: Annotated[int, Field(ge=1, le=16)] | None = None
+    to_gray: bool = False
+
+
+class RawImageReader(Reader):
+    id = "raw-image"
+    version = "1"
+    description = "A plain PNG/TIFF/JPEG lenslet image with optional white and dark frames (generic cameras)."
+    Params = RawImageParams
+    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS, "dark": RAW_DIMS}
+    patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+
+    def run(self, inputs, params, ctx):
+        return load_raw_image(_path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
+                              bayer=params.bayer, black_level=params.black_level, white_level=params.white_level,
+                              bit_depth=params.bit_depth, to_gray=params.to_gray)
+
+    def source_files(self, params, ctx):
+        return [p for p in (_path(ctx, params.path), _path(ctx, params.white), _path(ctx, params.dark)) if p]
+
+
+class RawpyParams(Params):
+    path: str = Field(description="camera raw file LibRaw opens (DNG, CR2, NEF, ARW …)")
+
+
+class RawpyReader(Reader):
+    id = "rawpy"
+    version = "1"
+    description = "Camera raw files through LibRaw (rawpy): the visible Bayer mosaic and its levels."
+    Params = RawpyParams
+    outputs = {"raw": RAW_DIMS}
+    patterns = ("*.dng", "*.DNG", "*.cr2", "*.nef", "*.arw", "*.raf", "*.orf", "*.rw2")
+
+    def run(self, inputs, params, ctx):
+        return load_rawpy(_path(ctx, params.path))
+
+    def source_files(self, params, ctx):
+        return [_path(ctx, params.path)]

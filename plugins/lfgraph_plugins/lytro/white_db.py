@@ -1,0 +1,230 @@
+"""A white-image database: a folder of calibration white images and their selection.
+
+Entries (searched recursively under the folder):
+
+* ``NAME.RAW`` + ``NAME.TXT`` (or ``.txt`` / ``.json``): a Lytro white image — the packed raw
+  frame and its JSON, shaped like the Illum's ``lenslet_whiteimage.TXT``
+  (``master.picture.frameArray[0].frame``: ``privateMetadata.camera.serialNumber``,
+  ``metadata.devices.lens.zoomStep`` / ``focusStep``, ``metadata.image.rawDetails`` …).
+* ``NAME.png`` / ``.tif`` / ``.tiff`` + ``NAME.json``: a plain image whose sidecar is either
+  Lytro-shaped as above or flat: ``{"serialNumber": "...", "zoomStep": 0, "focusStep": 0}``
+  (optionally ``"black"``, ``"white"``, ``"bayer_pattern"``).
+
+Selection (as LFToolbox does): the entries of the capture's camera serial, then the nearest
+``zoomStep``, then the nearest ``focusStep`` (ties: first by file name). When no entry has the
+serial the error names what was looked for and lists what the folder holds.
+
+:func:`write_white_image` writes a Lytro-style ``.RAW`` + ``.TXT`` pair (for synthetic cameras).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, pack_raw, raw_format, unpack_raw
+
+RAW_SUFFIXES = (".raw",)
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
+SIDECARS = (".TXT", ".txt", ".json", ".JSON")
+
+
+@dataclass(frozen=True)
+class WhiteEntry:
+    """One white image of the database."""
+
+    path: Path
+    sidecar: Path
+    serial: str
+    zoom_step: float
+    focus_step: float
+    metadata: dict
+
+    def describe(self) -> str:
+        return f"{self.path.name} (serial {self.serial}, zoom {self.zoom_step:g}, focus {self.focus_step:g})"
+
+
+def capture_keys(metadata: Mapping[str, Any], private_metadata: Mapping[str, Any] | None, *,
+                 what: str = "capture") -> tuple[str, float, float]:
+    """Return ``(serial, zoomStep, focusStep)`` of a capture from its metadata JSON.
+
+    The serial is ``privateMetadata.camera.serialNumber`` (falling back to
+    ``camera.serialNumber`` in the metadata); the steps are ``devices.lens.zoomStep`` /
+    ``focusStep``. Raises ``ValueError`` naming the missing key path.
+    """
+    serial = None
+    if private_metadata:
+        serial = lookup(private_metadata, "camera.serialNumber", required=False)
+    if serial is None:
+        serial = lookup(metadata, "camera.serialNumber", required=False)
+    if serial is None:
+        raise ValueError(f"{what}: missing required key 'privateMetadata.camera.serialNumber' "
+                         "(the camera serial the white image is chosen by)")
+    zoom = lookup(metadata, "devices.lens.zoomStep", what=f"{what} metadata")
+    focus = lookup(metadata, "devices.lens.focusStep", what=f"{what} metadata")
+    return str(serial).strip(), float(zoom), float(focus)
+
+
+def _sidecar(path: Path, suffixes) -> Path | None:
+    for s in suffixes:
+        cand = path.with_suffix(s)
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _entry(path: Path, sidecar: Path) -> WhiteEntry:
+    try:
+        doc = json.loads(sidecar.read_text(encoding="utf-8", errors="replace"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{sidecar}: not valid JSON ({exc})") from None
+    md, private = frame_metadata(doc)
+    if private is not None or "devices" in md:
+        serial, zoom, focus = capture_keys(md, private, what=str(sidecar))
+    else:  # flat sidecar
+        serial = lookup(doc, ("serialNumber", "serial"), what=str(sidecar))
+        zoom = lookup(doc, "zoomStep", what=str(sidecar))
+        focus = lookup(doc, "focusStep", what=str(sidecar))
+    return WhiteEntry(path, sidecar, str(serial).strip(), float(zoom), float(focus), doc)
+
+
+def scan_white_images(folder: str | Path) -> list[WhiteEntry]:
+    """Return the database entries under ``folder`` (sorted by path).
+
+    Raises
+    ------
+    FileNotFoundError
+        When the folder does not exist.
+    ValueError
+        When a sidecar is not valid JSON or lacks the serial / zoom / focus keys.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"white-image folder {folder} does not exist")
+    entries = []
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+        suffix = path.suffix.lower()
+        if suffix in RAW_SUFFIXES:
+            side = _sidecar(path, SIDECARS)
+        elif suffix in IMAGE_SUFFIXES:
+            side = _sidecar(path, (".json", ".JSON"))
+        else:
+            continue
+        if side is not None:
+            entries.append(_entry(path, side))
+    return entries
+
+
+def select_white_image(folder: str | Path, *, serial: str, zoom_step: float, focus_step: float) -> WhiteEntry:
+    """Choose the white image of camera ``serial`` nearest in zoom step, then focus step.
+
+    Raises
+    ------
+    ValueError
+        When no entry has the serial: names the serial, zoom and focus looked for and lists
+        the white images (serial, zoom, focus) the folder holds.
+    """
+    entries = scan_white_images(folder)
+    wanted = str(serial).strip()
+    mine = [e for e in entries if e.serial.lower() == wanted.lower()]
+    if not mine:
+        if entries:
+            held = "; ".join(e.describe() for e in entries[:12])
+            more = f"; … {len(entries) - 12} more" if len(entries) > 12 else ""
+            serials = ", ".join(sorted({e.serial for e in entries}))
+            n = len(entries)
+            have = f"it holds {n} white image{'s' if n != 1 else ''} of serial(s) {serials}: {held}{more}"
+        else:
+            have = "it holds no white images (*.RAW + *.TXT, or *.png/*.tif + *.json)"
+        raise ValueError(f"no white image for camera serial {wanted} (zoomStep {zoom_step:g}, "
+                         f"focusStep {focus_step:g}) in {folder}: {have}")
+    dz = min(abs(e.zoom_step - zoom_step) for e in mine)
+    near = [e for e in mine if abs(e.zoom_step - zoom_step) == dz]
+    return min(near, key=lambda e: (abs(e.focus_step - focus_step), str(e.path)))
+
+
+def load_white_image(entry: WhiteEntry, *, shape: tuple[int, int] | None = None) -> tuple[np.ndarray, dict]:
+    """Load a white image and the attrs describing it.
+
+    Parameters
+    ----------
+    entry : WhiteEntry
+        From :func:`select_white_image`.
+    shape : (rows, cols), keyword-only, optional
+        The raw frame's size; a white image of another size is an error.
+
+    Returns
+    -------
+    (numpy.ndarray, dict)
+        The ``(rows, cols)`` integer image and JSON-serialisable attrs (file, serial, zoom and
+        focus steps, levels when known, and the sidecar JSON as ``white_metadata``).
+    """
+    fmt: RawFormat | None = None
+    if entry.path.suffix.lower() in RAW_SUFFIXES:
+        fmt = raw_format(entry.metadata, what=str(entry.sidecar))
+        image = unpack_raw(entry.path.read_bytes(), width=fmt.width, height=fmt.height, bits=fmt.bits,
+                           endianness=fmt.endianness, what=str(entry.path))
+    else:
+        image = read_plain_image(entry.path)
+        md, _ = frame_metadata(entry.metadata)
+        if "image" in md:
+            fmt = raw_format(entry.metadata, what=str(entry.sidecar))
+    if shape is not None and tuple(image.shape) != tuple(shape):
+        raise ValueError(f"white image {entry.path} is {image.shape[0]}×{image.shape[1]} (rows×cols) but the "
+                         f"raw frame is {shape[0]}×{shape[1]}: not a white image of this sensor")
+    attrs: dict[str, Any] = {"file": str(entry.path), "serial": entry.serial,
+                             "zoomStep": entry.zoom_step, "focusStep": entry.focus_step}
+    if fmt is not None:
+        attrs.update(fmt.to_attrs())
+    else:
+        for key in ("black", "white", "bayer_pattern"):
+            if key in entry.metadata:
+                attrs[key] = entry.metadata[key]
+    attrs["white_metadata"] = json.dumps(entry.metadata)
+    return image, attrs
+
+
+def read_plain_image(path: str | Path) -> np.ndarray:
+    """Read a PNG / TIFF / JPEG as stored (2-D, or 3-D with channels last)."""
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    if path.suffix.lower() in (".tif", ".tiff"):
+        import tifffile
+
+        try:
+            image = tifffile.imread(path)
+        except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad file
+            raise ValueError(f"{path}: cannot decode TIFF ({exc})") from None
+    else:
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")
+        if image.ndim == 3 and image.shape[2] in (3, 4):  # OpenCV's BGR(A) → RGB
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB if image.shape[2] == 3 else cv2.COLOR_BGRA2RGB)
+    return np.ascontiguousarray(image)
+
+
+def write_white_image(folder: str | Path, name: str, *, image: np.ndarray, metadata: dict) -> Path:
+    """Write ``NAME.RAW`` (packed per the metadata) and ``NAME.TXT`` into ``folder``.
+
+    ``metadata`` is a white-image document such as
+    :func:`lfgraph_plugins.lytro.illum_metadata.illum_white_image_metadata`; its size must match
+    ``image``. Returns the ``.RAW`` path.
+    """
+    fmt = raw_format(metadata, what=f"white image {name} metadata")
+    image = np.asarray(image)
+    if image.shape != fmt.shape:
+        raise ValueError(f"white image {name}: image is {image.shape} but the metadata says {fmt.shape}")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    raw_path = folder / f"{name}.RAW"
+    raw_path.write_bytes(pack_raw(image, bits=fmt.bits, endianness=fmt.endianness))
+    (folder / f"{name}.TXT").write_text(json.dumps(metadata, indent="\t"), encoding="utf-8")
+    return raw_path
