@@ -1,0 +1,128 @@
+"""Stage ``alpha-search``: the sharpest α of each ROI and the image refocused there."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+import xarray as xr
+from pydantic import Field
+
+from lfgraph import Params, Stage
+from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
+from lfgraph.params import PAPER_ALPHA, ROI, AlphaRange, AlphaSpec, alpha_values
+from lfgraph_plugins.alpha_search.search import search_alpha
+from lfgraph_plugins.refocus.shift_sum import focal_stack
+
+BOUNDS = ("y0", "y1", "x0", "x1")
+
+
+class AlphaSearchParams(Params):
+    alpha: AlphaSpec = Field(
+        default=AlphaRange(**PAPER_ALPHA),
+        description="α grid of the greedy search {start, stop, step} or an explicit list",
+    )
+    rois: dict[str, ROI] | None = Field(
+        default=None, description="{name: [y0, y1, x0, x1]}; default the capture's metadata 'rois'"
+    )
+    refine_step: Annotated[float, Field(gt=0)] | None = Field(
+        default=None, description="fine-grid spacing (default grid step / 10)"
+    )
+    refine_halfwidth: Annotated[float, Field(ge=0)] | None = Field(
+        default=None, description="fine-grid half-width around the grid argmax (default one grid step)"
+    )
+
+
+class AlphaSearch(Stage):
+    id = "alpha-search"
+    version = "1"
+    description = (
+        "Per ROI: Tenengrad (eq. 12) at every α of a grid, its argmax (eq. 11), a sub-step "
+        "refinement, and the whole image refocused at the refined α (depth-reconstructed image)."
+    )
+    Params = AlphaSearchParams
+    inputs = ("lf",)
+    outputs = {
+        "sharpness": ("roi", "alpha"),
+        "alpha_best": ("roi",),
+        "alpha_refined": ("roi",),
+        "sharpness_fine": ("roi", "refine_offset"),
+        "roi_bounds": ("roi", "bound"),
+        "refocused": ("roi",) + IMAGE_DIMS,
+        "alpha_truth": ("roi",),
+    }
+
+    def run(self, inputs, params, ctx):
+        ds = inputs["lf"]
+        lf, weight, u, v = lf_arrays(ds)
+        rois = params.rois or ctx.metadata.get("rois") or ds.attrs.get("rois")
+        if not rois:
+            raise ValueError(
+                f"alpha-search on capture {ctx.capture!r}: no ROIs; give params.rois, the "
+                "catalog entry's metadata.rois ({name: [y0, y1, x0, x1]}) or an input with attrs 'rois'"
+            )
+        try:
+            res = search_alpha(
+                lf,
+                u=u,
+                v=v,
+                rois=dict(rois),
+                alphas=alpha_values(params.alpha),
+                refine_step=params.refine_step,
+                refine_halfwidth=params.refine_halfwidth,
+                weight=weight,
+            )
+        except ValueError as err:
+            raise ValueError(f"alpha-search on capture {ctx.capture!r}, input 'lf': {err}") from None
+        refocused, _ = focal_stack(lf, alphas=res.alpha_refined, u=u, v=v, weight=weight)
+        attrs = {k: val for k, val in ds.attrs.items() if not str(k).startswith("lfgraph:")}
+        attrs["rois"] = {name: [int(c) for c in rois[name]] for name in res.names}
+        attrs["metric"] = "tenengrad (seed paper eq. 12) on the ROI of the refocused image"
+        return xr.Dataset(
+            {
+                "sharpness": (("roi", "alpha"), res.sharpness),
+                "alpha_best": (("roi",), res.alpha_best),
+                "alpha_refined": (("roi",), res.alpha_refined),
+                "sharpness_fine": (("roi", "refine_offset"), res.sharpness_fine),
+                "roi_bounds": (("roi", "bound"), np.array([attrs["rois"][n] for n in res.names], np.int64)),
+                "refocused": (("roi",) + IMAGE_DIMS, refocused),
+                "alpha_truth": (("roi",), _truth(ds, ctx, attrs["rois"], res.names)),
+            },
+            coords={
+                "roi": list(res.names),
+                "alpha": res.alphas,
+                "refine_offset": res.refine_offsets,
+                "bound": list(BOUNDS),
+                "y": ds["y"].values,
+                "x": ds["x"].values,
+                "channel": ds["channel"].values,
+            },
+            attrs=json_attr(attrs),
+        )
+
+    def summarize(self, ds, ctx):
+        lines = []
+        for name in ds["roi"].values:
+            found = float(ds["alpha_refined"].sel(roi=name))
+            grid = float(ds["alpha_best"].sel(roi=name))
+            truth = float(ds["alpha_truth"].sel(roi=name))
+            text = f"{name}: alpha {found:+.3f} (grid argmax {grid:+.2f})"
+            if np.isfinite(truth):
+                text += f", ground truth {truth:+.3f}, error {abs(found - truth):.3f}"
+            lines.append(text)
+        return lines
+
+
+def _truth(ds: xr.Dataset, ctx, rois: dict, names) -> np.ndarray:
+    """Ground-truth α per ROI: the mean of a ``gt_alpha`` map over the ROI, else the
+    ``ground_truth.objects[name].alpha`` of the catalog metadata or of the input; NaN if unknown."""
+    out = np.full(len(names), np.nan)
+    objects = {**(ds.attrs.get("ground_truth") or {}).get("objects", {}),
+               **(ctx.metadata.get("ground_truth") or {}).get("objects", {})}
+    for i, name in enumerate(names):
+        if "gt_alpha" in ds:
+            y0, y1, x0, x1 = rois[name]
+            out[i] = float(np.mean(ds["gt_alpha"].values[y0:y1, x0:x1]))
+        elif name in objects and "alpha" in objects[name]:
+            out[i] = float(objects[name]["alpha"])
+    return out
