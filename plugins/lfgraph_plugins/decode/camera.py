@@ -1,0 +1,84 @@
+"""Reader ``lenslet-camera``: a generic lenslet camera described entirely by its catalog entry.
+
+For lab plenoptic cameras, light-field microscopes and raw lenslet images saved as PNG / TIFF /
+JPEG (the plenoptomos letters, the napari-LF sets, the Lytro F01 JPEGs): the raw image, its
+optional white and dark frames and the sensor facts (Bayer pattern or mono, levels), plus what
+is known of the lenslet grid — its kind and approximate pitch (hints for ``lenslet-grid``, or
+for ``lenslet-decode`` when it estimates the grid itself) or a full calibrated grid.
+
+Catalog example::
+
+    letters:
+      driver: lenslet-camera
+      args:
+        path: "{{ CATALOG_DIR }}/../shared/data/raw_plenoptomos_letters_ULF_M1/letters_ULF_M1.png"
+        white: ".../letters_ULF_M1_white.png"
+        dark: ".../letters_ULF_M1_dark.png"
+        grid_kind: square
+        pitch: 48.2
+
+The output is the raw dataset of :func:`lfgraph_plugins.lytro.generic.load_raw_image` (``raw``,
+``white``, ``dark`` with dims ``(row, col)``; attrs ``bayer_pattern``, ``black``, ``white``,
+``bit_depth``) plus attrs ``lenslet_hint = {"kind", "pitch"}`` and, when ``grid`` is given,
+``lenslet_grid`` (a :class:`~lfgraph_plugins.lenslet.grid_model.GridModel` dict).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
+
+from lfgraph import Params, Reader
+from lfgraph.model import ATTR_GRID, RAW_DIMS, json_attr
+from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, Level, _parse_grid
+
+
+def _path(ctx, value: str | None) -> Path | None:
+    if value is None:
+        return None
+    p = Path(value).expanduser()
+    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
+
+
+class LensletCameraParams(Params):
+    path: str = Field(description="raw lenslet image (PNG, TIFF, JPEG), one mosaic channel")
+    white: str | None = Field(None, description="white (flat-field / radiometry) frame")
+    dark: str | None = Field(None, description="dark frame")
+    bayer: Literal["mono", "RGGB", "GRBG", "GBRG", "BGGR"] = "mono"
+    black_level: Level | None = None
+    white_level: Level | None = None
+    bit_depth: Annotated[int, Field(ge=1, le=16)] | None = None
+    to_gray: bool = False
+    grid_kind: Literal["hex", "square"] | None = Field(None, description="lenslet grid kind (hint)")
+    pitch: Annotated[float, Field(gt=2)] | None = Field(None, description="approximate lenslet pitch in px (hint)")
+    grid: dict[str, Any] | None = Field(None, description="a calibrated GridModel (kind, pitch_x, …, n_cols)")
+
+
+class LensletCamera(Reader):
+    id = "lenslet-camera"
+    version = "1"
+    description = "Generic lenslet camera: raw + white + dark images, sensor levels and lenslet-grid hints from the catalog."
+    Params = LensletCameraParams
+    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS, "dark": RAW_DIMS}
+    patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+
+    def run(self, inputs, params: LensletCameraParams, ctx):
+        from lfgraph_plugins.lytro.generic import load_raw_image
+
+        ds = load_raw_image(
+            _path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
+            bayer=params.bayer, black_level=params.black_level, white_level=params.white_level,
+            bit_depth=params.bit_depth, to_gray=params.to_gray,
+        )
+        hint = {k: v for k, v in (("kind", params.grid_kind), ("pitch", params.pitch)) if v is not None}
+        ds.attrs[ATTR_LENSLET_HINT] = json_attr(hint)
+        ds.attrs["driver"] = self.id
+        ds.attrs["camera"] = {"driver": self.id}
+        if params.grid is not None:
+            ds.attrs[ATTR_GRID] = _parse_grid(params.grid, what=f"{ctx.capture}: args.grid").to_attrs()
+        return ds
+
+    def source_files(self, params, ctx):
+        return [p for p in (_path(ctx, params.path), _path(ctx, params.white), _path(ctx, params.dark)) if p]

@@ -1,0 +1,129 @@
+"""Stage ``lenslet-decode``: a raw lenslet capture + its lenslet grid → a light field."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Mapping
+
+import numpy as np
+import xarray as xr
+from pydantic import Field
+
+from lfgraph import Params, Stage
+from lfgraph.model import ATTR_GRID, ATTR_GROUND_TRUTH, LF_DIMS, RAW_VAR, WEIGHT_DIMS, json_attr, make_light_field
+from lfgraph_plugins.decode.contact import contact_sheet
+from lfgraph_plugins.decode.demosaic import normalise_pattern
+from lfgraph_plugins.decode.pipeline import decode_lenslet
+from lfgraph_plugins.lenslet.grid_model import GridModel
+
+#: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``.
+ATTR_LENSLET_HINT = "lenslet_hint"
+Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
+
+
+class LensletDecodeParams(Params):
+    n_views: Annotated[int, Field(ge=1, le=99, description="views per angular axis (15 Illum, 9 F01)")] = 15
+    view_step: Annotated[float, Field(gt=0, description="raw px between views; default pitch_x/(n_views+1)")] | None = None
+    aperture_radius: Annotated[float, Field(gt=0, description="view mask radius in view units; default (n_views+1)/2")] | None = None
+    mask_views: bool = Field(True, description="zero the views outside the circular aperture (LFToolbox)")
+    white_floor: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    gain: Annotated[float, Field(gt=0)] | Literal["auto"] = 1.0
+    devignette: bool = True
+    interpolation: Literal["linear", "cubic"] = "linear"
+    edge_aware_demosaic: bool = False
+    bayer: str | None = Field(None, description="override the raw's bayer_pattern (e.g. 'BGGR', 'mono')")
+    black_level: Level | None = Field(None, description="override the raw's black level")
+    white_level: Level | None = Field(None, description="override the raw's white level")
+    contact_sheet: bool = Field(True, description="write views.png into the node's artifacts")
+
+
+class LensletDecode(Stage):
+    id = "lenslet-decode"
+    version = "1"
+    description = (
+        "Decode a raw lenslet image (Dansereau simple decode): dark/black removal, ÷ white image, demosaic, "
+        "rotate+scale so lenslet centres lie on an integer grid, slice views, de-hex and square the pixels."
+    )
+    Params = LensletDecodeParams
+    inputs = ("raw",)
+    optional_inputs = ("grid",)
+    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS}
+
+    def run(self, inputs: Mapping[str, xr.Dataset], params: LensletDecodeParams, ctx) -> xr.Dataset:
+        raw_ds = inputs["raw"]
+        if RAW_VAR not in raw_ds:
+            raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
+        grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"))
+        raw = np.asarray(raw_ds[RAW_VAR].values)
+        white = np.asarray(raw_ds["white"].values) if "white" in raw_ds else None
+        dark = np.asarray(raw_ds["dark"].values) if "dark" in raw_ds else None
+        bayer = params.bayer if params.bayer is not None else raw_ds.attrs.get("bayer_pattern", "mono")
+        black = params.black_level if params.black_level is not None else raw_ds.attrs.get("black", 0.0)
+        wlevel = params.white_level if params.white_level is not None else raw_ds.attrs.get("white")
+        radius = params.aperture_radius if params.mask_views else np.inf
+        wattrs = raw_ds["white"].attrs if white is not None else {}
+        white_levels = (wattrs["black"], wattrs["white"]) if "black" in wattrs and "white" in wattrs else None
+        lf, weight, info = decode_lenslet(
+            raw, grid=grid, white=white, dark=dark, bayer=bayer, black_level=black, white_level=wlevel,
+            white_levels=white_levels,
+            n_views=params.n_views, view_step=params.view_step, aperture_radius=radius,
+            white_floor=params.white_floor, gain=params.gain, devignetting=params.devignette,
+            interpolation=params.interpolation, edge_aware_demosaic=params.edge_aware_demosaic,
+        )
+        info["grid_source"] = grid_source
+        if not params.mask_views:
+            info["aperture_radius"] = None
+        colour = "mono" if not normalise_pattern(bayer) else "camera RGB" + (
+            ", normalised by the white image" if info["devignetted"] else "") + " (no white balance / colour matrix applied)"
+        attrs: dict[str, Any] = {ATTR_GRID: grid.to_attrs(), "decode": info, "colour": colour}
+        for key in ("camera", "lens", "white_balance", "ccm", "bayer_pattern", "source_file", "capture",
+                    ATTR_GROUND_TRUTH, "rois"):
+            if key in raw_ds.attrs:
+                attrs[key] = raw_ds.attrs[key]
+        ds = make_light_field(lf, weight=weight, attrs=json_attr(attrs))
+        if params.contact_sheet:
+            contact_sheet(lf, ctx.artifact("views.png"))
+        return ds
+
+    def summarize(self, ds: xr.Dataset, ctx) -> list[str]:
+        info = ds.attrs.get("decode", {})
+        n = ds.sizes
+        secs = info.get("seconds", {})
+        return [f"decoded {n['u']}×{n['v']} views of {n['y']}×{n['x']} px in {secs.get('total', float('nan')):.2f} s "
+                f"(grid: {info.get('grid_source', '?')})"]
+
+
+def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None) -> tuple[GridModel, str]:
+    """The lenslet grid: the ``grid`` input's ``lenslet_grid`` attrs, else the raw's, else an
+    estimate from the white (or raw) image using the raw's ``lenslet_hint``.
+
+    Returns
+    -------
+    (GridModel, str)
+        The grid and where it came from (recorded in the output attrs).
+
+    Raises
+    ------
+    ValueError
+        When the grid attrs are missing or malformed, or no grid is given and it cannot be
+        estimated.
+    """
+    if grid_ds is not None:
+        if ATTR_GRID not in grid_ds.attrs:
+            raise ValueError(f"input 'grid': no {ATTR_GRID!r} attr (expected the output of stage lenslet-grid)")
+        return _parse_grid(grid_ds.attrs[ATTR_GRID], what="input 'grid'"), "input 'grid'"
+    if ATTR_GRID in raw_ds.attrs:
+        return _parse_grid(raw_ds.attrs[ATTR_GRID], what="input 'raw'"), "input 'raw' attrs"
+    from lfgraph_plugins.lenslet.estimate import estimate_grid
+
+    hint = dict(raw_ds.attrs.get(ATTR_LENSLET_HINT) or {})
+    name = "white" if "white" in raw_ds else RAW_VAR
+    est = estimate_grid(np.asarray(raw_ds[name].values), kind=hint.get("kind"), approx_pitch=hint.get("pitch"),
+                        what=f"input 'raw' variable {name!r}")
+    return est.model, f"estimated from {name!r}"
+
+
+def _parse_grid(attrs: Any, *, what: str) -> GridModel:
+    try:
+        return GridModel.from_attrs(dict(attrs))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{what}: malformed {ATTR_GRID!r} attr ({type(exc).__name__}: {exc})") from None
