@@ -6,6 +6,16 @@ metadata:
   version: 1
 sources:
   # --- embedded defaults: generated, no files needed -------------------------------------
+  synthetic-illum:
+    description: >-
+      Synthetic Lytro Illum capture (physically based camera; real LFR container + white image):
+      lion, rhino and bear at 20, 25 and 30 cm before a background; a 120×170-lenslet crop
+    driver: synthetic-lytro
+    args: {size: [120, 170], seed: 0}
+  synthetic-illum-full:
+    description: The same camera and scene on the full 7728×5368 Illum sensor (benchmarks)
+    driver: synthetic-lytro
+    args: {size: full, seed: 0}
   synthetic-scene:
     description: Layered synthetic light field (13×13 views), three objects at known α before a background
     driver: synthetic-scene
