@@ -38,6 +38,22 @@ sources:
     description: HCI 4D benchmark 'antinous', 9×9 views of 512×512, float ground-truth disparity
     driver: hci4d
     args: {path: "{{ CATALOG_DIR }}/../shared/data/hci4d_antinous"}
+    metadata:
+      # 32×32 windows of near-constant ground-truth disparity (std < 0.05), the most textured
+      # ones, covering both depth layers; the sharp α there is −(mean GT disparity).
+      rois:
+        y384x192: [384, 416, 192, 224]
+        y240x240: [240, 272, 240, 272]
+        y480x240: [480, 512, 240, 272]
+        y144x240: [144, 176, 240, 272]
+        y352x272: [352, 384, 272, 304]
+        y384x224: [384, 416, 224, 256]
+        y384x256: [384, 416, 256, 288]
+        y192x96: [192, 224, 96, 128]
+        y240x64: [240, 272, 64, 96]
+        y352x192: [352, 384, 192, 224]
+        y176x128: [176, 208, 128, 160]
+        y208x64: [208, 240, 64, 96]
   epinet-illum-2067:
     description: Real Lytro Illum decode (EPINET), 9×9 views of 552×383, vignetted corners
     driver: view-folder
