@@ -90,3 +90,16 @@ def test_nan_light_field_is_refused(tmp_path):
     lf[1, 1, 2, 2, 0] = np.nan
     with pytest.raises(ValueError, match="1 NaN/inf light-field samples"):
         FocalStack().run({"lf": make_light_field(lf)}, FocalStackParams(), StageContext("c", "stack"))
+
+
+def test_roi_outside_the_image_fails_that_node_only(project, capsys):
+    (project / "pipeline.yaml").write_text(
+        "catalog: catalog.yaml\nworkdir: work\nstages:\n"
+        "  search:\n    plugin: alpha-search\n    inputs: {lf: source}\n"
+        "    params: {alpha: [-0.5, 0, 0.5], rois: {inside: [0, 8, 0, 8], edge: [4, 20, 0, 8]}}\n")
+    code, text = _run(project, capsys)
+    assert code == 1
+    assert ("FAILED good/search: ValueError: alpha-search on capture 'good', input 'lf': "
+            "ROI 'edge' = [4, 20, 0, 8] is outside the 12×16 image") in text
+    assert is_complete(project / "work" / "good" / "source.zarr")
+    assert not is_complete(project / "work" / "good" / "search.zarr")

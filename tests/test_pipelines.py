@@ -1,0 +1,98 @@
+"""The shipped pipelines, run end to end through the CLI into temporary workdirs."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.cli import main
+from lfgraph.testing import shared_data
+
+ROOT = Path(__file__).resolve().parents[1]
+PIPELINES = ROOT / "pipelines"
+
+
+def run(pipeline, workdir, capsys, *extra):
+    code = main(["run", str(pipeline), "--workdir", str(workdir), "--no-progress", *extra])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("pipeline", sorted(PIPELINES.glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_pipeline_validates(pipeline, capsys):
+    assert main(["validate", str(pipeline)]) == 0, capsys.readouterr().err
+
+
+def test_demo_finds_each_objects_alpha_and_caches(tmp_path, capsys):
+    code, out, err = run(PIPELINES / "demo.yaml", tmp_path, capsys)
+    assert code == 0, out + err
+    search = xr.open_zarr(tmp_path / "synthetic-illum" / "search.zarr")
+    errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
+    assert list(search["roi"].values) == ["lion", "rhino", "bear"]
+    assert np.all(errors <= 0.1), errors
+    for name in ("lion", "rhino", "bear"):
+        assert f"synthetic-illum/search: {name}: alpha" in out and "ground truth" in out
+    assert (tmp_path / "synthetic-illum" / "png.files" / "refocused_lion.png").stat().st_size > 1000
+    assert (tmp_path / "synthetic-illum" / "plot.files" / "sharpness.png").exists()
+    # the capture really went through an LFR container and a white image
+    assert (tmp_path / "synthetic-illum" / "source.files" / "capture.LFR").read_bytes()[:4] == b"\x89LFP"
+    code, out, _ = run(PIPELINES / "demo.yaml", tmp_path, capsys)
+    assert code == 0 and "0 computed, 8 reused, 0 failed" in out
+
+
+def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
+    shared_data("hci4d_antinous")
+    code, out, err = run(PIPELINES / "hci-antinous.yaml", tmp_path, capsys)
+    assert code == 0, out + err
+    search = xr.open_zarr(tmp_path / "hci-antinous" / "search.zarr")
+    assert search.sizes["roi"] >= 8
+    errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
+    print("antinous |alpha_refined - (-d_gt)| per ROI:", np.round(errors, 3))
+    assert np.all(errors <= 0.1), errors
+    report = tmp_path / "hci-antinous" / "report.files" / "report.html"
+    assert "Size and time" in report.read_text()
+
+
+SMALL_SCENES = """\
+sources:
+""" + "".join(f"""  scene-{i}:
+    driver: synthetic-scene
+    args: {{seed: {i}, views: 9, size: [72, 108],
+            objects: [{{name: near, alpha: 1.1, rect: [12, 60, 8, 48]}},
+                      {{name: far, alpha: -0.7, rect: [12, 60, 60, 100]}}]}}
+""" for i in range(4))
+
+SCENE_PIPELINE = """\
+catalog: catalog.yaml
+workdir: work
+stages:
+  stack: {plugin: focal-stack, inputs: {lf: source}, params: {alpha: [-1, -0.5, 0, 0.5, 1]}}
+  search: {plugin: alpha-search, inputs: {lf: source}}
+  biqa: {plugin: biqa, inputs: {images: search}}
+"""
+
+
+def test_scene_batch_on_a_local_cluster_matches_threads(tmp_path):
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.execute import COMPUTED, run_plan
+    from lfgraph.plugins import load_plugins
+
+    (tmp_path / "catalog.yaml").write_text(SMALL_SCENES)
+    (tmp_path / "pipeline.yaml").write_text(SCENE_PIPELINE)
+    registry = load_plugins().registry
+    cluster_plan = compile_pipeline(tmp_path / "pipeline.yaml", registry, workdir=tmp_path / "cluster")
+    results = run_plan(cluster_plan, scheduler="distributed", workers=2, progress=False)
+    assert {r.status for r in results} == {COMPUTED}
+    assert len({r.worker for r in results}) == 2, "both workers did work"
+    thread_plan = compile_pipeline(tmp_path / "pipeline.yaml", registry, workdir=tmp_path / "threads")
+    run_plan(thread_plan, progress=False)
+    for cap in cluster_plan.captures:
+        for node in ("source", "stack", "search", "biqa"):
+            a = xr.open_zarr(tmp_path / "cluster" / cap / f"{node}.zarr")
+            b = xr.open_zarr(tmp_path / "threads" / cap / f"{node}.zarr")
+            for var in a.data_vars:
+                np.testing.assert_array_equal(a[var].values, b[var].values, err_msg=f"{cap}/{node}/{var}")
+        search = xr.open_zarr(tmp_path / "threads" / cap / "search.zarr")
+        errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
+        assert np.all(errors <= 0.05), (cap, errors)
