@@ -8,6 +8,7 @@ every input's store size and compute time form the size/time table (the paper's 
 from __future__ import annotations
 
 import numpy as np
+from html import unescape as html_unescape
 import xarray as xr
 
 from lfgraph import Params, Stage
@@ -24,7 +25,7 @@ class ReportParams(Params):
 
 class HtmlReport(Stage):
     id = "html-report"
-    version = "1"
+    version = "2"
     description = "One offline HTML page of tables, sharpness plots, depth images and a size/time table."
     Params = ReportParams
     variadic_inputs = True
@@ -59,27 +60,37 @@ def _size_time_section(inputs: dict[str, xr.Dataset]) -> Section:
 
 def _input_section(name: str, ds: xr.Dataset, *, width: int) -> Section:
     sec = Section(f"{name} ({ds.attrs.get(ATTR_STAGE, '?')})")
+    by_dim: dict[str, list[str]] = {}  # 1-D variables sharing a dim form one table
     for var_name, var in ds.data_vars.items():
         dims = var.dims
         if dims == ("roi", "alpha"):
             sec.figures.append(_sharpness_plot(ds, var_name))
         elif dims[-3:] in (("y", "x", "channel"),) or dims[-2:] == ("y", "x"):
             sec.figures += _thumbnails(var_name, var, width=width)
-        elif var.ndim <= 2 and var.size <= MAX_TABLE_CELLS and var.dtype.kind in "fiub":
+        elif var.ndim == 1 and var.size <= MAX_TABLE_CELLS and var.dtype.kind in "fiub":
+            by_dim.setdefault(dims[0], []).append(var_name)
+        elif var.ndim in (0, 2) and var.size <= MAX_TABLE_CELLS and var.dtype.kind in "fiub":
             sec.tables.append(_table(var_name, var))
+    for dim, names in by_dim.items():
+        labels = _labels(ds[names[0]], dim)
+        rows = [[fmt(lbl)] + [fmt(ds[n].values[i]) for n in names] for i, lbl in enumerate(labels)]
+        sec.tables.insert(0, (f"per {dim}", [dim] + names, rows))
     return sec
+
+
+def _labels(var: xr.DataArray, dim: str) -> list:
+    if dim in var.coords:
+        return [v.item() if hasattr(v, "item") else v for v in var[dim].values]
+    return list(range(var.sizes[dim]))
 
 
 def _table(name: str, var: xr.DataArray):
     values = np.asarray(var.values)
     if var.ndim == 0:
         return name, ["value"], [[fmt(values.item())]]
-    rows_dim = var.dims[0]
-    labels = [str(v) for v in var[rows_dim].values] if rows_dim in var.coords else [str(i) for i in range(var.shape[0])]
-    if var.ndim == 1:
-        return name, [rows_dim, name], [[fmt(lbl), fmt(v)] for lbl, v in zip(labels, values)]
-    col_dim = var.dims[1]
-    cols = [str(v) for v in var[col_dim].values] if col_dim in var.coords else [str(i) for i in range(var.shape[1])]
+    rows_dim, col_dim = var.dims
+    labels = _labels(var, rows_dim)
+    cols = [html_unescape(fmt(c)) for c in _labels(var, col_dim)]
     return name, [rows_dim] + cols, [[fmt(lbl)] + [fmt(v) for v in row] for lbl, row in zip(labels, values)]
 
 
