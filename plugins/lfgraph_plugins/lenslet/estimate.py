@@ -1,0 +1,238 @@
+"""Kernel: estimate the lenslet grid of a white image (or of a raw lenslet image).
+
+Pipeline (pure numpy / scipy / OpenCV):
+
+1. de-Bayer by a separable ``[1, 2, 1]`` filter (no demosaicing): it removes any 2×2 mosaic
+   modulation and, being symmetric, leaves spot centroids where they are;
+2. lattice basis, pitch and kind: autocorrelation for the topology, spectral peaks for the
+   precise vectors (:mod:`.lattice`);
+3. flatten vignetting by dividing by the illumination envelope (Gaussian of 1.5 pitches); the
+   centroids use the de-Bayered image only when the image has a mosaic (:func:`has_mosaic`);
+4. spot candidates = local maxima of the image smoothed by σ = pitch / 4, refined to sub-pixel
+   centres by an iterated windowed centroid (disc of radius pitch / 2, :mod:`.spots`); spots
+   closer than half a pitch to the border are dropped;
+5. lattice indices by region growing, then a least-squares regular :class:`GridModel` with
+   robust outlier rejection (:mod:`.fit`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from lfgraph_plugins.lenslet import fit, lattice, spots
+from lfgraph_plugins.lenslet.filters import as_grey, debayer_smooth, has_mosaic, smooth_large
+from lfgraph_plugins.lenslet.grid_model import GridModel
+
+MIN_LENSLETS = 9
+
+
+@dataclass(frozen=True)
+class GridEstimate:
+    """Result of :func:`estimate_grid`.
+
+    Attributes
+    ----------
+    model : GridModel
+        The fitted regular grid (centres ``model.centres()``, ``(n_rows, n_cols, 2)`` y/x).
+    centres : numpy.ndarray
+        ``(n, 2)`` detected sub-pixel lenslet centres ``(y, x)``, float64.
+    index : numpy.ndarray
+        ``(n, 2)`` integer ``(row, col)`` of each detected centre in ``model`` (always inside
+        ``[0, n_rows) × [0, n_cols)``), rows sorted by ``(row, col)``.
+    inlier : numpy.ndarray
+        ``(n,)`` bool: the centre was used in the final fit.
+    residual_rms : float
+        RMS distance (pixels) between the inlier centres and their model centres.
+    n_candidates : int
+        Spots found before refinement, indexing and outlier rejection.
+    basis_score : float
+        Strength of the lattice in the autocorrelation (1 = perfectly periodic).
+    notes : tuple of str
+        Warnings, e.g. that the regular model fits a distorted grid poorly (residual RMS above
+        a tenth of the pitch): then prefer the detected centres.
+
+    Notes
+    -----
+    Conventions are :class:`GridModel`'s: ``(y, x)`` pixel coordinates with pixel ``(i, j)``
+    centred at ``(i, j)``; ``rotation`` in ``(−30°, 30°]`` on a hex grid and ``(−45°, 45°]`` on a
+    square one (the lenslet row is the neighbour direction closest to +x; a column-major hex
+    grid therefore comes out at ±30°); row 0 is the first lattice row with a centre in the image
+    and ``hex_shift`` (±½) follows from it, so its sign depends on that row's parity.
+    """
+
+    model: GridModel
+    centres: np.ndarray
+    index: np.ndarray
+    inlier: np.ndarray
+    residual_rms: float
+    n_candidates: int
+    basis_score: float
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def kind(self) -> str:
+        return self.model.kind
+
+    @property
+    def pitch_x(self) -> float:
+        return self.model.pitch_x
+
+    @property
+    def pitch_y(self) -> float:
+        return self.model.pitch_y
+
+    @property
+    def rotation(self) -> float:
+        return self.model.rotation
+
+    @property
+    def hex_shift(self) -> float:
+        return self.model.hex_shift
+
+    def residuals(self) -> np.ndarray:
+        """``(n,)`` distance of each detected centre from its model centre (pixels)."""
+        pred = self.model.centre_at(self.index[:, 0], self.index[:, 1])
+        return np.hypot(*(self.centres - pred).T)
+
+    def attrs(self) -> dict:
+        """The model's attrs plus fit statistics (JSON-serialisable)."""
+        out = self.model.to_attrs()
+        out.update(
+            residual_rms=float(self.residual_rms),
+            n_detected=int(len(self.centres)),
+            n_inliers=int(self.inlier.sum()),
+            n_candidates=int(self.n_candidates),
+            basis_score=float(self.basis_score),
+        )
+        return out
+
+
+def estimate_grid(
+    image: np.ndarray,
+    *,
+    kind: str | None = None,
+    approx_pitch: float | None = None,
+    what: str = "image",
+) -> GridEstimate:
+    """Estimate the lenslet grid of a white image or raw lenslet image.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(row, col)`` image (any numeric dtype; a Bayer mosaic is fine, no demosaicing is
+        needed), or ``(row, col, channel)`` which is averaged over channels.
+    kind : {"hex", "square"}, keyword-only, optional
+        The grid kind; auto-detected from the neighbour geometry when ``None``.
+    approx_pitch : float, keyword-only, optional
+        Expected lenslet pitch in pixels (nearest-neighbour distance); estimated from the
+        autocorrelation and power spectrum when ``None``.
+    what : str, keyword-only
+        Name of the image in error messages.
+
+    Returns
+    -------
+    GridEstimate
+
+    Raises
+    ------
+    ValueError
+        ``"<what>: no lenslet grid could be found: <reason>"`` for a constant image, noise,
+        or a pattern that is not a regular lattice.
+    """
+    if kind not in (None, "hex", "square"):
+        raise ValueError(f"grid kind must be 'hex', 'square' or None, got {kind!r}")
+    if approx_pitch is not None and not approx_pitch >= lattice.MIN_PITCH:
+        raise ValueError(f"approx_pitch must be ≥ {lattice.MIN_PITCH} px, got {approx_pitch}")
+    grey = as_grey(image, what=what)
+    lo, hi = float(grey.min()), float(grey.max())
+    if hi - lo <= 1e-9 * max(1.0, abs(hi)):
+        raise ValueError(f"{what}: no lenslet grid could be found: the image is constant (value {hi:g})")
+    try:
+        return _estimate(grey, kind=kind, approx_pitch=approx_pitch)
+    except ValueError as err:
+        raise ValueError(f"{what}: {err}") from None
+
+
+def _estimate(grey: np.ndarray, *, kind: str | None, approx_pitch: float | None) -> GridEstimate:
+    smooth = debayer_smooth(grey)
+    basis = lattice.estimate_basis(smooth, kind=kind, approx_pitch=approx_pitch)
+    pitch = basis.pitch
+    sigma = pitch / 4.0
+    # centroids on the de-Bayered image only when there is a mosaic: smoothing a grey image
+    # spreads the spots into the gaps and costs precision
+    work = smooth if has_mosaic(grey) else grey
+    envelope = smooth_large(smooth, 1.5 * pitch)
+    floor = float(0.02 * np.percentile(np.abs(envelope), 99)) + 1e-12
+    flat = work / np.maximum(envelope, floor)
+    cand, _ = spots.find_candidates(flat, smooth, pitch=pitch, sigma=sigma)
+    if len(cand) < MIN_LENSLETS:
+        raise ValueError(f"no lenslet grid could be found: only {len(cand)} lenslet spots detected")
+    centres, ok = spots.refine_centres(
+        flat, cand, radius=0.5 * pitch, min_radius=0.5 * pitch, max_shift=0.4 * pitch
+    )
+    centres = centres[ok]
+    centres = _dedupe(centres, 0.4 * pitch)
+    ij, assigned = fit.index_points(centres, basis.a, basis.b)
+    centres, ij = centres[assigned], ij[assigned]
+    if len(centres) < MIN_LENSLETS:
+        raise ValueError(
+            f"no lenslet grid could be found: only {len(centres)} spots lie on a common "
+            f"{basis.kind} lattice of pitch {pitch:.2f} px"
+        )
+    q, h, inlier = fit.fit_regular(centres, ij, kind=basis.kind)
+    centres, ij, inlier = _unique(centres, ij, q, h, inlier)
+    model, mapping = fit.build_model(q, h, basis.kind, grey.shape, extra=ij)
+    index = fit.to_model_index(ij, h, mapping)
+    pred = model.centre_at(index[:, 0], index[:, 1])
+    dist = np.hypot(*(centres - pred).T)
+    rms = float(np.sqrt(np.mean(dist[inlier] ** 2))) if inlier.any() else float("inf")
+    if inlier.sum() < MIN_LENSLETS:
+        raise ValueError(
+            f"no lenslet grid could be found: a regular {basis.kind} grid fits only "
+            f"{int(inlier.sum())} of the {len(centres)} detected spots"
+        )
+    notes = []
+    if rms > 0.1 * pitch:
+        notes.append(
+            f"the regular grid fits poorly (RMS residual {rms:.2f} px at pitch {pitch:.2f} px): "
+            "the lenslet grid is distorted; use the detected centres"
+        )
+    order = np.lexsort((index[:, 1], index[:, 0]))
+    return GridEstimate(
+        model=model,
+        centres=centres[order],
+        index=index[order],
+        inlier=inlier[order],
+        residual_rms=rms,
+        n_candidates=int(len(cand)),
+        basis_score=basis.score,
+        notes=tuple(notes),
+    )
+
+
+def _dedupe(centres: np.ndarray, radius: float) -> np.ndarray:
+    """Merge refined centres that converged onto the same spot (keep the first)."""
+    if len(centres) < 2:
+        return centres
+    pairs = cKDTree(centres).query_pairs(radius, output_type="ndarray")
+    drop = np.zeros(len(centres), dtype=bool)
+    for i, j in pairs:
+        if not drop[i]:
+            drop[j] = True
+    return centres[~drop]
+
+
+def _unique(centres, ij, q, h, inlier):
+    """Keep one centre per lattice index: the one closest to the fitted lattice."""
+    k = ij[:, 0] + h * ij[:, 1]
+    y, x = fit._model_xy(q, k, ij[:, 1].astype(float))
+    dist = np.hypot(y - centres[:, 0], x - centres[:, 1])
+    order = np.lexsort((dist, ij[:, 1], ij[:, 0]))
+    sij = ij[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(sij[1:] != sij[:-1], axis=1)
+    keep = np.sort(order[first])
+    return centres[keep], ij[keep], inlier[keep]

@@ -1,0 +1,80 @@
+"""Stage ``lenslet-grid``: estimate the lenslet grid of a raw capture (white image if present)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+import xarray as xr
+from pydantic import Field
+
+from lfgraph import Params, Stage
+from lfgraph.model import ATTR_GRID, RAW_DIMS, RAW_VAR, json_attr
+from lfgraph_plugins.lenslet.estimate import estimate_grid
+from lfgraph_plugins.lenslet.overlay import write_overlay
+
+CENTRES_DIMS = ("lens_row", "lens_col", "yx")
+DETECTED_DIMS = ("n", "yx")
+INDEX_DIMS = ("n", "rc")
+
+
+class LensletGridParams(Params):
+    kind: Literal["hex", "square"] | None = Field(None, description="grid kind; auto-detected when null")
+    approx_pitch: Annotated[float, Field(ge=3.0)] | None = Field(
+        None, description="expected lenslet pitch in pixels; estimated from the spectrum when null"
+    )
+    overlay_crop: Annotated[tuple[int, int, int, int], Field(description="[y0, y1, x0, x1]")] | None = Field(
+        None, description="window of grid_overlay.png; default 16 lenslets at the image centre"
+    )
+
+
+def _image(ds: xr.Dataset) -> tuple[np.ndarray, str]:
+    """The image to estimate on: ``white`` (dark-subtracted) if present, else ``raw``."""
+    name = "white" if "white" in ds else RAW_VAR
+    if name not in ds:
+        raise ValueError(f"input 'raw': no variable 'white' or {RAW_VAR!r} (has {sorted(ds.data_vars)})")
+    var = ds[name]
+    if tuple(var.dims) != RAW_DIMS:
+        raise ValueError(f"input 'raw': {name!r} has dims {var.dims}, expected {RAW_DIMS}")
+    image = np.asarray(var.values, dtype=np.float32)
+    if "dark" in ds:
+        dark = ds["dark"]
+        if tuple(dark.dims) != RAW_DIMS or dark.shape != var.shape:
+            raise ValueError(f"input 'raw': 'dark' {dark.dims} {dark.shape} does not match {name!r} {var.shape}")
+        image = image - np.asarray(dark.values, dtype=np.float32)
+    return image, name
+
+
+class LensletGrid(Stage):
+    id = "lenslet-grid"
+    version = "1"
+    description = (
+        "Estimate the lenslet grid (sub-pixel centres, pitch, rotation, hex/square) from the white "
+        "image, or the raw image when there is none; fit a regular GridModel; write an overlay PNG."
+    )
+    Params = LensletGridParams
+    inputs = ("raw",)
+    outputs = {"centres": CENTRES_DIMS, "detected": DETECTED_DIMS, "detected_index": INDEX_DIMS}
+
+    def run(self, inputs, params, ctx):
+        image, source = _image(inputs["raw"])
+        est = estimate_grid(image, kind=params.kind, approx_pitch=params.approx_pitch, what=f"input 'raw'.{source}")
+        model = est.model
+        write_overlay(ctx.artifact("grid_overlay.png"), image, est, crop=params.overlay_crop)
+        attrs = est.attrs()
+        attrs.update(source=source, dark_subtracted="dark" in inputs["raw"], notes=list(est.notes))
+        return xr.Dataset(
+            {
+                "centres": (CENTRES_DIMS, model.centres()),
+                "detected": (DETECTED_DIMS, est.centres),
+                "detected_index": (INDEX_DIMS, est.index.astype(np.int32)),
+                "detected_inlier": (("n",), est.inlier),
+            },
+            coords={
+                "lens_row": np.arange(model.n_rows),
+                "lens_col": np.arange(model.n_cols),
+                "yx": ["y", "x"],
+                "rc": ["row", "col"],
+            },
+            attrs={ATTR_GRID: json_attr(attrs)},
+        )

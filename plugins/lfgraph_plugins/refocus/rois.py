@@ -1,0 +1,43 @@
+"""Stage ``refocus-rois``: refocus a light field at the α another search found for each ROI.
+
+The paper's full-reference ground truth (§2.3.2) is the shift-and-average refocus of the
+*original* light field at the α of each object; the α come from a search on the processed
+light field, so this stage takes both.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from lfgraph import Stage
+from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
+from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
+
+
+class RefocusRois(Stage):
+    id = "refocus-rois"
+    version = "1"
+    description = ("Shift-and-sum refocus of 'lf' at each ROI's alpha_refined from 'search' "
+                   "(e.g. the original light field at the corrected one's α: the FR-IQA reference).")
+    inputs = ("lf", "search")
+    outputs = {"refocused": ("roi",) + IMAGE_DIMS}
+
+    def run(self, inputs, params, ctx):
+        ds, search = inputs["lf"], inputs["search"]
+        if "alpha_refined" not in search:
+            raise ValueError(f"input 'search' of capture {ctx.capture!r} has no 'alpha_refined' "
+                             "(connect an alpha-search node)")
+        lf, weight, u, v = lf_arrays(ds)
+        bad = count_nonfinite(lf)
+        if bad:
+            raise ValueError(f"input 'lf' of capture {ctx.capture!r}: {bad} NaN/inf light-field samples")
+        alphas = np.asarray(search["alpha_refined"].values, np.float64)
+        images, _ = focal_stack(lf, alphas=alphas, u=u, v=v, weight=weight)
+        attrs = {"rois": json_attr(search.attrs.get("rois", {})),
+                 "alpha_source": "alpha_refined of input 'search'"}
+        return xr.Dataset(
+            {"refocused": (("roi",) + IMAGE_DIMS, images), "alpha": (("roi",), alphas)},
+            coords={"roi": search["roi"].values, "y": ds["y"].values, "x": ds["x"].values,
+                    "channel": ds["channel"].values},
+            attrs=attrs)
