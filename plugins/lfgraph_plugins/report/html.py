@@ -33,16 +33,17 @@ def fmt(value) -> str:
 
 
 def png_bytes(image: np.ndarray) -> bytes:
-    """Encode a float image in [0, 1] (grey or RGB) as PNG bytes (sRGB-like gamma 1/2.2)."""
+    """Encode a linear float image in [0, 1] (grey or RGB) as 8-bit sRGB PNG bytes."""
     import cv2
 
-    img = np.clip(np.nan_to_num(np.asarray(image, dtype=np.float32)), 0, 1) ** (1 / 2.2)
-    img = (img * 255 + 0.5).astype(np.uint8)
+    from lfgraph_plugins.export.png import encode
+
+    img = encode(np.nan_to_num(np.asarray(image, dtype=np.float32)), transfer="srgb")
     if img.ndim == 3 and img.shape[2] == 3:
         img = img[..., ::-1]
     elif img.ndim == 3:
         img = img[..., 0]
-    ok, buf = cv2.imencode(".png", img)
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img))
     if not ok:
         raise ValueError("PNG encoding failed")
     return buf.tobytes()

@@ -1,0 +1,75 @@
+"""Kernel: map lfgraph's refocus parameter α to the LFToolbox planar / hyperfan slope and back.
+
+Derivation. lfgraph (:mod:`lfgraph.model`): a scene point at ``p`` in the centre view lies at
+``p + α·(u, v)`` in view ``(u, v)`` when the refocused image (views sampled at
+``(y + α u, x + α v)``) is sharp at α. A Lambertian plane at that depth is therefore
+``L(u, v, y, x) = I(y − α u, x − α v)``, with u, v in view steps and y, x in pixels. Its 4-D DFT,
+in LFToolbox order ``LF(t, s, v, u)`` = lfgraph ``(u, v, y, x)`` (same array, no transpose), is
+
+    Σ_t Σ_v I(v − α t) e^{−2πi (ω_t t + ω_v v)} = Î(ω_v) · Σ_t e^{−2πi (ω_t + α ω_v) t},
+
+concentrated on ``ω_t + α ω_v = 0`` (and likewise ``ω_s + α ω_u = 0``), with ω in cycles per
+sample. ``LFBuild4DFreqPlane`` passes ``(P_t + m P_v) = (P_s + m P_u) = 0`` with
+``P_d = ω_d · Aspect4D(d)``, i.e. ``ω_t + m (A_v / A_t) ω_v = 0``. Hence
+
+    α = m · A_v / A_t  (= m · A_u / A_s),       m = α · A_t / A_v,
+
+the identity for the default aspect: the planar (and hyperfan) slope is a per-view-step
+disparity, unlike ``LFFiltShiftSum``'s slope, whose ``linspace(−½, ½, N)·m·N`` offsets shift by
+``m·N/(N−1)`` per view step (:func:`lfgraph.model.alpha_from_lftoolbox_shiftsum_slope`). The
+hyperfan passes the lines ``ω_a + m ω_x = 0`` for ``m1 ≤ m ≤ m2``, so it keeps depths
+``α1 ≤ α ≤ α2`` with ``m_i = slope_from_alpha(α_i)``. The Rotate slope method has the same
+passband (only the distance measure changes), so the same mapping holds.
+"""
+
+from __future__ import annotations
+
+import math
+
+from lfgraph.model import alpha_from_lftoolbox_shiftsum_slope, lftoolbox_shiftsum_slope_from_alpha
+from lfgraph_plugins.baselines.freq_grid import check_vector4
+
+__all__ = [
+    "slope_from_alpha",
+    "alpha_from_slope",
+    "alpha_from_lftoolbox_shiftsum_slope",
+    "lftoolbox_shiftsum_slope_from_alpha",
+]
+
+
+def _ratio(aspect4d) -> float:
+    at, as_, av, au = check_vector4(aspect4d, name="aspect4d")
+    r_tv, r_su = av / at, au / as_
+    if not math.isclose(r_tv, r_su, rel_tol=1e-9):
+        raise ValueError(
+            f"aspect4d {aspect4d!r} gives different slopes in (t, v) ({r_tv:g}) and (s, u) ({r_su:g}); "
+            "one planar slope cannot then focus at a single α"
+        )
+    return r_tv
+
+
+def slope_from_alpha(alpha: float, *, aspect4d=1.0) -> float:
+    """Return the LFToolbox planar / hyperfan slope ``m`` that passes lfgraph's depth α.
+
+    Parameters
+    ----------
+    alpha : float
+        Disparity in pixels per view step (lfgraph's α).
+    aspect4d : float or 4 floats, keyword-only
+        LFToolbox ``Aspect4D`` ``(t, s, v, u)`` used to build the filter (default 1).
+
+    Returns
+    -------
+    float
+        ``m = α · A_t / A_v`` (= α for the default aspect).
+    """
+    if not math.isfinite(alpha):
+        raise ValueError(f"alpha must be finite, got {alpha!r}")
+    return float(alpha) / _ratio(aspect4d)
+
+
+def alpha_from_slope(slope: float, *, aspect4d=1.0) -> float:
+    """Inverse of :func:`slope_from_alpha`: ``α = m · A_v / A_t``."""
+    if not math.isfinite(slope):
+        raise ValueError(f"slope must be finite, got {slope!r}")
+    return float(slope) * _ratio(aspect4d)
