@@ -12,6 +12,11 @@ sources:
       lion, rhino and bear at 20, 25 and 30 cm before a background; a 120×170-lenslet crop
     driver: synthetic-lytro
     args: {size: [120, 170], seed: 0}
+    metadata:
+      calibration:
+        # The synthetic camera renders no lens distortion: coefficients assumed for the
+        # Table 3 analogue (R at the nine measurement points for these coefficients).
+        distortion: {k1: -0.02, k2: 0.004}
   synthetic-illum-full:
     description: The same camera and scene on the full 7728×5368 Illum sensor (benchmarks)
     driver: synthetic-lytro
@@ -61,6 +66,17 @@ sources:
       path: "{{ CATALOG_DIR }}/../shared/data/lytro_illum_decoded_epinet_2067"
       pattern: "2067_{row:02d}_{col:02d}.png"
       views: [9, 9]
+    metadata:
+      rois:  # picked on the centre view: the toy's head, body, back plates, a foot; the hedge behind
+        head: [160, 230, 40, 150]
+        body: [150, 250, 250, 400]
+        plates: [40, 110, 260, 360]
+        foot: [290, 340, 210, 290]
+        hedge: [20, 100, 100, 200]
+      calibration:
+        # No calibration stage has run on this camera: a mild barrel distortion assumed for the
+        # Table 3 analogue (R at the nine measurement points for these coefficients).
+        distortion: {k1: -0.02, k2: 0.004}
   f01-jaramillo-0001:
     description: Real Lytro F01 decode (LFToolbox, rectified), 10×10 views of 256×256
     driver: view-folder
@@ -75,3 +91,135 @@ sources:
       path: "{{ CATALOG_DIR }}/../shared/data/hci2013_buddha"
       pattern: "{row}_{col}.png"
       views: [9, 9]
+
+  # --- real raw lenslet captures -----------------------------------------------------------
+  # Raw plenoptic-1.0 images decoded by pipelines/raw-decode.yaml (lenslet-grid → lenslet-decode
+  # → naive-average comparison → α search → contact sheets). Per-camera decode settings live
+  # here: `bayer` (read into the raw's attrs) and `n_views` (the lenslet hint lenslet-decode
+  # falls back on). ROIs are [y0, y1, x0, x1] in decoded view pixels (one per lenslet; de-hexed
+  # for the F01) of the grid lenslet-grid estimates. `compare_roi` is the region of the
+  # central-view-vs-naive Tenengrad comparison (default: the image less 2 pixels per side);
+  # `depth_order` lists ROIs from near to far (α grows with distance, see lfgraph_plugins.decode).
+  plenoptomos-letters:
+    description: >-
+      Lab plenoptic 1.0 camera (plenoptomos 'letters_ULF_M1', Imagine Optic): printed letters, 1280×960
+      8-bit mono raw + white + dark, square MLA of ≈48.2 px (Thorlabs MLA300-14AR-M); 15×15 views of
+      20×27 px. The letters lie at the captured focal plane (α ≈ 0); the right 5 lenslet columns are unlit
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_plenoptomos_letters_ULF_M1/letters_ULF_M1.png"
+      white: "{{ CATALOG_DIR }}/../shared/data/raw_plenoptomos_letters_ULF_M1/letters_ULF_M1_white.png"
+      dark: "{{ CATALOG_DIR }}/../shared/data/raw_plenoptomos_letters_ULF_M1/letters_ULF_M1_dark.png"
+      bayer: mono
+      grid_kind: square
+      pitch: 48.2
+      n_views: 15
+    metadata:
+      licence: GPL-3.0 (cicwi/plenoptomos); see ../shared/data/SOURCES.md §2
+      rois: {letters_top: [1, 9, 8, 18], letters_bottom: [10, 18, 8, 18]}
+      compare_roi: [1, 19, 1, 22]
+  napari-lf-guv:
+    description: >-
+      Light-field microscope (napari-LF GUVExperim1, 60×/1.2): a fluorescent giant unilamellar vesicle,
+      436×436 16-bit raw + radiometry (white) + dark, square MLA of ≈15.4 px; 15×15 views of 28×28 px
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/GUVExperim1/Lightfield_GUVExperim1.tif"
+      white: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/GUVExperim1/Radiometry_GUVExperim1.tif"
+      dark: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/GUVExperim1/DarkFrame_GUVExperim1.tif"
+      bayer: mono
+      grid_kind: square
+      pitch: 15.4
+      n_views: 15
+    metadata:
+      licence: BSD-3-Clause (napari-LF); see ../shared/data/SOURCES.md §4
+      rois: {vesicle: [3, 25, 3, 25]}
+  napari-lf-seaurchin:
+    description: >-
+      Light-field microscope (napari-LF seaurchin, 20×/0.5): a sea-urchin egg, 2048×2048 8-bit raw +
+      radiometry (white) + dark, square MLA of ≈17.2 px; 15×15 views of 120×119 px
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/seaurchin/light_field.tif"
+      white: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/seaurchin/radiometry_frame.tif"
+      dark: "{{ CATALOG_DIR }}/../shared/data/raw_napari_lf_microscopy/seaurchin/dark_frame.tif"
+      bayer: mono
+      grid_kind: square
+      pitch: 17.2
+      n_views: 15
+    metadata:
+      licence: BSD-3-Clause (napari-LF); see ../shared/data/SOURCES.md §4
+      rois: {egg: [48, 78, 42, 74]}
+  f01-tao-img1:
+    description: >-
+      Lytro F01 raw lenslet JPEG (Tao et al. 2013, IMG_1): lilies before trees; 3280×3280 8-bit BGGR
+      mosaic (JPEG-damaged; linear, black pedestal ≈10), hexagonal MLA of ≈9.93 px, no white image;
+      9×9 views of 383×384 px
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_tao2013_lytroF01_lenslet_jpeg/IMG_1.jpg"
+      bayer: BGGR
+      black_level: 10   # the JPEGs' pedestal (0.1st percentile of the dark IMG_2/IMG_3)
+      grid_kind: hex
+      pitch: 10.0
+      n_views: 9
+    metadata:
+      licence: academic use, cite Tao et al. ICCV 2013; see ../shared/data/SOURCES.md §1
+      rois: {lily: [200, 300, 100, 250], trees: [10, 200, 260, 370]}
+      depth_order: [lily, trees]
+  f01-tao-img2:
+    description: Lytro F01 raw lenslet JPEG (Tao et al. 2013, IMG_2) — a perforated white object on a carpet
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_tao2013_lytroF01_lenslet_jpeg/IMG_2.jpg"
+      bayer: BGGR
+      black_level: 10   # the JPEGs' pedestal (0.1st percentile of the dark IMG_2/IMG_3)
+      grid_kind: hex
+      pitch: 10.0
+      n_views: 9
+    metadata:
+      licence: academic use, cite Tao et al. ICCV 2013; see ../shared/data/SOURCES.md §1
+      rois: {cloth: [160, 330, 120, 280], carpet: [5, 60, 100, 370]}
+      depth_order: [cloth, carpet]
+  f01-tao-img3:
+    description: Lytro F01 raw lenslet JPEG (Tao et al. 2013, IMG_3) — leaves before a vine
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_tao2013_lytroF01_lenslet_jpeg/IMG_3.jpg"
+      bayer: BGGR
+      black_level: 10   # the JPEGs' pedestal (0.1st percentile of the dark IMG_2/IMG_3)
+      grid_kind: hex
+      pitch: 10.0
+      n_views: 9
+    metadata:
+      licence: academic use, cite Tao et al. ICCV 2013; see ../shared/data/SOURCES.md §1
+      rois: {big_leaf: [100, 250, 110, 260], vine: [200, 370, 0, 60]}
+      depth_order: [big_leaf, vine]
+  f01-tao-img4:
+    description: Lytro F01 raw lenslet JPEG (Tao et al. 2013, IMG_4) — a guitar neck receding from the camera
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_tao2013_lytroF01_lenslet_jpeg/IMG_4.jpg"
+      bayer: BGGR
+      black_level: 10   # the JPEGs' pedestal (0.1st percentile of the dark IMG_2/IMG_3)
+      grid_kind: hex
+      pitch: 10.0
+      n_views: 9
+    metadata:
+      licence: academic use, cite Tao et al. ICCV 2013; see ../shared/data/SOURCES.md §1
+      rois: {frets_near: [290, 370, 120, 300], frets_mid: [150, 220, 130, 270], frets_far: [5, 60, 150, 260]}
+      depth_order: [frets_near, frets_mid, frets_far]
+  f01-tao-img5:
+    description: Lytro F01 raw lenslet JPEG (Tao et al. 2013, IMG_5) — a yellow fruit before a fence
+    driver: lenslet-camera
+    args:
+      path: "{{ CATALOG_DIR }}/../shared/data/raw_tao2013_lytroF01_lenslet_jpeg/IMG_5.jpg"
+      bayer: BGGR
+      black_level: 10   # the JPEGs' pedestal (0.1st percentile of the dark IMG_2/IMG_3)
+      grid_kind: hex
+      pitch: 10.0
+      n_views: 9
+    metadata:
+      licence: academic use, cite Tao et al. ICCV 2013; see ../shared/data/SOURCES.md §1
+      rois: {fruit: [100, 260, 190, 340], fence: [230, 370, 30, 220]}
+      depth_order: [fruit, fence]

@@ -107,6 +107,10 @@ class VignettingParams(Params):
     n_keep: Annotated[
         float | None, Field(ge=0, description="keep views with |u|, |v| ≤ n_keep (6: 15×15 → 13×13); null: no crop")
     ] = 6.0
+    drop_border: Annotated[
+        int | None, Field(ge=1, description="drop this many views on each side instead (1: 15×15 → 13×13, 9×9 → 7×7); "
+                                           "overrides n_keep")
+    ] = None
     threshold: Annotated[float, Field(gt=0, le=1, description="dim if mean / centre mean is below this")] = 0.9
     dehaze: bool = True
     gain: Annotated[bool, Field(description="match a corrected view's mean luma to the centre view's")] = True
@@ -140,16 +144,22 @@ class VignettingCorrection(Stage):
         ds = inputs["lf"]
         check_light_field(ds, what="input 'lf'")
         dropped: list[list[float]] = []
-        if params.n_keep is not None:
-            ku = border_keep(ds["u"].values, params.n_keep, dim="u")
-            kv = border_keep(ds["v"].values, params.n_keep, dim="v")
+        n_keep = params.n_keep
+        if params.drop_border is not None:
+            n_keep = float(min(np.abs(ds["u"].values).max(), np.abs(ds["v"].values).max())) - params.drop_border
+            if n_keep < 0:
+                raise ValueError(f"vignetting-correction: cannot drop {params.drop_border} border view(s) on each "
+                                 f"side of a {ds.sizes['u']}×{ds.sizes['v']} light field")
+        if n_keep is not None:
+            ku = border_keep(ds["u"].values, n_keep, dim="u")
+            kv = border_keep(ds["v"].values, n_keep, dim="v")
             dropped = [
                 [float(uu), float(vv)]
                 for iu, uu in enumerate(ds["u"].values)
                 for iv, vv in enumerate(ds["v"].values)
                 if not (ku[iu] and kv[iv])
             ]
-            n = params.n_keep
+            n = n_keep
             ds = select_views(ds, u=(-n, n), v=(-n, n))
         lf, weight, u, v = lf_arrays(ds)
         if params.patch % 2 == 0:

@@ -66,9 +66,14 @@ class PlanarFilterParams(_FilterParams):
     alpha: float | None = None
     slope: float | None = None
     slope_method: Literal["skew", "rotate"] = "skew"
+    from_search: bool = Field(False, description="filter once per ROI at the alpha_refined of input 'search'")
 
     @model_validator(mode="after")
     def _one_depth(self):
+        if self.from_search:
+            if self.alpha is not None or self.slope is not None:
+                raise ValueError("from_search takes each ROI's α from input 'search': give no alpha or slope")
+            return self
         if (self.alpha is None) == (self.slope is None):
             raise ValueError("give exactly one of alpha (lfgraph disparity) or slope (LFToolbox slope)")
         for name in ("alpha", "slope"):
@@ -91,9 +96,15 @@ class HyperfanFilterParams(_FilterParams):
     hypercone_bw: float | None = None
     hyperfan_method: Literal["direct", "sweep"] = "direct"
     sweep_steps: int = 5
+    from_search: bool = Field(False, description="filter once per ROI, passing α_roi ± halfwidth (input 'search')")
+    halfwidth: float = Field(0.25, gt=0, description="with from_search: half-width of the passed α range")
 
     @model_validator(mode="after")
     def _depth_range(self):
+        if self.from_search:
+            if any(x is not None for x in (self.alpha1, self.alpha2, self.slope1, self.slope2)):
+                raise ValueError("from_search takes each ROI's α from input 'search': give no alpha1/2 or slope1/2")
+            return self
         alphas = (self.alpha1, self.alpha2)
         slopes = (self.slope1, self.slope2)
         if not ((None not in alphas and slopes == (None, None)) or (None not in slopes and alphas == (None, None))):
@@ -155,18 +166,49 @@ def _output(ds: xr.Dataset, out: np.ndarray, wout: np.ndarray | None, info: dict
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def _search_alphas(inputs, ctx) -> tuple[xr.Dataset, np.ndarray]:
+    search = inputs.get("search")
+    if search is None or "alpha_refined" not in search:
+        raise ValueError(f"capture {ctx.capture!r}: from_search needs input 'search' with 'alpha_refined' "
+                         "(connect an alpha-search node)")
+    return search, np.asarray(search["alpha_refined"].values, np.float64)
+
+
+def _per_roi_output(ds: xr.Dataset, search: xr.Dataset, images: list[np.ndarray], alphas, info: dict) -> xr.Dataset:
+    info["image"] = "centre view of the light field filtered at each ROI's α (LFDisp)"
+    return xr.Dataset(
+        {"refocused": (("roi",) + IMAGE_DIMS, np.stack(images)), "alpha": (("roi",), np.asarray(alphas))},
+        coords={"roi": search["roi"].values, "y": ds["y"].values, "x": ds["x"].values,
+                "channel": ds["channel"].values},
+        attrs={"rois": json_attr(search.attrs.get("rois", {})), "baseline": json_attr(info)})
+
+
+def _filtered_centre(lf, weight, h, params) -> np.ndarray:
+    out, _ = filt4d_fft(lf, h, weight=weight, normalize=params.normalize, min_weight=params.min_weight,
+                        clamp=params.clamp, check_finite=False)
+    return np.ascontiguousarray(out[center_view_index(out.shape[0]), center_view_index(out.shape[1])])
+
+
 class PlanarFilter(Stage):
     id = "planar-filter"
     version = "1"
     description = "Dansereau's 4-D planar frequency-domain filter (LFToolbox LFBuild4DFreqPlane + LFFilt4DFFT)."
     Params = PlanarFilterParams
     inputs = ("lf",)
-    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS}
+    optional_inputs = ("search",)
+    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
 
     def run(self, inputs, params, ctx):
         ds = inputs["lf"]
         lf, weight = checked_light_field(ds)
         size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
+        if params.from_search:
+            search, alphas = _search_alphas(inputs, ctx)
+            images = [_filtered_centre(lf, weight, build_plane(
+                size, slope_from_alpha(a, aspect4d=params.aspect4d), params.bw,
+                slope_method=params.slope_method, **params.build_options()), params) for a in alphas]
+            return _per_roi_output(ds, search, images, alphas, {"filter": "planar", "bw": params.bw,
+                                                               "rolloff": params.rolloff})
         slope = params.slope_value()
         h = build_plane(size, slope, params.bw, slope_method=params.slope_method, **params.build_options())
         out, wout = filt4d_fft(lf, h, weight=weight, normalize=params.normalize,
@@ -182,12 +224,24 @@ class HyperfanFilter(Stage):
     description = "Dansereau's 4-D hyperfan frequency-domain filter (LFToolbox LFBuild4DFreqHyperfan + LFFilt4DFFT)."
     Params = HyperfanFilterParams
     inputs = ("lf",)
-    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS}
+    optional_inputs = ("search",)
+    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
 
     def run(self, inputs, params, ctx):
         ds = inputs["lf"]
         lf, weight = checked_light_field(ds)
         size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
+        if params.from_search:
+            search, alphas = _search_alphas(inputs, ctx)
+            images = []
+            for a in alphas:
+                m1, m2 = (slope_from_alpha(a + d, aspect4d=params.aspect4d) for d in (-params.halfwidth, params.halfwidth))
+                h = build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
+                                   hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,
+                                   **params.build_options())
+                images.append(_filtered_centre(lf, weight, h, params))
+            return _per_roi_output(ds, search, images, alphas, {"filter": "hyperfan", "bw": params.bw,
+                                                               "halfwidth": params.halfwidth, "rolloff": params.rolloff})
         m1, m2 = params.slope_values()
         h = build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
                            hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,

@@ -1,0 +1,87 @@
+# The seed paper's tables, regenerated on the synthetic camera's three-object capture and on the
+# real decoded Illum views (EPINET 2067, vignetted corners):
+#   Table 3   — distortion: R (eq. 23) at the nine measurement points          (node: corrected_distortion)
+#   Table 4/7 — BIQA Diff % of uncorrected and corrected vs original            (nodes: diff_uncorrected, diff_corrected)
+#   Table 8   — PSNR / SSIM of planar, hyperfan and shift-sum per object        (nodes: fr_planar, fr_hyperfan, fr_shiftsum)
+#   Table 10  — store size and compute time of original vs corrected            (report: size/time table)
+# Branches: original = all views; uncorrected = border views dropped, no dehazing;
+# corrected = distortion corrected, border dropped, dim views dehazed. FR-IQA reference = the
+# shift-and-average refocus of the ORIGINAL light field at each object's α (paper §2.3.2).
+catalog: ../data-catalog.yaml
+sources: [synthetic-illum, epinet-illum-2067]
+workdir: ../work/paper-tables
+stages:
+  original:
+    plugin: select-views          # all views, as decoded (the identity selection)
+    inputs: {lf: source}
+  uncorrected:
+    plugin: select-views
+    inputs: {lf: source}
+    params: {drop_border: 1}
+  corrected_distortion:
+    plugin: distortion-correction
+    inputs: {lf: source}
+  corrected:
+    plugin: vignetting-correction
+    inputs: {lf: corrected_distortion}
+    params: {drop_border: 1, threshold: 0.97}
+  search_original:
+    plugin: alpha-search
+    inputs: {lf: original}
+  search_uncorrected:
+    plugin: alpha-search
+    inputs: {lf: uncorrected}
+  search_corrected:
+    plugin: alpha-search
+    inputs: {lf: corrected}
+  biqa_original:
+    plugin: biqa
+    inputs: {images: search_original}
+  biqa_uncorrected:
+    plugin: biqa
+    inputs: {images: search_uncorrected}
+  biqa_corrected:
+    plugin: biqa
+    inputs: {images: search_corrected}
+  diff_uncorrected:
+    plugin: biqa-diff
+    inputs: {original: biqa_original, test: biqa_uncorrected}
+  diff_corrected:
+    plugin: biqa-diff
+    inputs: {original: biqa_original, test: biqa_corrected}
+  reference:
+    plugin: refocus-rois
+    inputs: {lf: original, search: search_corrected}
+  planar:
+    plugin: planar-filter
+    inputs: {lf: corrected, search: search_corrected}
+    params: {from_search: true, bw: 0.04}
+  hyperfan:
+    plugin: hyperfan-filter
+    inputs: {lf: corrected, search: search_corrected}
+    params: {from_search: true, bw: 0.04, halfwidth: 0.25}
+  fr_shiftsum:
+    plugin: fr-iqa
+    inputs: {reference: reference, test: search_corrected}
+  fr_planar:
+    plugin: fr-iqa
+    inputs: {reference: reference, test: planar}
+  fr_hyperfan:
+    plugin: fr-iqa
+    inputs: {reference: reference, test: hyperfan}
+  report:
+    plugin: html-report
+    inputs:
+      original: original
+      uncorrected: uncorrected
+      corrected: corrected
+      corrected_distortion: corrected_distortion
+      search_corrected: search_corrected
+      diff_uncorrected: diff_uncorrected
+      diff_corrected: diff_corrected
+      fr_shiftsum: fr_shiftsum
+      fr_planar: fr_planar
+      fr_hyperfan: fr_hyperfan
+      planar: planar
+      hyperfan: hyperfan
+    params: {title: "Seed paper tables (Khan et al. 2025) regenerated"}
