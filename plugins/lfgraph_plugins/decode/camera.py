@@ -16,11 +16,18 @@ Catalog example::
         dark: ".../letters_ULF_M1_dark.png"
         grid_kind: square
         pitch: 48.2
+        n_views: 15
 
 The output is the raw dataset of :func:`lfgraph_plugins.lytro.generic.load_raw_image` (``raw``,
 ``white``, ``dark`` with dims ``(row, col)``; attrs ``bayer_pattern``, ``black``, ``white``,
-``bit_depth``) plus attrs ``lenslet_hint = {"kind", "pitch"}`` and, when ``grid`` is given,
-``lenslet_grid`` (a :class:`~lfgraph_plugins.lenslet.grid_model.GridModel` dict).
+``bit_depth``) plus attrs ``lenslet_hint = {"kind", "pitch"[, "n_views"]}`` and, when ``grid`` is
+given, ``lenslet_grid`` (a :class:`~lfgraph_plugins.lenslet.grid_model.GridModel` dict).
+
+Per-camera decode settings: one pipeline decodes captures of different cameras with one
+``lenslet-decode`` node, so what differs per camera lives in the catalog entry — the Bayer
+pattern and levels (``bayer``, ``black_level`` …, read into the raw's attrs) and the number of
+views per axis (``n_views``, put into the hint; ``lenslet-decode`` uses it when its own
+``n_views`` is unset, e.g. 15 for the lab cameras and microscopes, 9 for the Lytro F01).
 """
 
 from __future__ import annotations
@@ -54,6 +61,8 @@ class LensletCameraParams(Params):
     grid_kind: Literal["hex", "square"] | None = Field(None, description="lenslet grid kind (hint)")
     pitch: Annotated[float, Field(gt=2)] | None = Field(None, description="approximate lenslet pitch in px (hint)")
     grid: dict[str, Any] | None = Field(None, description="a calibrated GridModel (kind, pitch_x, …, n_cols)")
+    n_views: Annotated[int, Field(ge=1, le=99)] | None = Field(
+        None, description="views per angular axis this camera decodes to (hint: lenslet-decode's default when its own is unset)")
 
 
 class LensletCamera(Reader):
@@ -72,7 +81,8 @@ class LensletCamera(Reader):
             bayer=params.bayer, black_level=params.black_level, white_level=params.white_level,
             bit_depth=params.bit_depth, to_gray=params.to_gray,
         )
-        hint = {k: v for k, v in (("kind", params.grid_kind), ("pitch", params.pitch)) if v is not None}
+        hint = {k: v for k, v in (("kind", params.grid_kind), ("pitch", params.pitch), ("n_views", params.n_views))
+                if v is not None}
         ds.attrs[ATTR_LENSLET_HINT] = json_attr(hint)
         ds.attrs["driver"] = self.id
         ds.attrs["camera"] = {"driver": self.id}

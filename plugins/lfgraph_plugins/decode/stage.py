@@ -15,13 +15,18 @@ from lfgraph_plugins.decode.demosaic import normalise_pattern
 from lfgraph_plugins.decode.pipeline import decode_lenslet
 from lfgraph_plugins.lenslet.grid_model import GridModel
 
-#: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``.
+#: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``,
+#: and optionally the camera's decode default ``"n_views"`` (used when the stage's own is unset).
 ATTR_LENSLET_HINT = "lenslet_hint"
+#: Views per angular axis when neither the stage params nor the raw's lenslet hint give them.
+DEFAULT_N_VIEWS = 15
 Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
 
 
 class LensletDecodeParams(Params):
-    n_views: Annotated[int, Field(ge=1, le=99, description="views per angular axis (15 Illum, 9 F01)")] = 15
+    n_views: Annotated[int, Field(ge=1, le=99)] | None = Field(
+        None, description="views per angular axis (15 Illum, 9 F01); default the raw's lenslet_hint 'n_views' "
+                          "(a per-camera catalog arg), else 15")
     view_step: Annotated[float, Field(gt=0, description="raw px between views; default pitch_x/(n_views+1)")] | None = None
     aperture_radius: Annotated[float, Field(gt=0, description="view mask radius in view units; default (n_views+1)/2")] | None = None
     mask_views: bool = Field(True, description="zero the views outside the circular aperture (LFToolbox)")
@@ -60,16 +65,18 @@ class LensletDecode(Stage):
         black = params.black_level if params.black_level is not None else raw_ds.attrs.get("black", 0.0)
         wlevel = params.white_level if params.white_level is not None else raw_ds.attrs.get("white")
         radius = params.aperture_radius if params.mask_views else np.inf
+        n_views, n_views_source = resolve_n_views(params.n_views, raw_ds.attrs.get(ATTR_LENSLET_HINT))
         wattrs = raw_ds["white"].attrs if white is not None else {}
         white_levels = (wattrs["black"], wattrs["white"]) if "black" in wattrs and "white" in wattrs else None
         lf, weight, info = decode_lenslet(
             raw, grid=grid, white=white, dark=dark, bayer=bayer, black_level=black, white_level=wlevel,
             white_levels=white_levels,
-            n_views=params.n_views, view_step=params.view_step, aperture_radius=radius,
+            n_views=n_views, view_step=params.view_step, aperture_radius=radius,
             white_floor=params.white_floor, gain=params.gain, devignetting=params.devignette,
             interpolation=params.interpolation, edge_aware_demosaic=params.edge_aware_demosaic,
         )
         info["grid_source"] = grid_source
+        info["n_views_source"] = n_views_source
         if not params.mask_views:
             info["aperture_radius"] = None
         colour = "mono" if not normalise_pattern(bayer) else "camera RGB" + (
@@ -90,6 +97,30 @@ class LensletDecode(Stage):
         secs = info.get("seconds", {})
         return [f"decoded {n['u']}×{n['v']} views of {n['y']}×{n['x']} px in {secs.get('total', float('nan')):.2f} s "
                 f"(grid: {info.get('grid_source', '?')})"]
+
+
+def resolve_n_views(n_views: int | None, hint: Any) -> tuple[int, str]:
+    """Views per angular axis: the stage's ``n_views`` if set, else the raw's lenslet hint
+    ``n_views`` (a per-camera default from the catalog), else :data:`DEFAULT_N_VIEWS`.
+
+    Returns
+    -------
+    (int, str)
+        The count and where it came from (``"params"``, ``"lenslet_hint"`` or ``"default"``).
+
+    Raises
+    ------
+    ValueError
+        When the hint's ``n_views`` is not an integer in 1 … 99.
+    """
+    if n_views is not None:
+        return int(n_views), "params"
+    value = hint.get("n_views") if isinstance(hint, Mapping) else None
+    if value is None:
+        return DEFAULT_N_VIEWS, "default"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value or not 1 <= value <= 99:
+        raise ValueError(f"input 'raw': attr {ATTR_LENSLET_HINT!r} has n_views {value!r}; expected an integer 1 … 99")
+    return int(value), "lenslet_hint"
 
 
 def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None) -> tuple[GridModel, str]:

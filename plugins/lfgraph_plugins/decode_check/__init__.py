@@ -1,0 +1,20 @@
+"""Checks of a lenslet decode: the naive per-lenslet baseline, Tenengrad comparison, contact sheets.
+
+Kernels (pure numpy / OpenCV, one algorithm per module):
+
+* :mod:`.naive` — the naive per-lenslet average (one pixel per lenslet: the mean of its
+  micro-image in the devignetted sensor image), on the decode's output pixels;
+* :mod:`.compare` — exposure-free Tenengrad of the central view, the naive average and the
+  mean of all views, over a region and per ROI;
+* :mod:`.sheets` — display-only grey-world balance and labelled PNG panels.
+
+Stages (:mod:`.stage`): ``lenslet-naive-compare`` (inputs ``raw`` = the capture, ``lf`` = the
+``lenslet-decode`` output) and ``contact-sheet`` (input ``lf``, optional ``compare`` and
+``search`` = an ``alpha-search`` output). This package has no entry point of its own: the
+``decode`` plugin registers its stages (``lfgraph_plugins.decode.lfgraph_register_stages``).
+"""
+
+from lfgraph_plugins.decode_check.compare import compare_sharpness, relative_tenengrad
+from lfgraph_plugins.decode_check.naive import lenslet_means, naive_lenslet_image, sensor_image
+
+__all__ = ["compare_sharpness", "lenslet_means", "naive_lenslet_image", "relative_tenengrad", "sensor_image"]
