@@ -66,6 +66,7 @@ sources:
       path: "{{ CATALOG_DIR }}/../shared/data/lytro_illum_decoded_epinet_2067"
       pattern: "2067_{row:02d}_{col:02d}.png"
       views: [9, 9]
+      transfer: srgb
     metadata:
       rois:  # picked on the centre view: the toy's head, body, back plates, a foot; the hedge behind
         head: [160, 230, 40, 150]

@@ -96,6 +96,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     order = _toposort(spec, doc, errors)
     selected = _select_sources(spec, doc, catalog, sources, errors)
     readers = _check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
+    _check_per_source_names(spec, doc, catalog, errors)
     if errors:
         raise ConfigErrors(errors)
 
@@ -110,7 +111,8 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
 
 
 def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
-                  errors: list[ConfigError]) -> dict[str, tuple[Stage, Params]]:
+                  errors: list[ConfigError]) -> dict[str, tuple[Stage, Params, dict[str, Params]]]:
+    """Validate every stage: plugin, params, per-source param overrides and inputs."""
     out = {}
     if SOURCE_NODE in spec.stages:
         errors.append(doc.error(("stages", SOURCE_NODE), f"{SOURCE_NODE!r} is reserved for the capture's reader"))
@@ -123,9 +125,13 @@ def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
             continue
         stage = cls()
         params = validate_model(cls.Params, stage_spec.params, doc, path + ("params",), errors)
+        overrides = {}
+        for source, extra in stage_spec.per_source.items():
+            merged = {**stage_spec.params, **extra}
+            overrides[source] = validate_model(cls.Params, merged, doc, path + ("per_source", source), errors)
         _check_inputs(name, stage_spec, stage, spec, doc, errors)
-        if params is not None:
-            out[name] = (stage, params)
+        if params is not None and None not in overrides.values():
+            out[name] = (stage, params, overrides)
     return out
 
 
@@ -178,6 +184,16 @@ def _select_sources(spec, doc, catalog, override, errors) -> list[str]:
     return out
 
 
+def _check_per_source_names(spec, doc, catalog, errors) -> None:
+    if catalog is None:
+        return
+    for name, stage_spec in spec.stages.items():
+        for source in stage_spec.per_source:
+            if source not in catalog.sources:
+                errors.append(doc.error(("stages", name, "per_source", source),
+                                        f"no source {source!r} in the catalog{did_you_mean(source, catalog.sources)}"))
+
+
 def _check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors):
     out = {}
     for name in selected:
@@ -202,7 +218,8 @@ def _plan_capture(plan: Plan, capture: str, metadata: dict, reader, stages, spec
             stage, params = reader
             inputs: dict[str, str] = {}
         else:
-            stage, params = stages[node]
+            stage, default, overrides = stages[node]
+            params = overrides.get(capture, default)
             inputs = dict(spec.stages[node].inputs)
         ctx = StageContext(capture=capture, node=node, metadata=metadata,
                            artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)

@@ -2,29 +2,38 @@
 # real decoded Illum views (EPINET 2067, vignetted corners):
 #   Table 3   — distortion: R (eq. 23) at the nine measurement points          (node: corrected_distortion)
 #   Table 4/7 — BIQA Diff % of uncorrected and corrected vs original            (nodes: diff_uncorrected, diff_corrected)
+#               and of the vignetting correction alone vs uncorrected         (node: diff_vignetting)
 #   Table 8   — PSNR / SSIM of planar, hyperfan and shift-sum per object        (nodes: fr_planar, fr_hyperfan, fr_shiftsum)
 #   Table 10  — store size and compute time of original vs corrected            (report: size/time table)
 # Branches: original = all views; uncorrected = border views dropped, no dehazing;
-# corrected = distortion corrected, border dropped, dim views dehazed. FR-IQA reference = the
+# corrected = border dropped, dim views dehazed, distortion corrected. The EPINET set holds only
+# the central 9×9 views of its decode (no outer ring to drop: its corners are the dim views), so
+# its border crop is switched off with `per_source`; its distortion coefficients are assumed
+# (see the catalog: no calibration has run on that camera). FR-IQA reference = the
 # shift-and-average refocus of the ORIGINAL light field at each object's α (paper §2.3.2).
 catalog: ../data-catalog.yaml
 sources: [synthetic-illum, epinet-illum-2067]
 workdir: ../work/paper-tables
 stages:
+  decode:
+    plugin: lenslet-decode        # the synthetic raw LFR is decoded; the EPINET views pass through
+    inputs: {raw: source}
   original:
     plugin: select-views          # all views, as decoded (the identity selection)
-    inputs: {lf: source}
+    inputs: {lf: decode}
   uncorrected:
     plugin: select-views
-    inputs: {lf: source}
+    inputs: {lf: decode}
     params: {drop_border: 1}
-  corrected_distortion:
-    plugin: distortion-correction
-    inputs: {lf: source}
-  corrected:
+    per_source: {epinet-illum-2067: {drop_border: null}}
+  corrected_vignetting:
     plugin: vignetting-correction
-    inputs: {lf: corrected_distortion}
+    inputs: {lf: decode}
     params: {drop_border: 1, threshold: 0.97}
+    per_source: {epinet-illum-2067: {drop_border: null, n_keep: null}}
+  corrected:
+    plugin: distortion-correction
+    inputs: {lf: corrected_vignetting}
   search_original:
     plugin: alpha-search
     inputs: {lf: original}
@@ -34,6 +43,15 @@ stages:
   search_corrected:
     plugin: alpha-search
     inputs: {lf: corrected}
+  search_vignetting:
+    plugin: alpha-search
+    inputs: {lf: corrected_vignetting}
+  biqa_vignetting:
+    plugin: biqa
+    inputs: {images: search_vignetting}
+  diff_vignetting:
+    plugin: biqa-diff
+    inputs: {original: biqa_uncorrected, test: biqa_vignetting}
   biqa_original:
     plugin: biqa
     inputs: {images: search_original}
@@ -74,11 +92,12 @@ stages:
     inputs:
       original: original
       uncorrected: uncorrected
+      corrected_vignetting: corrected_vignetting
       corrected: corrected
-      corrected_distortion: corrected_distortion
       search_corrected: search_corrected
       diff_uncorrected: diff_uncorrected
       diff_corrected: diff_corrected
+      diff_vignetting: diff_vignetting
       fr_shiftsum: fr_shiftsum
       fr_planar: fr_planar
       fr_hyperfan: fr_hyperfan

@@ -96,3 +96,32 @@ def test_scene_batch_on_a_local_cluster_matches_threads(tmp_path):
         search = xr.open_zarr(tmp_path / "threads" / cap / "search.zarr")
         errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
         assert np.all(errors <= 0.05), (cap, errors)
+
+
+def test_paper_tables_regenerate_on_synthetic_and_real_illum(tmp_path, capsys):
+    shared_data("lytro_illum_decoded_epinet_2067")
+    code, out, err = run(PIPELINES / "paper-tables.yaml", tmp_path, capsys)
+    assert code == 0, out + err
+    for cap in ("synthetic-illum", "epinet-illum-2067"):
+        base = tmp_path / cap
+        r = xr.open_zarr(base / "corrected.zarr")["R_percent"].values  # Table 3
+        assert r.shape == (9,) and r[4] == 0 and r[0] > r[1] > 0
+        for node in ("fr_shiftsum", "fr_planar", "fr_hyperfan"):  # Table 8
+            fr = xr.open_zarr(base / f"{node}.zarr")
+            assert np.all(fr["psnr"].values > 25) and np.all((fr["ssim"].values > 0.5) & (fr["ssim"].values <= 1))
+        page = (base / "report.files" / "report.html").read_text()
+        assert "Size and time" in page and "diff_percent" in page and "psnr" in page
+    # the vignetting figures on the real Illum views (Table 4 analogue)
+    epi = tmp_path / "epinet-illum-2067"
+    vig = xr.open_zarr(epi / "corrected_vignetting.zarr")
+    before, after = vig["mean_ratio_before"].values, vig["mean_ratio_after"].values
+    corners = (np.array([0, 0, -1, -1]), np.array([0, -1, 0, -1]))
+    print("EPINET corner views / centre, before:", before[corners].round(3), "after:", after[corners].round(3))
+    assert before[corners].min() < 0.97
+    assert np.all(np.abs(after[corners] - 1) <= 0.10)
+    diff = xr.open_zarr(epi / "diff_vignetting.zarr")["diff_percent"]
+    print("EPINET Diff % corrected vs uncorrected:\n", diff.to_pandas().round(2))
+    assert np.all(diff.sel(metric=["tenengrad", "lov", "gradient"]).values > 0)
+    # the synthetic capture's α per object survives every branch
+    search = xr.open_zarr(tmp_path / "synthetic-illum" / "search_corrected.zarr")
+    assert np.all(np.abs(search["alpha_refined"].values - search["alpha_truth"].values) <= 0.1)

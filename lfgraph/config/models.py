@@ -26,6 +26,8 @@ class StageSpec(_Strict):
     plugin: str
     inputs: dict[str, str] = Field(default_factory=dict)
     params: dict[str, Any] = Field(default_factory=dict)
+    per_source: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="source name → params that override `params` for that capture")
 
 
 class PipelineSpec(_Strict):

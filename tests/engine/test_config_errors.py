@@ -47,6 +47,12 @@ CASES = {
     "missing input": (
         HEAD + "  scaled:\n    plugin: toy-scale\n",
         r"bad.yaml:4:3 stages.scaled: stage 'toy-scale' needs input 'lf'"),
+    "per-source override of an unknown source": (
+        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source: {cap-z: {factor: 2}}\n",
+        r"bad.yaml:7:18 stages.scaled.per_source.cap-z: no source 'cap-z' in the catalog; did you mean 'cap-[a-d]'\?"),
+    "per-source override with a bad param": (
+        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source: {cap-a: {factr: 2}}\n",
+        r"bad.yaml:7:26 stages.scaled.per_source.cap-a.factr: unknown key 'factr'; did you mean 'factor'\?"),
     "unknown top-level key": (
         "catalog: catalog.yaml\nworkdirr: w\nstages: {}\n",
         r"bad.yaml:2:1 workdirr: unknown key 'workdirr'; did you mean 'workdir'\?"),

@@ -105,3 +105,17 @@ def test_unknown_scheduler_is_an_error(toy_project, registry):
     plan = compile_pipeline(toy_project / "pipeline.yaml", registry)
     with pytest.raises(ValueError, match="unknown scheduler 'gpu'"):
         run_plan(plan, scheduler="gpu", progress=False)
+
+
+def test_per_source_params_override_one_capture(toy_project, registry):
+    pipeline = toy_project / "pipeline.yaml"
+    pipeline.write_text(pipeline.read_text().replace(
+        "    params: {factor: 3.0}\n", "    params: {factor: 3.0}\n    per_source: {cap-b: {factor: 5.0}}\n"))
+    plan = compile_pipeline(pipeline, registry)
+    assert plan.tasks[("cap-a", "scaled")].params.factor == 3.0
+    assert plan.tasks[("cap-b", "scaled")].params.factor == 5.0
+    run_plan(plan, progress=False)
+    for cap, factor in (("cap-a", 3.0), ("cap-b", 5.0)):
+        src = xr.open_zarr(toy_project / "work" / cap / "source.zarr")["lf"].values
+        out = xr.open_zarr(toy_project / "work" / cap / "scaled.zarr")["lf"].values
+        np.testing.assert_allclose(out, factor * src, rtol=1e-6)

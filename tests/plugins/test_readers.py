@@ -322,3 +322,11 @@ def test_bad_patterns_and_duplicates(tmp_path):
     make_grid(tmp_path / "z", 1, 1, base=0)
     with pytest.raises(ValueError, match=r"view_0_0\.png has row 0, col 0, below index_base 1"):
         scan_view_grid(tmp_path / "z", "view_{row}_{col}.png")
+
+
+def test_srgb_transfer_is_undone_exactly():
+    from lfgraph_plugins.readers.images import srgb_to_linear
+
+    linear = np.linspace(0, 1, 101, dtype=np.float64)
+    encoded = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+    np.testing.assert_allclose(srgb_to_linear(encoded), linear, atol=2e-6)

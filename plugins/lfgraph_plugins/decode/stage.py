@@ -9,7 +9,8 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import ATTR_GRID, ATTR_GROUND_TRUTH, LF_DIMS, RAW_VAR, WEIGHT_DIMS, json_attr, make_light_field
+from lfgraph.model import (ATTR_GRID, ATTR_GROUND_TRUTH, LF_DIMS, LF_VAR, RAW_VAR, WEIGHT_DIMS, check_light_field,
+                           json_attr, make_light_field)
 from lfgraph_plugins.decode.contact import contact_sheet
 from lfgraph_plugins.decode.demosaic import normalise_pattern
 from lfgraph_plugins.decode.pipeline import decode_lenslet
@@ -55,6 +56,10 @@ class LensletDecode(Stage):
 
     def run(self, inputs: Mapping[str, xr.Dataset], params: LensletDecodeParams, ctx) -> xr.Dataset:
         raw_ds = inputs["raw"]
+        if LF_VAR in raw_ds and RAW_VAR not in raw_ds:
+            # an already decoded capture passes through, so one pipeline can mix raw and decoded sources
+            check_light_field(raw_ds, what="input 'raw' (already a light field)")
+            return raw_ds.assign_attrs({"decode": {"passed_through": "input was already a light field"}})
         if RAW_VAR not in raw_ds:
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
         grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"))
@@ -94,6 +99,8 @@ class LensletDecode(Stage):
     def summarize(self, ds: xr.Dataset, ctx) -> list[str]:
         info = ds.attrs.get("decode", {})
         n = ds.sizes
+        if "passed_through" in info:
+            return [f"{n['u']}×{n['v']} views of {n['y']}×{n['x']} px: already decoded, passed through"]
         secs = info.get("seconds", {})
         return [f"decoded {n['u']}×{n['v']} views of {n['y']}×{n['x']} px in {secs.get('total', float('nan')):.2f} s "
                 f"(grid: {info.get('grid_source', '?')})"]

@@ -179,3 +179,9 @@ def read_views(
 def _shape_text(shape: tuple[int, ...]) -> str:
     y, x, c = shape
     return f"{y}×{x} with {c} channel{'s' if c != 1 else ''}"
+
+
+def srgb_to_linear(values: np.ndarray) -> np.ndarray:
+    """Undo the IEC 61966-2-1 sRGB transfer curve on values in [0, 1] (float32 out)."""
+    x = np.asarray(values, dtype=np.float32)
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field
 
 from lfgraph import Params, Reader
 from lfgraph.model import LF_DIMS, json_attr, make_light_field
 from lfgraph_plugins.readers.hci4d import GT_ALPHA_VAR, GT_DISPARITY_VAR, find_hci_files, load_hci4d
-from lfgraph_plugins.readers.images import read_views
+from lfgraph_plugins.readers.images import read_views, srgb_to_linear
 from lfgraph_plugins.readers.pattern import scan_view_grid
 
 
@@ -50,6 +50,8 @@ class ViewFolderParams(Params):
     views: Annotated[tuple[int, int], Field(description="expected [n_rows, n_cols] (u, v) of the light field")] | None = None
     index_base: Annotated[int, Field(ge=0, description="index of the first row / column in the names")] = 1
     transpose: Annotated[bool, Field(description="the names' {row} is the horizontal index and {col} the vertical one")] = False
+    transfer: Annotated[Literal["linear", "srgb"], Field(
+        description="how the files encode light: 'srgb' undoes the sRGB curve so the light field is linear")] = "linear"
 
 
 class ViewFolderReader(Reader):
@@ -75,8 +77,11 @@ class ViewFolderReader(Reader):
     def run(self, inputs, params, ctx):
         grid = self._grid(params, ctx)
         views = read_views(grid.files())
+        if params.transfer == "srgb":
+            views = srgb_to_linear(views)
         lf = views.reshape(grid.shape + views.shape[1:])
         attrs = {
+            "transfer": f"{params.transfer} files" + (", decoded to linear" if params.transfer == "srgb" else ""),
             "view_pattern": params.pattern,
             "view_indices": {"u": list(grid.rows), "v": list(grid.cols)},
             "views_transposed": params.transpose,
