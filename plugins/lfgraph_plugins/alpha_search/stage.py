@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 import xarray as xr
@@ -31,6 +31,10 @@ class AlphaSearchParams(Params):
     refine_halfwidth: Annotated[float, Field(ge=0)] | None = Field(
         default=None, description="fine-grid half-width around the grid argmax (default one grid step)"
     )
+    refine_interpolation: Literal["cubic", "linear"] = Field(
+        default="cubic",
+        description="refocus of the fine search: cubic B-spline (no pixel-locking bias) or bilinear",
+    )
 
 
 class AlphaSearch(Stage):
@@ -38,7 +42,8 @@ class AlphaSearch(Stage):
     version = "1"
     description = (
         "Per ROI: Tenengrad (eq. 12) at every α of a grid, its argmax (eq. 11), a sub-step "
-        "refinement, and the whole image refocused at the refined α (depth-reconstructed image)."
+        "refinement (cubic-spline refocus of a window, parabola fit), and the whole image "
+        "refocused (bilinear) at the refined α: the paper's depth-reconstructed image."
     )
     Params = AlphaSearchParams
     inputs = ("lf",)
@@ -70,6 +75,7 @@ class AlphaSearch(Stage):
                 alphas=alpha_values(params.alpha),
                 refine_step=params.refine_step,
                 refine_halfwidth=params.refine_halfwidth,
+                refine_interpolation=params.refine_interpolation,
                 weight=weight,
             )
         except ValueError as err:

@@ -1,0 +1,220 @@
+"""Benchmark: the paper's 20-slice focal stack of a 13×13×434×625×3 float32 light field.
+
+    python benchmarks/bench_focal_stack.py [--runs 3] [--scipy-alphas 2]
+
+Methods (timed interleaved, run by run, in one subprocess, as the machine is shared; then each
+run once more in its own subprocess for its ``ru_maxrss`` peak):
+
+* ``kernel``: :func:`lfgraph_plugins.refocus.shift_sum.focal_stack` (numba, separable, tiled);
+* ``cv2``: the straightforward loop, ``cv2.warpAffine`` (INTER_LINEAR, BORDER_REPLICATE) of every
+  view, summed, slice by slice: the baseline of the speed ratio;
+* ``scipy``: the same loop with ``scipy.ndimage.shift`` (order=1, mode='nearest'). It is slow, so
+  it is timed on ``--scipy-alphas`` slices only and its per-slice time is extrapolated to 20.
+
+Printed: median wall time of ≥ 3 runs, per-slice time, the ratio against the cv2 loop, the
+largest difference of each stack from the cv2 and scipy results (scipy interpolates exactly in
+float64; OpenCV ≥ 4.11 in float32, older versions round sample positions to 1/32 px), and peak
+memory above the light field (output stack included), as a multiple of its
+size (peak RSS of the run minus RSS after the light field was built).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+SHAPE = (13, 13, 434, 625, 3)
+DISPARITY = 1.0  # pixels per view step of the synthetic scene
+
+
+def build_light_field(seed: int = 0) -> np.ndarray:
+    """A textured light field: a multi-scale noise texture, view (u, v) displaced by
+    round(DISPARITY·(u, v)) px, plus 1 % sensor noise. Built view by view (no LF-size temporaries)."""
+    import scipy.ndimage as ndi
+
+    from lfgraph.model import view_offsets
+
+    nu, nv, ny, nx, nc = SHAPE
+    rng = np.random.default_rng(seed)
+    m = int(np.ceil(DISPARITY * (nu - 1) / 2)) + 1
+    base = rng.random((ny + 2 * m, nx + 2 * m, nc), dtype=np.float32)
+    tex = 0.6 * ndi.gaussian_filter(base, (1.0, 1.0, 0)) + 0.4 * ndi.gaussian_filter(base, (5.0, 5.0, 0))
+    tex = (tex - tex.min()) / np.ptp(tex)
+    lf = np.empty(SHAPE, np.float32)
+    off = view_offsets(nu)
+    for i, du in enumerate(off):
+        for j, dv in enumerate(off):
+            sy, sx = int(round(DISPARITY * du)), int(round(DISPARITY * dv))
+            lf[i, j] = tex[m - sy : m - sy + ny, m - sx : m - sx + nx]
+            lf[i, j] += 0.01 * rng.standard_normal((ny, nx, nc), dtype=np.float32)
+    return lf
+
+
+def _rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _stack_kernel(lf, alphas, u, v):
+    from lfgraph_plugins.refocus.shift_sum import focal_stack
+
+    return focal_stack(lf, alphas=alphas, u=u, v=v)[0]
+
+
+def _stack_cv2(lf, alphas, u, v):
+    import cv2
+
+    nu, nv, ny, nx, nc = lf.shape
+    out = np.empty((len(alphas), ny, nx, nc), np.float32)
+    for k, a in enumerate(alphas):
+        acc = np.zeros((ny, nx, nc), np.float32)
+        for i in range(nu):
+            for j in range(nv):
+                m = np.array([[1, 0, -a * v[j]], [0, 1, -a * u[i]]], np.float64)
+                acc += cv2.warpAffine(lf[i, j], m, (nx, ny), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        out[k] = acc / (nu * nv)
+    return out
+
+
+def _stack_scipy(lf, alphas, u, v):
+    import scipy.ndimage as ndi
+
+    nu, nv, ny, nx, nc = lf.shape
+    out = np.empty((len(alphas), ny, nx, nc), np.float32)
+    for k, a in enumerate(alphas):
+        acc = np.zeros((ny, nx, nc), np.float32)
+        for i in range(nu):
+            for j in range(nv):
+                acc += ndi.shift(lf[i, j], (-a * u[i], -a * v[j], 0), order=1, mode="nearest")
+        out[k] = acc / (nu * nv)
+    return out
+
+
+METHODS = {"kernel": _stack_kernel, "cv2": _stack_cv2, "scipy": _stack_scipy}
+
+
+def _alphas(n: int) -> np.ndarray:
+    from lfgraph.params import PAPER_ALPHA, AlphaRange
+
+    alphas = AlphaRange(**PAPER_ALPHA).values()
+    if n < len(alphas):
+        alphas = alphas[np.linspace(0, len(alphas) - 1, n).round().astype(int)]
+    return alphas
+
+
+def _warm_up(u, v) -> float:
+    t0 = time.perf_counter()
+    for fn in METHODS.values():
+        fn(np.zeros((3, 3, 8, 8, 3), np.float32), _alphas(2), u[:3], v[:3])  # JIT load, imports
+    return time.perf_counter() - t0
+
+
+def timing_worker(runs: int, n_scipy: int, out_dir: str) -> None:
+    """Time all methods in one process, interleaved run by run (the machine is shared: load
+    changes then hit every method alike); save each method's last stack to ``out_dir``."""
+    import cv2
+    import numba
+
+    from lfgraph.model import view_offsets
+
+    u = v = view_offsets(SHAPE[0])
+    warmup = _warm_up(u, v)
+    lf = build_light_field()
+    sets = {"kernel": _alphas(20), "cv2": _alphas(20), "scipy": _alphas(n_scipy)}
+    times = {m: [] for m in METHODS}
+    stacks = {}
+    for _ in range(runs):
+        for m, fn in METHODS.items():
+            t = time.perf_counter()
+            stacks[m] = fn(lf, sets[m], u, v)
+            times[m].append(time.perf_counter() - t)
+    for m, st in stacks.items():
+        np.save(Path(out_dir) / f"{m}.npy", st)
+    print(json.dumps({"times": times, "alphas": {m: a.tolist() for m, a in sets.items()}, "warmup": warmup,
+                      "lf_bytes": lf.nbytes, "numba_threads": numba.get_num_threads(),
+                      "numba_layer": numba.threading_layer(), "cv2_threads": cv2.getNumThreads()}))
+
+
+def memory_worker(method: str, n_alphas: int) -> None:
+    """One run of one method in a fresh process: peak RSS above the RSS with the LF built."""
+    from lfgraph.model import view_offsets
+
+    u = v = view_offsets(SHAPE[0])
+    _warm_up(u, v)
+    lf = build_light_field()
+    rss0 = _rss_bytes()
+    METHODS[method](lf, _alphas(n_alphas), u, v)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps({"extra_bytes": peak - rss0}))
+
+
+def _run(args: list[str]) -> dict:
+    res = subprocess.run([sys.executable, __file__, *args], capture_output=True, text=True)
+    if res.returncode:
+        raise SystemExit(f"worker {args} failed:\n{res.stderr}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--scipy-alphas", type=int, default=2, help="slices the slow scipy loop is timed on")
+    ap.add_argument("--timing-worker", metavar="DIR", help=argparse.SUPPRESS)
+    ap.add_argument("--memory-worker", choices=sorted(METHODS), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.timing_worker:
+        timing_worker(args.runs, args.scipy_alphas, args.timing_worker)
+        return
+    if args.memory_worker:
+        memory_worker(args.memory_worker, 20 if args.memory_worker != "scipy" else args.scipy_alphas)
+        return
+    runs = max(3, args.runs)
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"timing kernel, cv2 (20 slices) and scipy ({args.scipy_alphas} slices), {runs} interleaved runs …", flush=True)
+        rec = _run(["--timing-worker", tmp, "--runs", str(runs), "--scipy-alphas", str(args.scipy_alphas)])
+        stacks = {m: np.load(Path(tmp) / f"{m}.npy") for m in METHODS}
+    extra = {}
+    for m in METHODS:
+        print(f"peak memory of {m} (own process) …", flush=True)
+        extra[m] = _run(["--memory-worker", m, "--scipy-alphas", str(args.scipy_alphas)])["extra_bytes"]
+    report(rec, stacks, extra, runs)
+
+
+def report(rec: dict, stacks: dict, extra: dict, runs: int) -> None:
+    """Print the comparison table."""
+    lf_mb = rec["lf_bytes"] / 2**20
+    alphas = np.asarray(rec["alphas"]["kernel"])
+    idx = [int(np.argmin(np.abs(alphas - a))) for a in rec["alphas"]["scipy"]]
+    per_slice = {m: float(np.median(t)) / len(rec["alphas"][m]) for m, t in rec["times"].items()}
+    print(f"\nfocal stack of a {'×'.join(map(str, SHAPE))} float32 light field ({lf_mb:.0f} MiB), "
+          f"{len(alphas)} slices α = {alphas[0]:g} : 0.21 : {alphas[-1]:g}; median of {runs} runs")
+    print(f"kernel: numba {rec['numba_threads']} threads ({rec['numba_layer']}); cv2 threads {rec['cv2_threads']}; "
+          f"warm-up (cached JIT load + imports) {rec['warmup']:.2f} s")
+    print(f"{'method':<8} {'20-slice s':>11} {'s/slice':>8} {'vs cv2':>7} {'max|Δ| cv2':>11} "
+          f"{'max|Δ| scipy':>13} {'peak extra':>16}")
+    for m in METHODS:
+        total = per_slice[m] * len(alphas)
+        n = len(rec["alphas"][m])
+        note = "" if n == len(alphas) else f"  (timed on {n} slices, extrapolated)"
+        own = stacks[m][idx] if m != "scipy" else stacks[m]
+        d_cv2 = np.abs(stacks[m] - stacks["cv2"]) if m != "scipy" else np.abs(own - stacks["cv2"][idx])
+        d_sp = np.abs(own - stacks["scipy"])
+        mb = extra[m] / 2**20
+        print(f"{m:<8} {total:11.3f} {per_slice[m]:8.4f} {per_slice['cv2'] / per_slice[m]:6.2f}× "
+              f"{d_cv2.max():11.2e} {d_sp.max():13.2e} {mb:7.0f} MiB {mb / lf_mb:4.2f}×{note}")
+    print("per-run times (s): " + "; ".join(f"{m} " + ", ".join(f"{t:.3f}" for t in ts) for m, ts in rec["times"].items()))
+    print("max|Δ| scipy compares on the scipy slices only; peak extra = peak RSS − RSS after building the LF "
+          "(one run per method in its own process, output included).")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,245 @@
+"""Kernel: best-focus α per region of interest (seed paper §2.2.3, eqs. 11–12).
+
+For each ROI the light field is refocused at every α of a grid and the Tenengrad sharpness of
+the ROI is taken (eq. 12); the grid argmax is the paper's greedy search (eq. 11). A sub-step
+search then refines it: Tenengrad on a fine grid ``α_best ± halfwidth`` (by default of a cubic
+B-spline refocus, :mod:`.spline`, which avoids bilinear pixel locking) and the vertex of a
+least-squares parabola through the fine samples within ``halfwidth`` of the fine maximum
+(:func:`parabola_peak`).
+
+Only a window around each ROI is refocused: the ROI grown by the largest sample offset
+``⌈max|α|·max|view offset|⌉ + 1`` and clipped to the image. Inside the ROI this equals refocusing
+the whole image, since no sample reaches the window's cut edges and a clipped edge is the
+image's own (replicated) border.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lfgraph.params import check_roi
+from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
+from lfgraph_plugins.quality.metrics import tenengrad
+from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
+
+
+@dataclass(frozen=True)
+class AlphaSearchResult:
+    """Per-ROI search results (rows follow ``names``).
+
+    Attributes
+    ----------
+    names : tuple of str
+        ROI names.
+    alphas : numpy.ndarray
+        The grid, ``(n_alpha,)``.
+    sharpness : numpy.ndarray
+        Tenengrad of each ROI at each grid α, ``(n_roi, n_alpha)``.
+    alpha_best : numpy.ndarray
+        Grid argmax per ROI.
+    refine_offsets : numpy.ndarray
+        Fine-grid offsets from ``alpha_best``, ``(n_fine,)``.
+    sharpness_fine : numpy.ndarray
+        Tenengrad on the fine grid, ``(n_roi, n_fine)``.
+    alpha_refined : numpy.ndarray
+        Refined α per ROI.
+    """
+
+    names: tuple[str, ...]
+    alphas: np.ndarray
+    sharpness: np.ndarray
+    alpha_best: np.ndarray
+    refine_offsets: np.ndarray
+    sharpness_fine: np.ndarray
+    alpha_refined: np.ndarray
+
+
+def grid_step(alphas) -> float | None:
+    """Return the median spacing of a sorted α grid, or ``None`` for a single value."""
+    values = np.unique(np.asarray(alphas, dtype=np.float64))
+    if values.size < 2:
+        return None
+    return float(np.median(np.diff(values)))
+
+
+def window_for(roi: tuple[slice, slice], shape: tuple[int, int], *, reach: float) -> tuple[slice, slice]:
+    """Return the image window that refocusing the ROI slices exactly needs.
+
+    Parameters
+    ----------
+    roi : (slice, slice)
+        ROI rows and columns (from :func:`lfgraph.params.check_roi`).
+    shape : (int, int)
+        Image rows and columns.
+    reach : float, keyword-only
+        Largest ``|α·offset|`` of any sample.
+
+    Returns
+    -------
+    (slice, slice)
+        The ROI grown by ``⌈reach⌉ + 1`` pixels, clipped to the image.
+    """
+    pad = int(math.ceil(reach)) + 1
+    ys, xs = roi
+    return (
+        slice(max(0, ys.start - pad), min(shape[0], ys.stop + pad)),
+        slice(max(0, xs.start - pad), min(shape[1], xs.stop + pad)),
+    )
+
+
+def roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
+    """Tenengrad of a ROI of the image refocused at each α, refocusing only a window.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        ``(u, v, y, x, channel)`` float32 light field.
+    u, v : array_like, keyword-only
+        View offsets.
+    roi : (slice, slice), keyword-only
+        ROI rows and columns (validated).
+    alphas : array_like, keyword-only
+        α values.
+    weight : numpy.ndarray, optional
+        ``(u, v, y, x)`` sample confidences.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_alpha,)`` float64 Tenengrad values.
+    """
+    alphas = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    reach = float(np.max(np.abs(alphas))) * float(max(np.max(np.abs(u)), np.max(np.abs(v))))
+    wy, wx = window_for(roi, lf.shape[2:4], reach=reach)
+    sub_w = None if weight is None else weight[:, :, wy, wx]
+    stack, _ = focal_stack(lf[:, :, wy, wx], alphas=alphas, u=u, v=v, weight=sub_w)
+    ry = slice(roi[0].start - wy.start, roi[0].stop - wy.start)
+    rx = slice(roi[1].start - wx.start, roi[1].stop - wx.start)
+    return np.array([tenengrad(img[ry, rx]) for img in stack], dtype=np.float64)
+
+
+def parabola_peak(alphas: np.ndarray, values: np.ndarray, *, halfwidth: float) -> float:
+    """Vertex of the least-squares parabola through the samples within ``halfwidth`` of the maximum.
+
+    Parameters
+    ----------
+    alphas, values : numpy.ndarray
+        A sampled focus curve (α ascending).
+    halfwidth : float, keyword-only
+        Samples with ``|α − α[argmax]| ≤ halfwidth`` enter the fit.
+
+    Returns
+    -------
+    float
+        The vertex, clipped to the fitted samples' span; the sample argmax itself when fewer
+        than 3 samples enter or the fit does not bend downwards.
+
+    Notes
+    -----
+    A least-squares fit over a window rather than the 3-point parabola: it averages Tenengrad
+    noise and, with the bilinear refinement, the sub-step ripple of pixel locking (see
+    :mod:`.spline`). On HCI *antinous* (125 flat 32×32 ROIs, bilinear fine search at step
+    0.021) the mean error drops from 0.054 (3-point) to 0.026; with the cubic fine search both
+    give about 0.014.
+    """
+    alphas = np.asarray(alphas, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    k = int(np.argmax(values))
+    keep = np.abs(alphas - alphas[k]) <= halfwidth + 1e-9
+    if keep.sum() < 3:
+        return float(alphas[k])
+    a = alphas[keep] - alphas[k]
+    c2, c1, _ = np.polyfit(a, values[keep], 2)
+    if not c2 < 0:
+        return float(alphas[k])
+    return float(alphas[k] + np.clip(-c1 / (2.0 * c2), a.min(), a.max()))
+
+
+#: Window sharpness functions of the refinement, by interpolation.
+REFINE_SHARPNESS = {"linear": roi_sharpness, "cubic": spline_roi_sharpness}
+
+
+def search_alpha(
+    lf: np.ndarray,
+    *,
+    u,
+    v,
+    rois: dict[str, list[int]],
+    alphas,
+    refine_step: float | None = None,
+    refine_halfwidth: float | None = None,
+    refine_interpolation: str = "cubic",
+    weight: np.ndarray | None = None,
+) -> AlphaSearchResult:
+    """Find the sharpest α of every ROI: grid argmax, then a sub-step refinement.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        ``(u, v, y, x, channel)`` light field.
+    u, v : array_like, keyword-only
+        View offsets.
+    rois : dict, keyword-only
+        ``{name: [y0, y1, x0, x1]}`` half-open pixel ranges.
+    alphas : array_like, keyword-only
+        The α grid of the greedy search.
+    refine_step : float, keyword-only, optional
+        Fine-grid spacing; default a tenth of the grid step.
+    refine_halfwidth : float, keyword-only, optional
+        Fine-grid half-width around the grid argmax; default one grid step.
+    refine_interpolation : {"cubic", "linear"}, keyword-only
+        Refocus of the fine search: cubic B-spline shifts (:mod:`.spline`, avoids the
+        bilinear pixel-locking bias) or the bilinear kernel of the grid search.
+    weight : numpy.ndarray, optional
+        ``(u, v, y, x)`` sample confidences.
+
+    Returns
+    -------
+    AlphaSearchResult
+
+    Raises
+    ------
+    ValueError
+        No ROI, a ROI outside the image, non-finite samples, or missing refinement settings for
+        a single-value grid.
+    """
+    lf = np.ascontiguousarray(lf, dtype=np.float32)
+    if lf.ndim != 5:
+        raise ValueError(f"light field must be 5-D (u, v, y, x, channel), got shape {lf.shape}")
+    bad = count_nonfinite(lf)
+    if bad:
+        raise ValueError(f"the light field holds {bad} NaN/inf samples; Tenengrad of a refocused ROI would be NaN")
+    if not rois:
+        raise ValueError("no ROIs to search")
+    shape = lf.shape[2:4]
+    slices = {name: check_roi(name, roi, shape) for name, roi in rois.items()}
+    alphas = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
+    step = grid_step(alphas)
+    if step is None and (refine_step is None or refine_halfwidth is None):
+        raise ValueError("a single-value α grid has no step: give refine_step and refine_halfwidth")
+    refine_step = step / 10.0 if refine_step is None else float(refine_step)
+    refine_halfwidth = step if refine_halfwidth is None else float(refine_halfwidth)
+    if not refine_step > 0 or not refine_halfwidth >= 0:
+        raise ValueError(f"need refine_step > 0 and refine_halfwidth ≥ 0, got {refine_step}, {refine_halfwidth}")
+    if refine_interpolation not in REFINE_SHARPNESS:
+        raise ValueError(f"refine_interpolation must be one of {sorted(REFINE_SHARPNESS)}, got {refine_interpolation!r}")
+    fine_sharpness = REFINE_SHARPNESS[refine_interpolation]
+    m = int(math.floor(refine_halfwidth / refine_step + 1e-9))
+    offsets = refine_step * np.arange(-m, m + 1, dtype=np.float64)
+
+    names = tuple(slices)
+    sharp = np.empty((len(names), alphas.size))
+    sharp_fine = np.empty((len(names), offsets.size))
+    best = np.empty(len(names))
+    refined = np.empty(len(names))
+    for i, name in enumerate(names):
+        sharp[i] = roi_sharpness(lf, u=u, v=v, roi=slices[name], alphas=alphas, weight=weight)
+        best[i] = alphas[int(np.argmax(sharp[i]))]
+        sharp_fine[i] = fine_sharpness(lf, u=u, v=v, roi=slices[name], alphas=best[i] + offsets, weight=weight)
+        refined[i] = parabola_peak(best[i] + offsets, sharp_fine[i], halfwidth=max(refine_halfwidth, 2 * refine_step))
+    return AlphaSearchResult(names, alphas, sharp, best, offsets, sharp_fine, refined)
