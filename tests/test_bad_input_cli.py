@@ -1,6 +1,7 @@
 """Bad input through the real CLI: one clear message naming file and cause, non-zero exit,
 nothing marked complete, earlier complete stores untouched."""
 
+import re
 import shutil
 from pathlib import Path
 
@@ -73,7 +74,7 @@ def test_bad_capture_fails_alone_with_a_clear_message(project, capsys, how):
     assert code == 1
     failed = [line for line in text.splitlines() if line.startswith("FAILED bad/source")]
     assert len(failed) == 1, text
-    assert __import__("re").search(pattern, failed[0], flags=__import__("re").I), failed[0]
+    assert re.search(pattern, failed[0], flags=re.I), failed[0]
     # the bad capture's old stores were not replaced by anything incomplete; the good one is redone
     assert is_complete(bad_source)  # the earlier complete store is untouched by the failure
     assert read_attrs(bad_source)["lfgraph:fingerprint"]
@@ -103,3 +104,38 @@ def test_roi_outside_the_image_fails_that_node_only(project, capsys):
             "ROI 'edge' = [4, 20, 0, 8] is outside the 12×16 image") in text
     assert is_complete(project / "work" / "good" / "source.zarr")
     assert not is_complete(project / "work" / "good" / "search.zarr")
+
+
+@pytest.mark.parametrize("damage", ["truncated", "wrong magic", "sha1 mismatch"])
+def test_damaged_lfr_capture_fails_with_its_cause(tmp_path, capsys, damage):
+    from lfgraph_plugins.lytro.container import write_lfr
+    from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata
+
+    rng = np.random.default_rng(0)
+    mosaic = rng.integers(64, 1023, size=(16, 24), dtype=np.uint16)
+    lfr = tmp_path / "capture.LFR"
+    write_lfr(lfr, metadata=illum_picture_metadata(width=24, height=16), raw=mosaic)
+    data = bytearray(lfr.read_bytes())
+    if damage == "truncated":
+        data = data[: len(data) // 2]
+        expected = r"capture\.LFR.*truncated"
+    elif damage == "wrong magic":
+        data[1:4] = b"XYZ"
+        expected = r"capture\.LFR: not a Lytro LFP/LFR container: starts with 89 58 59 5a"
+    else:
+        i = data.index(b"sha1-") + 200  # a byte inside the first section's payload
+        data[i] ^= 0xFF
+        expected = r"capture\.LFR.*sha1"
+    lfr.write_bytes(bytes(data))
+    (tmp_path / "catalog.yaml").write_text(
+        "sources:\n  cap:\n    driver: lytro-lfr\n    args: {path: '{{ CATALOG_DIR }}/capture.LFR'}\n")
+    (tmp_path / "pipeline.yaml").write_text(
+        "catalog: catalog.yaml\nworkdir: work\nstages:\n"
+        "  decode:\n    plugin: lenslet-decode\n    inputs: {raw: source}\n")
+    code = main(["run", str(tmp_path / "pipeline.yaml"), "--no-progress"])
+    text = capsys.readouterr().out
+    assert code == 1
+    line = next(l for l in text.splitlines() if l.startswith("FAILED cap/source"))
+    assert re.search(expected, line, flags=re.I), line
+    assert not is_complete(tmp_path / "work" / "cap" / "source.zarr")
+    assert not is_complete(tmp_path / "work" / "cap" / "decode.zarr")
