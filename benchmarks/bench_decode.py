@@ -7,11 +7,13 @@ The capture is synthetic and built once: the Illum grid of the real white-image 
 20 µm / 1.4 µm, rotation −5.5236e-4 rad, 434 × 541 hexagonal lenslets), a white image of Gaussian
 micro-image spots, and a scene (a smooth random texture with per-view disparity) multiplied by
 it, mosaicked GRBG, quantised to 10 bits with black level 64 and packed 4 pixels / 5 bytes as in
-an ``.LFR``. Both images are written to a temporary folder.
+an ``.LFR``. The capture is written as a real Illum-layout ``.LFR`` container and the white image
+into a white-image folder (``.RAW`` + ``.TXT``), in a temporary folder.
 
 Methods, each run in its own subprocess (so ``ru_maxrss`` is that run's peak):
 
-* ``lfgraph``: read (file → ``unpack_10bit``, raw and white) then
+* ``lfgraph``: read (the ``.LFR`` container parsed and sha1-verified, the raw unpacked, the
+  white image looked up in its folder and unpacked — the ``lytro-lfr`` reader's path) then
   :func:`lfgraph_plugins.decode.decode_lenslet`, with its per-step times (slicing is fused
   into the resample pass and de-hexing writes the output, so there is no separate "slice" time
   on a hexagonal grid);
@@ -58,7 +60,7 @@ def illum_grid():
 
 
 def build_capture(folder: Path) -> None:
-    """Write raw.bin / white.bin (10-bit packed) of the synthetic Illum capture."""
+    """Write capture.LFR and whiteimages/MOD_0000.RAW/.TXT of the synthetic Illum capture."""
     import cv2
 
     from lfgraph_plugins.decode.demosaic import bayer_masks
@@ -93,15 +95,27 @@ def build_capture(folder: Path) -> None:
         ch = site[np.arange(y0, y1)[:, None] % 2, np.arange(WIDTH)[None, :] % 2]
         white[y0:y1] = spot
         raw[y0:y1] = (0.15 + 0.7 * np.take_along_axis(val, ch[..., None], axis=2)[..., 0]) * spot
-    for name, img in (("white", white), ("raw", raw)):
-        counts = np.clip(np.round(BLACK + img * 0.9 * (WHITE - BLACK) + rng.normal(0, 1.0, img.shape)), 0, 1023)
-        (folder / f"{name}.bin").write_bytes(pack_10bit(counts.astype(np.uint16)))
+    from lfgraph_plugins.lytro.container import write_lfr
+    from lfgraph_plugins.lytro.illum_metadata import (illum_picture_metadata, illum_private_metadata,
+                                                      illum_white_image_metadata)
+    from lfgraph_plugins.lytro.white_db import write_white_image
+
+    counts = {name: np.clip(np.round(BLACK + img * 0.9 * (WHITE - BLACK) + rng.normal(0, 1.0, img.shape)), 0, 1023)
+              .astype(np.uint16) for name, img in (("white", white), ("raw", raw))}
+    # a real Illum-layout LFR container (sha1-verified sections) and a white-image folder
+    serial = "B5143909630"
+    write_lfr(folder / "capture.LFR", metadata=illum_picture_metadata(width=WIDTH, height=HEIGHT),
+              raw=pack_10bit(counts["raw"]), private_metadata=illum_private_metadata(serial=serial, sensor_serial="0x1"))
+    write_white_image(folder / "whiteimages", "MOD_0000", image=counts["white"],
+                      metadata=illum_white_image_metadata(width=WIDTH, height=HEIGHT, serial=serial))
 
 
 def read_capture(folder: Path):
-    from lfgraph_plugins.lytro.raw import unpack_10bit
+    """The reader's real path: parse + verify the LFR, unpack, look up and unpack the white image."""
+    from lfgraph_plugins.lytro.capture import load_lfr
 
-    return tuple(unpack_10bit(np.fromfile(folder / f"{n}.bin", dtype=np.uint8), width=WIDTH, height=HEIGHT) for n in ("raw", "white"))
+    ds = load_lfr(folder / "capture.LFR", white_images=folder / "whiteimages")
+    return ds["raw"].values, ds["white"].values
 
 
 # ----------------------------------------------------------------------------- baseline
@@ -205,7 +219,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         build_capture(folder)
         print(f"built the synthetic {WIDTH}×{HEIGHT} capture in {time.perf_counter() - t0:.1f} s "
-              f"({(folder / 'raw.bin').stat().st_size / 1e6:.1f} MB packed raw)")
+              f"({(folder / 'capture.LFR').stat().st_size / 1e6:.1f} MB LFR container)")
         results: dict[str, list[dict]] = {"lfgraph": [], "baseline": []}
         for i in range(args.runs):
             for method in results:
