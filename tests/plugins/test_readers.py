@@ -19,23 +19,9 @@ from lfgraph_plugins.readers.pattern import compile_pattern, scan_view_grid
 from lfgraph_plugins.readers.pfm import read_pfm, write_pfm
 from lfgraph_plugins.readers.stage import Hci4dReader, ViewFolderReader
 
+from shift_sum_reference import LUMA, shift_sum
+
 CTX = StageContext(capture="test", node="source")
-LUMA = np.array([0.299, 0.587, 0.114], dtype=np.float32)
-
-
-def shift_sum(grey: np.ndarray, u: np.ndarray, v: np.ndarray, alpha: float, roi) -> np.ndarray:
-    """Independent bilinear refocus of a ROI: mean over views of view(u, v) at (y + α·u, x + α·v)."""
-    y0, y1, x0, x1 = roi
-    acc = np.zeros((y1 - y0, x1 - x0))
-    for i, du in enumerate(u):
-        for j, dv in enumerate(v):
-            sy, sx = alpha * du, alpha * dv
-            iy, ix = int(np.floor(sy)), int(np.floor(sx))
-            fy, fx = sy - iy, sx - ix
-            b = grey[i, j, y0 + iy : y1 + iy + 1, x0 + ix : x1 + ix + 1]
-            acc += ((1 - fy) * (1 - fx) * b[:-1, :-1] + fy * (1 - fx) * b[1:, :-1]
-                    + (1 - fy) * fx * b[:-1, 1:] + fy * fx * b[1:, 1:])
-    return acc / (len(u) * len(v))
 
 
 def rgb_file(path, image_rgb: np.ndarray):

@@ -16,27 +16,10 @@ from lfgraph_plugins.synthetic_scene.scene import make_scene
 from lfgraph_plugins.synthetic_scene.stage import SyntheticScene
 from lfgraph_plugins.synthetic_scene.texture import evaluate, make_texture
 
+from shift_sum_reference import LUMA, shift_sum
+
 CTX = StageContext(capture="synthetic", node="source")
-LUMA = np.array([0.299, 0.587, 0.114], dtype=np.float32)
 PAD = 16
-
-
-def shift_sum(grey: np.ndarray, u: np.ndarray, v: np.ndarray, alpha: float, roi) -> np.ndarray:
-    """Independent bilinear refocus of a ROI: mean over views of view(u, v) at (y + α·u, x + α·v).
-
-    ``grey`` is ``(u, v, y, x)`` padded by ``PAD`` pixels on each side; ``roi`` is unpadded.
-    """
-    y0, y1, x0, x1 = (c + PAD for c in roi)
-    acc = np.zeros((y1 - y0, x1 - x0))
-    for i, du in enumerate(u):
-        for j, dv in enumerate(v):
-            sy, sx = alpha * du, alpha * dv
-            iy, ix = int(np.floor(sy)), int(np.floor(sx))
-            fy, fx = sy - iy, sx - ix
-            b = grey[i, j, y0 + iy : y1 + iy + 1, x0 + ix : x1 + ix + 1]
-            acc += ((1 - fy) * (1 - fx) * b[:-1, :-1] + fy * (1 - fx) * b[1:, :-1]
-                    + (1 - fy) * fx * b[:-1, 1:] + fy * fx * b[1:, 1:])
-    return acc / (len(u) * len(v))
 
 
 def padded_grey(ds) -> np.ndarray:
@@ -47,9 +30,9 @@ def padded_grey(ds) -> np.ndarray:
 def tenengrad_search(grey, u, v, roi) -> float:
     """Best α of a coarse (0.1) then fine (0.01) Tenengrad search over [−2, 2]."""
     coarse = np.arange(-2.0, 2.0001, 0.1)
-    best = coarse[np.argmax([tenengrad(shift_sum(grey, u, v, a, roi)) for a in coarse])]
+    best = coarse[np.argmax([tenengrad(shift_sum(grey, u, v, a, roi, pad=PAD)) for a in coarse])]
     fine = best + np.arange(-0.1, 0.1001, 0.01)
-    return float(fine[np.argmax([tenengrad(shift_sum(grey, u, v, a, roi)) for a in fine])])
+    return float(fine[np.argmax([tenengrad(shift_sum(grey, u, v, a, roi, pad=PAD)) for a in fine])])
 
 
 def flat(name, alpha, rect, color):
@@ -110,10 +93,10 @@ def test_shift_sum_is_sharp_at_plus_alpha_not_minus():
     grey = padded_grey(ds)
     u, v = ds["u"].values, ds["v"].values
     roi = ds.attrs["rois"]["a"]
-    sharp = tenengrad(shift_sum(grey, u, v, 0.8, roi))
-    assert sharp > 3 * tenengrad(shift_sum(grey, u, v, -0.8, roi))
-    assert sharp > tenengrad(shift_sum(grey, u, v, 0.6, roi))
-    assert sharp > tenengrad(shift_sum(grey, u, v, 1.0, roi))
+    sharp = tenengrad(shift_sum(grey, u, v, 0.8, roi, pad=PAD))
+    assert sharp > 3 * tenengrad(shift_sum(grey, u, v, -0.8, roi, pad=PAD))
+    assert sharp > tenengrad(shift_sum(grey, u, v, 0.6, roi, pad=PAD))
+    assert sharp > tenengrad(shift_sum(grey, u, v, 1.0, roi, pad=PAD))
 
 
 def test_even_view_count_sub_pixel_placement():

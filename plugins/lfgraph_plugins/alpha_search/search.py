@@ -22,6 +22,7 @@ import numpy as np
 
 from lfgraph.params import check_roi
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
+from lfgraph_plugins.alpha_search.window import sample_reach, window_for
 from lfgraph_plugins.quality.metrics import tenengrad
 from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
 
@@ -65,31 +66,6 @@ def grid_step(alphas) -> float | None:
     return float(np.median(np.diff(values)))
 
 
-def window_for(roi: tuple[slice, slice], shape: tuple[int, int], *, reach: float) -> tuple[slice, slice]:
-    """Return the image window that refocusing the ROI slices exactly needs.
-
-    Parameters
-    ----------
-    roi : (slice, slice)
-        ROI rows and columns (from :func:`lfgraph.params.check_roi`).
-    shape : (int, int)
-        Image rows and columns.
-    reach : float, keyword-only
-        Largest ``|α·offset|`` of any sample.
-
-    Returns
-    -------
-    (slice, slice)
-        The ROI grown by ``⌈reach⌉ + 1`` pixels, clipped to the image.
-    """
-    pad = int(math.ceil(reach)) + 1
-    ys, xs = roi
-    return (
-        slice(max(0, ys.start - pad), min(shape[0], ys.stop + pad)),
-        slice(max(0, xs.start - pad), min(shape[1], xs.stop + pad)),
-    )
-
-
 def roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     """Tenengrad of a ROI of the image refocused at each α, refocusing only a window.
 
@@ -111,10 +87,7 @@ def roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     numpy.ndarray
         ``(n_alpha,)`` float64 Tenengrad values.
     """
-    alphas = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
-    u = np.asarray(u, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    reach = float(np.max(np.abs(alphas))) * float(max(np.max(np.abs(u)), np.max(np.abs(v))))
+    alphas, u, v, reach = sample_reach(alphas, u=u, v=v)
     wy, wx = window_for(roi, lf.shape[2:4], reach=reach)
     sub_w = None if weight is None else weight[:, :, wy, wx]
     stack, _ = focal_stack(lf[:, :, wy, wx], alphas=alphas, u=u, v=v, weight=sub_w)

@@ -21,6 +21,7 @@ import numba
 import numpy as np
 import scipy.ndimage as ndi
 
+from lfgraph_plugins.alpha_search.window import sample_reach
 from lfgraph_plugins.quality.metrics import tenengrad, to_grey
 from lfgraph_plugins.refocus.shift_sum import WEIGHT_EPS
 
@@ -93,10 +94,7 @@ def spline_roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     numpy.ndarray
         ``(n_alpha,)`` float64 Tenengrad values.
     """
-    alphas = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
-    u = np.asarray(u, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    reach = float(np.max(np.abs(alphas))) * float(max(np.max(np.abs(u)), np.max(np.abs(v))))
+    alphas, u, v, reach = sample_reach(alphas, u=u, v=v)
     pad = int(math.ceil(reach)) + SPLINE_MARGIN
     ys, xs = roi
     ny_img, nx_img = lf.shape[2:4]

@@ -183,73 +183,90 @@ def _per_roi_output(ds: xr.Dataset, search: xr.Dataset, images: list[np.ndarray]
         attrs={"rois": json_attr(search.attrs.get("rois", {})), "baseline": json_attr(info)})
 
 
+def _filter(lf, weight, h, params) -> tuple[np.ndarray, np.ndarray | None]:
+    return filt4d_fft(lf, h, weight=weight, normalize=params.normalize, min_weight=params.min_weight,
+                      clamp=params.clamp, check_finite=False)
+
+
 def _filtered_centre(lf, weight, h, params) -> np.ndarray:
-    out, _ = filt4d_fft(lf, h, weight=weight, normalize=params.normalize, min_weight=params.min_weight,
-                        clamp=params.clamp, check_finite=False)
+    out, _ = _filter(lf, weight, h, params)
     return np.ascontiguousarray(out[center_view_index(out.shape[0]), center_view_index(out.shape[1])])
 
 
-class PlanarFilter(Stage):
+class _FrequencyFilter(Stage):
+    """The run() both filters share: build the response for the light field's size (or
+    ``pad_to``) and filter, once at the params' depth or once per ROI of input ``search``.
+
+    A subclass gives ``slopes(params)`` (the params' depth), ``roi_slopes(alpha, params)`` (a
+    ROI sharp at α), ``build(size, slopes, params)`` (the response) and the ``baseline`` attr:
+    ``info(slopes, params)`` (``filter_size`` is appended) or ``roi_info(params)`` per ROI.
+    """
+
+    inputs = ("lf",)
+    optional_inputs = ("search",)
+    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
+
+    def run(self, inputs, params, ctx):
+        ds = inputs["lf"]
+        lf, weight = checked_light_field(ds)
+        size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
+        if params.from_search:
+            search, alphas = _search_alphas(inputs, ctx)
+            images = [_filtered_centre(lf, weight, self.build(size, self.roi_slopes(a, params), params), params)
+                      for a in alphas]
+            return _per_roi_output(ds, search, images, alphas, self.roi_info(params))
+        slopes = self.slopes(params)
+        out, wout = _filter(lf, weight, self.build(size, slopes, params), params)
+        return _output(ds, out, wout, {**self.info(slopes, params), "filter_size": list(size)})
+
+
+class PlanarFilter(_FrequencyFilter):
     id = "planar-filter"
     version = "1"
     description = "Dansereau's 4-D planar frequency-domain filter (LFToolbox LFBuild4DFreqPlane + LFFilt4DFFT)."
     Params = PlanarFilterParams
-    inputs = ("lf",)
-    optional_inputs = ("search",)
-    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
 
-    def run(self, inputs, params, ctx):
-        ds = inputs["lf"]
-        lf, weight = checked_light_field(ds)
-        size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
-        if params.from_search:
-            search, alphas = _search_alphas(inputs, ctx)
-            images = [_filtered_centre(lf, weight, build_plane(
-                size, slope_from_alpha(a, aspect4d=params.aspect4d), params.bw,
-                slope_method=params.slope_method, **params.build_options()), params) for a in alphas]
-            return _per_roi_output(ds, search, images, alphas, {"filter": "planar", "bw": params.bw,
-                                                               "rolloff": params.rolloff})
-        slope = params.slope_value()
-        h = build_plane(size, slope, params.bw, slope_method=params.slope_method, **params.build_options())
-        out, wout = filt4d_fft(lf, h, weight=weight, normalize=params.normalize,
-                               min_weight=params.min_weight, clamp=params.clamp, check_finite=False)
-        info = {"filter": "planar", "slope": slope, "alpha": alpha_from_slope(slope, aspect4d=params.aspect4d),
-                "bw": params.bw, "rolloff": params.rolloff, "filter_size": list(size)}
-        return _output(ds, out, wout, info)
+    def slopes(self, params):
+        return params.slope_value()
+
+    def roi_slopes(self, alpha, params):
+        return slope_from_alpha(alpha, aspect4d=params.aspect4d)
+
+    def build(self, size, slopes, params):
+        return build_plane(size, slopes, params.bw, slope_method=params.slope_method, **params.build_options())
+
+    def info(self, slopes, params):
+        return {"filter": "planar", "slope": slopes, "alpha": alpha_from_slope(slopes, aspect4d=params.aspect4d),
+                "bw": params.bw, "rolloff": params.rolloff}
+
+    def roi_info(self, params):
+        return {"filter": "planar", "bw": params.bw, "rolloff": params.rolloff}
 
 
-class HyperfanFilter(Stage):
+class HyperfanFilter(_FrequencyFilter):
     id = "hyperfan-filter"
     version = "1"
     description = "Dansereau's 4-D hyperfan frequency-domain filter (LFToolbox LFBuild4DFreqHyperfan + LFFilt4DFFT)."
     Params = HyperfanFilterParams
-    inputs = ("lf",)
-    optional_inputs = ("search",)
-    outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
 
-    def run(self, inputs, params, ctx):
-        ds = inputs["lf"]
-        lf, weight = checked_light_field(ds)
-        size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
-        if params.from_search:
-            search, alphas = _search_alphas(inputs, ctx)
-            images = []
-            for a in alphas:
-                m1, m2 = (slope_from_alpha(a + d, aspect4d=params.aspect4d) for d in (-params.halfwidth, params.halfwidth))
-                h = build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
-                                   hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,
-                                   **params.build_options())
-                images.append(_filtered_centre(lf, weight, h, params))
-            return _per_roi_output(ds, search, images, alphas, {"filter": "hyperfan", "bw": params.bw,
-                                                               "halfwidth": params.halfwidth, "rolloff": params.rolloff})
-        m1, m2 = params.slope_values()
-        h = build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
-                           hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,
-                           **params.build_options())
-        out, wout = filt4d_fft(lf, h, weight=weight, normalize=params.normalize,
-                               min_weight=params.min_weight, clamp=params.clamp, check_finite=False)
-        info = {"filter": "hyperfan", "slopes": [m1, m2],
+    def slopes(self, params):
+        return params.slope_values()
+
+    def roi_slopes(self, alpha, params):
+        return tuple(slope_from_alpha(alpha + d, aspect4d=params.aspect4d)
+                     for d in (-params.halfwidth, params.halfwidth))
+
+    def build(self, size, slopes, params):
+        m1, m2 = slopes
+        return build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
+                              hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,
+                              **params.build_options())
+
+    def info(self, slopes, params):
+        m1, m2 = slopes
+        return {"filter": "hyperfan", "slopes": [m1, m2],
                 "alphas": [alpha_from_slope(m, aspect4d=params.aspect4d) for m in (m1, m2)],
-                "bw": params.bw, "hypercone_bw": params.hypercone_bw or params.bw,
-                "rolloff": params.rolloff, "filter_size": list(size)}
-        return _output(ds, out, wout, info)
+                "bw": params.bw, "hypercone_bw": params.hypercone_bw or params.bw, "rolloff": params.rolloff}
+
+    def roi_info(self, params):
+        return {"filter": "hyperfan", "bw": params.bw, "halfwidth": params.halfwidth, "rolloff": params.rolloff}

@@ -61,15 +61,43 @@ def safe_name(label: object) -> str:
     return re.sub(r"[^A-Za-z0-9._+-]+", "_", str(label)).strip("_") or "unnamed"
 
 
+def _opencv_layout(data: np.ndarray) -> np.ndarray:
+    """The channel layout OpenCV encodes: RGB ``(y, x, 3)`` → BGR, ``(y, x, 1)`` → ``(y, x)``.
+
+    Other shapes are returned unchanged.
+    """
+    if data.ndim == 3 and data.shape[2] == 1:
+        return data[..., 0]
+    if data.ndim == 3 and data.shape[2] == 3:
+        return data[..., ::-1]  # OpenCV writes BGR
+    return data
+
+
+def encode_png(image: np.ndarray, **encode_args) -> bytes:
+    """Encode (see :func:`encode`) an RGB, mono or single-channel image as PNG file bytes.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        Linear ``(y, x)`` or ``(y, x, 1|3)`` image.
+    **encode_args
+        ``transfer``, ``exposure`` and ``bit_depth`` of :func:`encode`.
+
+    Returns
+    -------
+    bytes
+    """
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(_opencv_layout(encode(image, **encode_args))))
+    if not ok:
+        raise ValueError("PNG encoding failed")
+    return buf.tobytes()
+
+
 def write_png(path: Path, image: np.ndarray, **encode_args) -> Path:
     """Encode (see :func:`encode`) and write an RGB, mono or single-channel image as PNG."""
     data = encode(image, **encode_args)
-    if data.ndim == 3 and data.shape[2] == 1:
-        data = data[..., 0]
-    elif data.ndim == 3 and data.shape[2] == 3:
-        data = data[..., ::-1]  # OpenCV writes BGR
-    elif data.ndim != 2:
+    if not (data.ndim == 2 or (data.ndim == 3 and data.shape[2] in (1, 3))):
         raise ValueError(f"{path.name}: cannot write an image of shape {image.shape} as PNG (need 1 or 3 channels)")
-    if not cv2.imwrite(str(path), np.ascontiguousarray(data)):
+    if not cv2.imwrite(str(path), np.ascontiguousarray(_opencv_layout(data))):
         raise ValueError(f"{path}: OpenCV could not write the PNG")
     return path

@@ -17,6 +17,16 @@ REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
 EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, STACK_VAR: STACK_DIMS}
 
 
+def _labels(da: xr.DataArray, dim: str) -> list[str]:
+    """The labels of ``dim`` as strings: its coordinate, else the indices."""
+    return [str(x) for x in da[dim].values] if dim in da.coords else [str(i) for i in range(da.sizes[dim])]
+
+
+def _coord(da: xr.DataArray, dim: str) -> np.ndarray:
+    """The coordinate of ``dim``, else the indices as floats."""
+    return da[dim].values if dim in da.coords else np.arange(da.sizes[dim], dtype=float)
+
+
 def _listing(ctx, files: list[str], extra: dict | None = None) -> xr.Dataset:
     sizes = [ctx.artifact_dir.joinpath(f).stat().st_size for f in files]
     return xr.Dataset(
@@ -64,11 +74,9 @@ class ExportPng(Stage):
                 labels = [None]
                 values = values[None]
             elif var == "refocused":
-                n = values.shape[0]
-                labels = [str(r) for r in da["roi"].values] if "roi" in da.coords else [str(i) for i in range(n)]
+                labels = _labels(da, "roi")
             else:
-                alphas = da["alpha"].values if "alpha" in da.coords else np.arange(values.shape[0], dtype=float)
-                labels = [f"{i:03d}_alpha{a:+.3f}" for i, a in enumerate(alphas)]
+                labels = [f"{i:03d}_alpha{a:+.3f}" for i, a in enumerate(_coord(da, "alpha"))]
             for label, img in zip(labels, values):
                 name = f"{var}.png" if label is None else f"{var}_{safe_name(label)}.png"
                 if name in files:
@@ -109,8 +117,7 @@ class PlotSharpness(Stage):
         if set(sh.dims) != {"roi", "alpha"}:
             raise ValueError(f"input 'search': 'sharpness' has dims {sh.dims}, expected ('roi', 'alpha')")
         sh = sh.transpose("roi", "alpha")
-        names = [str(r) for r in sh["roi"].values] if "roi" in sh.coords else [str(i) for i in range(sh.shape[0])]
-        alphas = sh["alpha"].values if "alpha" in sh.coords else np.arange(sh.shape[1], dtype=float)
+        names, alphas = _labels(sh, "roi"), _coord(sh, "alpha")
 
         def per_roi(var):
             if var not in ds:

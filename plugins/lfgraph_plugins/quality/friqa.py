@@ -15,21 +15,18 @@ SSIM_SIGMA = 1.5
 SSIM_WINDOW = 11
 
 
-def _pair(reference: np.ndarray, test: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+def _checked(reference, test, data_range, what: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The float64 image pair and the ``data_range`` of a full-reference metric, checked."""
     reference = np.asarray(reference, dtype=np.float64)
     test = np.asarray(test, dtype=np.float64)
     if reference.shape != test.shape:
         raise ValueError(f"{what}: reference has shape {reference.shape} but test has shape {test.shape}")
     if reference.ndim not in (2, 3):
         raise ValueError(f"{what}: expected (y, x) or (y, x, channel) images, got shape {reference.shape}")
-    return reference, test
-
-
-def _check_range(data_range: float) -> float:
     data_range = float(data_range)
     if not (np.isfinite(data_range) and data_range > 0):
         raise ValueError(f"data_range must be a positive finite number, got {data_range}")
-    return data_range
+    return reference, test, data_range
 
 
 def psnr(reference: np.ndarray, test: np.ndarray, *, data_range: float) -> float:
@@ -48,8 +45,7 @@ def psnr(reference: np.ndarray, test: np.ndarray, *, data_range: float) -> float
     -------
     float
     """
-    reference, test = _pair(reference, test, "PSNR")
-    data_range = _check_range(data_range)
+    reference, test, data_range = _checked(reference, test, data_range, "PSNR")
     if np.array_equal(reference, test):
         return float("inf")
     return float(peak_signal_noise_ratio(reference, test, data_range=data_range))
@@ -74,8 +70,7 @@ def ssim(reference: np.ndarray, test: np.ndarray, *, data_range: float) -> float
     -------
     float
     """
-    reference, test = _pair(reference, test, "SSIM")
-    data_range = _check_range(data_range)
+    reference, test, data_range = _checked(reference, test, data_range, "SSIM")
     if min(reference.shape[:2]) < SSIM_WINDOW:
         raise ValueError(
             f"SSIM needs images of at least {SSIM_WINDOW}×{SSIM_WINDOW} pixels, got {reference.shape[:2]}"

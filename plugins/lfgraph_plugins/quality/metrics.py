@@ -33,6 +33,12 @@ def sobel_gradients(grey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return gx, gy
 
 
+def _luma_gradients(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`sobel_gradients` of the luma of ``image``, as float64 (the metrics' accumulation type)."""
+    gx, gy = sobel_gradients(to_grey(image))
+    return gx.astype(np.float64), gy.astype(np.float64)
+
+
 def tenengrad(image: np.ndarray) -> float:
     """Tenengrad sharpness, paper eq. 12: the mean over the image of ``G² = gx² + gy²`` (Sobel).
 
@@ -45,8 +51,8 @@ def tenengrad(image: np.ndarray) -> float:
     -------
     float
     """
-    gx, gy = sobel_gradients(to_grey(image))
-    return float(np.mean(gx.astype(np.float64) ** 2 + gy.astype(np.float64) ** 2))
+    gx, gy = _luma_gradients(image)
+    return float(np.mean(gx**2 + gy**2))
 
 
 def laplacian(grey: np.ndarray) -> np.ndarray:
@@ -92,8 +98,7 @@ def mean_gradient_magnitude(image: np.ndarray) -> float:
     -------
     float
     """
-    gx, gy = sobel_gradients(to_grey(image))
-    return float(np.mean(np.hypot(gx.astype(np.float64), gy.astype(np.float64))))
+    return float(np.mean(np.hypot(*_luma_gradients(image))))
 
 
 def mean_intensity(image: np.ndarray) -> float:

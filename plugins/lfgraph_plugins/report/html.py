@@ -33,20 +33,16 @@ def fmt(value) -> str:
 
 
 def png_bytes(image: np.ndarray) -> bytes:
-    """Encode a linear float image in [0, 1] (grey or RGB) as 8-bit sRGB PNG bytes."""
-    import cv2
+    """Encode a linear float image in [0, 1] (grey or RGB) as 8-bit sRGB PNG bytes.
 
-    from lfgraph_plugins.export.png import encode
+    An image with other than 3 channels shows its first channel.
+    """
+    from lfgraph_plugins.export.png import encode_png
 
-    img = encode(np.nan_to_num(np.asarray(image, dtype=np.float32)), transfer="srgb")
-    if img.ndim == 3 and img.shape[2] == 3:
-        img = img[..., ::-1]
-    elif img.ndim == 3:
+    img = np.nan_to_num(np.asarray(image, dtype=np.float32))
+    if img.ndim == 3 and img.shape[2] != 3:
         img = img[..., 0]
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img))
-    if not ok:
-        raise ValueError("PNG encoding failed")
-    return buf.tobytes()
+    return encode_png(img, transfer="srgb")
 
 
 def line_plot(x: np.ndarray, series: dict[str, np.ndarray], *, xlabel: str, ylabel: str,
