@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import time
 import tracemalloc
 from pathlib import Path
 
@@ -145,27 +144,17 @@ def _cv2_loop(lf, alphas, u, v):
     return out
 
 
-def test_focal_stack_beats_the_cv2_loop_and_stays_within_memory():
+def test_focal_stack_matches_the_cv2_loop_and_stays_within_memory():
+    """Memory and agreement only: speed is measured by benchmarks/bench_focal_stack.py, not here."""
     lf = _textured_lf()
     u = v = view_offsets(SHAPE[0])
     alphas = AlphaRange(**PAPER_ALPHA).values()
     assert len(alphas) == 20
-    focal_stack(lf[:3, :3, :16, :16], alphas=alphas[:2], u=u[:3], v=v[:3])  # JIT load outside the timing
+    focal_stack(lf[:3, :3, :16, :16], alphas=alphas[:2], u=u[:3], v=v[:3])  # JIT load first
     tracemalloc.start()
     stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert peak <= lf.nbytes, f"focal_stack allocated {peak / lf.nbytes:.2f}× the light field"
-    kernel, loop = [], []
-    for _ in range(3):  # interleaved: load on the shared machine hits both alike
-        t = time.perf_counter()
-        stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
-        kernel.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        ref = _cv2_loop(lf, alphas, u, v)
-        loop.append(time.perf_counter() - t)
-    ratio = float(np.median(loop) / np.median(kernel))
-    print(f"focal stack {SHAPE}: kernel {np.median(kernel):.3f} s, cv2 loop {np.median(loop):.3f} s, ×{ratio:.2f}; "
-          f"extra allocations {peak / lf.nbytes:.2f}× the light field")
+    ref = _cv2_loop(lf, alphas, u, v)
     assert np.abs(stack - ref).max() < 1e-4  # the same stack
-    assert ratio >= 2.0
