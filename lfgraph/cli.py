@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 import warnings
@@ -13,7 +14,11 @@ from lfgraph.config.errors import ConfigErrors
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``lfgraph`` console script; returns the exit code."""
+    """Entry point of the ``lfgraph`` console script; returns the exit code.
+
+    Exit codes: 0 success, 1 a node failed (or the scheduler did), 2 bad config or usage
+    (every problem listed with ``file:line:col``), 130 interrupted.
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -26,45 +31,101 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {err}", file=sys.stderr)
         print(f"{len(exc.errors)} error(s); nothing was run.", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted; complete stores are kept, nothing half-written is marked complete.",
+              file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `lfgraph catalog | head`: the reader left; no traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+_EPILOG = """exit codes: 0 ok; 1 a node or the scheduler failed; 2 bad config or usage (every problem is
+listed as file:line:col key.path: message); 130 interrupted.
+plugins: any distribution with an entry point in the group 'lfgraph';
+LFGRAPH_DISABLE_PLUGINS=name,other skips some ('*' skips all)."""
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="lfgraph", description="Light-field batch engine.")
-    sub = p.add_subparsers(dest="command")
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = argparse.ArgumentParser(
+        prog="lfgraph", formatter_class=fmt, epilog=_EPILOG,
+        description="Light-field batch engine: pipeline YAML + data catalog → one Dask graph over "
+                    "captures × stages → zarr stores {workdir}/{capture}/{node}.zarr.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    run = sub.add_parser("run", help="run a pipeline over its captures",
-                         description="Compile PIPELINE into one Dask graph over all selected captures and run it.")
+    run = sub.add_parser(
+        "run", help="run a pipeline over its captures", formatter_class=fmt, epilog=_EPILOG,
+        description="Compile PIPELINE into one Dask graph over all selected captures and run it.\n"
+                    "Stores whose fingerprint is unchanged are reused; a failing capture is reported\n"
+                    "and the others carry on (unless --fail-fast); the exit code is 1 if any failed.\n"
+                    "A progress bar is drawn on stderr when it is a terminal; a summary per capture\n"
+                    "and stage (computed / reused / failed, seconds, wall time) ends the run.\n\n"
+                    "examples:\n"
+                    "  lfgraph run pipelines/demo.yaml\n"
+                    "  lfgraph run pipelines/demo.yaml --workers 2           # a LocalCluster\n"
+                    "  lfgraph run pipelines/demo.yaml --scheduler tcp://10.0.0.5:8786")
     run.add_argument("pipeline", type=Path, help="pipeline YAML file (e.g. pipelines/demo.yaml)")
     run.add_argument("--scheduler", default=None,
                      help="threads (default), processes, synchronous, distributed (LocalCluster) "
                           "or a scheduler address tcp://HOST:PORT")
-    run.add_argument("--workers", type=int, default=None,
+    run.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                      help="number of workers; alone it starts a dask.distributed LocalCluster")
     run.add_argument("--force", action="store_true", help="recompute every node")
     run.add_argument("--fail-fast", action="store_true", help="stop at the first failing node")
-    run.add_argument("--sources", default=None, help="comma-separated catalog sources (overrides the pipeline)")
+    run.add_argument("--sources", default=None, metavar="A,B",
+                     help="comma-separated catalog sources (overrides the pipeline's selection)")
     run.add_argument("--workdir", type=Path, default=None, help="override the pipeline's workdir")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("-v", "--verbose", action="store_true", help="print tracebacks of failures")
     run.set_defaults(func=_cmd_run)
 
-    val = sub.add_parser("validate", help="check a pipeline and its catalog without running",
-                         description="Report every problem of PIPELINE with file:line:col.")
-    val.add_argument("pipeline", type=Path)
+    val = sub.add_parser(
+        "validate", help="check a pipeline and its catalog without running", formatter_class=fmt,
+        epilog=_EPILOG,
+        description="Check PIPELINE and its data catalog against the plugins without running anything:\n"
+                    "every problem is reported at once as file:line:col key.path: message (with a\n"
+                    "did-you-mean); exit code 2 if there is any. Captures whose input files cannot be\n"
+                    "read are listed as warnings (they would fail at run time).")
+    val.add_argument("pipeline", type=Path, help="pipeline YAML file")
     val.set_defaults(func=_cmd_validate)
 
-    plug = sub.add_parser("plugins", help="list plugins, their stages and readers, and load errors",
-                          description="List discovered plugins (entry-point group 'lfgraph').")
+    plug = sub.add_parser(
+        "plugins", help="list plugins, their stages and readers, and load errors", formatter_class=fmt,
+        epilog=_EPILOG,
+        description="List the plugins discovered through the entry-point group 'lfgraph': version,\n"
+                    "status (loaded / disabled / failed, with the error), and the stages and readers\n"
+                    "each registered, with their inputs and file patterns.")
     plug.set_defaults(func=_cmd_plugins)
 
-    cat = sub.add_parser("catalog", help="list the sources of a data catalog",
-                         description="List the sources of CATALOG (default data-catalog.yaml).")
-    cat.add_argument("catalog", type=Path, nargs="?", default=Path("data-catalog.yaml"))
+    cat = sub.add_parser(
+        "catalog", help="list (and check) the sources of a data catalog", formatter_class=fmt,
+        epilog=_EPILOG,
+        description="List the sources of CATALOG: driver, description, templated args and metadata\n"
+                    "keys. Each source's driver and args are checked against the plugins; problems\n"
+                    "are reported as file:line:col and give exit code 2.")
+    cat.add_argument("catalog", type=Path, nargs="?", default=Path("data-catalog.yaml"),
+                     help="data catalog YAML (default: data-catalog.yaml)")
     cat.set_defaults(func=_cmd_catalog)
 
-    ins = sub.add_parser("inspect", help="show a store's dims, shapes, chunks, attrs and provenance",
-                         description="Describe an lfgraph zarr store.")
-    ins.add_argument("store", type=Path)
+    ins = sub.add_parser(
+        "inspect", help="show a store's dims, shapes, chunks, attrs and provenance", formatter_class=fmt,
+        epilog=_EPILOG,
+        description="Describe an lfgraph zarr store: whether it is complete, its dims, each variable's\n"
+                    "dims, dtype, shape and chunks, and its attrs including the provenance\n"
+                    "(lfgraph:stage, params, fingerprint, inputs).")
+    ins.add_argument("store", type=Path, help="a store folder, e.g. work/demo/<capture>/<node>.zarr")
     ins.set_defaults(func=_cmd_inspect)
     return p
 
@@ -82,8 +143,12 @@ def _load_registry():
 
 def _cmd_validate(args) -> int:
     from lfgraph.compile import compile_pipeline
+    from lfgraph.summary import one_line
 
     plan = compile_pipeline(args.pipeline, _load_registry().registry)
+    for (capture, node), task in plan.tasks.items():
+        if task.error:
+            print(f"warning: {capture}/{node} will fail: {one_line(task.error)}", file=sys.stderr)
     print(f"{args.pipeline}: ok — {len(plan.captures)} capture(s) × {len(plan.node_order)} node(s) "
           f"= {len(plan.tasks)} tasks; workdir {plan.workdir}")
     return 0
@@ -91,29 +156,50 @@ def _cmd_validate(args) -> int:
 
 def _cmd_run(args) -> int:
     from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import FAILED, NodeFailed, run_plan
-    from lfgraph.summary import format_summary
+    from lfgraph.execute import FAILED, NodeFailed, check_scheduler, run_plan
+    from lfgraph.summary import format_summary, one_line
 
-    sources = args.sources.split(",") if args.sources else None
-    plan = compile_pipeline(args.pipeline, _load_registry().registry, sources=sources, workdir=args.workdir)
     scheduler = args.scheduler or ("distributed" if args.workers else "threads")
+    try:
+        check_scheduler(scheduler)
+    except ValueError as exc:
+        print(f"error: --scheduler: {exc}", file=sys.stderr)
+        return 2
+    sources = None
+    if args.sources is not None:
+        sources = [s.strip() for s in args.sources.split(",") if s.strip()]
+    plan = compile_pipeline(args.pipeline, _load_registry().registry, sources=sources, workdir=args.workdir)
     start = time.perf_counter()
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
                            fail_fast=args.fail_fast, progress=False if args.no_progress else None)
     except NodeFailed as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return 1
-    print(format_summary(results, wall=time.perf_counter() - start))
+    except (KeyboardInterrupt, ConfigErrors):
+        raise
+    except Exception as exc:  # noqa: BLE001 - the scheduler itself failed (unreachable, broken pool)
+        print(f"error: the {scheduler} scheduler failed: {type(exc).__name__}: {one_line(str(exc))}",
+              file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - start
     if args.verbose:
         for r in results:
             if r.status == FAILED:
-                print(r.detail, file=sys.stderr)
+                print(f"--- {r.capture}/{r.node}\n{r.detail or r.error}", file=sys.stderr)
     _print_results(plan, results)
+    print(format_summary(results, wall=wall))
+    print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
+          f"files in <node>.files/")
     return 1 if any(r.status == FAILED for r in results) else 0
 
 
+#: Most stage result lines printed (the α per object …); the stores hold everything.
+MAX_RESULT_LINES = 60
+
+
 def _print_results(plan, results) -> None:
+    """The stages' own result lines, before the summary (which stays on the last screen)."""
     from lfgraph.execute import COMPUTED, REUSED
     from lfgraph.store import open_store
 
@@ -129,10 +215,11 @@ def _print_results(plan, results) -> None:
             except Exception as exc:  # noqa: BLE001 - a summary must never break the run's exit
                 text = [f"(summary failed: {exc})"]
             lines += [f"{capture}/{node}: {t}" for t in text]
+    if len(lines) > MAX_RESULT_LINES:
+        extra = len(lines) - MAX_RESULT_LINES
+        lines = lines[:MAX_RESULT_LINES] + [f"… and {extra} more result lines (lfgraph inspect a store)"]
     if lines:
-        print("\n".join(["", "results:"] + lines))
-    print(f"\noutputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
-          f"files in <node>.files/")
+        print("\n".join(["results:"] + lines + [""]))
 
 
 def _cmd_plugins(args) -> int:
@@ -153,22 +240,22 @@ def _cmd_plugins(args) -> int:
 
 
 def _cmd_catalog(args) -> int:
-    from lfgraph.compile import display_path
-    from lfgraph.config.errors import ConfigErrors as _CE
-    from lfgraph.config.models import CatalogSpec, template_catalog_dir, validate_model
-    from lfgraph.config.yamlpos import load_yaml
+    from lfgraph.compile import check_readers, load_catalog
+    from lfgraph.config.models import template_catalog_dir
 
-    doc = load_yaml(args.catalog, display=display_path(args.catalog))
-    errors = []
-    catalog = validate_model(CatalogSpec, doc.data, doc, (), errors)
-    if catalog is None:
-        raise _CE(errors)
-    base = args.catalog.resolve().parent
+    errors: list = []
+    catalog_file = args.catalog.resolve()
+    cat_doc, catalog = load_catalog(catalog_file, errors)
+    if catalog is not None:
+        check_readers(list(catalog.sources), catalog, cat_doc, _load_registry().registry,
+                      catalog_file.parent, errors)
+    if errors:
+        raise ConfigErrors(errors)
     for name, src in catalog.sources.items():
         print(f"{name}: driver {src.driver} — {src.description}")
-        print(f"    args: {json.dumps(template_catalog_dir(src.args, base))}")
+        print(f"    args: {json.dumps(template_catalog_dir(src.args, catalog_file.parent), default=str)}")
         if src.metadata:
-            print(f"    metadata: {', '.join(sorted(src.metadata))}")
+            print(f"    metadata: {', '.join(sorted(map(str, src.metadata)))}")
     return 0
 
 
@@ -181,14 +268,18 @@ def _cmd_inspect(args) -> int:
     if attrs is None:
         print(f"error: {args.store}: not a zarr store", file=sys.stderr)
         return 1
-    ds = xr.open_zarr(str(args.store))
+    try:
+        ds = xr.open_zarr(str(args.store))
+    except Exception as exc:  # noqa: BLE001 - a damaged store is reported, not a traceback
+        print(f"error: {args.store}: cannot open as a dataset: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
     print(f"{args.store}: {'complete' if attrs.get('lfgraph:complete') else 'INCOMPLETE'}")
     print("dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items()))
     for name, var in ds.variables.items():
         chunks = var.encoding.get("chunks") or var.encoding.get("preferred_chunks")
         print(f"  {name}{tuple(var.dims)} {var.dtype} shape {tuple(var.shape)} chunks {chunks}")
     for key, value in attrs.items():
-        text = json.dumps(value) if not isinstance(value, str) else value
+        text = json.dumps(value, default=str) if not isinstance(value, str) else value
         print(f"  @{key}: {text if len(text) < 400 else text[:400] + ' …'}")
     return 0
 

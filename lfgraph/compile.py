@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from lfgraph.config.errors import ConfigError, ConfigErrors
-from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec,
+from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec, name_problem,
                                    template_catalog_dir, validate_model)
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.fingerprint import node_fingerprint
@@ -84,23 +84,21 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         raise ConfigErrors(errors)
     base = pipeline_file.resolve().parent
     catalog_file = (base / spec.catalog).resolve()
-    try:
-        cat_doc = load_yaml(catalog_file, display=display_path(catalog_file))
-        catalog = validate_model(CatalogSpec, cat_doc.data, cat_doc, (), errors)
-    except ConfigErrors as exc:
+    cat_errors: list[ConfigError] = []
+    cat_doc, catalog = load_catalog(catalog_file, cat_errors)
+    if cat_doc is None:
         errors.append(doc.error(("catalog",), f"cannot load catalog {spec.catalog!r}"))
-        errors.extend(exc.errors)
-        cat_doc, catalog = None, None
+    errors.extend(cat_errors)
 
     stages = _check_stages(spec, doc, registry, errors)
     order = _toposort(spec, doc, errors)
-    selected = _select_sources(spec, doc, catalog, sources, errors)
-    readers = _check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
+    selected = _select_sources(spec, doc, catalog, sources, catalog_file, errors)
+    readers = check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
     _check_per_source_names(spec, doc, catalog, errors)
     if errors:
         raise ConfigErrors(errors)
 
-    plan = Plan(pipeline_file, Path(workdir) if workdir else (base / spec.workdir).resolve(),
+    plan = Plan(pipeline_file, Path(workdir).resolve() if workdir else (base / spec.workdir).resolve(),
                 selected, order)
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
     plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
@@ -108,6 +106,26 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         _plan_capture(plan, capture, catalog.sources[capture].metadata, readers[capture], stages,
                       spec, catalog_file.parent)
     return plan
+
+
+def load_catalog(catalog_file: Path, errors: list[ConfigError]) -> tuple[PositionedYaml | None, CatalogSpec | None]:
+    """Load and validate a data catalog, appending located errors.
+
+    Returns ``(document, catalog)``; the document is ``None`` when the file cannot be read or
+    parsed, the catalog ``None`` when it does not validate.
+    """
+    try:
+        cat_doc = load_yaml(catalog_file, display=display_path(catalog_file))
+    except ConfigErrors as exc:
+        errors.extend(exc.errors)
+        return None, None
+    catalog = validate_model(CatalogSpec, cat_doc.data, cat_doc, (), errors)
+    if catalog is not None:
+        for name in catalog.sources:
+            problem = name_problem(name)
+            if problem:
+                errors.append(cat_doc.error(("sources", name), problem))
+    return cat_doc, catalog
 
 
 def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
@@ -118,17 +136,27 @@ def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
         errors.append(doc.error(("stages", SOURCE_NODE), f"{SOURCE_NODE!r} is reserved for the capture's reader"))
     for name, stage_spec in spec.stages.items():
         path = ("stages", name)
+        problem = name_problem(name)
+        if problem:
+            errors.append(doc.error(path, problem))
         try:
             cls = registry.stage(stage_spec.plugin)
         except KeyError as exc:
             errors.append(doc.error(path + ("plugin",), exc.args[0]))
             continue
-        stage = cls()
+        try:
+            stage = cls()
+        except Exception as exc:  # noqa: BLE001 - a plugin bug is reported, not a traceback
+            errors.append(doc.error(path + ("plugin",), f"stage {cls.id!r} cannot be created: "
+                                                        f"{type(exc).__name__}: {exc}"))
+            continue
         params = validate_model(cls.Params, stage_spec.params, doc, path + ("params",), errors)
         overrides = {}
         for source, extra in stage_spec.per_source.items():
             merged = {**stage_spec.params, **extra}
-            overrides[source] = validate_model(cls.Params, merged, doc, path + ("per_source", source), errors)
+            # inherited keys were checked with `params`: report only what this override sets
+            overrides[source] = validate_model(cls.Params, merged, doc, path + ("per_source", source), errors,
+                                               only_keys=set(extra))
         _check_inputs(name, stage_spec, stage, spec, doc, errors)
         if params is not None and None not in overrides.values():
             out[name] = (stage, params, overrides)
@@ -167,20 +195,37 @@ def _toposort(spec: PipelineSpec, doc: PositionedYaml, errors: list[ConfigError]
         return []
 
 
-def _select_sources(spec, doc, catalog, override, errors) -> list[str]:
+def _select_sources(spec, doc, catalog, override, catalog_file, errors) -> list[str]:
+    """The selected catalog sources, in order, without duplicates.
+
+    A selection given on the command line (``--sources``) is reported as such, not as a
+    position in the pipeline file.
+    """
     if catalog is None:
         return []
-    chosen = override if override is not None else spec.sources
-    if chosen is None:
+    if override is None and spec.sources is None:
         return list(catalog.sources)
-    out = []
-    for i, name in enumerate(chosen):
+    out: list[str] = []
+    n_errors = len(errors)
+    for i, name in enumerate(override if override is not None else spec.sources):
+        if name in out:
+            if override is None:
+                errors.append(doc.error(("sources", i), f"source {name!r} is listed twice"))
+            continue
         if name in catalog.sources:
             out.append(name)
+            continue
+        message = f"no source {name!r} in the catalog{did_you_mean(name, catalog.sources)}"
+        if override is not None:
+            errors.append(ConfigError("command line", 0, 0, "--sources",
+                                      f"{message} ({display_path(catalog_file)})"))
         else:
-            errors.append(doc.error(("sources", i), f"no source {name!r} in the catalog{did_you_mean(name, catalog.sources)}"))
-    if not out and not errors:
-        errors.append(doc.error(("sources",), "no sources selected"))
+            errors.append(doc.error(("sources", i), message))
+    if not out and len(errors) == n_errors:
+        if override is not None:
+            errors.append(ConfigError("command line", 0, 0, "--sources", "no sources selected"))
+        else:
+            errors.append(doc.error(("sources",), "no sources selected"))
     return out
 
 
@@ -194,7 +239,12 @@ def _check_per_source_names(spec, doc, catalog, errors) -> None:
                                         f"no source {source!r} in the catalog{did_you_mean(source, catalog.sources)}"))
 
 
-def _check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors):
+def check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors) -> dict:
+    """Resolve each selected source's driver and validate its templated ``args``.
+
+    Returns ``{source: (reader, params)}`` for the sources that are fine; problems are appended
+    to ``errors``, located in the catalog file.
+    """
     out = {}
     for name in selected:
         source = catalog.sources[name]
@@ -206,8 +256,13 @@ def _check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors):
             continue
         args = template_catalog_dir(source.args, catalog_dir)
         params = validate_model(cls.Params, args, cat_doc, path + ("args",), errors)
-        if params is not None:
+        if params is None:
+            continue
+        try:
             out[name] = (cls(), params)
+        except Exception as exc:  # noqa: BLE001 - a plugin bug is reported, not a traceback
+            errors.append(cat_doc.error(path + ("driver",), f"reader {cls.id!r} cannot be created: "
+                                                            f"{type(exc).__name__}: {exc}"))
     return out
 
 

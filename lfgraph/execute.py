@@ -25,7 +25,8 @@ from lfgraph.compile import NodeTask, Plan
 from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_INPUTS, ATTR_PARAMS, ATTR_SECONDS,
                            ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
 from lfgraph.fingerprint import canonical_json
-from lfgraph.store import is_complete, store_bytes, write_store
+from lfgraph.store import (artifacts_pending, is_complete, recover_stale, replacing_folder, store_bytes,
+                           write_store)
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -57,7 +58,13 @@ def _worker_name() -> str:
 
 
 def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeResult) -> NodeResult:
-    """Compute (or reuse) one node's store; never raises unless ``fail_fast``."""
+    """Compute (or reuse) one node's store; never raises unless ``fail_fast``.
+
+    A node is reused when its store is complete with the same fingerprint and no interrupted
+    write of its side files is pending. It is computed with its artifact folder under
+    :func:`lfgraph.store.replacing_folder`, so a failure leaves the previous side files (and,
+    by :func:`lfgraph.store.write_store`, the previous store) as they were.
+    """
     start = time.perf_counter()
     worker = _worker_name()
     bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
@@ -68,15 +75,18 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
         if fail_fast:
             raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
         return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
-    if not force and is_complete(task.store, task.fingerprint):
-        return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
     try:
-        inputs = {name: _load_input(path) for name, path in task.input_stores.items()}
-        out = task.stage.run(inputs, task.params, task.context)
-        if not isinstance(out, xr.Dataset):
-            raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
-        seconds = time.perf_counter() - start
-        write_store(out, task.store, provenance=_provenance(task, seconds))
+        recover_stale(task.store)
+        if (not force and is_complete(task.store, task.fingerprint)
+                and not artifacts_pending(task.context.artifact_dir)):
+            return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
+        with replacing_folder(task.context.artifact_dir):
+            inputs = {name: _load_input(path) for name, path in task.input_stores.items()}
+            out = task.stage.run(inputs, task.params, task.context)
+            if not isinstance(out, xr.Dataset):
+                raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
+            seconds = time.perf_counter() - start
+            write_store(out, task.store, provenance=_provenance(task, seconds))
     except Exception as exc:  # noqa: BLE001 - reported per node
         message = f"{type(exc).__name__}: {exc}"
         if fail_fast:
@@ -107,15 +117,36 @@ def _provenance(task: NodeTask, seconds: float) -> dict:
 
 
 def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False) -> dict:
-    """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph."""
+    """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph.
+
+    Task keys read ``node-capture``; names that would collide (``a-b`` × ``c`` and ``a`` ×
+    ``b-c``) get a numeric suffix, so no task ever replaces another in the graph.
+    """
     delayed: dict = {}
+    used: set[str] = set()
     for capture in plan.captures:
         for node in plan.node_order:
             task = plan.tasks[(capture, node)]
             deps = [delayed[(capture, up)] for up in dict.fromkeys(task.inputs.values())]
+            key, n = f"{node}-{capture}", 1
+            while key in used:
+                n += 1
+                key = f"{node}-{capture}-{n}"
+            used.add(key)
             delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
-                task, force, fail_fast, *deps, dask_key_name=f"{node}-{capture}")
+                task, force, fail_fast, *deps, dask_key_name=key)
     return delayed
+
+
+SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
+ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ucx://")
+
+
+def check_scheduler(scheduler: str) -> None:
+    """Raise ``ValueError`` naming the choices unless ``scheduler`` is one run_plan accepts."""
+    if scheduler not in SCHEDULERS and not scheduler.startswith(ADDRESS_PREFIXES):
+        raise ValueError(f"unknown scheduler {scheduler!r}: use threads, processes, synchronous, "
+                         f"distributed or tcp://HOST:PORT")
 
 
 def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = None,
@@ -130,29 +161,89 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     workers : int, optional
         Worker count (local pools or the LocalCluster; ``workers`` alone implies a LocalCluster).
     progress : bool, optional
-        Show a progress bar; default when stderr is a terminal.
+        Show a progress bar on stderr; default when stderr is a terminal.
+
+    On dask.distributed, a node whose task is lost (e.g. its worker died) is ``failed`` and its
+    dependents ``skipped``; the other captures carry on.
     """
+    check_scheduler(scheduler)
     graph = build_graph(plan, force=force, fail_fast=fail_fast)
     keys = list(graph)
     if progress is None:
         progress = sys.stderr.isatty()
     with _scheduler(scheduler, workers) as (client, local):
         if client is not None:
-            futures = client.compute([graph[k] for k in keys])
-            if progress:
-                from distributed import progress as dist_progress
-
-                dist_progress(futures)
-            values = client.gather(futures)
-        else:
-            with _local_progress(progress):
-                values = dask.compute(*[graph[k] for k in keys], **local)
+            return _run_distributed(plan, client, graph, keys, progress=progress, fail_fast=fail_fast)
+        with _local_progress(progress):
+            values = dask.compute(*[graph[k] for k in keys], **local)
     return list(values)
+
+
+def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, progress: bool,
+                     fail_fast: bool) -> list[NodeResult]:
+    from distributed import as_completed
+
+    futures = client.compute([graph[k] for k in keys])
+    index = {future.key: i for i, future in enumerate(futures)}
+    fetched: dict[int, NodeResult] = {}
+    bar = _TextBar(len(futures)) if progress else None
+    try:  # results are fetched as they finish: a worker that dies later cannot take them along
+        completed = as_completed(futures, with_results=True, raise_errors=False)
+        for done, (future, value) in enumerate(completed, start=1):
+            if bar is not None:
+                bar.draw(done)
+            if isinstance(value, NodeResult):
+                fetched[index[future.key]] = value
+            elif fail_fast:
+                raise value if isinstance(value, BaseException) else future.exception()
+    finally:
+        if bar is not None:
+            bar.close()
+    results: dict[tuple[str, str], NodeResult] = {}
+    for i, (key, future) in enumerate(zip(keys, futures)):
+        capture, node = key
+        if i in fetched:
+            results[key] = fetched[i]
+            continue
+        try:  # a result lost before it was fetched is recomputed (a cheap reuse)
+            results[key] = future.result()
+            continue
+        except Exception as exc:  # noqa: BLE001 - the task itself was lost (e.g. KilledWorker)
+            error = exc
+        bad = [results[(capture, u)] for u in plan.tasks[key].inputs.values()
+               if results[(capture, u)].status in (FAILED, SKIPPED)]
+        if bad:
+            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", f"upstream {bad[0].node!r} {bad[0].status}")
+        else:
+            results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
+    return [results[k] for k in keys]
+
+
+class _TextBar:
+    """dask's text progress bar, drawn on stderr (distributed's own draws on stdout)."""
+
+    def __init__(self, total: int, *, width: int = 40, out=None):
+        self.total, self.width = total, width
+        self.out = out if out is not None else sys.stderr
+        self.start = time.perf_counter()
+        self.draw(0)
+
+    def draw(self, done: int) -> None:
+        from dask.utils import format_time
+
+        frac = done / self.total if self.total else 1.0
+        elapsed = format_time(time.perf_counter() - self.start)
+        self.out.write(f"\r[{'#' * int(self.width * frac):<{self.width}}] | {int(100 * frac)}% Completed | {elapsed}")
+        self.out.flush()
+
+    def close(self) -> None:
+        self.out.write("\n")
+        self.out.flush()
 
 
 @contextlib.contextmanager
 def _scheduler(scheduler: str, workers: int | None) -> Iterator:
-    if scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+    if scheduler.startswith(ADDRESS_PREFIXES):
         from distributed import Client
 
         with Client(scheduler) as client:
@@ -163,14 +254,11 @@ def _scheduler(scheduler: str, workers: int | None) -> Iterator:
         with LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
             yield client, None
-    elif scheduler in ("threads", "processes", "synchronous"):
+    else:
         local = {"scheduler": scheduler}
         if workers and scheduler != "synchronous":
             local["num_workers"] = workers
         yield None, local
-    else:
-        raise ValueError(f"unknown scheduler {scheduler!r}: use threads, processes, synchronous, "
-                         f"distributed or tcp://HOST:PORT")
 
 
 @contextlib.contextmanager

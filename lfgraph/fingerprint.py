@@ -14,13 +14,26 @@ def canonical_json(value: Any) -> str:
 
 
 def file_signature(path: Path) -> dict:
-    """Path, size and modification time of a source file (or ``missing``)."""
+    """Path, size and modification time of a source file (or ``missing``).
+
+    A folder is signed by the relative path, size and mtime of every file below it: editing a
+    file in place does not change the folder's own mtime.
+    """
     try:
         st = path.stat()
     except OSError:
         return {"path": str(path), "missing": True}
     if path.is_dir():
-        return {"path": str(path), "dir": True, "mtime_ns": st.st_mtime_ns}
+        listing = []
+        for f in sorted(path.rglob("*")):
+            try:
+                fs = f.stat()
+            except OSError:
+                continue
+            if not f.is_dir():
+                listing.append([f.relative_to(path).as_posix(), fs.st_size, fs.st_mtime_ns])
+        digest = hashlib.sha256(canonical_json(listing).encode()).hexdigest()
+        return {"path": str(path), "dir": True, "files": len(listing), "listing": digest}
     return {"path": str(path), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
 

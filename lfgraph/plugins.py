@@ -3,7 +3,9 @@
 pluggy's ``load_setuptools_entrypoints`` lets one broken plugin take the tool down, so — like
 xarray's backend loader and napari's npe2 — each entry point is loaded here on its own: a
 failure becomes a warning and a record that ``lfgraph plugins`` shows, and the CLI keeps
-working. ``LFGRAPH_DISABLE_PLUGINS=name,name`` skips the named entry points.
+working. ``LFGRAPH_DISABLE_PLUGINS=name,name`` skips the named entry points (``*`` skips
+all). A plugin whose hooks raise registers nothing: its registrations are kept aside and added
+only once all its hooks returned.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ class Plugins:
 
 
 def disabled_names() -> set[str]:
-    """Entry-point names listed in ``LFGRAPH_DISABLE_PLUGINS``."""
+    """Entry-point names listed in ``LFGRAPH_DISABLE_PLUGINS`` (``*`` stands for all)."""
     return {n.strip() for n in os.environ.get(DISABLE_ENV, "").split(",") if n.strip()}
 
 
@@ -67,21 +69,26 @@ def load_plugins() -> Plugins:
     registry = Registry()
     infos: list[PluginInfo] = []
     disabled = disabled_names()
-    seen: set[str] = set()
+    seen: dict[str, str] = {}
     for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
-        if ep.name in seen:  # the same distribution found twice on sys.path
-            continue
-        seen.add(ep.name)
         dist = ep.dist.name if ep.dist else "?"
         version = ep.dist.version if ep.dist else "?"
-        if ep.name in disabled:
+        if ep.name in seen:
+            if seen[ep.name] != dist:  # two distributions claim one name: say so, keep the first
+                message = f"entry point name {ep.name!r} is already used by distribution {seen[ep.name]!r}"
+                warnings.warn(f"lfgraph plugin {ep.name!r} ({ep.value}) from {dist!r} ignored: {message}",
+                              PluginLoadWarning, stacklevel=2)
+                infos.append(PluginInfo(ep.name, ep.value, dist, version, "failed", message))
+            continue  # else the same distribution found twice on sys.path
+        seen[ep.name] = dist
+        if ep.name in disabled or "*" in disabled:
             infos.append(PluginInfo(ep.name, ep.value, dist, version, "disabled"))
             continue
         try:
             module = ep.load()
             pm.register(module, name=ep.name)
-            _call_register_hooks(pm, module, ep.name, registry)
-        except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the CLI
+            pending = _collect_registrations(module)
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - a broken plugin must not break the CLI
             message = f"{type(exc).__name__}: {exc}"
             warnings.warn(f"lfgraph plugin {ep.name!r} ({ep.value}) failed to load: {message}",
                           PluginLoadWarning, stacklevel=2)
@@ -89,19 +96,23 @@ def load_plugins() -> Plugins:
             if pm.has_plugin(ep.name):
                 pm.unregister(name=ep.name)
             continue
+        for kind, cls in pending:
+            add = registry.register_stage if kind == "stage" else registry.register_reader
+            add(cls, plugin=ep.name)
         infos.append(PluginInfo(ep.name, ep.value, dist, version, "loaded"))
     for problem in registry.errors:
         warnings.warn(f"lfgraph: {problem}", PluginLoadWarning, stacklevel=2)
     return Plugins(pm, registry, infos)
 
 
-def _call_register_hooks(pm: pluggy.PluginManager, module, name: str, registry: Registry) -> None:
-    """Call this one plugin's register hooks, attributing each registration to it."""
-    for hook_name, add in (("lfgraph_register_stages", registry.register_stage),
-                           ("lfgraph_register_readers", registry.register_reader)):
+def _collect_registrations(module) -> list[tuple[str, type]]:
+    """Call one plugin's register hooks; return what it registered, in order."""
+    pending: list[tuple[str, type]] = []
+    for hook_name, kind in (("lfgraph_register_stages", "stage"), ("lfgraph_register_readers", "reader")):
         impl = getattr(module, hook_name, None)
         if impl is not None:
-            impl(register=lambda cls, _add=add: _add(cls, plugin=name))
+            impl(register=lambda cls, _kind=kind: pending.append((_kind, cls)))
+    return pending
 
 
 @lru_cache(maxsize=1)

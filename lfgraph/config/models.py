@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import re
+import types
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from lfgraph.config.errors import ConfigError
 from lfgraph.config.yamlpos import KeyPath, PositionedYaml
@@ -20,6 +21,11 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+def _empty_is_default(value: Any) -> Any:
+    """``params:`` with everything commented out is YAML null: read it as an empty mapping."""
+    return {} if value is None else value
+
+
 class StageSpec(_Strict):
     """One named stage of a pipeline."""
 
@@ -28,6 +34,8 @@ class StageSpec(_Strict):
     params: dict[str, Any] = Field(default_factory=dict)
     per_source: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="source name → params that override `params` for that capture")
+
+    _empty = field_validator("inputs", "params", "per_source", mode="before")(_empty_is_default)
 
 
 class PipelineSpec(_Strict):
@@ -48,6 +56,8 @@ class SourceSpec(_Strict):
     args: dict[str, Any] = Field(default_factory=dict)
     metadata: dict[str, Any] = Field(default_factory=dict)
 
+    _empty = field_validator("args", "metadata", mode="before")(_empty_is_default)
+
 
 class CatalogSpec(_Strict):
     """A data catalog (intake v1 shape)."""
@@ -57,53 +67,148 @@ class CatalogSpec(_Strict):
 
 
 def validate_model(model: type[BaseModel], data: Any, doc: PositionedYaml, base: KeyPath,
-                   errors: list[ConfigError]) -> BaseModel | None:
+                   errors: list[ConfigError], *, only_keys: set | None = None) -> BaseModel | None:
     """Validate ``data`` against ``model``; append located errors and return ``None`` on failure.
 
-    Unknown keys get a did-you-mean from the model's field names.
+    Pydantic's error locations are mapped onto the data's key paths (union-branch markers such
+    as ``function-after[…, AlphaRange]`` are dropped by walking the data, so user keys of any
+    spelling survive), errors of the union branches that clearly do not apply are left out,
+    and unknown keys get a did-you-mean from the model's field names at that place.
+
+    Parameters
+    ----------
+    only_keys : set, keyword-only, optional
+        Report only errors under these top-level keys of ``data`` (and whole-model errors);
+        used for per-source overrides, whose inherited keys are checked on their own.
     """
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        for err in exc.errors():
-            loc = tuple(err["loc"])
-            path = base + loc
-            if err["type"] == "extra_forbidden":
-                known = _fields_at(model, loc[:-1])
-                message = f"unknown key {loc[-1]!r}{did_you_mean(loc[-1], known)}"
-                if known:
-                    message += f" (known: {', '.join(sorted(known))})"
-            elif err["type"] == "missing":
-                message = "required key is missing"
-            else:
-                message = f"{err['msg']} (got {_short(err.get('input'))})"
-            errors.append(doc.error(_clean_loc(path), message))
-        return None
+        raw = exc.errors()
+    located = _prune_union_branches(raw, [_locate(err, data) for err in raw])
+    if only_keys is not None:
+        mine = [(err, path) for err, path in located if not path or path[0] in only_keys]
+        located = mine or located  # never fail without saying why
+    for err, path in located:
+        if err["type"] == "extra_forbidden":
+            key = path[-1] if path else err["loc"][-1]
+            known = _fields_at(model, path[:-1])
+            message = f"unknown key {key!r}{did_you_mean(key, known)}"
+            if known:
+                message += f" (known: {', '.join(sorted(known))})"
+        elif err["type"] == "missing":
+            message = "required key is missing"
+        else:
+            message = f"{err['msg']} (got {_short(err.get('input'))})"
+        errors.append(doc.error(base + path, message))
+    return None
 
 
-def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
-    """Field names of the (nested) model at ``loc``; empty if not a model there."""
-    current: Any = model
-    for part in loc:
-        if isinstance(part, int) or not (isinstance(current, type) and issubclass(current, BaseModel)):
-            return []
-        field = current.model_fields.get(part)
-        if field is None:
-            return []
-        current = field.annotation
-    if isinstance(current, type) and issubclass(current, BaseModel):
-        return list(current.model_fields)
-    return []
+def _locate(err: dict, data: Any) -> tuple[tuple, tuple | None]:
+    """``(key path in data, (prefix, marker) of the first union branch or None)`` of an error."""
+    loc = tuple(err["loc"])
+    cur, path, branch = data, [], None
+    for i, part in enumerate(loc):
+        if isinstance(cur, dict) and _has_key(cur, part):
+            path.append(part)
+            cur = cur[part]
+        elif isinstance(cur, list) and isinstance(part, int) and not isinstance(part, bool) and 0 <= part < len(cur):
+            path.append(part)
+            cur = cur[part]
+        elif i == len(loc) - 1 and err["type"] == "missing":
+            path.append(part)  # the missing key itself
+        elif branch is None:
+            branch = (tuple(path), part)  # a union member / validator marker, not a key
+    return tuple(path), branch
 
 
-def _clean_loc(path: tuple) -> tuple:
-    """Drop pydantic's union-branch markers (e.g. 'AlphaRange', 'list[float]') from a loc."""
-    return tuple(p for p in path if not (isinstance(p, str) and ("[" in p or p[:1].isupper())))
+def _has_key(mapping: dict, key: Any) -> bool:
+    try:
+        return key in mapping
+    except TypeError:
+        return False
+
+
+def _prune_union_branches(raw: list[dict], located: list[tuple]) -> list[tuple[dict, tuple]]:
+    """Drop "wrong type" errors of union branches when another branch got further.
+
+    ``alpha: [a]`` against ``AlphaRange | list[float]`` gives "should be a dictionary" and
+    "alpha[0] should be a number": only the second helps. When every branch fails on the type
+    alone, one combined message remains ("should be a valid dictionary … or a valid list").
+    """
+    groups: dict[tuple, list[int]] = {}
+    for i, (_, branch) in enumerate(located):
+        if branch is not None:
+            groups.setdefault(branch[0], []).append(i)
+    drop: set[int] = set()
+    merged: dict[int, dict] = {}
+    for prefix, members in groups.items():
+        if len({located[i][1][1] for i in members}) < 2:
+            continue
+        shallow = [i for i in members if located[i][0] == prefix and raw[i]["type"].endswith("_type")]
+        if len(shallow) < len(members):
+            drop.update(shallow)
+        elif shallow:
+            texts = [raw[i]["msg"] for i in shallow]
+            head = "Input should be "
+            parts = [t[len(head):] if t.startswith(head) else t for t in texts]
+            merged[shallow[0]] = {**raw[shallow[0]], "msg": head + " or ".join(dict.fromkeys(parts))}
+            drop.update(shallow[1:])
+    return [(merged.get(i, raw[i]), located[i][0]) for i in range(len(raw)) if i not in drop]
+
+
+def _members(annotation: Any) -> list:
+    """The alternatives of a (possibly Annotated / Optional / union) annotation."""
+    origin = get_origin(annotation)
+    if origin is Annotated:
+        return _members(get_args(annotation)[0])
+    if origin in (Union, types.UnionType):
+        return [m for a in get_args(annotation) for m in _members(a)]
+    return [annotation]
+
+
+def _fields_at(model: type[BaseModel], path: tuple) -> list[str]:
+    """Field names of the (nested) model(s) at the data key ``path``; empty if none there."""
+    current: list = [model]
+    for part in path:
+        following = []
+        for member in (m for a in current for m in _members(a)):
+            if isinstance(member, type) and issubclass(member, BaseModel):
+                field = member.model_fields.get(part) if isinstance(part, str) else None
+                if field is not None:
+                    following.append(field.annotation)
+                continue
+            origin, args = get_origin(member), get_args(member)
+            if origin is dict and args:
+                following.append(args[-1])
+            elif origin in (list, tuple, set, frozenset) and args and isinstance(part, int):
+                following.append(args[0])
+        current = following
+    names: list[str] = []
+    for member in (m for a in current for m in _members(a)):
+        if isinstance(member, type) and issubclass(member, BaseModel):
+            names += [n for n in member.model_fields if n not in names]
+    return names
 
 
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+#: Node and source names become path components ``{workdir}/{capture}/{node}.zarr``.
+_BAD_NAME_CHARS = re.compile(r"[/\\\x00-\x1f]")
+
+
+def name_problem(name: Any) -> str:
+    """Why ``name`` cannot be a capture or node name (a folder / file name), or ``""``."""
+    if not isinstance(name, str) or not name.strip():
+        return "a name must be a non-empty string"
+    if _BAD_NAME_CHARS.search(name):
+        return f"name {name!r} contains a path separator or a control character"
+    if name.startswith(".") or name != name.strip():
+        return f"name {name!r} must not start with '.' nor start or end with a space"
+    return ""
 
 
 def template_catalog_dir(value: Any, catalog_dir: Path) -> Any:

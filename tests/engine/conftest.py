@@ -13,8 +13,15 @@ from pathlib import Path
 
 import pytest
 
+
+def pytest_configure(config):
+    # zarr warns on every consolidated write (not yet in the v3 spec); lfgraph.store silences it
+    # for the CLI, pytest resets that filter per test
+    config.addinivalue_line("filterwarnings", "ignore:Consolidated metadata:UserWarning")
+
 TOY_PLUGIN = textwrap.dedent('''
     """toyplug: a third-party lfgraph plugin used by the engine tests."""
+    import os
     import time
 
     import numpy as np
@@ -30,6 +37,7 @@ TOY_PLUGIN = textwrap.dedent('''
         size: list[int] = [8, 10]
         fail: bool = False
         delay: float = 0.0
+        crash: bool = False  # kill the dask.distributed worker process running it
 
 
     class Ramp(Reader):
@@ -42,6 +50,11 @@ TOY_PLUGIN = textwrap.dedent('''
             if params.fail:
                 raise ValueError(f"capture {ctx.capture}: told to fail")
             time.sleep(params.delay)
+            if params.crash:
+                from distributed import get_worker
+
+                get_worker()  # raises ValueError outside a worker: never kill the test process
+                os._exit(3)
             rng = np.random.default_rng(params.seed)
             n = params.views
             return make_light_field(rng.random((n, n, *params.size, 1)), attrs={"seed": params.seed})
@@ -81,6 +94,25 @@ TOY_PLUGIN = textwrap.dedent('''
             return [f"mean {float(ds['image'].mean()):.6f}"]
 
 
+    class NoteParams(Params):
+        text: str = "v1"
+        fail: bool = False
+
+
+    class Note(Stage):
+        id = "toy-note"
+        version = "1"
+        description = "write a side file, then optionally fail"
+        Params = NoteParams
+        inputs = ("lf",)
+
+        def run(self, inputs, params, ctx):
+            ctx.artifact("note.txt").write_text(params.text)
+            if params.fail:
+                raise ValueError(f"{ctx.capture}: note told to fail after writing its file")
+            return xr.Dataset({"n": ("k", np.array([len(params.text)], dtype=np.int32))})
+
+
     @hookimpl
     def lfgraph_register_readers(register):
         register(Ramp)
@@ -90,6 +122,7 @@ TOY_PLUGIN = textwrap.dedent('''
     def lfgraph_register_stages(register):
         register(Scale)
         register(Mean)
+        register(Note)
 ''')
 
 
@@ -120,6 +153,17 @@ def toy_plugin(tmp_path, monkeypatch):
     yield root
     sys.modules.pop("toyplug", None)
     default_plugins.cache_clear()
+
+
+@pytest.fixture
+def install_plugin(toy_plugin):
+    """``install_plugin(dist_name, {entry_point: module}, {module: source})`` beside the toy plugin."""
+
+    def install(name: str, entry_points: dict[str, str], modules: dict[str, str]) -> None:
+        install_distribution(toy_plugin, name, entry_points, modules)
+        importlib.invalidate_caches()
+
+    return install
 
 
 CATALOG = """\
@@ -165,3 +209,15 @@ def toy_project(tmp_path, toy_plugin):
     (proj / "catalog.yaml").write_text(CATALOG)
     (proj / "pipeline.yaml").write_text(PIPELINE)
     return proj
+
+
+@pytest.fixture
+def toy_only(toy_plugin, monkeypatch):
+    """Skip every entry point but the toy one (fast subprocesses: no numba stage imports)."""
+    from importlib.metadata import entry_points
+
+    from lfgraph.plugins import DISABLE_ENV
+
+    names = sorted({e.name for e in entry_points(group="lfgraph")} - {"toy"})
+    monkeypatch.setenv(DISABLE_ENV, ",".join(names))
+    return names

@@ -105,3 +105,132 @@ def test_validate_command_exit_codes(toy_project, capsys):
     assert main(["validate", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "stages.s.plugin: unknown plugin 'nope'" in err and "nothing was run" in err
+
+
+MORE_CASES = {
+    "key paths keep capitalised names": (
+        HEAD + "  Scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source:\n"
+               "      cap-a: {factor: x}\n",
+        r"bad.yaml:8:15 stages.Scaled.per_source.cap-a.factor: Input should be a valid number"),
+    "nested unknown key gets a did-you-mean": (
+        HEAD + "  s:\n    plugin: toy-scale\n    inputs: {lf: source}\n    params: {factro: 2}\n",
+        r"unknown key 'factro'; did you mean 'factor'\?"),
+    "node name that is a path": (
+        HEAD + "  ../escape:\n    plugin: toy-scale\n    inputs: {lf: source}\n",
+        r"bad.yaml:4:3 stages.../escape: name '../escape' contains a path separator"),
+    "hidden node name": (
+        HEAD + "  .hidden:\n    plugin: toy-scale\n    inputs: {lf: source}\n",
+        r"must not start with '.'"),
+    "source listed twice": (
+        "catalog: catalog.yaml\nsources: [cap-a, cap-a]\nstages: {}\n",
+        r"bad.yaml:2:18 sources\[1\]: source 'cap-a' is listed twice"),
+    "recursive alias": (
+        "catalog: catalog.yaml\nstages: &s {a: *s}\n",
+        r"bad.yaml:\d+:\d+ recursive YAML alias"),
+    "alias bomb": (
+        "catalog: catalog.yaml\n" + "".join(
+            f"b{i}: &b{i} [" + ", ".join([f"*b{i - 1}" if i else "x"] * 10) + "]\n" for i in range(7))
+        + "stages: {}\n",
+        r"expands to more than \d+ values through aliases"),
+    "deep nesting": (
+        "catalog: catalog.yaml\nstages: " + "[" * 1200 + "]" * 1200 + "\n",
+        r"bad.yaml invalid YAML: nested too deeply"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MORE_CASES))
+def test_more_bad_pipelines_are_reported_with_position(case, toy_project, registry):
+    text, pattern = MORE_CASES[case]
+    with pytest.raises(ConfigErrors, match=pattern):
+        compile_text(toy_project, text, registry)
+
+
+def test_union_params_report_only_the_branch_that_applies(registry, tmp_path):
+    from lfgraph.config.models import validate_model
+    from lfgraph.config.yamlpos import load_yaml
+    from lfgraph.params import AlphaSpec
+    from lfgraph.stage import Params
+
+    class P(Params):
+        alpha: AlphaSpec = [0.0]
+
+    def errors_for(text):
+        f = tmp_path / "p.yaml"
+        f.write_text(text)
+        doc, errors = load_yaml(f, display="p.yaml"), []
+        assert validate_model(P, doc.data, doc, (), errors) is None
+        return [str(e) for e in errors]
+
+    assert errors_for("alpha: [0, a]\n") == [
+        "p.yaml:1:12 alpha[1]: Input should be a valid number, unable to parse string as a number (got 'a')"]
+    assert errors_for("alpha: {start: 0, stop: 1, stpe: 0.1}\n") == [
+        "p.yaml:1:1 alpha.step: required key is missing",
+        "p.yaml:1:28 alpha.stpe: unknown key 'stpe'; did you mean 'step'? (known: start, step, stop)"]
+    (one,) = errors_for("alpha: 3\n")
+    assert one.startswith("p.yaml:1:1 alpha: Input should be a valid dictionary or instance of AlphaRange "
+                          "or a valid list")
+
+
+def test_yaml_merge_keys_and_null_sections(toy_project, registry):
+    plan = compile_text(toy_project, HEAD + (
+        "  base: &base\n    plugin: toy-scale\n    inputs: {lf: source}\n    params: {factor: 2}\n"
+        "  other:\n    <<: *base\n    params: {factor: 5}\n"
+        "  plain:\n    plugin: toy-mean\n    inputs: {lf: source}\n    params:\n"), registry)
+    assert plan.tasks[("cap-a", "base")].params.factor == 2
+    assert plan.tasks[("cap-a", "other")].params.factor == 5
+    assert plan.tasks[("cap-a", "other")].stage.id == "toy-scale"
+
+
+CATALOG_CASES = {
+    "bad yaml": ("sources:\n  x: {driver: toy-ramp\n", r"catalog.yaml:3:1 invalid YAML"),
+    "unknown driver": ("sources:\n  x:\n    driver: toy-rmap\n",
+                       r"catalog.yaml:3:5 sources.x.driver: unknown driver 'toy-rmap'; did you mean 'toy-ramp'\?"),
+    "bad args": ("sources:\n  x:\n    driver: toy-ramp\n    args: {seed: many, Views: 3}\n",
+                 r"catalog.yaml:4:12 sources.x.args.seed: Input should be a valid integer.*\n"
+                 r".*catalog.yaml:4:24 sources.x.args.Views: unknown key 'Views'; did you mean 'views'\?"),
+    "unknown source key": ("sources:\n  x:\n    driver: toy-ramp\n    argz: {}\n",
+                           r"catalog.yaml:4:5 sources.x.argz: unknown key 'argz'; did you mean 'args'\?"),
+    "source name that is a path": ("sources:\n  a/b:\n    driver: toy-ramp\n",
+                                   r"catalog.yaml:2:3 sources.a/b: name 'a/b' contains a path separator"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CATALOG_CASES))
+def test_catalog_errors_are_located_in_the_catalog(case, toy_project, registry, capsys):
+    text, pattern = CATALOG_CASES[case]
+    (toy_project / "catalog.yaml").write_text(text)
+    with pytest.raises(ConfigErrors, match=pattern):
+        compile_text(toy_project, "catalog: catalog.yaml\nstages: {}\n", registry)
+    # `lfgraph catalog` on the broken catalog: exit 2, the same located errors, nothing listed
+    assert main(["catalog", str(toy_project / "catalog.yaml")]) == 2
+    out = capsys.readouterr()
+    assert out.out == ""
+    import re
+
+    assert re.search(pattern, out.err), out.err
+    lines = [line for line in out.err.splitlines() if not line.startswith("warning: ")]
+    assert lines[-1].endswith("error(s); nothing was run.")
+    assert lines[:-1] and all(line.startswith("error: ") for line in lines[:-1]), out.err
+
+
+def test_sources_on_the_command_line_are_reported_as_such(toy_project, capsys):
+    code = main(["run", str(toy_project / "pipeline.yaml"), "--sources", "cap-a,cap-zz"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "error: command line --sources: no source 'cap-zz' in the catalog; did you mean" in err
+    assert "pipeline.yaml:" not in err
+    assert not (toy_project / "work").exists(), "nothing was run"
+    assert main(["run", str(toy_project / "pipeline.yaml"), "--no-progress", "--sources", "cap-a,cap-a,"]) == 0
+    assert "3 computed, 0 reused" in capsys.readouterr().out, "a repeated source runs once"
+
+
+def test_validate_warns_about_captures_that_will_fail(toy_project, capsys, monkeypatch):
+    from lfgraph.stage import Reader
+
+    def boom(self, params, ctx):
+        raise FileNotFoundError(f"{ctx.capture}: raw.png not found")
+
+    monkeypatch.setattr(Reader, "source_files", boom)
+    assert main(["validate", str(toy_project / "pipeline.yaml")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: cap-a/source will fail: FileNotFoundError: cap-a: raw.png not found" in err

@@ -17,7 +17,7 @@ def _slow_catalog(proj):
         "sources: [cap-a, cap-b, cap-c, cap-d]\n", ""))
 
 
-def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_path, monkeypatch):
+def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_path, capsys):
     from lfgraph.compile import compile_pipeline
     from lfgraph.execute import COMPUTED, run_plan
     from lfgraph.plugins import load_plugins
@@ -26,8 +26,10 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
     registry = load_plugins().registry
     pipeline = toy_project / "pipeline.yaml"
     plan = compile_pipeline(pipeline, registry, workdir=tmp_path / "cluster")
-    results = run_plan(plan, scheduler="distributed", workers=2, progress=False)
+    results = run_plan(plan, scheduler="distributed", workers=2, progress=True)
     assert {r.status for r in results} == {COMPUTED}
+    bar = capsys.readouterr()
+    assert "100% Completed" in bar.err and "Completed" not in bar.out  # the bar goes to stderr only
     workers = {r.worker for r in results}
     assert len(workers) == 2 and all(w.startswith("tcp://") for w in workers), workers
 
@@ -42,9 +44,20 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
 
 
 def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys):
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
-                                  dashboard_address=None) as cluster:
+    import dask
+
+    # cap-bad's reader kills its worker process (after cap-a's quick tasks are done): that
+    # capture fails, the other one still runs and is reported
+    catalog = toy_project / "catalog.yaml"
+    catalog.write_text(catalog.read_text().replace("{seed: 5, fail: true}", "{seed: 5, crash: true, delay: 1.0}"))
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
+                                     dashboard_address=None) as cluster:
         code = main(["run", str(toy_project / "pipeline.yaml"), "--no-progress",
-                     "--scheduler", cluster.scheduler_address, "--workdir", str(tmp_path / "w")])
-    assert code == 0
-    assert "12 computed, 0 reused, 0 failed" in capsys.readouterr().out
+                     "--scheduler", cluster.scheduler_address, "--workdir", str(tmp_path / "w"),
+                     "--sources", "cap-a,cap-bad"])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    assert "3 computed, 0 reused, 1 failed, 2 skipped; 1/2 captures ok" in out
+    assert "FAILED cap-bad/source: KilledWorker" in out
+    assert xr.open_zarr(tmp_path / "w" / "cap-a" / "mean.zarr")["image"].shape == (8, 10, 1)

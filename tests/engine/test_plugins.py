@@ -58,3 +58,49 @@ def test_duplicate_stage_id_is_a_registration_error():
     reg.register_stage(B, plugin="two")
     assert reg.stages["same"] is A
     assert reg.errors == ["plugin 'two': stage id 'same' is already registered by 'one'"]
+
+
+HALF = '''
+from lfgraph import Stage, hookimpl
+
+
+class Fine(Stage):
+    id = "half-fine"
+
+
+@hookimpl
+def lfgraph_register_stages(register):
+    register(Fine)
+    raise RuntimeError("second stage needs a GPU")
+'''
+
+
+def test_plugin_failing_half_way_registers_nothing(install_plugin):
+    install_plugin("halfplug", {"half": "halfplug"}, {"halfplug": HALF})
+    install_plugin("exitplug", {"exiter": "exitplug"}, {"exitplug": "import sys\nsys.exit(3)\n"})
+    with pytest.warns(PluginLoadWarning) as caught:
+        plugins = load_plugins()
+    status = {i.name: i for i in plugins.infos}
+    assert status["half"].status == "failed" and "second stage needs a GPU" in status["half"].error
+    assert "half-fine" not in plugins.registry.stages, "nothing of a failed plugin is registered"
+    assert status["exiter"].status == "failed" and "SystemExit" in status["exiter"].error
+    assert "toy-scale" in plugins.registry.stages
+    assert any("'half'" in str(w.message) for w in caught)
+
+
+def test_same_entry_point_name_from_two_distributions_is_reported(install_plugin):
+    install_plugin("impostor", {"toy": "impostor"}, {"impostor": "raise ImportError('never imported')\n"})
+    with pytest.warns(PluginLoadWarning, match="already used by distribution"):
+        plugins = load_plugins()
+    toys = [i for i in plugins.infos if i.name == "toy"]
+    assert sorted(i.status for i in toys) == ["failed", "loaded"]
+    assert "never imported" not in " ".join(i.error for i in toys)
+
+
+def test_disable_all_plugins(toy_plugin, monkeypatch, capsys):
+    monkeypatch.setenv(DISABLE_ENV, "*")
+    plugins = load_plugins()
+    assert {i.status for i in plugins.infos} == {"disabled"}
+    assert not plugins.registry.stages and not plugins.registry.readers
+    assert main(["plugins"]) == 0  # the CLI still works
+    assert "toy (toyplug) [toyplug 0.1]: disabled" in capsys.readouterr().out

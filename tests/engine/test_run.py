@@ -119,3 +119,38 @@ def test_per_source_params_override_one_capture(toy_project, registry):
         src = xr.open_zarr(toy_project / "work" / cap / "source.zarr")["lf"].values
         out = xr.open_zarr(toy_project / "work" / cap / "scaled.zarr")["lf"].values
         np.testing.assert_allclose(out, factor * src, rtol=1e-6)
+
+
+def test_task_names_that_would_collide_stay_separate_nodes(toy_project, registry):
+    # node 'a-b' of capture 'c' and node 'a' of capture 'b-c' both read "a-b-c"
+    (toy_project / "catalog.yaml").write_text(
+        "sources:\n  c:\n    driver: toy-ramp\n    args: {seed: 1}\n"
+        "  b-c:\n    driver: toy-ramp\n    args: {seed: 2}\n")
+    (toy_project / "pipeline.yaml").write_text(
+        "catalog: catalog.yaml\nworkdir: work\nstages:\n"
+        "  a:\n    plugin: toy-scale\n    inputs: {lf: source}\n    params: {factor: 2.0}\n"
+        "  a-b:\n    plugin: toy-scale\n    inputs: {lf: source}\n    params: {factor: 3.0}\n")
+    results = run_plan(compile_pipeline(toy_project / "pipeline.yaml", registry), progress=False)
+    assert sorted(statuses(results)) == sorted((c, n) for c in ("c", "b-c") for n in ("source", "a", "a-b"))
+    assert set(statuses(results).values()) == {COMPUTED}
+    for cap in ("c", "b-c"):
+        src = xr.open_zarr(toy_project / "work" / cap / "source.zarr")["lf"].values
+        for node, factor in (("a", 2.0), ("a-b", 3.0)):
+            out = xr.open_zarr(toy_project / "work" / cap / f"{node}.zarr")["lf"].values
+            np.testing.assert_allclose(out, factor * src, rtol=1e-6, err_msg=f"{cap}/{node}")
+
+
+def test_folder_source_fingerprint_sees_a_file_edited_in_place(tmp_path):
+    import os
+
+    from lfgraph.fingerprint import file_signature
+
+    folder = tmp_path / "views"
+    folder.mkdir()
+    (folder / "a.png").write_bytes(b"1234")
+    before = file_signature(folder)
+    st = folder.stat()
+    (folder / "a.png").write_bytes(b"5678")  # same size, same folder listing
+    os.utime(folder, ns=(st.st_atime_ns, st.st_mtime_ns))
+    os.utime(folder / "a.png", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert file_signature(folder) != before
