@@ -111,7 +111,7 @@ class AlphaSearch(Stage):
         for name in ds["roi"].values:
             found = float(ds["alpha_refined"].sel(roi=name))
             grid = float(ds["alpha_best"].sel(roi=name))
-            truth = float(ds["alpha_truth"].sel(roi=name))
+            truth = float(ds["alpha_truth"].sel(roi=name)) + 0.0  # no "-0.000"
             text = f"{name}: alpha {found:+.3f} (grid argmax {grid:+.2f})"
             if np.isfinite(truth):
                 text += f", ground truth {truth:+.3f}, error {abs(found - truth):.3f}"
