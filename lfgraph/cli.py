@@ -107,6 +107,8 @@ def _parser() -> argparse.ArgumentParser:
         description="List the plugins discovered through the entry-point group 'lfgraph': version,\n"
                     "status (loaded / disabled / failed, with the error), and the stages and readers\n"
                     "each registered, with their inputs and file patterns.")
+    plug.add_argument("--params", action="store_true",
+                      help="also list each stage's and reader's parameters (type, default, description)")
     plug.set_defaults(func=_cmd_plugins)
 
     cat = sub.add_parser(
@@ -234,9 +236,45 @@ def _cmd_plugins(args) -> int:
                     extra = f" patterns {list(cls.patterns)}" if getattr(cls, "patterns", ()) else ""
                     ins = f" inputs {list(cls.inputs)}" if cls.inputs else ""
                     print(f"    {kind} {sid} v{cls.version}{ins}{extra}: {cls.description}")
+                    if getattr(args, "params", False):
+                        for line in _param_lines(cls.Params):
+                            print(f"        {line}")
     for problem in reg.errors:
         print(f"registration error: {problem}")
     return 0
+
+
+def _type_name(tp) -> str:
+    """A readable name for a type annotation: ``float | None``, ``'cubic' | 'linear'``, ``list[int]``."""
+    import types
+    import typing
+
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is typing.Annotated:
+        return _type_name(args[0])
+    if origin in (typing.Union, types.UnionType):
+        return " | ".join(_type_name(a) for a in args)
+    if origin is typing.Literal:
+        return " | ".join(repr(a) for a in args)
+    if origin is not None:
+        inner = ", ".join("..." if a is Ellipsis else _type_name(a) for a in args)
+        return f"{getattr(origin, '__name__', str(origin))}[{inner}]" if inner else getattr(origin, "__name__", str(origin))
+    if tp is type(None):
+        return "None"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _param_lines(model) -> list[str]:
+    """``name: type = default — description`` for each field of a Params model."""
+    lines = []
+    for name, field in model.model_fields.items():
+        kind = _type_name(field.annotation)
+        default = "required" if field.is_required() else f"= {field.get_default(call_default_factory=True)!r}"
+        text = f"{name}: {kind} {default}"
+        if field.description:
+            text += f" — {field.description}"
+        lines.append(text if len(text) <= 160 else text[:157] + "...")
+    return lines
 
 
 def _cmd_catalog(args) -> int:

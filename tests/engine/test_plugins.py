@@ -104,3 +104,11 @@ def test_disable_all_plugins(toy_plugin, monkeypatch, capsys):
     assert not plugins.registry.stages and not plugins.registry.readers
     assert main(["plugins"]) == 0  # the CLI still works
     assert "toy (toyplug) [toyplug 0.1]: disabled" in capsys.readouterr().out
+
+
+def test_plugins_params_lists_each_parameter(toy_plugin, capsys):
+    assert main(["plugins", "--params"]) == 0
+    out = capsys.readouterr().out
+    assert "        factor: float = 2.0" in out  # toy-scale
+    assert "        size: list[int] = [8, 10]" in out and "        fail: bool = False" in out  # toy-ramp
+    assert "refine_interpolation: 'cubic' | 'linear' = 'cubic' — refocus of the fine search" in out
