@@ -101,3 +101,22 @@ def test_plot_sharpness_writes_png_with_ground_truth(tmp_path):
     bad = search_ds().drop_vars("sharpness_fine").assign(alpha_best=(("alpha",), np.zeros(20)))
     with pytest.raises(ValueError, match=r"'alpha_best' has dims \('alpha',\), expected \('roi',\)"):
         PlotSharpness().run({"search": bad}, PlotSharpness.Params(), c)
+
+
+def test_plot_sharpness_takes_ground_truth_from_the_search(tmp_path):
+    """A synthetic capture carries its truth in the data, not the catalog: the search's
+    alpha_truth is drawn (NaN = unknown is left out)."""
+    import numpy as np
+    import xarray as xr
+
+    from lfgraph.stage import StageContext
+    from lfgraph_plugins.export.stage import PlotSharpness, PlotSharpnessParams
+
+    search = xr.Dataset(
+        {"sharpness": (("roi", "alpha"), np.array([[1.0, 3.0, 1.0], [2.0, 1.0, 0.5]])),
+         "alpha_truth": (("roi",), [0.05, np.nan])},
+        coords={"roi": ["lion", "hedge"], "alpha": [-0.5, 0.0, 0.5]})
+    ctx = StageContext(capture="c", node="plot", artifact_dir=tmp_path)
+    out = PlotSharpness().run({"search": search}, PlotSharpnessParams(), ctx)
+    assert out.attrs["ground_truth_alpha"] == {"lion": 0.05}
+    assert (tmp_path / "sharpness.png").read_bytes()[:4] == b"\x89PNG"

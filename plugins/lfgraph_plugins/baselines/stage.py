@@ -22,6 +22,7 @@ from pydantic import Field, model_validator
 
 from lfgraph import Params, Stage
 from lfgraph.model import IMAGE_DIMS, LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, check_light_field, json_attr
+from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, slope_from_alpha
 from lfgraph_plugins.baselines.filt4d import MIN_WEIGHT, filt4d_fft
 from lfgraph_plugins.baselines.freq_filters import build_hyperfan, build_plane
@@ -166,23 +167,6 @@ def _output(ds: xr.Dataset, out: np.ndarray, wout: np.ndarray | None, info: dict
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def _search_alphas(inputs, ctx) -> tuple[xr.Dataset, np.ndarray]:
-    search = inputs.get("search")
-    if search is None or "alpha_refined" not in search:
-        raise ValueError(f"capture {ctx.capture!r}: from_search needs input 'search' with 'alpha_refined' "
-                         "(connect an alpha-search node)")
-    return search, np.asarray(search["alpha_refined"].values, np.float64)
-
-
-def _per_roi_output(ds: xr.Dataset, search: xr.Dataset, images: list[np.ndarray], alphas, info: dict) -> xr.Dataset:
-    info["image"] = "centre view of the light field filtered at each ROI's α (LFDisp)"
-    return xr.Dataset(
-        {"refocused": (("roi",) + IMAGE_DIMS, np.stack(images)), "alpha": (("roi",), np.asarray(alphas))},
-        coords={"roi": search["roi"].values, "y": ds["y"].values, "x": ds["x"].values,
-                "channel": ds["channel"].values},
-        attrs={"rois": json_attr(search.attrs.get("rois", {})), "baseline": json_attr(info)})
-
-
 def _filter(lf, weight, h, params) -> tuple[np.ndarray, np.ndarray | None]:
     return filt4d_fft(lf, h, weight=weight, normalize=params.normalize, min_weight=params.min_weight,
                       clamp=params.clamp, check_finite=False)
@@ -211,10 +195,13 @@ class _FrequencyFilter(Stage):
         lf, weight = checked_light_field(ds)
         size = tuple(params.pad_to) if params.pad_to else lf.shape[:4]
         if params.from_search:
-            search, alphas = _search_alphas(inputs, ctx)
+            search = inputs.get("search")
+            alphas = refined_alphas(search, what=f"capture {ctx.capture!r}: from_search: input 'search'")
             images = [_filtered_centre(lf, weight, self.build(size, self.roi_slopes(a, params), params), params)
                       for a in alphas]
-            return _per_roi_output(ds, search, images, alphas, self.roi_info(params))
+            info = {**self.roi_info(params),
+                    "image": "centre view of the light field filtered at each ROI's α (LFDisp)"}
+            return per_roi_images(ds, search, images, alphas, attrs={"baseline": info})
         slopes = self.slopes(params)
         out, wout = _filter(lf, weight, self.build(size, slopes, params), params)
         return _output(ds, out, wout, {**self.info(slopes, params), "filter_size": list(size)})

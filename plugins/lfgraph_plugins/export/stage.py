@@ -103,7 +103,7 @@ def _ground_truth(metadata, names) -> dict[str, float]:
 
 class PlotSharpness(Stage):
     id = "plot-sharpness"
-    version = "1"
+    version = "2"
     description = "PNG of sharpness vs α per ROI with the chosen α (and ground-truth α from the catalog) marked."
     Params = PlotSharpnessParams
     inputs = ("search",)
@@ -127,7 +127,12 @@ class PlotSharpness(Stage):
                 raise ValueError(f"input 'search': {var!r} has dims {da.dims}, expected ('roi',)")
             return np.asarray(da.values, dtype=float)
 
+        # alpha-search already resolved each ROI's truth (a gt_alpha map, the input's or the
+        # catalog's ground_truth); the catalog metadata covers searches without alpha_truth
+        truth = per_roi("alpha_truth")
         gt = _ground_truth(ctx.metadata, names)
+        if truth is not None:
+            gt.update({n: float(t) for n, t in zip(names, truth) if np.isfinite(t)})
         best = per_roi("alpha_best")
         fine_a = fine_s = None
         if best is not None and "sharpness_fine" in ds and set(ds["sharpness_fine"].dims) == {"roi", "refine_offset"}:

@@ -7,11 +7,9 @@ light field, so this stage takes both.
 
 from __future__ import annotations
 
-import numpy as np
-import xarray as xr
-
 from lfgraph import Stage
-from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
+from lfgraph.model import IMAGE_DIMS, lf_arrays
+from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
 from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
 
 
@@ -25,19 +23,11 @@ class RefocusRois(Stage):
 
     def run(self, inputs, params, ctx):
         ds, search = inputs["lf"], inputs["search"]
-        if "alpha_refined" not in search:
-            raise ValueError(f"input 'search' of capture {ctx.capture!r} has no 'alpha_refined' "
-                             "(connect an alpha-search node)")
+        alphas = refined_alphas(search, what=f"input 'search' of capture {ctx.capture!r}")
         lf, weight, u, v = lf_arrays(ds)
         bad = count_nonfinite(lf)
         if bad:
             raise ValueError(f"input 'lf' of capture {ctx.capture!r}: {bad} NaN/inf light-field samples")
-        alphas = np.asarray(search["alpha_refined"].values, np.float64)
         images, _ = focal_stack(lf, alphas=alphas, u=u, v=v, weight=weight)
-        attrs = {"rois": json_attr(search.attrs.get("rois", {})),
-                 "alpha_source": "alpha_refined of input 'search'"}
-        return xr.Dataset(
-            {"refocused": (("roi",) + IMAGE_DIMS, images), "alpha": (("roi",), alphas)},
-            coords={"roi": search["roi"].values, "y": ds["y"].values, "x": ds["x"].values,
-                    "channel": ds["channel"].values},
-            attrs=attrs)
+        return per_roi_images(ds, search, images, alphas,
+                              attrs={"alpha_source": "alpha_refined of input 'search'"})
