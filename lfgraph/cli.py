@@ -89,6 +89,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--workdir", type=Path, default=None, help="override the pipeline's workdir")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("-v", "--verbose", action="store_true", help="print tracebacks of failures")
+    run.add_argument("--json", action="store_true",
+                     help="print the summary (per node and the rows of results.csv) as JSON on stdout")
     run.set_defaults(func=_cmd_run)
 
     val = sub.add_parser(
@@ -189,11 +191,29 @@ def _cmd_run(args) -> int:
         for r in results:
             if r.status == FAILED:
                 print(f"--- {r.capture}/{r.node}\n{r.detail or r.error}", file=sys.stderr)
-    _print_results(plan, results)
-    print(format_summary(results, wall=wall))
-    print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
-          f"files in <node>.files/")
+    csv_path, rows = _write_results(plan, results)
+    if args.json:
+        from lfgraph.results import summary_dict
+
+        print(json.dumps(summary_dict(plan, results, wall=wall, rows=rows, csv_path=csv_path), indent=1))
+    else:
+        _print_results(plan, results)
+        print(format_summary(results, wall=wall))
+        print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
+              f"files in <node>.files/" + (f"; per capture × ROI: {csv_path}" if csv_path else ""))
     return 1 if any(r.status == FAILED for r in results) else 0
+
+
+def _write_results(plan, results):
+    """``{workdir}/results.csv`` (one row per capture × ROI); ``(None, rows)`` if it cannot be written."""
+    from lfgraph.results import gather_rows, write_results_csv
+
+    rows = gather_rows(plan, results)
+    try:
+        return write_results_csv(plan.workdir, rows), rows
+    except OSError as exc:
+        print(f"error: cannot write {plan.workdir / 'results.csv'}: {exc}", file=sys.stderr)
+        return None, rows
 
 
 #: Most stage result lines printed (the α per object …); the stores hold everything.

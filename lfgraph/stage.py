@@ -99,6 +99,17 @@ class Stage:
         """Lines for the end-of-run report (e.g. the α found per object); default none."""
         return []
 
+    def table(self, ds: xr.Dataset, ctx: StageContext) -> dict[str, dict[str, float]]:
+        """Per-ROI figures for ``results.csv``: ``{roi: {column: value}}``.
+
+        The default follows the convention of :mod:`lfgraph.results`: every numeric ``(roi,)``
+        variable is a column, every numeric ``(roi, D)`` variable with string labels on ``D``
+        one column per label. The engine prefixes the node name.
+        """
+        from lfgraph.results import roi_table
+
+        return roi_table(ds)
+
 
 class Reader(Stage):
     """A stage with no inputs that a data-catalog ``driver`` names.

@@ -1,0 +1,194 @@
+"""Per-capture × ROI results gathered from every node of a run: ``results.csv`` and the JSON summary.
+
+The engine knows no stage: it asks each node's stage for its table (:meth:`lfgraph.Stage.table`)
+and joins the tables on (capture, ROI). The default table follows one documented convention,
+:func:`roi_table`:
+
+* a numeric data variable with dims ``("roi",)`` is one column, named ``NODE.VAR``
+  (e.g. ``search.alpha_refined``);
+* a numeric data variable with dims ``("roi", D)`` where ``D`` has string labels (e.g. a
+  ``metric`` axis) gives one column per label, ``NODE.VAR.LABEL`` (``biqa.metrics.tenengrad``);
+* anything else (images, curves over α) is not tabular and stays in the store.
+
+A stage overrides :meth:`~lfgraph.Stage.table` to say more (or less). ``results.csv`` has one row
+per capture and ROI — a capture without any ROI figure gets one row with an empty ``roi`` — with
+the columns ``capture, roi, status`` first; ``status`` is ``ok`` or names the failed / skipped
+nodes. NaN is written as an empty cell.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+RESULTS_CSV = "results.csv"
+ROI_DIM = "roi"
+FIXED_COLUMNS = ("capture", "roi", "status")
+
+
+def roi_table(ds, *, prefix: str = "") -> dict[str, dict[str, float]]:
+    """The per-ROI figures of a dataset by the convention of this module.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A node's output.
+    prefix : str, keyword-only
+        Put before every column name (the engine passes ``"NODE."``).
+
+    Returns
+    -------
+    dict
+        ``{roi_name: {column: value}}`` with float values (NaN where undefined; int for integer
+        variables); empty when the dataset has no ``roi`` dimension.
+    """
+    if ROI_DIM not in ds.dims:
+        return {}
+    names = [str(r) for r in (ds[ROI_DIM].values if ROI_DIM in ds.coords else range(ds.sizes[ROI_DIM]))]
+    table: dict[str, dict[str, float]] = {n: {} for n in names}
+    for var, da in ds.data_vars.items():
+        if da.dtype.kind not in "fiub" or ROI_DIM not in da.dims or da.ndim > 2:
+            continue
+        kind = int if da.dtype.kind in "iub" else float
+        if da.ndim == 1:
+            values = np.asarray(da.values, dtype=float)
+            for name, value in zip(names, values):
+                table[name][f"{prefix}{var}"] = kind(value)
+            continue
+        other = next(d for d in da.dims if d != ROI_DIM)
+        if other not in da.coords or da[other].dtype.kind not in "OUST":
+            continue  # a curve over a numeric axis (sharpness vs α): not a table
+        labels = [str(x) for x in da[other].values]
+        values = np.asarray(da.transpose(ROI_DIM, other).values, dtype=float)
+        for name, row in zip(names, values):
+            for label, value in zip(labels, row):
+                table[name][f"{prefix}{var}.{label}"] = kind(value)
+    return {n: cols for n, cols in table.items()}
+
+
+def gather_rows(plan, results) -> list[dict[str, Any]]:
+    """Rows of ``results.csv``: one per capture × ROI, joined over the plan's nodes.
+
+    Parameters
+    ----------
+    plan : lfgraph.compile.Plan
+        The compiled pipeline.
+    results : list of lfgraph.execute.NodeResult
+        What :func:`lfgraph.execute.run_plan` returned.
+
+    Returns
+    -------
+    list of dict
+        ``capture``, ``roi``, ``status`` then ``NODE.VAR[.LABEL]`` columns.
+    """
+    from lfgraph.execute import COMPUTED, REUSED
+    from lfgraph.store import open_store
+
+    by_key = {(r.capture, r.node): r for r in results}
+    rows: list[dict[str, Any]] = []
+    for capture in plan.captures:
+        bad = [by_key[(capture, n)] for n in plan.node_order
+               if (capture, n) in by_key and by_key[(capture, n)].status not in (COMPUTED, REUSED)]
+        status = "ok" if not bad else "; ".join(f"{r.node} {r.status}: {r.error}" for r in bad)
+        per_roi: dict[str, dict[str, Any]] = {}
+        problems: list[str] = []
+        for node in plan.node_order:
+            result = by_key.get((capture, node))
+            if result is None or result.status not in (COMPUTED, REUSED):
+                continue
+            task = plan.tasks[(capture, node)]
+            try:
+                table = task.stage.table(open_store(task.store), task.context)
+            except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
+                problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
+                continue
+            for roi, cols in (table or {}).items():
+                per_roi.setdefault(str(roi), {}).update({f"{node}.{k}": v for k, v in cols.items()})
+        if problems:
+            status = "; ".join(([] if status == "ok" else [status]) + problems)
+        if not per_roi:
+            rows.append({"capture": capture, "roi": "", "status": status})
+        for roi, cols in per_roi.items():
+            rows.append({"capture": capture, "roi": roi, "status": status, **cols})
+    return rows
+
+
+def columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
+    """The CSV header: the fixed columns, then every other column in order of first appearance."""
+    out = list(FIXED_COLUMNS)
+    for row in rows:
+        out += [k for k in row if k not in out]
+    return out
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return value
+
+
+def format_csv(rows: list[Mapping[str, Any]]) -> str:
+    """``rows`` as CSV text (header first; NaN as an empty cell; floats in full precision)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns(rows), lineterminator="\n", restval="")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
+    """Write ``{workdir}/results.csv`` atomically (a temporary file renamed into place)."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / RESULTS_CSV
+    tmp = workdir / f".{RESULTS_CSV}.{os.getpid()}~"
+    try:
+        tmp.write_text(format_csv(rows), encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def summary_dict(plan, results, *, wall: float, rows: list[Mapping[str, Any]] | None = None,
+                 csv_path: Path | None = None) -> dict[str, Any]:
+    """The run's summary as JSON-ready data (``lfgraph run --json``).
+
+    Keys: ``pipeline``, ``workdir``, ``wall_seconds``, ``counts`` (per status), ``captures``
+    (per capture: ``status`` and its ``nodes`` with status, seconds, error and store), ``results``
+    (the rows of ``results.csv``, NaN as ``null``) and ``results_csv``.
+    """
+    from collections import Counter
+
+    counts = Counter(r.status for r in results)
+    captures: dict[str, Any] = {}
+    for r in results:
+        entry = captures.setdefault(r.capture, {"status": "ok", "nodes": {}})
+        task = plan.tasks.get((r.capture, r.node))
+        entry["nodes"][r.node] = {"status": r.status, "seconds": round(r.seconds, 4), "error": r.error or None,
+                                  "store": str(task.store) if task else None}
+        if r.status in ("failed", "skipped"):
+            entry["status"] = "failed"
+    return {
+        "pipeline": str(plan.pipeline_file),
+        "workdir": str(plan.workdir),
+        "wall_seconds": round(wall, 3),
+        "counts": {k: counts.get(k, 0) for k in ("computed", "reused", "failed", "skipped")},
+        "captures": captures,
+        "results": [{k: _json_value(v) for k, v in row.items()} for row in (rows or [])],
+        "results_csv": str(csv_path) if csv_path else None,
+    }
