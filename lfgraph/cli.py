@@ -160,7 +160,7 @@ def _cmd_validate(args) -> int:
 
 def _cmd_run(args) -> int:
     from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import FAILED, NodeFailed, check_scheduler, run_plan
+    from lfgraph.execute import FAILED, NodeFailed, check_scheduler, run_plan, was_interrupted, INTERRUPTED
     from lfgraph.summary import format_summary, one_line
 
     scheduler = args.scheduler or ("distributed" if args.workers else "threads")
@@ -201,6 +201,11 @@ def _cmd_run(args) -> int:
         print(format_summary(results, wall=wall))
         print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
               f"files in <node>.files/" + (f"; per capture × ROI: {csv_path}" if csv_path else ""))
+    if was_interrupted(results):
+        n = sum(r.error == INTERRUPTED for r in results)
+        print(f"interrupted: {n} node(s) did not start; the ones that had started finished and were "
+              "stored; rerun to do the rest.", file=sys.stderr)
+        return 130
     return 1 if any(r.status == FAILED for r in results) else 0
 
 

@@ -4,12 +4,20 @@ Each node is one task that opens its inputs' stores, runs the stage's pure funct
 its own store. A failing node fails its capture's dependents (reported as ``skipped``) and
 nothing else, unless ``fail_fast`` is set. Tasks carry only picklable data (the stage object,
 validated params, paths): no plugin manager travels to workers.
+
+Whatever a stage raises — ``BaseException`` included (``SystemExit(0)`` or a
+``KeyboardInterrupt`` raised by a library) — fails that node only. A real Ctrl-C (SIGINT to the
+process running :func:`run_plan`) is told apart by a signal handler: the first one writes an
+*interrupt file* in the workdir that every not-yet-started node checks (so it reaches
+``processes`` and dask.distributed workers too), running nodes finish and write their stores
+atomically, the others are ``skipped`` with "interrupted"; a second Ctrl-C stops at once.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import socket
 import sys
 import threading
@@ -48,6 +56,12 @@ class NodeFailed(RuntimeError):
     """Raised (with ``fail_fast``) when a node fails."""
 
 
+#: Error text of the nodes a Ctrl-C kept from starting.
+INTERRUPTED = "interrupted (Ctrl-C) before it started"
+#: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
+_HARD_STOP = threading.Event()
+
+
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -57,7 +71,8 @@ def _worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}:{threading.current_thread().name}"
 
 
-def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeResult) -> NodeResult:
+def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: str | None,
+                 *upstream: NodeResult) -> NodeResult:
     """Compute (or reuse) one node's store; never raises unless ``fail_fast``.
 
     A node is reused when its store is complete with the same fingerprint and no interrupted
@@ -67,6 +82,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
     """
     start = time.perf_counter()
     worker = _worker_name()
+    if interrupt_file is not None and os.path.exists(interrupt_file):
+        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, INTERRUPTED)
     bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
     if bad:
         return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker,
@@ -87,8 +104,10 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, *upstream: NodeRe
                 raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
             seconds = time.perf_counter() - start
             write_store(out, task.store, provenance=_provenance(task, seconds))
-    except Exception as exc:  # noqa: BLE001 - reported per node
-        message = f"{type(exc).__name__}: {exc}"
+    except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
+        if _HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
+            raise  # the user's second Ctrl-C (synchronous scheduler): stop the run
+        message = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         if fail_fast:
             raise NodeFailed(f"{task.capture}/{task.node}: {message}") from exc
         return NodeResult(task.capture, task.node, FAILED, time.perf_counter() - start, worker,
@@ -116,7 +135,8 @@ def _provenance(task: NodeTask, seconds: float) -> dict:
     }
 
 
-def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False) -> dict:
+def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False,
+                interrupt_file: str | None = None) -> dict:
     """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph.
 
     Task keys read ``node-capture``; names that would collide (``a-b`` × ``c`` and ``a`` ×
@@ -134,7 +154,7 @@ def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False) -> 
                 key = f"{node}-{capture}-{n}"
             used.add(key)
             delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
-                task, force, fail_fast, *deps, dask_key_name=key)
+                task, force, fail_fast, interrupt_file, *deps, dask_key_name=key)
     return delayed
 
 
@@ -167,16 +187,54 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     dependents ``skipped``; the other captures carry on.
     """
     check_scheduler(scheduler)
-    graph = build_graph(plan, force=force, fail_fast=fail_fast)
-    keys = list(graph)
     if progress is None:
         progress = sys.stderr.isatty()
-    with _scheduler(scheduler, workers) as (client, local):
-        if client is not None:
-            return _run_distributed(plan, client, graph, keys, progress=progress, fail_fast=fail_fast)
-        with _local_progress(progress):
-            values = dask.compute(*[graph[k] for k in keys], **local)
-    return list(values)
+    with _interruptible(plan.workdir) as interrupt_file:
+        graph = build_graph(plan, force=force, fail_fast=fail_fast, interrupt_file=interrupt_file)
+        keys = list(graph)
+        with _scheduler(scheduler, workers) as (client, local):
+            if client is not None:
+                return _run_distributed(plan, client, graph, keys, progress=progress, fail_fast=fail_fast)
+            with _local_progress(progress):
+                values = dask.compute(*[graph[k] for k in keys], **local)
+        return list(values)
+
+
+def was_interrupted(results: list[NodeResult]) -> bool:
+    """Whether a Ctrl-C kept some node of this run from starting."""
+    return any(r.status == SKIPPED and r.error == INTERRUPTED for r in results)
+
+
+@contextlib.contextmanager
+def _interruptible(workdir) -> Iterator[str | None]:
+    """Catch SIGINT while the plan runs: the first one writes the interrupt file, the second
+    raises ``KeyboardInterrupt`` at once. Yields the file's path (``None`` off the main thread,
+    where no handler can be installed)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield None
+        return
+    from pathlib import Path
+
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    flag = workdir / f".lfgraph-interrupt~{socket.gethostname()}~{os.getpid()}~{time.time_ns()}"
+    _HARD_STOP.clear()
+
+    def on_sigint(signum, frame):
+        if flag.exists():
+            _HARD_STOP.set()
+            raise KeyboardInterrupt
+        flag.touch()
+        sys.stderr.write("\ninterrupting: running nodes finish, no new node starts "
+                         "(Ctrl-C again to stop at once)\n")
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield str(flag)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        with contextlib.suppress(OSError):
+            flag.unlink()
 
 
 def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, progress: bool,

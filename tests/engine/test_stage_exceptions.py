@@ -1,0 +1,164 @@
+"""Whatever a stage raises fails that node only; Ctrl-C stops a run cleanly (real subprocesses)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from lfgraph.cli import main
+
+FAULT_PLUGIN = textwrap.dedent('''
+    """faultplug: stages that raise what a careless library might, and one that waits."""
+    import os
+    import sys
+    import time
+    from pathlib import Path
+
+    import numpy as np
+    import xarray as xr
+
+    from lfgraph import Params, Stage, hookimpl
+
+
+    class RaiseParams(Params):
+        what: str = "none"  # none, exit0, exit3, keyboard, generator
+
+
+    class Raise(Stage):
+        id = "fault-raise"
+        version = "1"
+        Params = RaiseParams
+        inputs = ("lf",)
+
+        def run(self, inputs, params, ctx):
+            if params.what == "exit0":
+                sys.exit(0)
+            if params.what == "exit3":
+                raise SystemExit(3)
+            if params.what == "keyboard":
+                raise KeyboardInterrupt
+            if params.what == "generator":
+                raise GeneratorExit("closed")
+            return inputs["lf"].copy()
+
+
+    class WaitParams(Params):
+        started: str = ""   # file written when the stage starts
+        release: str = ""   # file the stage waits for (a deadline only bounds a hang)
+
+
+    class Wait(Stage):
+        id = "fault-wait"
+        version = "1"
+        Params = WaitParams
+        inputs = ("lf",)
+
+        def run(self, inputs, params, ctx):
+            if params.started:
+                Path(params.started, f"{ctx.capture}.started").write_text(str(os.getpid()))
+            deadline = time.monotonic() + 60
+            while params.release and not Path(params.release).exists():
+                if time.monotonic() > deadline:
+                    raise TimeoutError("never released")
+                time.sleep(0.02)
+            return inputs["lf"].copy()
+
+
+    @hookimpl
+    def lfgraph_register_stages(register):
+        register(Raise)
+        register(Wait)
+''')
+
+
+@pytest.fixture
+def fault_project(toy_project, install_plugin, monkeypatch):
+    from importlib.metadata import entry_points
+
+    from lfgraph.plugins import DISABLE_ENV
+
+    install_plugin("faultplug", {"fault": "faultplug"}, {"faultplug": FAULT_PLUGIN})
+    names = sorted({e.name for e in entry_points(group="lfgraph")} - {"toy", "fault"})
+    monkeypatch.setenv(DISABLE_ENV, ",".join(names))  # quick subprocesses
+    return toy_project
+
+
+def _pipeline(proj: Path, stage: str) -> Path:
+    path = proj / "faults.yaml"
+    path.write_text("catalog: catalog.yaml\nsources: [cap-a, cap-b, cap-c]\nworkdir: work\nstages:\n"
+                    + textwrap.indent(stage, "  ") + "  mean:\n    plugin: toy-mean\n    inputs: {lf: step}\n")
+    return path
+
+
+@pytest.mark.parametrize("what, shown", [("exit0", "SystemExit"), ("exit3", "SystemExit: 3"),
+                                         ("keyboard", "KeyboardInterrupt"),
+                                         ("generator", "GeneratorExit: closed")])
+def test_base_exceptions_fail_the_node_and_its_dependents_only(fault_project, capsys, what, shown):
+    stage = f"""\
+step:
+  plugin: fault-raise
+  inputs: {{lf: source}}
+  per_source: {{cap-b: {{what: {what}}}}}
+"""
+    code = main(["run", str(_pipeline(fault_project, stage)), "--no-progress"])
+    out, err = capsys.readouterr()
+    assert code == 1, (out, err)
+    assert f"FAILED cap-b/step: {shown}" in out
+    assert "7 computed, 0 reused, 1 failed, 1 skipped; 2/3 captures ok" in out
+    work = fault_project / "work"
+    assert (work / "cap-a" / "mean.zarr").is_dir() and (work / "cap-c" / "mean.zarr").is_dir()
+    assert not (work / "cap-b" / "step.zarr").exists() and not (work / "cap-b" / "mean.zarr").exists()
+
+
+def _wait_for(predicate, what: str, timeout: float = 60.0):
+    deadline = time.monotonic() + timeout  # bounds a hang only
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
+def _temporaries(work: Path) -> list[str]:
+    return sorted(str(p.relative_to(work)) for p in work.rglob(".*"))
+
+
+def test_ctrl_c_finishes_running_nodes_prints_the_summary_and_exits_130(fault_project, tmp_path):
+    started, release = tmp_path / "started", tmp_path / "release"
+    started.mkdir()
+    stage = f"""\
+step:
+  plugin: fault-wait
+  inputs: {{lf: source}}
+  params: {{started: '{started}', release: '{release}'}}
+"""
+    pipeline = _pipeline(fault_project, stage)
+    proc = subprocess.Popen([sys.executable, "-m", "lfgraph", "run", str(pipeline), "--no-progress",
+                             "--scheduler", "synchronous"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=fault_project)
+    try:
+        _wait_for(lambda: any(started.iterdir()) or proc.poll() is not None, "the first capture's stage")
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        release.touch()  # the running stage finishes after the Ctrl-C
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, (out, err)
+    assert "interrupting: running nodes finish" in err
+    first = [p.stem for p in started.iterdir()]
+    assert len(first) == 1, first
+    assert "node(s) did not start; the ones that had started finished and were stored" in err
+    work = fault_project / "work"
+    assert (work / first[0] / "step.zarr" / "zarr.json").is_file(), "the running node was stored"
+    others = [c for c in ("cap-a", "cap-b", "cap-c") if c != first[0]]
+    assert all(not (work / c / "step.zarr").exists() for c in others)
+    assert _temporaries(work) == [], "no temporary or interrupt file is left"
+    assert "computed" in out and "captures ok" in out  # the summary was printed
