@@ -147,6 +147,7 @@ def _load_registry():
 
 def _cmd_validate(args) -> int:
     from lfgraph.compile import compile_pipeline
+    from lfgraph.groups import describe_groups
     from lfgraph.summary import one_line
 
     plan = compile_pipeline(args.pipeline, _load_registry().registry)
@@ -155,6 +156,8 @@ def _cmd_validate(args) -> int:
             print(f"warning: {capture}/{node} will fail: {one_line(task.error)}", file=sys.stderr)
     print(f"{args.pipeline}: ok — {len(plan.captures)} capture(s) × {len(plan.node_order)} node(s) "
           f"= {len(plan.tasks)} tasks; workdir {plan.workdir}")
+    for line in describe_groups(plan.groups):
+        print(f"  {line}")
     return 0
 
 
@@ -232,10 +235,11 @@ def _print_results(plan, results) -> None:
 
     ok = {(r.capture, r.node) for r in results if r.status in (COMPUTED, REUSED)}
     lines = []
-    for capture in plan.captures:
+    rows = list(dict.fromkeys(c for c, _ in plan.tasks))  # captures, then the groups
+    for capture in rows:
         for node in plan.node_order:
-            task = plan.tasks[(capture, node)]
-            if (capture, node) not in ok:
+            task = plan.tasks.get((capture, node))
+            if task is None or (capture, node) not in ok:
                 continue
             try:
                 text = task.stage.summarize(open_store(task.store), task.context)

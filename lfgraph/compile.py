@@ -16,6 +16,7 @@ from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, Stage
                                    template_catalog_dir, validate_model)
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.fingerprint import node_fingerprint
+from lfgraph.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.registry import Registry, did_you_mean
 from lfgraph.stage import Params, Stage, StageContext
 
@@ -31,9 +32,10 @@ class NodeTask:
     inputs: dict[str, str]  # input name → upstream node name
     fingerprint: str
     store: Path
-    input_stores: dict[str, Path]
+    input_stores: dict[str, Path | dict[str, Path]]  # a group stage's per-capture input: member → store
     context: StageContext
     error: str = ""  # a problem found while planning (e.g. a reader's files are unreadable)
+    upstream: tuple[tuple[str, str], ...] = ()  # the (capture, node) task keys this task waits for
 
 
 @dataclass
@@ -44,8 +46,9 @@ class Plan:
     workdir: Path
     captures: list[str]
     node_order: list[str]  # pipeline node names incl. "source", toposorted
-    tasks: dict[tuple[str, str], NodeTask] = field(default_factory=dict)
+    tasks: dict[tuple[str, str], NodeTask] = field(default_factory=dict)  # in dependency order
     sinks: list[str] = field(default_factory=list)
+    groups: GroupLayout = field(default_factory=GroupLayout)
 
 
 def display_path(path: Path) -> str:
@@ -92,20 +95,32 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
 
     stages = _check_stages(spec, doc, registry, errors)
     order = _toposort(spec, doc, errors)
-    selected = _select_sources(spec, doc, catalog, sources, catalog_file, errors)
+    members = resolve_members(spec, doc, catalog, errors)
+    selected = _select_sources(spec, doc, catalog, sources, catalog_file, errors,
+                               default=_union(members) if spec.groups else None)
     readers = check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
     _check_per_source_names(spec, doc, catalog, errors)
+    layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     if errors:
         raise ConfigErrors(errors)
 
     plan = Plan(pipeline_file, Path(workdir).resolve() if workdir else (base / spec.workdir).resolve(),
-                selected, order)
+                selected, order, groups=layout)
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
     plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
-    for capture in selected:
-        _plan_capture(plan, capture, catalog.sources[capture].metadata, readers[capture], stages,
-                      spec, catalog_file.parent)
+    metadata = {c: catalog.sources[c].metadata for c in selected}
+    for node in order:
+        if layout.is_group_node(node):
+            _plan_group_node(plan, node, stages, spec, metadata, catalog_file.parent)
+            continue
+        for capture in layout.scope[node]:
+            _plan_capture_node(plan, capture, node, readers[capture], stages, spec, metadata[capture],
+                               catalog_file.parent)
     return plan
+
+
+def _union(members: dict[str, list[str]]) -> list[str]:
+    return list(dict.fromkeys(m for group in members.values() for m in group))
 
 
 def load_catalog(catalog_file: Path, errors: list[ConfigError]) -> tuple[PositionedYaml | None, CatalogSpec | None]:
@@ -191,19 +206,24 @@ def _toposort(spec: PipelineSpec, doc: PositionedYaml, errors: list[ConfigError]
         return list(graphlib.TopologicalSorter(graph).static_order())
     except graphlib.CycleError as exc:
         cycle = exc.args[1]
-        errors.append(doc.error(("stages", cycle[0], "inputs"), "cycle: " + " → ".join(reversed(cycle))))
+        shown = [f"{n} (over group {spec.stages[n].group})" if n in spec.stages and spec.stages[n].group else n
+                 for n in reversed(cycle)]
+        errors.append(doc.error(("stages", cycle[0], "inputs"), "cycle: " + " → ".join(shown)))
         return []
 
 
-def _select_sources(spec, doc, catalog, override, catalog_file, errors) -> list[str]:
+def _select_sources(spec, doc, catalog, override, catalog_file, errors, *, default=None) -> list[str]:
     """The selected catalog sources, in order, without duplicates.
 
     A selection given on the command line (``--sources``) is reported as such, not as a
-    position in the pipeline file.
+    position in the pipeline file. Without either, every catalog source is selected — or, when
+    the pipeline declares groups, ``default``: the members of its groups, in catalog order.
     """
     if catalog is None:
         return []
     if override is None and spec.sources is None:
+        if default is not None:
+            return [s for s in catalog.sources if s in set(default)]
         return list(catalog.sources)
     out: list[str] = []
     n_errors = len(errors)
@@ -266,27 +286,66 @@ def check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors) -> 
     return out
 
 
-def _plan_capture(plan: Plan, capture: str, metadata: dict, reader, stages, spec, catalog_dir) -> None:
-    fingerprints: dict[str, str] = {}
-    for node in plan.node_order:
-        if node == SOURCE_NODE:
-            stage, params = reader
-            inputs: dict[str, str] = {}
-        else:
-            stage, default, overrides = stages[node]
-            params = overrides.get(capture, default)
-            inputs = dict(spec.stages[node].inputs)
-        ctx = StageContext(capture=capture, node=node, metadata=metadata,
-                           artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)
-        try:
-            files, error = stage.source_files(params, ctx), ""
-        except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
-            files, error = [], f"{type(exc).__name__}: {exc}"
-        fp = node_fingerprint(stage_id=stage.id, version=stage.version,
-                              params=params.model_dump(mode="json"),
-                              inputs={k: fingerprints[v] for k, v in inputs.items()},
-                              files=files, metadata=metadata)
-        fingerprints[node] = fp
-        plan.tasks[(capture, node)] = NodeTask(
-            capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
-            {k: plan.workdir / capture / f"{v}.zarr" for k, v in inputs.items()}, ctx, error)
+def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec, metadata: dict,
+                       catalog_dir: Path) -> None:
+    """One per-capture task; an input fed by a group node reads that group's store."""
+    if node == SOURCE_NODE:
+        stage, params = reader
+        inputs: dict[str, str] = {}
+    else:
+        stage, default, overrides = stages[node]
+        params = overrides.get(capture, default)
+        inputs = dict(spec.stages[node].inputs)
+    upstream = {name: _upstream_key(plan, capture, up) for name, up in inputs.items()}
+    ctx = StageContext(capture=capture, node=node, metadata=metadata,
+                       artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)
+    _add_task(plan, (capture, node), stage, params, inputs, ctx,
+              input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
+              input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
+              upstream=tuple(dict.fromkeys(upstream.values())), metadata=metadata)
+
+
+def _upstream_key(plan: Plan, capture: str, node: str) -> tuple[str, str]:
+    if plan.groups.is_group_node(node):
+        return group_key(plan.groups.node_group[node]), node
+    return capture, node
+
+
+def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, dict], catalog_dir: Path) -> None:
+    """The one task of a group node: per-capture inputs bring every member's store and fingerprint."""
+    group = plan.groups.node_group[node]
+    members = plan.groups.members[group]
+    key = group_key(group)
+    stage, params, _ = stages[node]
+    inputs = dict(spec.stages[node].inputs)
+    input_fps, input_stores, upstream = {}, {}, []
+    for name, up in inputs.items():
+        if plan.groups.is_group_node(up):
+            up_key = _upstream_key(plan, key, up)
+            input_fps[name], input_stores[name] = plan.tasks[up_key].fingerprint, plan.tasks[up_key].store
+            upstream.append(up_key)
+            continue
+        keys = {m: (m, up) for m in members}
+        input_fps[name] = members_fingerprint({m: plan.tasks[k].fingerprint for m, k in keys.items()})
+        input_stores[name] = {m: plan.tasks[k].store for m, k in keys.items()}
+        upstream += keys.values()
+    member_metadata = {m: metadata[m] for m in members}
+    ctx = StageContext(capture=key, node=node, artifact_dir=plan.workdir / key / f"{node}.files",
+                       catalog_dir=catalog_dir, group=group, members=tuple(members),
+                       member_metadata=member_metadata)
+    _add_task(plan, (key, node), stage, params, inputs, ctx, input_fps=input_fps, input_stores=input_stores,
+              upstream=tuple(dict.fromkeys(upstream)), metadata={"members": member_metadata})
+
+
+def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, inputs: dict[str, str],
+              ctx: StageContext, *, input_fps: dict[str, str], input_stores: dict, upstream: tuple,
+              metadata: dict) -> None:
+    try:
+        files, error = stage.source_files(params, ctx), ""
+    except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
+        files, error = [], f"{type(exc).__name__}: {exc}"
+    fp = node_fingerprint(stage_id=stage.id, version=stage.version, params=params.model_dump(mode="json"),
+                          inputs=input_fps, files=files, metadata=metadata)
+    capture, node = key
+    plan.tasks[key] = NodeTask(capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
+                               input_stores, ctx, error, upstream)

@@ -30,8 +30,8 @@ import dask
 import xarray as xr
 
 from lfgraph.compile import NodeTask, Plan
-from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_INPUTS, ATTR_PARAMS, ATTR_SECONDS,
-                           ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
+from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS, ATTR_PARAMS,
+                           ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
 from lfgraph.fingerprint import canonical_json
 from lfgraph.store import (artifacts_pending, is_complete, recover_stale, replacing_folder, store_bytes,
                            write_store)
@@ -86,8 +86,7 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
         return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, INTERRUPTED)
     bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
     if bad:
-        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker,
-                          f"upstream {bad[0].node!r} {bad[0].status}")
+        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, skipped_reason(task, bad))
     if task.error:
         if fail_fast:
             raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
@@ -98,7 +97,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
                 and not artifacts_pending(task.context.artifact_dir)):
             return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
         with replacing_folder(task.context.artifact_dir):
-            inputs = {name: _load_input(path) for name, path in task.input_stores.items()}
+            inputs = {name: ({m: _load_input(p) for m, p in path.items()} if isinstance(path, dict)
+                             else _load_input(path)) for name, path in task.input_stores.items()}
             out = task.stage.run(inputs, task.params, task.context)
             if not isinstance(out, xr.Dataset):
                 raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
@@ -115,6 +115,14 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker)
 
 
+def skipped_reason(task: NodeTask, bad: list[NodeResult]) -> str:
+    """``upstream 'decode' failed``; for a group node, which members' nodes failed."""
+    if all(u.capture == task.capture for u in bad):
+        return f"upstream {bad[0].node!r} {bad[0].status}"
+    shown = ", ".join(f"{u.capture}/{u.node} {u.status}" for u in bad[:5])
+    return f"upstream {shown}" + (f" … ({len(bad)} in all)" if len(bad) > 5 else "")
+
+
 def _load_input(path) -> xr.Dataset:
     """Open an upstream store lazily (numpy on access, no Dask inside a task); its size joins the attrs."""
     ds = xr.open_zarr(str(path), chunks=None)
@@ -123,16 +131,22 @@ def _load_input(path) -> xr.Dataset:
 
 
 def _provenance(task: NodeTask, seconds: float) -> dict:
+    extra = {ATTR_GROUP: task.context.group, ATTR_MEMBERS: list(task.context.members)} if task.context.group else {}
     return {
+        **extra,
         ATTR_STAGE: task.stage.id,
         ATTR_STAGE_VERSION: task.stage.version,
         ATTR_PARAMS: canonical_json(task.params.model_dump(mode="json")),
         ATTR_FINGERPRINT: task.fingerprint,
-        ATTR_INPUTS: {name: {"node": node, "store": str(task.input_stores[name])}
+        ATTR_INPUTS: {name: {"node": node, "store": _store_text(task.input_stores[name])}
                       for name, node in task.inputs.items()},
         ATTR_CAPTURE: task.capture,
         ATTR_SECONDS: round(seconds, 4),
     }
+
+
+def _store_text(store) -> str | dict[str, str]:
+    return {m: str(p) for m, p in store.items()} if isinstance(store, dict) else str(store)
 
 
 def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False,
@@ -144,17 +158,15 @@ def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False,
     """
     delayed: dict = {}
     used: set[str] = set()
-    for capture in plan.captures:
-        for node in plan.node_order:
-            task = plan.tasks[(capture, node)]
-            deps = [delayed[(capture, up)] for up in dict.fromkeys(task.inputs.values())]
-            key, n = f"{node}-{capture}", 1
-            while key in used:
-                n += 1
-                key = f"{node}-{capture}-{n}"
-            used.add(key)
-            delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
-                task, force, fail_fast, interrupt_file, *deps, dask_key_name=key)
+    for (capture, node), task in plan.tasks.items():  # dependency order: upstream tasks come first
+        deps = [delayed[k] for k in task.upstream]
+        key, n = f"{node}-{capture}", 1
+        while key in used:
+            n += 1
+            key = f"{node}-{capture}-{n}"
+        used.add(key)
+        delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
+            task, force, fail_fast, interrupt_file, *deps, dask_key_name=key)
     return delayed
 
 
@@ -268,10 +280,9 @@ def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, progress: b
             continue
         except Exception as exc:  # noqa: BLE001 - the task itself was lost (e.g. KilledWorker)
             error = exc
-        bad = [results[(capture, u)] for u in plan.tasks[key].inputs.values()
-               if results[(capture, u)].status in (FAILED, SKIPPED)]
+        bad = [results[u] for u in plan.tasks[key].upstream if results[u].status in (FAILED, SKIPPED)]
         if bad:
-            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", f"upstream {bad[0].node!r} {bad[0].status}")
+            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", skipped_reason(plan.tasks[key], bad))
         else:
             results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
     return [results[k] for k in keys]

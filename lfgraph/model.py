@@ -60,6 +60,8 @@ ATTR_COMPLETE = "lfgraph:complete"
 ATTR_CAPTURE = "lfgraph:capture"
 ATTR_SECONDS = "lfgraph:seconds"
 ATTR_STORE_BYTES = "lfgraph:store_bytes"  # set on inputs handed to a stage
+ATTR_GROUP = "lfgraph:group"  # a group node's group (its capture is "_groups/{group}")
+ATTR_MEMBERS = "lfgraph:members"  # a group node's member captures, in order
 # Domain attrs shared by stages.
 ATTR_CAMERA = "camera"
 ATTR_GRID = "lenslet_grid"

@@ -41,6 +41,12 @@ class StageContext:
         A folder the stage may write side files into (PNG, HTML); created on demand.
     catalog_dir : pathlib.Path
         The folder of the data catalog, for resolving relative paths.
+    group : str
+        For a group stage: the group's name (``capture`` is then ``_groups/{group}``).
+    members : tuple of str
+        For a group stage: the member captures, in the group's order.
+    member_metadata : dict
+        For a group stage: member → its catalog ``metadata``.
     """
 
     capture: str
@@ -48,6 +54,9 @@ class StageContext:
     metadata: Mapping[str, Any] = field(default_factory=dict)
     artifact_dir: Path = Path(".")
     catalog_dir: Path = Path(".")
+    group: str = ""
+    members: tuple[str, ...] = ()
+    member_metadata: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def artifact(self, name: str) -> Path:
         """Return ``artifact_dir / name``, creating the folder."""
@@ -76,6 +85,14 @@ class Stage:
         Accept any input names besides the declared ones (a report gathering many nodes).
     outputs : dict
         Output variable → dims, for documentation and ``lfgraph plugins``.
+    group_stage : bool
+        Runs once over a group of captures (``group:`` in the pipeline). Each input fed by a
+        per-capture node arrives as a ``{member: Dataset}`` mapping in member order; an input
+        fed by a group node (or any input of a per-capture stage) arrives as one Dataset.
+    group_kinds : tuple of str
+        The group ``kind`` values a group stage accepts (empty: any group).
+    min_members : int
+        Fewest members a group stage's group may have (checked when the pipeline compiles).
     """
 
     id: ClassVar[str] = ""
@@ -86,6 +103,9 @@ class Stage:
     optional_inputs: ClassVar[tuple[str, ...]] = ()
     variadic_inputs: ClassVar[bool] = False  # any input names accepted (e.g. a report)
     outputs: ClassVar[dict[str, tuple[str, ...]]] = {}
+    group_stage: ClassVar[bool] = False
+    group_kinds: ClassVar[tuple[str, ...]] = ()
+    min_members: ClassVar[int] = 1
 
     def run(self, inputs: Mapping[str, xr.Dataset], params: Params, ctx: StageContext) -> xr.Dataset:
         """Compute this stage's output dataset from in-memory inputs."""

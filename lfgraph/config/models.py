@@ -34,18 +34,34 @@ class StageSpec(_Strict):
     params: dict[str, Any] = Field(default_factory=dict)
     per_source: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="source name → params that override `params` for that capture")
+    group: str | None = Field(None, description="run once over this group of captures (a group stage)")
+    members_of: str | None = Field(None, description="run only for the members of this group")
 
     _empty = field_validator("inputs", "params", "per_source", mode="before")(_empty_is_default)
 
 
+class GroupSpec(_Strict):
+    """A named group of catalog sources: exactly one of ``sources``, ``glob``, ``metadata``."""
+
+    sources: list[str] | None = Field(None, description="the members, by name")
+    glob: str | None = Field(None, description="shell pattern over source names (fnmatch, case-sensitive)")
+    metadata: str | dict[str, Any] | None = Field(
+        None, description="KEY (sources whose metadata KEY is set and truthy) or {KEY: VALUE, ...} (equal)")
+    kind: str = Field("", description="what the group holds (e.g. checkerboard-poses); group stages check it")
+    description: str = ""
+
+
 class PipelineSpec(_Strict):
-    """A pipeline file: catalog, selection, workdir and named stages."""
+    """A pipeline file: catalog, selection, workdir, groups and named stages."""
 
     catalog: str = "data-catalog.yaml"
     sources: list[str] | None = None
     workdir: str = "work"
     description: str = ""
+    groups: dict[str, GroupSpec] = Field(default_factory=dict)
     stages: dict[str, StageSpec]
+
+    _empty = field_validator("groups", mode="before")(_empty_is_default)
 
 
 class SourceSpec(_Strict):
