@@ -148,11 +148,12 @@ def _load_registry():
 def _cmd_validate(args) -> int:
     from lfgraph.compile import compile_pipeline
     from lfgraph.groups import describe_groups
-    from lfgraph.summary import one_line
 
     plan = compile_pipeline(args.pipeline, _load_registry().registry)
     for (capture, node), task in plan.tasks.items():
         if task.error:
+            from lfgraph.summary import one_line  # the engine (zarr, dask) loads only when needed
+
             print(f"warning: {capture}/{node} will fail: {one_line(task.error)}", file=sys.stderr)
     print(f"{args.pipeline}: ok — {len(plan.captures)} capture(s) × {len(plan.node_order)} node(s) "
           f"= {len(plan.tasks)} tasks; workdir {plan.workdir}")

@@ -3,3 +3,33 @@
 import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def chromium():
+    """Debian's headless Chromium under Playwright (see ``tests/browser.py``), one per session.
+
+    Skipped where Chromium or Playwright is missing, except under CI (``CI`` set), where
+    ``.ci/run`` installs both and their absence is a failure.
+    """
+    import browser
+
+    missing = None
+    if not browser.CHROMIUM.exists():
+        missing = f"{browser.CHROMIUM} not installed (apt-get install chromium)"
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        missing = missing or "playwright not installed (pip install -e '.[test]')"
+    if missing:
+        if os.environ.get("CI"):
+            pytest.fail(missing)
+        pytest.skip(missing)
+    with sync_playwright() as pw:
+        b = browser.launch(pw)
+        try:
+            yield b
+        finally:
+            b.close()

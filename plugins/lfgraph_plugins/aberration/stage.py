@@ -10,14 +10,6 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, check_light_field, json_attr, lf_arrays
-from lfgraph_plugins.aberration.distortion import (
-    POINT_NAMES,
-    RadialDistortion,
-    measurement_points,
-    relative_radial_distortion,
-    undistort_views,
-)
-from lfgraph_plugins.aberration.vignetting import border_keep, correct_dim_views
 from lfgraph_plugins.views.select import select_views
 
 
@@ -46,6 +38,8 @@ def distortion_model(params: DistortionParams, metadata, shape: tuple[int, int])
     ``norm_radius`` (or ``norm_radius_px``; for OpenCV / Brown coefficients in focal-normalised
     coordinates set it to the focal length in pixels).
     """
+    from lfgraph_plugins.aberration.distortion import RadialDistortion  # kernels load when the stage runs
+
     cal = _calibration(metadata)
     k1 = params.k1 if params.k1 is not None else cal.get("k1")
     if k1 is None:
@@ -78,6 +72,9 @@ class DistortionCorrection(Stage):
     }
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.aberration.distortion import (  # kernels load when the stage runs
+            POINT_NAMES, measurement_points, relative_radial_distortion, undistort_views)
+
         ds = inputs["lf"]
         check_light_field(ds, what="input 'lf'")
         lf, weight, _, _ = lf_arrays(ds)
@@ -141,6 +138,8 @@ class VignettingCorrection(Stage):
     }
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.aberration.vignetting import border_keep, correct_dim_views  # kernels load at run
+
         ds = inputs["lf"]
         check_light_field(ds, what="input 'lf'")
         dropped: list[list[float]] = []

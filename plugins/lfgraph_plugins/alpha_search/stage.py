@@ -11,8 +11,6 @@ from pydantic import Field
 from lfgraph import Params, Stage
 from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
 from lfgraph.params import PAPER_ALPHA, ROI, AlphaRange, AlphaSpec, alpha_values
-from lfgraph_plugins.alpha_search.search import search_alpha
-from lfgraph_plugins.refocus.shift_sum import focal_stack
 
 BOUNDS = ("y0", "y1", "x0", "x1")
 
@@ -58,6 +56,9 @@ class AlphaSearch(Stage):
     }
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.alpha_search.search import search_alpha  # kernels load when the stage runs
+        from lfgraph_plugins.refocus.shift_sum import focal_stack
+
         ds = inputs["lf"]
         lf, weight, u, v = lf_arrays(ds)
         rois = params.rois or ctx.metadata.get("rois") or ds.attrs.get("rois")

@@ -22,9 +22,7 @@ import scipy.fft as sfft
 
 from lfgraph_plugins.baselines import _kernels
 from lfgraph_plugins.baselines.freq_filters import FreqFilter
-
-#: LFToolbox's default ``MinWeight``: ``10·eps('single')``.
-MIN_WEIGHT = float(10 * np.finfo(np.float32).eps)
+from lfgraph_plugins.baselines.freq_grid import MIN_WEIGHT
 
 
 def _as_filter(h) -> FreqFilter:

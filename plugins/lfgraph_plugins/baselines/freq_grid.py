@@ -29,6 +29,9 @@ from typing import Callable
 
 import numpy as np
 
+#: LFToolbox's default ``MinWeight``: ``10·eps('single')``.
+MIN_WEIGHT = float(10 * np.finfo(np.float32).eps)
+
 PRECISIONS = {"single": np.float32, "double": np.float64}
 ROLLOFFS = ("gaussian", "butter")
 

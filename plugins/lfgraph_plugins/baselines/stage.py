@@ -24,8 +24,7 @@ from lfgraph import Params, Stage
 from lfgraph.model import IMAGE_DIMS, LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, check_light_field, json_attr
 from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, slope_from_alpha
-from lfgraph_plugins.baselines.filt4d import MIN_WEIGHT, filt4d_fft
-from lfgraph_plugins.baselines.freq_filters import build_hyperfan, build_plane
+from lfgraph_plugins.baselines.freq_grid import MIN_WEIGHT  # numpy only: kernels load when a filter runs
 
 Vec4 = tuple[float, float, float, float]
 
@@ -168,6 +167,8 @@ def _output(ds: xr.Dataset, out: np.ndarray, wout: np.ndarray | None, info: dict
 
 
 def _filter(lf, weight, h, params) -> tuple[np.ndarray, np.ndarray | None]:
+    from lfgraph_plugins.baselines.filt4d import filt4d_fft  # kernels load when the stage runs
+
     return filt4d_fft(lf, h, weight=weight, normalize=params.normalize, min_weight=params.min_weight,
                       clamp=params.clamp, check_finite=False)
 
@@ -220,6 +221,8 @@ class PlanarFilter(_FrequencyFilter):
         return slope_from_alpha(alpha, aspect4d=params.aspect4d)
 
     def build(self, size, slopes, params):
+        from lfgraph_plugins.baselines.freq_filters import build_plane  # kernels load when the stage runs
+
         return build_plane(size, slopes, params.bw, slope_method=params.slope_method, **params.build_options())
 
     def info(self, slopes, params):
@@ -244,6 +247,8 @@ class HyperfanFilter(_FrequencyFilter):
                      for d in (-params.halfwidth, params.halfwidth))
 
     def build(self, size, slopes, params):
+        from lfgraph_plugins.baselines.freq_filters import build_hyperfan  # kernels load when the stage runs
+
         m1, m2 = slopes
         return build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
                               hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,

@@ -35,10 +35,21 @@ at ``(y + α·u, x + α·v)``, in output pixels):
 """
 
 from lfgraph import hookimpl
-from lfgraph_plugins.decode.contact import contact_sheet
-from lfgraph_plugins.decode.pipeline import decode_lenslet
 
 __all__ = ["contact_sheet", "decode_lenslet"]
+
+
+def __getattr__(name):
+    # The kernels (OpenCV, SciPy) load on first use, not when the plugin registers.
+    if name == "contact_sheet":
+        from lfgraph_plugins.decode.contact import contact_sheet
+
+        return contact_sheet
+    if name == "decode_lenslet":
+        from lfgraph_plugins.decode.pipeline import decode_lenslet
+
+        return decode_lenslet
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl

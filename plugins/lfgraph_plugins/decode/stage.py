@@ -11,9 +11,6 @@ from pydantic import Field
 from lfgraph import Params, Stage
 from lfgraph.model import (ATTR_GRID, ATTR_GROUND_TRUTH, LF_DIMS, LF_VAR, RAW_VAR, WEIGHT_DIMS, check_light_field,
                            json_attr, make_light_field)
-from lfgraph_plugins.decode.contact import contact_sheet
-from lfgraph_plugins.decode.demosaic import normalise_pattern
-from lfgraph_plugins.decode.pipeline import decode_lenslet
 from lfgraph_plugins.lenslet.grid_model import GridModel
 
 #: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``,
@@ -55,6 +52,10 @@ class LensletDecode(Stage):
     outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS}
 
     def run(self, inputs: Mapping[str, xr.Dataset], params: LensletDecodeParams, ctx) -> xr.Dataset:
+        from lfgraph_plugins.decode.contact import contact_sheet  # kernels load when the stage runs
+        from lfgraph_plugins.decode.demosaic import normalise_pattern
+        from lfgraph_plugins.decode.pipeline import decode_lenslet
+
         raw_ds = inputs["raw"]
         if LF_VAR in raw_ds and RAW_VAR not in raw_ds:
             # an already decoded capture passes through, so one pipeline can mix raw and decoded sources

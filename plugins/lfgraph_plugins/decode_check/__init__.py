@@ -14,7 +14,16 @@ Stages (:mod:`.stage`): ``lenslet-naive-compare`` (inputs ``raw`` = the capture,
 ``decode`` plugin registers its stages (``lfgraph_plugins.decode.lfgraph_register_stages``).
 """
 
-from lfgraph_plugins.decode_check.compare import compare_sharpness, relative_tenengrad
-from lfgraph_plugins.decode_check.naive import lenslet_means, naive_lenslet_image, sensor_image
+import importlib
 
 __all__ = ["compare_sharpness", "lenslet_means", "naive_lenslet_image", "relative_tenengrad", "sensor_image"]
+
+_HOME = {"compare_sharpness": "compare", "relative_tenengrad": "compare", "lenslet_means": "naive",
+         "naive_lenslet_image": "naive", "sensor_image": "naive"}
+
+
+def __getattr__(name):
+    # The kernels (OpenCV) load on first use, not when the decode plugin registers these stages.
+    if name in _HOME:
+        return getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -11,13 +11,7 @@ from pydantic import Field
 from lfgraph import Params, Stage
 from lfgraph.model import ATTR_GRID, IMAGE_DIMS, RAW_VAR, json_attr, lf_arrays
 from lfgraph.params import ROI
-from lfgraph_plugins.decode.contact import contact_sheet
-from lfgraph_plugins.decode.dehex import output_width
-from lfgraph_plugins.decode.pipeline import needs_squaring
 from lfgraph_plugins.decode.stage import Level, _parse_grid
-from lfgraph_plugins.decode_check.compare import central_index, compare_sharpness, default_region, views_mean
-from lfgraph_plugins.decode_check.naive import naive_lenslet_image, sensor_image
-from lfgraph_plugins.decode_check.sheets import grey_world_gains, labelled_panel
 
 KINDS = ("central", "naive", "views_mean")
 KIND_LABELS = {"central": "central view", "naive": "naive average", "views_mean": "mean of views"}
@@ -49,6 +43,12 @@ class LensletNaiveCompare(Stage):
     outputs = {"images": ("kind",) + IMAGE_DIMS, "tenengrad": ("kind",), "tenengrad_roi": ("roi", "kind")}
 
     def run(self, inputs, params: NaiveCompareParams, ctx) -> xr.Dataset:
+        # kernels load when the stage runs
+        from lfgraph_plugins.decode.dehex import output_width
+        from lfgraph_plugins.decode.pipeline import needs_squaring
+        from lfgraph_plugins.decode_check.compare import central_index, compare_sharpness, default_region, views_mean
+        from lfgraph_plugins.decode_check.naive import naive_lenslet_image, sensor_image
+
         raw_ds, lf_ds = inputs["raw"], inputs["lf"]
         if RAW_VAR not in raw_ds:
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
@@ -152,6 +152,10 @@ class ContactSheet(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params: ContactSheetParams, ctx) -> xr.Dataset:
+        from lfgraph_plugins.decode.contact import contact_sheet  # kernels load when the stage runs
+        from lfgraph_plugins.decode_check.compare import central_index
+        from lfgraph_plugins.decode_check.sheets import grey_world_gains
+
         lf, weight, _, _ = lf_arrays(inputs["lf"])
         cu, cv = central_index(lf.shape[0], lf.shape[1])
         gains = np.ones(lf.shape[4], np.float32)
@@ -172,6 +176,8 @@ class ContactSheet(Stage):
 
     @staticmethod
     def _compare_png(ds: xr.Dataset, gains, params, ctx) -> str:
+        from lfgraph_plugins.decode_check.sheets import labelled_panel
+
         if "images" not in ds or tuple(ds["images"].dims) != ("kind",) + IMAGE_DIMS:
             raise ValueError("input 'compare': expected 'images' (kind, y, x, channel) from stage lenslet-naive-compare")
         kinds = [str(k) for k in ds["kind"].values]
@@ -187,6 +193,8 @@ class ContactSheet(Stage):
 
     @staticmethod
     def _refocused_png(ds: xr.Dataset, gains, params, ctx) -> str:
+        from lfgraph_plugins.decode_check.sheets import labelled_panel
+
         if "refocused" not in ds or tuple(ds["refocused"].dims) != ("roi",) + IMAGE_DIMS:
             raise ValueError("input 'search': expected 'refocused' (roi, y, x, channel) from stage alpha-search")
         names = [str(r) for r in ds["roi"].values]

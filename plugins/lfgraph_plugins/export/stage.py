@@ -10,8 +10,6 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import IMAGE_DIMS, STACK_DIMS, STACK_VAR, json_attr
-from lfgraph_plugins.export.plot import plot_sharpness
-from lfgraph_plugins.export.png import safe_name, write_png
 
 REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
 EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, STACK_VAR: STACK_DIMS}
@@ -54,6 +52,8 @@ class ExportPng(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.export.png import safe_name, write_png  # kernels load when the stage runs
+
         ds = inputs["images"]
         wanted = params.variables or [v for v in EXPORTABLE if v in ds]
         if not wanted:
@@ -110,6 +110,8 @@ class PlotSharpness(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.export.plot import plot_sharpness  # kernels load when the stage runs
+
         ds = inputs["search"]
         if "sharpness" not in ds:
             raise ValueError(f"input 'search': no variable 'sharpness' (roi, alpha) (has {sorted(ds.data_vars)})")

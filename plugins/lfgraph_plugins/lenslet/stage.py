@@ -10,8 +10,6 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import ATTR_GRID, RAW_DIMS, RAW_VAR, json_attr
-from lfgraph_plugins.lenslet.estimate import estimate_grid
-from lfgraph_plugins.lenslet.overlay import write_overlay
 
 CENTRES_DIMS = ("lens_row", "lens_col", "yx")
 DETECTED_DIMS = ("n", "yx")
@@ -57,6 +55,9 @@ class LensletGrid(Stage):
     outputs = {"centres": CENTRES_DIMS, "detected": DETECTED_DIMS, "detected_index": INDEX_DIMS}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.lenslet.estimate import estimate_grid  # kernels load when the stage runs
+        from lfgraph_plugins.lenslet.overlay import write_overlay
+
         image, source = _image(inputs["raw"])
         est = estimate_grid(image, kind=params.kind, approx_pitch=params.approx_pitch, what=f"input 'raw'.{source}")
         model = est.model

@@ -10,9 +10,7 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import json_attr
-from lfgraph_plugins.quality.friqa import SSIM_SIGMA, psnr, ssim
 from lfgraph_plugins.quality.images import IMAGE_VAR, RoiImages, image_variable, known_rois, roi_images
-from lfgraph_plugins.quality.metrics import BIQA_METRICS, biqa_metrics, diff_percent
 
 METRIC_DEFINITIONS = {
     "tenengrad": "mean of Sobel gx²+gy² over the ROI luma (eq. 12, ref. 68)",
@@ -30,6 +28,8 @@ class Biqa(Stage):
     outputs = {"metrics": ("roi", "metric")}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.quality.metrics import BIQA_METRICS, biqa_metrics  # kernels load when the stage runs
+
         imgs = roi_images(inputs["images"], what="input 'images'", metadata=ctx.metadata)
         values = np.stack([biqa_metrics(imgs.window(i)) for i in range(len(imgs.names))])
         return xr.Dataset(
@@ -58,6 +58,8 @@ class BiqaDiff(Stage):
     outputs = {"diff_percent": ("roi", "metric"), "original": ("roi", "metric"), "test": ("roi", "metric")}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.quality.metrics import diff_percent  # kernels load when the stage runs
+
         orig = _metrics(inputs["original"], "input 'original'")
         test = _metrics(inputs["test"], "input 'test'")
         for dim in ("roi", "metric"):
@@ -97,6 +99,8 @@ class FrIqa(Stage):
     outputs = {"psnr": ("roi",), "ssim": ("roi",), "psnr_full": ("roi",), "ssim_full": ("roi",)}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.quality.friqa import SSIM_SIGMA, psnr, ssim  # kernels load when the stage runs
+
         ref_ds, tst_ds = inputs["reference"], inputs["test"]
         rv, tv = image_variable(ref_ds, "input 'reference'"), image_variable(tst_ds, "input 'test'")
         ra, ta = ref_ds[rv], tst_ds[tv]

@@ -20,7 +20,6 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Sequence
 
-import cv2
 import numpy as np
 
 #: Threads used by :func:`read_views`; OpenCV's decoders release the GIL.
@@ -55,6 +54,8 @@ def decode_image(path: str | os.PathLike) -> np.ndarray:
     data = np.fromfile(path, dtype=np.uint8)  # also works for non-ASCII paths
     if data.size == 0:
         raise ValueError(f"{path}: cannot decode image (the file is empty)")
+    import cv2  # imported when a file is read, not when the plugin registers
+
     image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
     if image is None or image.size == 0:
         raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")

@@ -10,7 +10,6 @@ from __future__ import annotations
 from lfgraph import Stage
 from lfgraph.model import IMAGE_DIMS, lf_arrays
 from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
-from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
 
 
 class RefocusRois(Stage):
@@ -22,6 +21,8 @@ class RefocusRois(Stage):
     outputs = {"refocused": ("roi",) + IMAGE_DIMS}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack  # kernels load when the stage runs
+
         ds, search = inputs["lf"], inputs["search"]
         alphas = refined_alphas(search, what=f"input 'search' of capture {ctx.capture!r}")
         lf, weight, u, v = lf_arrays(ds)

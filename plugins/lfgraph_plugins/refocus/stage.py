@@ -9,7 +9,6 @@ from pydantic import Field
 from lfgraph import Params, Stage
 from lfgraph.model import STACK_DIMS, STACK_VAR, json_attr, lf_arrays
 from lfgraph.params import PAPER_ALPHA, AlphaRange, AlphaSpec, alpha_values
-from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
 
 WEIGHT_SUM_VAR = "weight_sum"
 
@@ -33,6 +32,8 @@ class FocalStack(Stage):
     outputs = {STACK_VAR: STACK_DIMS, WEIGHT_SUM_VAR: ("alpha", "y", "x")}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack  # kernels load when the stage runs
+
         ds = inputs["lf"]
         lf, weight, u, v = lf_arrays(ds)
         bad = count_nonfinite(lf)

@@ -12,7 +12,6 @@ from pydantic import Field
 
 from lfgraph import Params, Reader
 from lfgraph.model import ATTR_GRID, ATTR_GROUND_TRUTH, RAW_DIMS, json_attr
-from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture
 from lfgraph_plugins.synthetic_camera.optics import camera_for_lenslets
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
 
@@ -49,6 +48,7 @@ class SyntheticLytro(Reader):
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.lytro.capture import load_lfr
+        from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture  # SciPy loads at run
 
         camera = resolve_camera(params)
         paths = write_synthetic_capture(ctx.artifact_dir, camera, params.scene, seed=params.seed,
