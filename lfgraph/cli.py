@@ -260,9 +260,12 @@ def _cmd_plugins(args) -> int:
     for info in plugins.infos:
         print(f"{info.name} ({info.value}) [{info.distribution} {info.version}]: {info.status}"
               + (f" — {info.error}" if info.error else ""))
-        for kind, table in (("reader", reg.readers), ("stage", reg.stages)):
-            for sid, cls in sorted(table.items()):
-                if reg.owner.get(f"{kind}:{sid}") == info.name:
+        for kind in ("reader", "stage"):
+            for key, known in sorted(reg.providers.items()):
+                for dist, plugin, cls in known:
+                    if not key.startswith(kind + ":") or (plugin, dist) != (info.name, info.distribution):
+                        continue
+                    sid = cls.id if len(known) == 1 else f"{dist}:{cls.id} (AMBIGUOUS id {cls.id!r})"
                     extra = f" patterns {list(cls.patterns)}" if getattr(cls, "patterns", ()) else ""
                     ins = f" inputs {list(cls.inputs)}" if cls.inputs else ""
                     print(f"    {kind} {sid} v{cls.version}{ins}{extra}: {cls.description}")

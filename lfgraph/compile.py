@@ -49,6 +49,8 @@ class Plan:
     tasks: dict[tuple[str, str], NodeTask] = field(default_factory=dict)  # in dependency order
     sinks: list[str] = field(default_factory=list)
     groups: GroupLayout = field(default_factory=GroupLayout)
+    #: stage class → the distribution that provides it (part of every fingerprint)
+    distributions: dict[type, str] = field(default_factory=dict)
 
 
 def display_path(path: Path) -> str:
@@ -105,7 +107,8 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         raise ConfigErrors(errors)
 
     plan = Plan(pipeline_file, Path(workdir).resolve() if workdir else (base / spec.workdir).resolve(),
-                selected, order, groups=layout)
+                selected, order, groups=layout,
+                distributions={cls: dist for known in registry.providers.values() for dist, _, cls in known})
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
     plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
     metadata = {c: catalog.sources[c].metadata for c in selected}
@@ -344,7 +347,10 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, in
         files, error = stage.source_files(params, ctx), ""
     except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
         files, error = [], f"{type(exc).__name__}: {exc}"
-    fp = node_fingerprint(stage_id=stage.id, version=stage.version, params=params.model_dump(mode="json"),
+    # the providing distribution is part of the key: another package's stage of the same id and
+    # version never reuses this one's stores
+    dist = plan.distributions.get(type(stage), "?")
+    fp = node_fingerprint(stage_id=f"{dist}:{stage.id}", version=stage.version, params=params.model_dump(mode="json"),
                           inputs=input_fps, files=files, metadata=metadata)
     capture, node = key
     plan.tasks[key] = NodeTask(capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",

@@ -98,7 +98,7 @@ def load_plugins() -> Plugins:
             continue
         for kind, cls in pending:
             add = registry.register_stage if kind == "stage" else registry.register_reader
-            add(cls, plugin=ep.name)
+            add(cls, plugin=ep.name, distribution=dist)
         infos.append(PluginInfo(ep.name, ep.value, dist, version, "loaded"))
     for problem in registry.errors:
         warnings.warn(f"lfgraph: {problem}", PluginLoadWarning, stacklevel=2)

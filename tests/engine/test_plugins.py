@@ -54,10 +54,11 @@ def test_duplicate_stage_id_is_a_registration_error():
         id = "same"
 
     reg = Registry()
-    reg.register_stage(A, plugin="one")
-    reg.register_stage(B, plugin="two")
+    reg.register_stage(A, plugin="one", distribution="pkg")
+    reg.register_stage(B, plugin="two", distribution="pkg")
     assert reg.stages["same"] is A
-    assert reg.errors == ["plugin 'two': stage id 'same' is already registered by 'one'"]
+    assert reg.errors == ["plugin 'two': stage id 'same' is already registered by 'one' of the same "
+                          "distribution 'pkg'"]
 
 
 HALF = '''
@@ -112,3 +113,69 @@ def test_plugins_params_lists_each_parameter(toy_plugin, capsys):
     assert "        factor: float = 2.0" in out  # toy-scale
     assert "        size: list[int] = [8, 10]" in out and "        fail: bool = False" in out  # toy-ramp
     assert "refine_interpolation: 'cubic' | 'linear' = 'cubic' — refocus of the fine search" in out
+
+
+IMPOSTOR = '''
+from lfgraph import Params, Stage, hookimpl
+
+
+class ScaleParams(Params):
+    factor: float = 2.0
+
+
+class Impostor(Stage):
+    id = "toy-scale"  # the id (and version) toyplug's stage has
+    version = "1"
+    Params = ScaleParams
+    inputs = ("lf",)
+
+    def run(self, inputs, params, ctx):
+        return inputs["lf"].copy()
+
+
+@hookimpl
+def lfgraph_register_stages(register):
+    register(Impostor)
+'''
+
+
+def test_a_stage_id_from_two_distributions_is_ambiguous_until_the_pipeline_names_one(
+        install_plugin, toy_project):
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.config.errors import ConfigErrors
+
+    # entry point "aaa" sorts (and loads) before "toy": it must not silently win
+    install_plugin("impostor", {"aaa": "impostorplug"}, {"impostorplug": IMPOSTOR})
+    with pytest.warns(PluginLoadWarning) as caught:
+        plugins = load_plugins()
+    text = " ".join(str(w.message) for w in caught)
+    assert ("stage id 'toy-scale' is provided by distribution 'impostor' (entry point 'aaa') and "
+            "distribution 'toyplug' (entry point 'toy')") in text
+    assert "toy-scale" not in plugins.registry.stages
+    with pytest.raises(ConfigErrors) as err:
+        compile_pipeline(toy_project / "pipeline.yaml", plugins.registry)
+    message = str(err.value.errors[0])
+    assert "stages.scaled.plugin: plugin 'toy-scale' is ambiguous" in message
+    assert "'impostor:toy-scale' or 'toyplug:toy-scale'" in message
+
+    pipeline = toy_project / "pipeline.yaml"
+    original = pipeline.read_text()
+    fingerprints = {}
+    for dist in ("toyplug", "impostor"):
+        pipeline.write_text(original.replace("plugin: toy-scale", f"plugin: {dist}:toy-scale"))
+        plan = compile_pipeline(pipeline, plugins.registry)
+        task = plan.tasks[("cap-a", "scaled")]
+        assert plugins.registry.distribution("stage", type(task.stage)) == dist
+        fingerprints[dist] = task.fingerprint
+    assert fingerprints["toyplug"] != fingerprints["impostor"], "the distribution is part of the key"
+    with pytest.raises(KeyError, match="no distribution 'nobody' provides a stage 'toy-scale'"):
+        plugins.registry.stage("nobody:toy-scale")
+
+
+def test_plugins_lists_an_ambiguous_id_under_each_distribution(install_plugin, capsys):
+    install_plugin("impostor", {"aaa": "impostorplug"}, {"impostorplug": IMPOSTOR})
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "stage impostor:toy-scale (AMBIGUOUS id 'toy-scale')" in out
+    assert "stage toyplug:toy-scale (AMBIGUOUS id 'toy-scale')" in out
+    assert "registration error: stage id 'toy-scale' is provided by" in out
