@@ -1,14 +1,18 @@
 """Benchmark of the synthetic Lytro camera: small and full-frame renders, ideal light field.
 
-    python benchmarks/bench_synthetic_camera.py            # small + full frame (≈ 4 min on 2 cores)
+    python benchmarks/bench_synthetic_camera.py            # small + full frame (≈ 2 min on 2 cores)
     python benchmarks/bench_synthetic_camera.py --quick    # small frame only
     python benchmarks/bench_synthetic_camera.py --ideal    # also the full-frame ideal light field
 
 Prints medians of ≥ 3 runs (wall and process CPU seconds) and, for the full frame, the ratio
 to a baseline measured in the same run: the white image alone (geometry + vignetting of every
 sub-sample, no scene shading or noise). Peak memory is ``ru_maxrss`` of a subprocess rendering
-one full frame. The machine's load average is printed: on a shared machine wall time can be
-several times the CPU time / threads.
+one full frame. ``write_synthetic_capture`` is the whole ``synthetic-lytro`` source node (render,
+LFR + white image files, the 1.1 GB ideal light field and its weight). The machine's load
+average is printed: on a shared machine wall time can be several times the CPU time / threads.
+
+Before the compiled kernels (numpy, commit 04c4ba8) the full render took 47 s and the source node
+≈ 75 s on a quiet 2-core machine.
 """
 
 from __future__ import annotations
@@ -66,6 +70,14 @@ def main() -> None:
     w, c = timed(lambda: render_capture(full, scene), 3)
     print(f"full 7728×5368 render_capture (2×2 supersampling, {full.threads} threads, noise): {w:.1f} s wall, "
           f"{c:.1f} s CPU — {w / base_w:.2f}× the baseline")
+    import tempfile
+
+    from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture
+
+    with tempfile.TemporaryDirectory() as tmp:
+        w, c = timed(lambda: write_synthetic_capture(tmp, full, scene, seed=0), 3)
+    print(f"full source node write_synthetic_capture (render + LFR + white + ideal LF 1.1 GB): {w:.1f} s wall, "
+          f"{c:.1f} s CPU")
     rss = peak_rss_mb("from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams\n"
                       "from lfgraph_plugins.synthetic_camera.render import render_capture\n"
                       "render_capture(CameraParams(), SceneParams())")

@@ -257,6 +257,36 @@ def test_deterministic_for_a_seed_and_rows_are_a_crop():
     assert json.dumps(a[2], sort_keys=True) == json.dumps(b[2], sort_keys=True)
 
 
+#: sha256 (first 16 hex digits) of frames rendered by the numpy implementation this project
+#: shipped before the compiled kernels (commit 04c4ba8): the kernels must reproduce it bit for bit.
+NUMPY_RENDER_SHA256 = {
+    "checker": ("1d152302bb7dd660", "0f1c7d0556392de7"),
+    "ss3rows": ("42b2b8d3ce851fb1", "a752174c59c3eb9e"),
+    "ideal": ("98c42d25e2365b2f", "b542ac8c08d23ac5"),
+}
+
+
+def _sha(a: np.ndarray) -> str:
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+
+
+def test_compiled_render_is_bit_identical_to_the_numpy_render():
+    # non-telecentric (exit pupil 46 mm: g ≠ 1), checker / dot / text textures, 3×3 sub-samples,
+    # a rows crop with noise: every branch of the kernels against the recorded numpy frames
+    cam = camera_for_lenslets(20, 30).model_copy(update={"exit_pupil_distance_m": 0.046})
+    scene = SceneParams(objects=[
+        PlaneObject(name="a", distance_m=0.22, size_m=(0.01, 0.008), texture=TextureSpec(kind="checker")),
+        PlaneObject(name="b", distance_m=0.3, centre_m=(0.002, 0.001), texture=TextureSpec(kind="dot", feature_m=0.001))],
+        background=Background(texture=TextureSpec(kind="text")))
+    raw, white, _ = render_capture(cam, scene, seed=3)
+    assert (_sha(raw), _sha(white)) == NUMPY_RENDER_SHA256["checker"]
+    raw, white, _ = render_capture(cam.model_copy(update={"supersample": 3}), SceneParams(), seed=1, rows=(41, 200))
+    assert (_sha(raw), _sha(white)) == NUMPY_RENDER_SHA256["ss3rows"]
+    assert (_sha(ideal_light_field(cam, scene)), _sha(ideal_weight(cam))) == NUMPY_RENDER_SHA256["ideal"]
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"focus_distance_m": 0.015}, "must exceed the focal length"),
     ({"width": 1001}, "must be even"),

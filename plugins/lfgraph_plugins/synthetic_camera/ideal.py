@@ -22,11 +22,9 @@ from lfgraph.model import view_offsets
 from lfgraph_plugins.lenslet.grid_model import GridModel
 from lfgraph_plugins.synthetic_camera.optics import Optics, optics
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
-from lfgraph_plugins.synthetic_camera.scene import Plane, resolve_scene, shade
+from lfgraph_plugins.synthetic_camera.scene import Plane, pack_scene, resolve_scene
 
 ROI_MARGIN = 2
-#: Rays shaded per call when building the ideal light field (bounds memory, amortises overhead).
-VIEW_BATCH_RAYS = 1 << 20
 ALPHA_FORMULA = ("alpha(z) = kappa(z) * view_step / spacing, kappa(z) = B_z / (g * (P_z - B_z * P_s / B_s)), "
                  "P_z = 1 - z/f, B_z = (L_M * P_z + z) / L_m; telecentric (stop in the front focal plane): "
                  "kappa(z) = (L_M - f*z/(z - f)) / L_m")
@@ -83,23 +81,21 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
         out = np.empty(shape, np.float32)
     elif out.shape != shape or out.dtype != np.float32:
         raise ValueError(f"out must be float32 of shape {shape}, got {out.dtype} {out.shape}")
+    from lfgraph_plugins.synthetic_camera.kernels import ideal_views
+
     my, mx = _decoded_centres(opt)
     g = opt.g
-    cy, cx = (g * my).astype(np.float32).ravel(), (g * mx).astype(np.float32).ravel()
+    cy, cx = (g * my).astype(np.float32), (g * mx).astype(np.float32)
     offs = view_offsets(n)
-    views = [(i, j) for i in range(n) for j in range(n)]
-    per = max(1, VIEW_BATCH_RAYS // (ny * nx))  # views shaded per call
-    for k in range(0, len(views), per):
-        batch = views[k:k + per]
-        dys, dxs = [], []
-        for i, j in batch:
-            ddy, ddx = opt.view_offset_raw(offs[i], offs[j])
-            dys.append((ddy * opt.pix + my * (1 - g)).astype(np.float32).ravel())
-            dxs.append((ddx * opt.pix + mx * (1 - g)).astype(np.float32).ravel())
-        rgb = shade(planes, np.tile(cx, len(batch)), np.tile(cy, len(batch)), np.concatenate(dxs),
-                    np.concatenate(dys)).reshape(len(batch), ny, nx, 3)
-        for (i, j), img in zip(batch, rgb):
-            out[i, j] = img
+    ij = np.array([(i, j) for i in range(n) for j in range(n)], np.int64).reshape(-1, 2)
+    d = np.array([opt.view_offset_raw(offs[i], offs[j]) for i, j in ij]).reshape(-1, 2) * opt.pix
+    scene = pack_scene(planes)
+    if len(scene.p):
+        ideal_views(*scene, cx, cy, np.ascontiguousarray(d[:, 1]), np.ascontiguousarray(d[:, 0]),
+                    np.ascontiguousarray(mx * (1 - g)), np.ascontiguousarray(my * (1 - g)),
+                    ij[:, 0].copy(), ij[:, 1].copy(), out)
+    else:
+        out[...] = 0
     return out
 
 
@@ -112,22 +108,28 @@ def ideal_weight(camera: CameraParams, *, grid: GridModel | None = None) -> np.n
     n = camera.decode.n_views
     my, mx = _decoded_centres(opt)
     offs = view_offsets(n)
-    out = np.empty((n, n) + opt.decoded_shape, np.float32)
+    from lfgraph_plugins.synthetic_camera.kernels import stop_weight
+
+    out = np.zeros((n * n,) + opt.decoded_shape, np.float32)
     # Voronoi cell of the lattice: |δ·a| ≤ |a|²/2 for the three neighbour vectors a (grid frame)
     nbrs = ((gm.pitch_x, 0.0), (gm.pitch_x / 2, gm.pitch_y), (-gm.pitch_x / 2, gm.pitch_y))
+    seen, ddx_pix, ddy_pix = [], [], []
     for i, u in enumerate(offs):
         for j, v in enumerate(offs):
             ly, lx = u * opt.steps[0], v * opt.steps[1]
             in_cell = all(abs(lx * ax + ly * ay) <= (ax * ax + ay * ay) / 2 for ax, ay in nbrs)
             in_stop = math.hypot(lx, ly) * opt.pix <= opt.mi_radius
-            if not (in_cell and in_stop):
-                out[i, j] = 0
-                continue
-            ddy, ddx = opt.view_offset_raw(u, v)
-            dy = ddy * opt.pix + my * (1 - opt.g)
-            dx = ddx * opt.pix + mx * (1 - opt.g)
-            out[i, j] = 1.0 / (1.0 + (dx * dx + dy * dy) / opt.mla_sensor ** 2) ** 2
-    return out
+            if in_cell and in_stop:
+                ddy, ddx = opt.view_offset_raw(u, v)
+                seen.append(i * n + j)
+                ddx_pix.append(ddx * opt.pix)
+                ddy_pix.append(ddy * opt.pix)
+    if seen:
+        lit = np.empty((len(seen),) + opt.decoded_shape, np.float32)
+        stop_weight(np.array(ddx_pix), np.array(ddy_pix), np.ascontiguousarray(mx * (1 - opt.g)),
+                    np.ascontiguousarray(my * (1 - opt.g)), opt.mla_sensor ** 2, lit)
+        out[seen] = lit
+    return out.reshape((n, n) + opt.decoded_shape)
 
 
 def object_roi(opt: Optics, plane: Plane, *, margin: int = ROI_MARGIN) -> list[int] | None:

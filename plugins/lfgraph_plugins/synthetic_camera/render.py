@@ -14,10 +14,11 @@ on a real Illum. The irradiance ``E`` (1 for a white diffuser at a micro-image c
 with photon (Poisson, ``full_well_e`` electrons at ``E·exposure = 1``) and read noise when
 enabled, rounded and clipped to the 10-bit range. The white image is the same camera seeing a
 uniform white diffuser (``E`` = the vignetting alone). Noise is drawn per sensor row from
-``default_rng([seed, stream, row])``, so any band or ``rows`` subset of a frame is identical to
-the same rows of the whole frame. Rendering runs in bands of ``band_rows`` sensor rows on
-``threads`` threads, which bounds the memory (≈ 150 MB of temporaries per thread for a
-7728-px-wide band of 48 rows at 2 × 2 sub-samples; a full frame peaks at ≈ 1.1 GB RSS). Each
+``default_rng([seed, stream, row])``, so any ``rows`` subset of a frame is identical to the
+same rows of the whole frame. The integration runs in the compiled :mod:`.kernels` on
+``threads`` threads (one sensor row per task, no frame-sized temporaries; a full frame peaks at
+≈ 1.2 GB RSS with its ideal light field) and is bit-identical to the numpy formulation it
+replaced; ``band_rows`` only groups rows for culling the objects a band cannot see. Each
 pixel sees only through its nearest lenslet: where micro-images overlap (f/2 with the 40.6 µm
 MLA–sensor distance: radius 7.25 px against the 7.14 px half pitch) the neighbour's light is
 dropped, as a hexagonal lenslet aperture would.
@@ -26,17 +27,16 @@ dropped, as a hexagonal lenslet aperture would.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from lfgraph_plugins.synthetic_camera.optics import Optics, optics
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
-from lfgraph_plugins.synthetic_camera.scene import Plane, resolve_scene, shade
+from lfgraph_plugins.synthetic_camera.scene import Plane, pack_scene, resolve_scene
 
 #: GRBG: colour index (0 R, 1 G, 2 B) of the 2×2 sites (row % 2, col % 2).
 BAYER_SITES = {"GRBG": ((1, 0), (2, 1))}
 _CAPTURE, _WHITE = 0, 1
+_DIGITAL_ROWS = 256  # rows converted per block (bounds the float64 temporaries)
 
 
 def bayer_channels(shape: tuple[int, int], pattern: str = "GRBG", *, row0: int = 0) -> np.ndarray:
@@ -90,89 +90,48 @@ def render_irradiance(camera: CameraParams, planes: list[Plane] | None, *,
 
     ``planes`` ``None`` renders the white image only (the first result is then ``None``).
     Returns float32 ``(rows, cols)`` arrays (1 = a white surface at a micro-image centre).
+    Runs the compiled :func:`.kernels.render_rows` on ``camera.threads`` threads.
     """
+    import numba
+
+    from lfgraph_plugins.synthetic_camera.kernels import render_rows
+
     opt = optics(camera)
     r0, r1 = (0, camera.height) if rows is None else (int(rows[0]), int(rows[1]))
     if not 0 <= r0 < r1 <= camera.height:
         raise ValueError(f"rows [{r0}, {r1}) outside the sensor's {camera.height} rows")
     e_white = np.empty((r1 - r0, camera.width), np.float32)
-    e_scene = None if planes is None else np.empty_like(e_white)
-    step = camera.band_rows
-    bands = [(b, min(r1, b + step)) for b in range(r0, r1, step)]
-
-    def run(band):
-        b0, b1 = band
-        s, w = _band(opt, planes, b0, b1)
-        e_white[b0 - r0:b1 - r0] = w
-        if e_scene is not None:
-            e_scene[b0 - r0:b1 - r0] = s
-    if camera.threads > 1 and len(bands) > 1:
-        with ThreadPoolExecutor(max_workers=camera.threads) as pool:
-            list(pool.map(run, bands))
-    else:
-        for band in bands:
-            run(band)
-    return e_scene, e_white
-
-
-def _band(opt: Optics, planes: list[Plane] | None, r0: int, r1: int) -> tuple[np.ndarray | None, np.ndarray]:
-    """Irradiance of sensor rows ``[r0, r1)``: ``(scene or None, white)``."""
-    cam, gm = opt.camera, opt.grid
-    n_s = cam.supersample
+    e_scene = np.empty((r1 - r0, camera.width), np.float32) if planes is not None else np.empty((1, 1), np.float32)
+    scene = pack_scene(planes or [])
+    n_s = camera.supersample
     sub = ((np.arange(n_s) + 0.5) / n_s - 0.5).astype(np.float32)
-    nr, nc = r1 - r0, cam.width
-    shape = (nr, nc, n_s, n_s)
-    y = np.broadcast_to((np.arange(r0, r1, dtype=np.float32)[:, None, None, None] + sub[None, None, :, None]),
-                        shape).reshape(-1)
-    x = np.broadcast_to((np.arange(nc, dtype=np.float32)[None, :, None, None] + sub[None, None, None, :]),
-                        shape).reshape(-1)
-    cos, sin = np.float32(math.cos(gm.rotation)), np.float32(math.sin(gm.rotation))
-    gy, gx = y - np.float32(gm.offset_y), x - np.float32(gm.offset_x)
-    lx = cos * gx + sin * gy
-    ly = cos * gy - sin * gx
-    del gx, gy
-    # nearest lattice point: it is in one of the two rows bracketing ly
-    px_, py_, hs = np.float32(gm.pitch_x), np.float32(gm.pitch_y), np.float32(gm.hex_shift)
-    best_d2 = dlx = dly = None
-    ra = np.floor(ly / py_).astype(np.int32)
-    for r in (ra, ra + 1):
-        shift = np.where(r % 2 == 1, hs, np.float32(0))
-        c = np.rint(lx / px_ - shift)
-        ex = lx - (c + shift) * px_
-        ey = ly - r.astype(np.float32) * py_
-        d2 = ex * ex + ey * ey
-        if best_d2 is None:
-            best_d2, dlx, dly = d2, ex, ey
-        else:
-            closer = d2 < best_d2
-            best_d2 = np.where(closer, d2, best_d2)
-            dlx, dly = np.where(closer, ex, dlx), np.where(closer, ey, dly)
-    del lx, ly, ra
-    inside = best_d2 <= np.float32((opt.mi_radius / opt.pix) ** 2)
-    ddx = cos * dlx - sin * dly  # δ_rel in raw (x, y) pixels
-    ddy = sin * dlx + cos * dly
-    del dlx, dly, best_d2
-    pix, g = np.float32(opt.pix), np.float32(opt.g)
-    mx = (x - ddx - np.float32(opt.pp[1])) * pix
-    my = (y - ddy - np.float32(opt.pp[0])) * pix
-    del x, y
-    one_g = np.float32(1.0) - g
-    dx = ddx * pix + mx * one_g
-    dy = ddy * pix + my * one_g
-    tan2 = (dx * dx + dy * dy) / np.float32(opt.mla_sensor ** 2)
-    weight = np.where(inside, np.float32(1.0) / (np.float32(1.0) + tan2) ** 2, np.float32(0.0))
-    del tan2, inside, ddx, ddy
-    norm = np.float32(1.0 / (n_s * n_s))
-    e_white = weight.reshape(nr, nc, n_s * n_s).sum(-1) * norm
-    if planes is None:
-        return None, e_white
-    lit = np.flatnonzero(weight > 0)
-    chan = np.broadcast_to(bayer_channels((nr, nc), cam.bayer, row0=r0)[:, :, None, None], shape).reshape(-1)
-    rad = np.zeros(weight.shape, np.float32)
-    near = [p for p in planes if p.may_hit(r0 - 1, r1 + 1)]  # skip objects this band cannot see
-    rad[lit] = shade(near, g * mx[lit], g * my[lit], dx[lit], dy[lit], chan[lit])
-    e_scene = (rad * weight).reshape(nr, nc, n_s * n_s).sum(-1) * norm
-    return e_scene, e_white
+    sites = np.asarray(BAYER_SITES[camera.bayer], np.int64)
+    before = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(camera.threads, numba.config.NUMBA_NUM_THREADS)))
+    try:
+        render_rows(r0, r1 - r0, camera.width, sub, geometry_vector(opt), sites,
+                    _skip_mask(planes or [], r0, r1, camera.band_rows), planes is not None, *scene,
+                    e_scene, e_white)
+    finally:
+        numba.set_num_threads(before)
+    return (e_scene if planes is not None else None), e_white
+
+
+def geometry_vector(opt: Optics) -> np.ndarray:
+    """The float32 constants of :func:`.kernels.subsample_ray` (grid, stop, optics)."""
+    gm = opt.grid
+    return np.array([math.cos(gm.rotation), math.sin(gm.rotation), gm.offset_y, gm.offset_x,
+                     gm.pitch_x, gm.pitch_y, gm.hex_shift, (opt.mi_radius / opt.pix) ** 2,
+                     opt.pix, opt.g, opt.pp[0], opt.pp[1], opt.mla_sensor ** 2, 1.0], np.float32)
+
+
+def _skip_mask(planes: list[Plane], r0: int, r1: int, band_rows: int) -> np.ndarray:
+    """``(rows, planes)`` bool: the planes that the band of ``band_rows`` rows holding each row cannot see."""
+    skip = np.zeros((r1 - r0, max(len(planes), 1)), np.bool_)
+    for b0 in range(r0, r1, band_rows):
+        b1 = min(r1, b0 + band_rows)
+        skip[b0 - r0:b1 - r0, :len(planes)] = [not p.may_hit(b0 - 1, b1 + 1) for p in planes]
+    return skip
 
 
 def to_digital(camera: CameraParams, irradiance: np.ndarray, *, exposure: float, noise: bool, seed: int,
@@ -201,20 +160,25 @@ def to_digital(camera: CameraParams, irradiance: np.ndarray, *, exposure: float,
     """
     if int(seed) < 0:
         raise ValueError(f"seed must be ≥ 0, got {seed}")
+    from lfgraph_plugins.synthetic_camera.kernels import digital_numbers, exposure_levels
+
     resp = np.asarray(camera.channel_response, np.float32)
-    chan = bayer_channels(irradiance.shape, camera.bayer, row0=row0)
-    frac = irradiance * np.float32(exposure) * resp[chan]
+    sites = np.asarray(BAYER_SITES[camera.bayer], np.int64)
     span = float(camera.white_level - camera.black_level)
     top = float((1 << camera.bits) - 1)
+    irradiance = np.ascontiguousarray(irradiance, np.float32)
     out = np.empty(irradiance.shape, np.uint16)
-    for i in range(irradiance.shape[0]):
-        row = frac[i].astype(np.float64)
-        if noise:
-            rng = np.random.default_rng([int(seed), int(stream), int(row0 + i)])
-            electrons = rng.poisson(np.clip(row, 0, None) * camera.full_well_e).astype(np.float64)
-            if camera.read_noise_e > 0:
-                electrons += rng.normal(0.0, camera.read_noise_e, row.shape)
-            row = electrons / camera.full_well_e
-        dn = camera.black_level + span * row
-        out[i] = np.clip(np.rint(dn), 0, top).astype(np.uint16)
+    for b0 in range(0, irradiance.shape[0], _DIGITAL_ROWS):
+        b1 = min(irradiance.shape[0], b0 + _DIGITAL_ROWS)
+        level = np.empty((b1 - b0, irradiance.shape[1]), np.float64)
+        exposure_levels(irradiance[b0:b1], np.float32(exposure), resp, sites, row0 + b0, level)
+        if noise:  # the draws stay per row (one stream per sensor row); the arithmetic is compiled
+            for i in range(b1 - b0):
+                rng = np.random.default_rng([int(seed), int(stream), int(row0 + b0 + i)])
+                electrons = rng.poisson(np.clip(level[i], 0, None) * camera.full_well_e).astype(np.float64)
+                if camera.read_noise_e > 0:
+                    electrons += rng.normal(0.0, camera.read_noise_e, electrons.shape)
+                level[i] = electrons
+        digital_numbers(level, float(camera.full_well_e) if noise else 1.0, float(camera.black_level), span, top,
+                        out[b0:b1])
     return out

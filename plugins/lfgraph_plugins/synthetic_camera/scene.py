@@ -10,6 +10,7 @@ point is what it sees (occlusion).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,14 +111,51 @@ def _field_extent(camera: CameraParams, opt: Optics, z: float) -> tuple[float, f
     return (float(xa.min()) - margin, float(xa.max()) + margin, float(ya.min()) - margin, float(ya.max()) + margin)
 
 
-def shade(planes: list[Plane], cx: np.ndarray, cy: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+class PackedScene(NamedTuple):
+    """The planes as flat arrays for the compiled kernels (:mod:`.kernels`), nearest first."""
+
+    p: np.ndarray          # (n,) float32 P_Z
+    b: np.ndarray          # (n,) float32 B_Z
+    has_rect: np.ndarray   # (n,) bool: False for the (infinite) background
+    rect: np.ndarray       # (n, 4) float32 (x0, x1, y0, y1), scene metres
+    tex_off: np.ndarray    # (n,) int64 start of the raster in tex_data
+    tex_h: np.ndarray      # (n,) int64
+    tex_w: np.ndarray      # (n,) int64
+    tex_x0: np.ndarray     # (n,) float32
+    tex_y0: np.ndarray     # (n,) float32
+    tex_texel: np.ndarray  # (n,) float32
+    tex_data: np.ndarray   # concatenated (3, h, w) float32 rasters
+
+
+def pack_scene(planes: list[Plane]) -> PackedScene:
+    """Pack ``planes`` (from :func:`resolve_scene`) for :mod:`.kernels`."""
+    n = len(planes)
+    f32 = np.float32
+    rect = np.zeros((max(n, 1), 4), f32)[:n]
+    for k, pl in enumerate(planes):
+        if pl.rect is not None:
+            rect[k] = [f32(v) for v in pl.rect]
+    sizes = [pl.texture.data.size for pl in planes]
+    off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if n else np.zeros(0, np.int64)
+    data = (np.concatenate([pl.texture.data.reshape(-1) for pl in planes]) if n
+            else np.zeros(1, f32)).astype(f32, copy=False)
+    return PackedScene(
+        p=np.array([pl.coeffs[0] for pl in planes], f32), b=np.array([pl.coeffs[1] for pl in planes], f32),
+        has_rect=np.array([pl.rect is not None for pl in planes], np.bool_), rect=rect, tex_off=off,
+        tex_h=np.array([pl.texture.data.shape[1] for pl in planes], np.int64),
+        tex_w=np.array([pl.texture.data.shape[2] for pl in planes], np.int64),
+        tex_x0=np.array([pl.texture.x0 for pl in planes], f32), tex_y0=np.array([pl.texture.y0 for pl in planes], f32),
+        tex_texel=np.array([pl.texture.texel for pl in planes], f32), tex_data=data)
+
+
+def shade(planes: list[Plane] | PackedScene, cx: np.ndarray, cy: np.ndarray, dx: np.ndarray, dy: np.ndarray,
           channel: np.ndarray | None = None) -> np.ndarray:
     """Radiance seen along rays (lenslet centre ``c``, offset ``δ``; flat float32 arrays, metres).
 
     Parameters
     ----------
-    planes : list of Plane
-        From :func:`resolve_scene` (nearest first).
+    planes : list of Plane or PackedScene
+        From :func:`resolve_scene` (nearest first), or already packed by :func:`pack_scene`.
     cx, cy, dx, dy : numpy.ndarray
         1-D arrays of equal length.
     channel : numpy.ndarray, optional
@@ -126,28 +164,21 @@ def shade(planes: list[Plane], cx: np.ndarray, cy: np.ndarray, dx: np.ndarray, d
     Returns
     -------
     numpy.ndarray
-        ``(n,)`` or ``(n, 3)`` float32; 0 where a ray meets no plane.
+        ``(n,)`` or ``(n, 3)`` float32; 0 where a ray meets no plane (the nearest plane whose
+        rectangle holds the ray's hit point is what it sees; see :func:`.kernels.ray_hit`).
     """
+    from lfgraph_plugins.synthetic_camera.kernels import shade_rays
+
+    scene = planes if isinstance(planes, PackedScene) else pack_scene(planes)
+    f32 = lambda a: np.ascontiguousarray(a, np.float32)  # noqa: E731
+    cx, cy, dx, dy = f32(cx), f32(cy), f32(dx), f32(dy)
     n = cx.shape[0]
-    out = np.zeros((n,) if channel is not None else (n, 3), np.float32)
-    todo: np.ndarray | None = None  # None: every ray
-    for pl in planes:
-        if todo is not None and todo.size == 0:
-            break
-        p, b = np.float32(pl.coeffs[0]), np.float32(pl.coeffs[1])
-        sel = (lambda a: a) if todo is None else (lambda a: a[todo])
-        xw = b * sel(dx) - p * sel(cx)
-        yw = b * sel(dy) - p * sel(cy)
-        if pl.rect is None:
-            hit_idx, hx, hy = (np.arange(n) if todo is None else todo), xw, yw
-            rest = np.zeros(0, np.int64)
-        else:
-            x0, x1, y0, y1 = (np.float32(v) for v in pl.rect)
-            inside = (xw >= x0) & (xw <= x1) & (yw >= y0) & (yw <= y1)
-            idx = np.arange(n) if todo is None else todo
-            hit_idx, hx, hy = idx[inside], xw[inside], yw[inside]
-            rest = idx[~inside]
-        if hit_idx.size:
-            out[hit_idx] = pl.texture.sample(hx, hy, None if channel is None else channel[hit_idx])
-        todo = rest
-    return out
+    if channel is None:
+        out = np.zeros((n, 3), np.float32)
+        chan = np.zeros(0, np.int64)
+    else:
+        out = np.zeros((n, 1), np.float32)
+        chan = np.ascontiguousarray(channel, np.int64)
+    if len(scene.p):
+        shade_rays(*scene, cx, cy, dx, dy, chan, out)
+    return out if channel is None else out[:, 0]

@@ -1,0 +1,299 @@
+"""Compiled (numba) kernels of the synthetic camera: ray shading and the sensor integration.
+
+One implementation of each step, used by the full-sensor render (:mod:`.render`) and by the
+ideal light field (:mod:`.ideal`, through :func:`.scene.shade`):
+
+* :func:`ray_hit` — the nearest plane a ray (lenslet centre ``c``, offset ``δ``, metres)
+  meets and where (scene metres); :func:`texture_sample` — bilinear texture lookup;
+* :func:`shade_rays` — radiance of many rays (``prange`` over rays);
+* :func:`render_rows` — per sensor pixel: its ``n_s × n_s`` sub-samples, the nearest
+  micro-image centre, the stop test, the ``cos⁴θ`` weight and the radiance of the ray, summed
+  into the white-image and scene irradiance (``prange`` over sensor rows; no temporaries).
+
+The arithmetic is that of the earlier numpy formulation, operation for operation, in the same
+precision (float32 geometry; float64 bilinear weights; sub-sample sums in numpy's order:
+sequential below 8 terms, 8 pairwise accumulators from 8 on), so the raw and white images are
+bit-identical to it (``tests/plugins/test_synthetic_camera.py`` pins their hashes). Keep it
+so when extending: every constant is a float32 argument (a bare ``1.0`` would promote the
+expression to float64), and no ``fastmath`` (it would fuse multiply-adds).
+
+Extending the camera (object poses, lens distortion, camera yaw) means extending
+:func:`ray_hit` (plane intersection) or :func:`subsample_ray` (the ray of a sensor point): the
+render and the ideal light field both go through them.
+
+The scene is packed by :func:`.scene.pack_scene` into flat arrays: per plane ``(P_Z, B_Z)``,
+``has_rect`` and ``rect = (x0, x1, y0, y1)``, texture origin / texel, and all texture rasters
+concatenated in ``tex_data`` (plane ``k``'s ``(3, h, w)`` raster from ``tex_off[k]``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+
+@numba.njit(inline="always", **_JIT)
+def texture_sample(tex_data, off, h, w, x0, y0, texel, xw, yw, ch):
+    """Bilinear sample (float64) of channel ``ch`` of a texture at scene ``(xw, yw)`` (float32)."""
+    half = np.float32(0.5)
+    fx = (xw - x0) / texel - half
+    fy = (yw - y0) / texel - half
+    fx = min(max(fx, np.float32(0)), np.float32(w - 1))
+    fy = min(max(fy, np.float32(0)), np.float32(h - 1))
+    ix = min(np.int32(fx), w - 2) if w > 1 else 0
+    iy = min(np.int32(fy), h - 2) if h > 1 else 0
+    ax = np.float64(fx) - np.float64(ix)
+    ay = np.float64(fy) - np.float64(iy)
+    dx = 1 if w > 1 else 0
+    dy = w if h > 1 else 0
+    b = off + ch * (h * w) + iy * w + ix
+    top = np.float64(tex_data[b]) * (1.0 - ax) + np.float64(tex_data[b + dx]) * ax
+    bot = np.float64(tex_data[b + dy]) * (1.0 - ax) + np.float64(tex_data[b + dy + dx]) * ax
+    return top * (1.0 - ay) + bot * ay
+
+
+@numba.njit(inline="always", **_JIT)
+def ray_hit(p, b, has_rect, rect, cx, cy, dx, dy, skip):
+    """``(k, xw, yw)``: the nearest plane the ray meets, and where; ``k = −1`` if none.
+
+    The ray through lenslet centre ``c`` with offset ``δ`` meets the plane at distance ``Z`` at
+    scene ``B_Z·δ − P_Z·c`` (see :mod:`.optics`); planes are ordered nearest first; planes
+    with ``skip[k]`` set are ignored (they cannot be hit by these rays).
+    """
+    for k in range(p.shape[0]):
+        if skip[k]:
+            continue
+        xw = b[k] * dx - p[k] * cx
+        yw = b[k] * dy - p[k] * cy
+        if not has_rect[k]:
+            return k, xw, yw
+        if xw >= rect[k, 0] and xw <= rect[k, 1] and yw >= rect[k, 2] and yw <= rect[k, 3]:
+            return k, xw, yw
+    return -1, np.float32(0), np.float32(0)
+
+
+@numba.njit(inline="always", **_JIT)
+def shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+              cx, cy, dx, dy, ch, skip):
+    """Radiance (float64) of one ray in channel ``ch``; 0 when it meets no plane."""
+    k, xw, yw = ray_hit(p, b, has_rect, rect, cx, cy, dx, dy, skip)
+    if k < 0:
+        return 0.0
+    return texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k], tex_texel[k],
+                          xw, yw, ch)
+
+
+@numba.njit(parallel=True, **_JIT)
+def shade_rays(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+               cx, cy, dx, dy, channel, out):
+    """Radiance of rays into ``out``: ``(n,)`` for a channel per ray, ``(n, 3)`` RGB when ``channel`` is empty."""
+    n = cx.shape[0]
+    rgb = channel.shape[0] == 0
+    skip = np.zeros(p.shape[0], np.bool_)
+    for i in numba.prange(n):
+        k, xw, yw = ray_hit(p, b, has_rect, rect, cx[i], cy[i], dx[i], dy[i], skip)
+        if k < 0:
+            if rgb:
+                for c in range(3):
+                    out[i, c] = 0
+            else:
+                out[i, 0] = 0
+            continue
+        if rgb:
+            for c in range(3):
+                out[i, c] = texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k],
+                                           tex_texel[k], xw, yw, c)
+        else:
+            out[i, 0] = texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k],
+                                       tex_texel[k], xw, yw, channel[i])
+
+
+@numba.njit(inline="always", **_JIT)
+def numpy_order_sum(vals, n):
+    """``vals[:n].sum()`` in float32 exactly as numpy's reduction orders it (n ≤ 16)."""
+    if n < 8:
+        s = vals[0]
+        for i in range(1, n):
+            s = s + vals[i]
+        return s
+    r0, r1, r2, r3 = vals[0], vals[1], vals[2], vals[3]
+    r4, r5, r6, r7 = vals[4], vals[5], vals[6], vals[7]
+    i = 8
+    while i + 8 <= n:
+        r0, r1, r2, r3 = r0 + vals[i], r1 + vals[i + 1], r2 + vals[i + 2], r3 + vals[i + 3]
+        r4, r5, r6, r7 = r4 + vals[i + 4], r5 + vals[i + 5], r6 + vals[i + 6], r7 + vals[i + 7]
+        i += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        s = s + vals[i]
+        i += 1
+    return s
+
+
+@numba.njit(inline="always", **_JIT)
+def subsample_ray(y, x, geo):
+    """The ray of the sensor point ``(y, x)`` (raw px, float32).
+
+    Returns ``(weight, cx, cy, dx, dy)``: the ``cos⁴θ`` weight (0 outside the stop image of
+    its nearest micro-image), the lenslet centre ``c = g·m`` and the offset ``δ`` (metres).
+    ``geo`` is the float32 vector of :func:`.render.geometry_vector`.
+    """
+    cos, sin, off_y, off_x = geo[0], geo[1], geo[2], geo[3]
+    px_, py_, hs, rad2 = geo[4], geo[5], geo[6], geo[7]
+    pix, g, pp_y, pp_x = geo[8], geo[9], geo[10], geo[11]
+    lm2, one = geo[12], geo[13]
+    gy = y - off_y
+    gx = x - off_x
+    lx = cos * gx + sin * gy
+    ly = cos * gy - sin * gx
+    # nearest lattice point: it is in one of the two rows bracketing ly
+    ra = np.int32(np.floor(ly / py_))
+    best = np.float32(0)
+    dlx = np.float32(0)
+    dly = np.float32(0)
+    for t in range(2):
+        r = ra + t
+        shift = hs if (r & 1) == 1 else np.float32(0)  # r % 2 == 1, negative r too
+        c = np.rint(lx / px_ - shift)
+        ex = lx - (c + shift) * px_
+        ey = ly - np.float32(r) * py_
+        d2 = ex * ex + ey * ey
+        closer = t == 0 or d2 < best
+        best = d2 if closer else best
+        dlx = ex if closer else dlx
+        dly = ey if closer else dly
+    ddx = cos * dlx - sin * dly  # δ_rel in raw (x, y) pixels
+    ddy = sin * dlx + cos * dly
+    mx = (x - ddx - pp_x) * pix
+    my = (y - ddy - pp_y) * pix
+    one_g = one - g
+    dx = ddx * pix + mx * one_g
+    dy = ddy * pix + my * one_g
+    tan2 = (dx * dx + dy * dy) / lm2
+    q = one + tan2
+    weight = one / (q * q)
+    weight = weight if best <= rad2 else np.float32(0)
+    return weight, g * mx, g * my, dx, dy
+
+
+@numba.njit(inline="always", **_JIT)
+def _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv):
+    """:func:`subsample_ray` of every sub-sample of sensor row ``row`` into ``(n_s², width)`` buffers.
+
+    One loop per sub-sample position, along the row, without calls: LLVM vectorises it.
+    """
+    n_s = sub.shape[0]
+    for a in range(n_s):
+        y = np.float32(row) + sub[a]
+        for bb in range(n_s):
+            k = a * n_s + bb
+            for col in range(width):
+                x = np.float32(col) + sub[bb]
+                wgt, cx, cy, dx, dy = subsample_ray(y, x, geo)
+                wv[k, col] = wgt
+                cxv[k, col] = cx
+                cyv[k, col] = cy
+                dxv[k, col] = dx
+                dyv[k, col] = dy
+
+
+@numba.njit(parallel=True, **_JIT)
+def render_rows(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
+                p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                e_scene, e_white):
+    """Irradiance of sensor rows ``r0 … r0 + n_rows − 1`` into ``e_scene`` / ``e_white`` (float32).
+
+    ``sub`` are the sub-sample offsets, ``chan_sites`` the ``(2, 2)`` Bayer colour index,
+    ``skip[i, k]`` marks the planes row ``i``'s band cannot see (skipped, as the numpy version
+    did). ``shade_scene`` False fills ``e_white`` only.
+    """
+    n_s = sub.shape[0]
+    n = n_s * n_s
+    norm = np.float32(1.0 / n)
+    for i in numba.prange(n_rows):
+        row = r0 + i
+        wv = np.empty((n, width), np.float32)
+        cxv = np.empty((n, width), np.float32)
+        cyv = np.empty((n, width), np.float32)
+        dxv = np.empty((n, width), np.float32)
+        dyv = np.empty((n, width), np.float32)
+        _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv)
+        vals = np.empty(n, np.float32)
+        for col in range(width):
+            for k in range(n):
+                vals[k] = wv[k, col]
+            e_white[i, col] = numpy_order_sum(vals, n) * norm
+        if not shade_scene:
+            continue
+        for col in range(width):
+            ch = chan_sites[row % 2, col % 2]
+            for k in range(n):
+                wgt = wv[k, col]
+                rad = np.float32(0)
+                if wgt > 0:
+                    rad = np.float32(shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0,
+                                               tex_texel, tex_data, cxv[k, col], cyv[k, col], dxv[k, col],
+                                               dyv[k, col], ch, skip[i]))
+                vals[k] = rad * wgt
+            e_scene[i, col] = numpy_order_sum(vals, n) * norm
+
+
+@numba.njit(parallel=True, **_JIT)
+def exposure_levels(irradiance, exposure, resp, chan_sites, row0, out):
+    """``out = float64(irradiance · exposure · resp[colour])`` (float32 products, as numpy did)."""
+    for i in numba.prange(irradiance.shape[0]):
+        r = (row0 + i) % 2
+        for j in range(irradiance.shape[1]):
+            out[i, j] = np.float64(irradiance[i, j] * exposure * resp[chan_sites[r, j % 2]])
+
+
+@numba.njit(parallel=True, **_JIT)
+def digital_numbers(level, scale, black, span, top, out):
+    """``out = uint16(clip(rint(black + span · level / scale), 0, top))`` (float64)."""
+    for i in numba.prange(level.shape[0]):
+        for j in range(level.shape[1]):
+            v = level[i, j]
+            if scale != 1.0:
+                v = v / scale
+            dn = np.rint(black + span * v)
+            out[i, j] = np.uint16(min(max(dn, 0.0), top))
+
+
+@numba.njit(parallel=True, **_JIT)
+def stop_weight(ddx_pix, ddy_pix, mx_tail, my_tail, lm2, out):
+    """``out[k] = 1 / (1 + (dx² + dy²) / lm2)²`` with ``dx = ddx_pix[k] + mx_tail`` (float64, then float32)."""
+    ny, nx = mx_tail.shape
+    for k in numba.prange(ddx_pix.shape[0]):
+        for y in range(ny):
+            for x in range(nx):
+                dx = ddx_pix[k] + mx_tail[y, x]
+                dy = ddy_pix[k] + my_tail[y, x]
+                q = 1.0 + (dx * dx + dy * dy) / lm2
+                out[k, y, x] = np.float32(1.0 / (q * q))
+
+
+@numba.njit(parallel=True, **_JIT)
+def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, out):
+    """RGB radiance of views ``(view_i[k], view_j[k])`` into ``out[i, j, y, x, :]``.
+
+    The ray of decoded pixel ``(y, x)`` in view ``k`` has lenslet centre ``(cx, cy)[y, x]``
+    (float32) and offset ``δ = float32(ddx_pix[k] + mx_tail[y, x])`` (likewise ``y``).
+    """
+    ny, nx = cx.shape
+    skip = np.zeros(p.shape[0], np.bool_)
+    for t in numba.prange(view_i.shape[0] * ny):
+        k, y = t // ny, t % ny
+        i, j = view_i[k], view_j[k]
+        for x in range(nx):
+            dx = np.float32(ddx_pix[k] + mx_tail[y, x])
+            dy = np.float32(ddy_pix[k] + my_tail[y, x])
+            h, xw, yw = ray_hit(p, b, has_rect, rect, cx[y, x], cy[y, x], dx, dy, skip)
+            for c in range(3):
+                if h < 0:
+                    out[i, j, y, x, c] = 0
+                else:
+                    out[i, j, y, x, c] = texture_sample(tex_data, tex_off[h], tex_h[h], tex_w[h], tex_x0[h],
+                                                        tex_y0[h], tex_texel[h], xw, yw, c)
