@@ -131,6 +131,10 @@ def _parser() -> argparse.ArgumentParser:
                     "(lfgraph:stage, params, fingerprint, inputs).")
     ins.add_argument("store", type=Path, help="a store folder, e.g. work/demo/<capture>/<node>.zarr")
     ins.set_defaults(func=_cmd_inspect)
+
+    from lfgraph.decode_command import add_parser as add_decode_parser
+
+    add_decode_parser(sub, formatter_class=fmt, epilog=_EPILOG)
     return p
 
 
@@ -260,16 +264,16 @@ def _cmd_plugins(args) -> int:
     for info in plugins.infos:
         print(f"{info.name} ({info.value}) [{info.distribution} {info.version}]: {info.status}"
               + (f" — {info.error}" if info.error else ""))
-        for kind in ("reader", "stage"):
+        for kind in ("reader", "stage", "recipe"):
             for key, known in sorted(reg.providers.items()):
                 for dist, plugin, cls in known:
                     if not key.startswith(kind + ":") or (plugin, dist) != (info.name, info.distribution):
                         continue
                     sid = cls.id if len(known) == 1 else f"{dist}:{cls.id} (AMBIGUOUS id {cls.id!r})"
                     extra = f" patterns {list(cls.patterns)}" if getattr(cls, "patterns", ()) else ""
-                    ins = f" inputs {list(cls.inputs)}" if cls.inputs else ""
+                    ins = f" inputs {list(cls.inputs)}" if getattr(cls, "inputs", ()) else ""
                     print(f"    {kind} {sid} v{cls.version}{ins}{extra}: {cls.description}")
-                    if getattr(args, "params", False):
+                    if getattr(args, "params", False) and hasattr(cls, "Params"):
                         for line in _param_lines(cls.Params):
                             print(f"        {line}")
     for problem in reg.errors:

@@ -36,3 +36,15 @@ def lfgraph_register_readers(register: Callable[[type], None]) -> None:
         Call ``register(ReaderClass)`` once per :class:`lfgraph.stage.Reader` subclass. A
         camera plugin registers its decode reader here, with the file patterns it opens.
     """
+
+
+@hookspec
+def lfgraph_register_recipes(register: Callable[[type], None]) -> None:
+    """Register recipes: pipeline templates a command builds without YAML from the user.
+
+    Parameters
+    ----------
+    register : callable
+        Call ``register(RecipeClass)`` once per :class:`lfgraph.recipes.Recipe` subclass (e.g.
+        the ``decode`` recipe ``lfgraph decode`` uses).
+    """

@@ -68,6 +68,17 @@ ATTR_GRID = "lenslet_grid"
 ATTR_GROUND_TRUTH = "ground_truth"
 
 
+#: File stem of one view written to disk (``lfgraph decode``): ``row`` / ``col`` are the 0-based
+#: indices along ``u`` (top → bottom) and ``v`` (left → right), so ``view_00_00`` is the top-left
+#: view and, for 15 × 15 views, ``view_07_07`` the centre one (offsets ``u = v = 0``).
+VIEW_FILE_STEM = "view_{row:02d}_{col:02d}"
+
+
+def view_file_stem(row: int, col: int) -> str:
+    """The file stem of view ``(row, col)`` (0-based indices along ``u`` and ``v``)."""
+    return VIEW_FILE_STEM.format(row=int(row), col=int(col))
+
+
 def view_offsets(n: int) -> np.ndarray:
     """Return the view-offset coordinates for ``n`` views along one angular axis.
 

@@ -97,7 +97,8 @@ def load_plugins() -> Plugins:
                 pm.unregister(name=ep.name)
             continue
         for kind, cls in pending:
-            add = registry.register_stage if kind == "stage" else registry.register_reader
+            add = {"stage": registry.register_stage, "reader": registry.register_reader,
+                   "recipe": registry.register_recipe}[kind]
             add(cls, plugin=ep.name, distribution=dist)
         infos.append(PluginInfo(ep.name, ep.value, dist, version, "loaded"))
     for problem in registry.errors:
@@ -108,7 +109,8 @@ def load_plugins() -> Plugins:
 def _collect_registrations(module) -> list[tuple[str, type]]:
     """Call one plugin's register hooks; return what it registered, in order."""
     pending: list[tuple[str, type]] = []
-    for hook_name, kind in (("lfgraph_register_stages", "stage"), ("lfgraph_register_readers", "reader")):
+    for hook_name, kind in (("lfgraph_register_stages", "stage"), ("lfgraph_register_readers", "reader"),
+                            ("lfgraph_register_recipes", "recipe")):
         impl = getattr(module, hook_name, None)
         if impl is not None:
             impl(register=lambda cls, _kind=kind: pending.append((_kind, cls)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass, field
 
+from lfgraph.recipes import Recipe
 from lfgraph.stage import Params, Reader, Stage
 
 
@@ -25,6 +26,7 @@ class Registry:
 
     stages: dict[str, type[Stage]] = field(default_factory=dict)
     readers: dict[str, type[Reader]] = field(default_factory=dict)
+    recipes: dict[str, type[Recipe]] = field(default_factory=dict)
     owner: dict[str, str] = field(default_factory=dict)  # "kind:id" → entry-point name
     errors: list[str] = field(default_factory=list)
     #: "kind:id" → [(distribution, entry point, class)] of every provider, in load order.
@@ -37,6 +39,15 @@ class Registry:
     def register_reader(self, cls: type, *, plugin: str, distribution: str = "?") -> None:
         """Register a :class:`Reader` subclass on behalf of entry point ``plugin`` of ``distribution``."""
         self._add(self.readers, cls, Reader, plugin=plugin, distribution=distribution, kind="reader")
+
+    def register_recipe(self, cls: type, *, plugin: str, distribution: str = "?") -> None:
+        """Register a :class:`~lfgraph.recipes.Recipe` subclass on behalf of entry point ``plugin``."""
+        self._add(self.recipes, cls, Recipe, plugin=plugin, distribution=distribution, kind="recipe")
+
+    def recipe(self, recipe_id: str) -> type[Recipe]:
+        """Return the recipe class for ``recipe_id`` (or ``distribution:id``); ``KeyError`` when
+        unknown or ambiguous."""
+        return self._lookup(self.recipes, "recipe", recipe_id, "recipe")
 
     def _add(self, table: dict, cls: type, base: type, *, plugin: str, distribution: str, kind: str) -> None:
         problem = _problem(cls, base)
@@ -126,6 +137,8 @@ def _problem(cls: type, base: type) -> str:
         return f"is not a subclass of {base.__name__}"
     if not cls.id or not isinstance(cls.id, str):
         return "has no id"
+    if base is Recipe:
+        return ""
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, Params)):
         return "has a Params that is not an lfgraph.Params model"
     if base is Stage and issubclass(cls, Reader):

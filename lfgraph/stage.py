@@ -139,3 +139,38 @@ class Reader(Stage):
     """
 
     patterns: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def guess_can_open(cls, path: Path) -> bool:
+        """Whether this reader can probably open ``path`` (a file or a folder), cheaply.
+
+        Like xarray's ``BackendEntrypoint.guess_can_open``: decided by the name and at most a
+        few leading bytes, never by reading the capture. ``lfgraph decode`` asks every installed
+        reader in turn. The default is ``False`` (the reader is chosen only by ``--reader``).
+        """
+        return False
+
+    @classmethod
+    def catalog_args(cls, path: Path, *, white: Path | None = None) -> dict[str, Any]:
+        """The catalog ``args`` that open the capture ``path`` (with white images ``white``).
+
+        ``lfgraph decode`` writes them into the catalog it generates. The default is
+        ``{"path": path}`` and refuses a white image; readers that take one override this.
+
+        Raises
+        ------
+        ValueError
+            When ``white`` is given to a reader that takes no white images.
+        """
+        if white is not None:
+            raise ValueError(f"reader {cls.id!r} takes no white images (--white {white})")
+        return {"path": str(path)}
+
+
+def read_magic(path: Path, n: int = 16) -> bytes:
+    """The first ``n`` bytes of a file (``b""`` for a folder or an unreadable file)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(n)
+    except OSError:
+        return b""

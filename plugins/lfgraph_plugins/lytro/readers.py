@@ -15,10 +15,14 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from lfgraph import Params, Reader
+from lfgraph.stage import read_magic
 from lfgraph.model import RAW_DIMS
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
 from lfgraph_plugins.lytro.generic import load_raw_image, load_rawpy
+
+#: The first bytes of every Lytro LFP / LFR container.
+LFP_MAGIC = b"\x89LFP\r\n\x1a\n"
 
 Levels = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
 
@@ -32,7 +36,8 @@ def _path(ctx, value: str | None) -> Path | None:
 
 class LytroLfrParams(Params):
     path: str = Field(description="Illum .LFR or F01 raw .lfp file")
-    white_images: str | None = Field(None, description="folder of white images (*.RAW + *.TXT)")
+    white_images: str | None = Field(None, description="folder of white images (*.RAW + *.TXT) or the camera's "
+                                                       "calibration archive caldata-<serial>.tar (read in place)")
 
 
 class LytroLfrReader(Reader):
@@ -46,11 +51,23 @@ class LytroLfrReader(Reader):
     def run(self, inputs, params, ctx):
         return load_lfr(_path(ctx, params.path), white_images=_path(ctx, params.white_images))
 
+    @classmethod
+    def guess_can_open(cls, path):
+        """A file that starts with the LFP container magic (whatever its extension)."""
+        return read_magic(path, len(LFP_MAGIC)) == LFP_MAGIC
+
+    @classmethod
+    def catalog_args(cls, path, *, white=None):
+        args = {"path": str(path)}
+        if white is not None:
+            args["white_images"] = str(white)
+        return args
+
     def source_files(self, params, ctx):
         files = [_path(ctx, params.path)]
         if params.white_images is not None:
             entry = select_white_for(read_container(files[0]), _path(ctx, params.white_images))
-            files += [entry.path, entry.sidecar]
+            files += entry.files()
         return files
 
 
@@ -72,6 +89,12 @@ class RawImageReader(Reader):
     Params = RawImageParams
     outputs = {"raw": RAW_DIMS, "white": RAW_DIMS, "dark": RAW_DIMS}
     patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+
+    @classmethod
+    def catalog_args(cls, path, *, white=None):
+        if white is not None and not white.is_file():
+            raise ValueError(f"reader {cls.id!r} takes one white frame of the same size as the raw, not {white}")
+        return {"path": str(path), **({"white": str(white)} if white is not None else {})}
 
     def run(self, inputs, params, ctx):
         return load_raw_image(_path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
@@ -96,6 +119,11 @@ class RawpyReader(Reader):
 
     def run(self, inputs, params, ctx):
         return load_rawpy(_path(ctx, params.path))
+
+    @classmethod
+    def guess_can_open(cls, path):
+        """A file with a camera-raw extension LibRaw reads."""
+        return path.is_file() and path.suffix.lower() in {p[1:].lower() for p in cls.patterns}
 
     def source_files(self, params, ctx):
         return [_path(ctx, params.path)]

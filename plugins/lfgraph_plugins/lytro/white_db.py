@@ -35,7 +35,11 @@ SIDECARS = (".TXT", ".txt", ".json", ".JSON")
 
 @dataclass(frozen=True)
 class WhiteEntry:
-    """One white image of the database."""
+    """One white image of the database.
+
+    For an image inside a calibration archive (``caldata-*.tar``, :mod:`.caldata`), ``archive``
+    is the tar file and ``path`` / ``sidecar`` are ``archive / member`` (read in place).
+    """
 
     path: Path
     sidecar: Path
@@ -43,9 +47,22 @@ class WhiteEntry:
     zoom_step: float
     focus_step: float
     metadata: dict
+    archive: Path | None = None
 
     def describe(self) -> str:
         return f"{self.path.name} (serial {self.serial}, zoom {self.zoom_step:g}, focus {self.focus_step:g})"
+
+    def files(self) -> list[Path]:
+        """The files on disk this entry reads (for cache keys): the archive, or image + sidecar."""
+        return [self.archive] if self.archive is not None else [self.path, self.sidecar]
+
+    def read_bytes(self) -> bytes:
+        """The image file's bytes (from the archive when it is in one)."""
+        if self.archive is not None:
+            from lfgraph_plugins.lytro.caldata import read_member
+
+            return read_member(self.archive, self.path.relative_to(self.archive).as_posix())
+        return self.path.read_bytes()
 
 
 def capture_keys(metadata: Mapping[str, Any], private_metadata: Mapping[str, Any] | None, *,
@@ -78,8 +95,13 @@ def _sidecar(path: Path, suffixes) -> Path | None:
 
 
 def _entry(path: Path, sidecar: Path) -> WhiteEntry:
+    return entry_from_text(path, sidecar, sidecar.read_text(encoding="utf-8", errors="replace"))
+
+
+def entry_from_text(path: Path, sidecar: Path, text: str, *, archive: Path | None = None) -> WhiteEntry:
+    """A database entry from the sidecar's JSON text (serial, zoom and focus steps read from it)."""
     try:
-        doc = json.loads(sidecar.read_text(encoding="utf-8", errors="replace"))
+        doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{sidecar}: not valid JSON ({exc})") from None
     md, private = frame_metadata(doc)
@@ -89,20 +111,28 @@ def _entry(path: Path, sidecar: Path) -> WhiteEntry:
         serial = lookup(doc, ("serialNumber", "serial"), what=str(sidecar))
         zoom = lookup(doc, "zoomStep", what=str(sidecar))
         focus = lookup(doc, "focusStep", what=str(sidecar))
-    return WhiteEntry(path, sidecar, str(serial).strip(), float(zoom), float(focus), doc)
+    return WhiteEntry(path, sidecar, str(serial).strip(), float(zoom), float(focus), doc, archive)
 
 
 def scan_white_images(folder: str | Path) -> list[WhiteEntry]:
     """Return the database entries under ``folder`` (sorted by path).
+
+    ``folder`` may also be a calibration archive (``caldata-<serial>.tar``), read in place by
+    :func:`lfgraph_plugins.lytro.caldata.scan_caldata`.
 
     Raises
     ------
     FileNotFoundError
         When the folder does not exist.
     ValueError
-        When a sidecar is not valid JSON or lacks the serial / zoom / focus keys.
+        When a sidecar is not valid JSON or lacks the serial / zoom / focus keys, or the
+        archive is not a readable tar file.
     """
     folder = Path(folder)
+    if folder.is_file():
+        from lfgraph_plugins.lytro.caldata import scan_caldata
+
+        return scan_caldata(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"white-image folder {folder} does not exist")
     entries = []
@@ -138,6 +168,8 @@ def select_white_image(folder: str | Path, *, serial: str, zoom_step: float, foc
             serials = ", ".join(sorted({e.serial for e in entries}))
             n = len(entries)
             have = f"it holds {n} white image{'s' if n != 1 else ''} of serial(s) {serials}: {held}{more}"
+        elif Path(folder).is_file():
+            have = "it holds no white images (*.RAW + *.TXT members)"
         else:
             have = "it holds no white images (*.RAW + *.TXT, or *.png/*.tif + *.json)"
         raise ValueError(f"no white image for camera serial {wanted} (zoomStep {zoom_step:g}, "
@@ -166,8 +198,10 @@ def load_white_image(entry: WhiteEntry, *, shape: tuple[int, int] | None = None)
     fmt: RawFormat | None = None
     if entry.path.suffix.lower() in RAW_SUFFIXES:
         fmt = raw_format(entry.metadata, what=str(entry.sidecar))
-        image = unpack_raw(entry.path.read_bytes(), width=fmt.width, height=fmt.height, bits=fmt.bits,
+        image = unpack_raw(entry.read_bytes(), width=fmt.width, height=fmt.height, bits=fmt.bits,
                            endianness=fmt.endianness, what=str(entry.path))
+    elif entry.archive is not None:
+        raise ValueError(f"{entry.path}: only .RAW white images are read from a calibration archive")
     else:
         image = read_plain_image(entry.path)
         md, _ = frame_metadata(entry.metadata)

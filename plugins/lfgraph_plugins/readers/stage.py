@@ -39,6 +39,11 @@ class Hci4dReader(Reader):
     def run(self, inputs, params, ctx):
         return load_hci4d(resolve_path(params.path, ctx), ground_truth=params.ground_truth)
 
+    @classmethod
+    def guess_can_open(cls, path):
+        """A folder holding the benchmark's first view ``input_Cam000.png``."""
+        return path.is_dir() and (path / "input_Cam000.png").is_file()
+
     def source_files(self, params, ctx):
         files = find_hci_files(resolve_path(params.path, ctx), ground_truth=params.ground_truth)
         return files.all_files()

@@ -1,0 +1,89 @@
+"""A Lytro calibration archive (``caldata-<serial>.tar``) as a white-image database, read in place.
+
+Layout (the camera's own archive, as PlenoptiCam and LFToolbox read it): a plain tar whose
+members include white images ``DIR/MOD_NNNN.RAW`` with their JSON ``DIR/MOD_NNNN.TXT`` (``DIR`` is
+``unitdata`` or the camera serial), beside ``cal_file_manifest.json`` and geometry files that are
+not used here. Every ``*.RAW`` member with a ``*.TXT`` (or ``.txt`` / ``.json``) member of the same
+stem is an entry; its sidecar is parsed exactly as a folder's (:mod:`.white_db`). Nothing is
+extracted to disk: the sidecars are read from the archive while scanning and the chosen image's
+bytes when it is loaded.
+"""
+
+from __future__ import annotations
+
+import tarfile
+from pathlib import Path, PurePosixPath
+
+from lfgraph_plugins.lytro.white_db import WhiteEntry, entry_from_text
+
+SIDECAR_SUFFIXES = (".TXT", ".txt", ".json", ".JSON")
+#: Largest sidecar read while scanning (real ones are a few kB).
+MAX_SIDECAR_BYTES = 4 * 1024 * 1024
+
+
+def _open(archive: Path) -> tarfile.TarFile:
+    try:
+        return tarfile.open(archive, mode="r:*")
+    except (tarfile.TarError, EOFError, OSError) as exc:
+        raise ValueError(f"{archive}: not a readable tar archive (a caldata-*.tar calibration file): {exc}") from None
+
+
+def _json_text(data: bytes) -> str:
+    """Sidecar text; Lytro's ``.TXT`` files may carry bytes after the closing brace."""
+    text = data.decode("utf-8", errors="replace").strip("\x00 \r\n\t")
+    end = text.rfind("}")
+    return text[: end + 1] if end >= 0 else text
+
+
+def scan_caldata(archive: str | Path) -> list[WhiteEntry]:
+    """Return the white images of a calibration archive (sorted by member name).
+
+    Raises
+    ------
+    ValueError
+        When the file is not a readable tar (corrupt or truncated: the message names it), or
+        a sidecar is not valid JSON or lacks the serial / zoom / focus keys.
+    """
+    archive = Path(archive)
+    with _open(archive) as tar:
+        try:
+            members = {m.name: m for m in tar.getmembers() if m.isfile()}
+        except (tarfile.TarError, EOFError, OSError) as exc:
+            raise ValueError(f"{archive}: corrupt or truncated tar archive: {exc}") from None
+        entries = []
+        for name in sorted(members):
+            pure = PurePosixPath(name)
+            if pure.suffix.lower() != ".raw":
+                continue
+            side = next((str(pure.with_suffix(s)) for s in SIDECAR_SUFFIXES if str(pure.with_suffix(s)) in members), None)
+            if side is None:
+                continue
+            if members[side].size > MAX_SIDECAR_BYTES:
+                raise ValueError(f"{archive}: member {side} is {members[side].size} bytes, too large for a white-image sidecar")
+            text = _json_text(_read(tar, members[side], archive))
+            entries.append(entry_from_text(archive / name, archive / side, text, archive=archive))
+    return entries
+
+
+def _read(tar: tarfile.TarFile, member: tarfile.TarInfo, archive: Path) -> bytes:
+    try:
+        f = tar.extractfile(member)
+        data = f.read() if f is not None else b""
+    except (tarfile.TarError, EOFError, OSError) as exc:
+        raise ValueError(f"{archive}: member {member.name} cannot be read (corrupt or truncated archive): {exc}") from None
+    if len(data) != member.size:
+        raise ValueError(f"{archive}: member {member.name} is truncated ({len(data)} of {member.size} bytes)")
+    return data
+
+
+def read_member(archive: str | Path, name: str) -> bytes:
+    """The bytes of member ``name`` of ``archive``, read in place (no extraction)."""
+    archive = Path(archive)
+    with _open(archive) as tar:
+        try:
+            member = tar.getmember(name)
+        except KeyError:
+            raise ValueError(f"{archive}: no member {name!r}") from None
+        except (tarfile.TarError, EOFError, OSError) as exc:
+            raise ValueError(f"{archive}: corrupt or truncated tar archive: {exc}") from None
+        return _read(tar, member, archive)
