@@ -93,7 +93,7 @@ def parse_refocus(text: str | None):
             start, stop, step = (float(t) for t in text.split(":"))
             AlphaRange(start=start, stop=stop, step=step)  # checks the order and the step
             return {"start": start, "stop": stop, "step": step}
-        values = tuple(float(t) for t in text.split(",") if t.strip())
+        values = tuple(float(t) + 0.0 for t in text.split(",") if t.strip())  # + 0.0: no "-0"
     except (ValueError, TypeError) as exc:
         raise DecodeError(f"--refocus {text!r}: not 'sweep', a list of α such as -0.5,0,0.5, or START:STOP:STEP "
                           f"({exc})") from None

@@ -24,8 +24,12 @@ MAX_SIDECAR_BYTES = 4 * 1024 * 1024
 def _open(archive: Path) -> tarfile.TarFile:
     try:
         return tarfile.open(archive, mode="r:*")
-    except (tarfile.TarError, EOFError, OSError) as exc:
-        raise ValueError(f"{archive}: not a readable tar archive (a caldata-*.tar calibration file): {exc}") from None
+    except (tarfile.TarError, EOFError) as exc:
+        first = str(exc).splitlines()[0].rstrip(":") if str(exc) else type(exc).__name__
+        raise ValueError(f"{archive}: not a readable tar archive — corrupt, truncated or another kind of file "
+                         f"(expected the camera's caldata-*.tar; tarfile: {first})") from None
+    except OSError as exc:
+        raise ValueError(f"{archive}: cannot read the calibration archive: {exc.strerror or exc}") from None
 
 
 def _json_text(data: bytes) -> str:
