@@ -85,7 +85,7 @@ def capture(tmp_path_factory):
 def decoded(capture):
     """One decode through the CLI: views, refocus at each object's α and two others, GIFs, ROIs."""
     objects = capture["truth"]["objects"]
-    alphas = [round(o["alpha"], 4) for o in objects.values()] + list(OTHER_ALPHAS)
+    alphas = [round(o["alpha"], 4) + 0.0 for o in objects.values()] + list(OTHER_ALPHAS)  # + 0.0: no "-0"
     rois = capture["root"] / "rois.yaml"
     rois.write_text("".join(f"{name}: {o['roi']}\n" for name, o in objects.items()))
     out = capture["root"] / "out"
