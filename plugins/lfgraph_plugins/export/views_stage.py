@@ -9,9 +9,7 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import STACK_DIMS, STACK_VAR, check_light_field, view_file_stem
-from lfgraph_plugins.export.gif import wiggle_path, write_gif
 from lfgraph_plugins.export.stage import _listing
-from lfgraph_plugins.export.views import write_views
 
 SWEEP_GIF = "refocus_sweep.gif"
 WIGGLE_GIF = "wiggle.gif"
@@ -32,6 +30,8 @@ class ExportViews(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.export.views import write_views  # kernels load when the stage runs
+
         ds = inputs["lf"]
         check_light_field(ds, what="input 'lf'")
         lf = np.asarray(ds["lf"].values, dtype=np.float32)
@@ -59,6 +59,8 @@ class ExportGif(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.export.gif import wiggle_path, write_gif  # kernels load when the stage runs
+
         if not inputs:
             raise ValueError("export-gif needs input 'stack' (a focal stack), 'lf' (a light field) or both")
         files, extra = [], {}
