@@ -95,3 +95,28 @@ class ViewFolderReader(Reader):
 
     def source_files(self, params, ctx):
         return self._grid(params, ctx).files()
+
+
+class ImageFileParams(Params):
+    path: Annotated[str, Field(description="one image file (e.g. a decoder's central-view thumbnail)")]
+    transfer: Annotated[Literal["linear", "srgb"], Field(
+        description="how the file encodes light: 'srgb' undoes the sRGB curve")] = "linear"
+
+
+class ImageFileReader(Reader):
+    id = "image-file"
+    version = "1"
+    description = "One image file as a light field of a single view (u = v = 0), e.g. a central-view thumbnail."
+    Params = ImageFileParams
+    outputs = {"lf": LF_DIMS}
+    patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+
+    def run(self, inputs, params, ctx):
+        path = resolve_path(params.path, ctx)
+        views = read_views([path])
+        if params.transfer == "srgb":
+            views = srgb_to_linear(views)
+        return make_light_field(views[None], attrs=json_attr({"transfer": f"{params.transfer} file", "file": str(path)}))
+
+    def source_files(self, params, ctx):
+        return [resolve_path(params.path, ctx)]
