@@ -1,0 +1,96 @@
+"""Benchmark: per-pixel α maps on the real HCI 4D ``antinous`` scene (9×9×512×512×3).
+
+    python benchmarks/bench_depth_map.py [--runs 3]
+
+Both methods get the same input: the light field and its focal stack at α = −3.2 : 0.1 : 3.4
+(the scene's range, ground-truth α = −HCI disparity from −2.69 to 3.13).
+
+* ``depth-map``: :func:`lfgraph_plugins.depth.estimate.estimate_alpha_map` — angular variance
+  (occlusion-aware) + defocus cost, semi-global aggregation, sub-step parabola, weighted median;
+* ``dff``: the plain per-pixel depth from focus — argmax over α of the focal stack's Tenengrad
+  (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
+
+Printed, as the HCI 4D toolkit computes them (15-pixel border left out): BadPix0.07 (% of pixels
+with |α − α_gt| > 0.07), BadPix0.03, MSE × 100; median time of ``--runs`` runs (the focal stack
+not included: it is an input) and the peak RSS above the loaded light field + stack.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sys
+import time
+
+import numpy as np
+
+BORDER = 15
+ALPHA = (-3.2, 3.4, 0.1)
+
+
+def scores(est: np.ndarray, gt: np.ndarray, *, rows: slice = slice(None)) -> dict[str, float]:
+    """BadPix0.07, BadPix0.03 (%) and MSE×100 of ``est`` against ``gt`` without the border."""
+    err = (est - gt)[BORDER:-BORDER, BORDER:-BORDER][rows]
+    return {
+        "badpix007": float((np.abs(err) > 0.07).mean() * 100),
+        "badpix003": float((np.abs(err) > 0.03).mean() * 100),
+        "mse100": float((err**2).mean() * 100),
+    }
+
+
+def _rss() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    args = ap.parse_args(argv)
+
+    from lfgraph.testing import shared_data_root
+    from lfgraph_plugins.depth.estimate import estimate_alpha_map
+    from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
+    from lfgraph_plugins.readers.hci4d import load_hci4d
+    from lfgraph_plugins.refocus.shift_sum import focal_stack
+
+    folder = shared_data_root() / "hci4d_antinous"
+    if not folder.exists():
+        print(f"skipped: {folder} not found", file=sys.stderr)
+        return 1
+    ds = load_hci4d(folder)
+    lf = ds["lf"].values
+    gt = ds["gt_alpha"].values
+    u, v = ds["u"].values, ds["v"].values
+    alphas = np.round(np.arange(ALPHA[0], ALPHA[1] + ALPHA[2] / 2, ALPHA[2]), 6)
+    stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
+    # warm the numba caches on a crop so compile time is not timed
+    estimate_alpha_map(lf[:, :, :24, :24], stack[:, :24, :24], alphas=alphas, u=u, v=v)
+    base_rss = _rss()
+
+    times = {"depth-map": [], "dff": []}
+    for _ in range(args.runs):
+        t = time.perf_counter()
+        ours, conf = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
+        times["depth-map"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        dff = tenengrad_argmax_depth(stack, alphas)
+        times["dff"].append(time.perf_counter() - t)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base_rss
+
+    print(f"HCI antinous {lf.shape}, α {ALPHA[0]}:{ALPHA[2]}:{ALPHA[1]} ({alphas.size}), {BORDER}-px border left out")
+    print(f"{'method':<11}{'BadPix0.07 %':>14}{'BadPix0.03 %':>14}{'MSE×100':>10}{'median s':>10}")
+    results = {"depth-map": scores(ours, gt), "dff": scores(dff, gt)}
+    for name, r in results.items():
+        print(f"{name:<11}{r['badpix007']:>14.2f}{r['badpix003']:>14.2f}{r['mse100']:>10.2f}{np.median(times[name]):>10.2f}")
+    ratio = results["dff"]["badpix007"] / results["depth-map"]["badpix007"]
+    print(f"BadPix0.07 of dff / depth-map: ×{ratio:.2f}; MSE×100 ratio ×{results['dff']['mse100'] / results['depth-map']['mse100']:.2f}")
+    floor = scores(ours, gt, rows=slice(0, 440 - BORDER))
+    print(f"depth-map without the glossy floor (rows ≥ 440): BadPix0.07 {floor['badpix007']:.2f} %, MSE×100 {floor['mse100']:.2f}")
+    print(f"peak RSS above light field + stack: {peak / 2**30:.2f} GiB; cores: {os.cpu_count()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,143 @@
+"""Kernel: the angular-consistency cost volume of a light field (occlusion-aware variance).
+
+For every α of a grid and every pixel ``(y, x)`` of the centre view, each view ``(u, v)`` is
+sampled where a point of disparity α would be seen, ``(y + α·u, x + α·v)`` (bilinear, replicated
+borders: the α convention of :mod:`lfgraph.model`). Where α is the point's true disparity all
+samples show the same scene point (Lambertian surface), so their variance is minimal: the
+photo-consistency cue of multi-view stereo, which a light field offers beyond depth from focus.
+
+Occlusions: at a depth edge part of the views see the occluder. Following the occlusion-aware
+costs of Wang et al. (ICCV 2015) and the half-patch split used by many light-field depth
+methods, the variance is computed separately over four half sets of views — left (``v ≤ 0``),
+right (``v ≥ 0``), top (``u ≤ 0``) and bottom (``u ≥ 0``) — and the smallest is kept: at an
+occlusion edge at least one half set sees only the occluded surface.
+
+The cost is summed over colour channels. The kernel is one ``numba.prange`` loop over
+``(α, row)`` tasks; each view row needs one y-interpolation and one x-interpolation with
+weights that are constant per view and α.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, inline="always", fastmath=True)
+def _sample_row(r0, r1, ix, wx, wy, out):
+    """``out[x]`` = bilinear sample of rows ``r0``/``r1`` at ``x + ix + wx``, replicated borders."""
+    nx = r0.shape[0]
+    lo = min(max(0, -ix), nx)
+    hi = max(min(nx, nx - 1 - ix), lo)
+    w00 = (1 - wy) * (1 - wx)
+    w01 = (1 - wy) * wx
+    w10 = wy * (1 - wx)
+    w11 = wy * wx
+    for x in range(lo, hi):
+        s = x + ix
+        out[x] = w00 * r0[s] + w01 * r0[s + 1] + w10 * r1[s] + w11 * r1[s + 1]
+    left = (1 - wy) * r0[0] + wy * r1[0]
+    right = (1 - wy) * r0[nx - 1] + wy * r1[nx - 1]
+    for x in range(lo):
+        out[x] = left
+    for x in range(hi, nx):
+        out[x] = right
+
+
+@numba.njit(cache=True, parallel=True, fastmath=True)
+def _cost_volume(lf, u, v, alphas, out):
+    nu, nv, nc, ny, nx = lf.shape
+    na = alphas.shape[0]
+    # views grouped by (sign u, sign v) ∈ {−, 0, +}²; a half set is a union of groups
+    group = np.empty((nu, nv), np.int64)
+    for i in range(nu):
+        for j in range(nv):
+            group[i, j] = (int(np.sign(u[i])) + 1) * 3 + int(np.sign(v[j])) + 1
+    # halves: left v<=0 (cols 0,1), right v>=0 (cols 1,2), top u<=0 (rows 0,1), bottom u>=0 (rows 1,2)
+    halves = np.zeros((4, 9), np.float32)
+    for g in range(9):
+        gu, gv = g // 3, g % 3
+        halves[0, g] = gv <= 1
+        halves[1, g] = gv >= 1
+        halves[2, g] = gu <= 1
+        halves[3, g] = gu >= 1
+    gcount = np.zeros(9, np.float32)
+    for i in range(nu):
+        for j in range(nv):
+            gcount[group[i, j]] += 1.0
+    for task in numba.prange(na * ny):
+        ia = task // ny
+        y = task % ny
+        a = alphas[ia]
+        s1 = np.zeros((9, nc, nx), np.float32)
+        s2 = np.zeros((9, nc, nx), np.float32)
+        samp = np.empty(nx, np.float32)
+        for i in range(nu):
+            sy = y + a * u[i]
+            fy = np.floor(sy)
+            wy = np.float32(sy - fy)
+            y0 = min(max(int(fy), 0), ny - 1)
+            y1 = min(max(int(fy) + 1, 0), ny - 1)
+            for j in range(nv):
+                sx = a * v[j]
+                fx = np.floor(sx)
+                wx = np.float32(sx - fx)
+                g = group[i, j]
+                for c in range(nc):
+                    _sample_row(lf[i, j, c, y0], lf[i, j, c, y1], int(fx), wx, wy, samp)
+                    a1 = s1[g, c]
+                    a2 = s2[g, c]
+                    for x in range(nx):
+                        val = samp[x]
+                        a1[x] += val
+                        a2[x] += val * val
+        best = np.full(nx, np.inf, np.float32)
+        for h in range(4):
+            n = np.float32(0.0)
+            for g in range(9):
+                n += halves[h, g] * gcount[g]
+            if n < 2:
+                continue
+            var = np.zeros(nx, np.float32)
+            for c in range(nc):
+                t1 = np.zeros(nx, np.float32)
+                t2 = np.zeros(nx, np.float32)
+                for g in range(9):
+                    if halves[h, g] > 0 and gcount[g] > 0:
+                        t1 += s1[g, c]
+                        t2 += s2[g, c]
+                for x in range(nx):
+                    m = t1[x] / n
+                    var[x] += max(t2[x] / n - m * m, np.float32(0.0))
+            for x in range(nx):
+                best[x] = min(best[x], var[x])
+        out[ia, y] = best
+
+
+def angular_cost_volume(lf: np.ndarray, *, u: np.ndarray, v: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+    """Return the occlusion-aware angular-variance cost ``(alpha, y, x)`` of a light field.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        ``(u, v, y, x, channel)`` float32 light field.
+    u, v : numpy.ndarray, keyword-only
+        View offsets (the light field's ``u`` / ``v`` coordinates).
+    alphas : numpy.ndarray, keyword-only
+        The α values to test.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 ``(len(alphas), y, x)``: per pixel the smallest, over the four half sets of
+        views, of the variance of the views' samples along the line of disparity α, summed over
+        channels. Low cost = photo-consistent.
+    """
+    lf = np.asarray(lf, dtype=np.float32)
+    if lf.ndim != 5:
+        raise ValueError(f"light field must be (u, v, y, x, channel), got shape {lf.shape}")
+    planar = np.ascontiguousarray(lf.transpose(0, 1, 4, 2, 3))  # (u, v, channel, y, x)
+    alphas = np.asarray(alphas, dtype=np.float32)
+    out = np.empty((alphas.size, lf.shape[2], lf.shape[3]), np.float32)
+    _cost_volume(planar, np.asarray(u, np.float32), np.asarray(v, np.float32), alphas, out)
+    return out

@@ -1,0 +1,107 @@
+"""Kernel: per-pixel α (depth) maps from a light field and its focal stack.
+
+Two cues, combined per pixel and α into one cost volume, then regularised:
+
+1. **Angular consistency** (:mod:`.cost_volume`): the occlusion-aware variance of the views
+   along the line of disparity α — the light field's own cue, sharp on texture and at edges.
+2. **Defocus** (:mod:`.focus`): the focal stack's windowed Tenengrad (the paper's sharpness
+   measure, eq. 12) — depth from focus, robust where views are noisy but blurred at edges.
+
+Each cost is normalised per pixel (the variance by its mean over α, the focus measure as
+``1 − F/max F``) so that neither cue's contrast dominates, and they are added with weight
+``focus_weight`` on the defocus term. Semi-global aggregation (:mod:`.aggregate`) spreads
+reliable matches into weakly textured regions; the α of minimal aggregated cost is refined
+below the grid step by a parabola; a joint weighted median (:mod:`.regularise`) removes
+isolated outliers while keeping depth edges on image edges.
+
+Confidence: ``1 − min/mean`` of the combined (unaggregated) cost curve — how distinct the best
+α is — in [0, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from lfgraph_plugins.depth.aggregate import semi_global
+from lfgraph_plugins.depth.cost_volume import angular_cost_volume
+from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
+from lfgraph_plugins.depth.regularise import weighted_median
+
+
+@dataclass(frozen=True)
+class DepthSettings:
+    """Tuning of :func:`estimate_alpha_map` (defaults measured on HCI antinous, see README)."""
+
+    focus_weight: float = 0.3
+    focus_window: int = 7
+    cost_window: int = 3
+    p1: float = 0.15
+    p2: float = 1.5
+    edge: float = 0.05
+    median_radius: int = 2
+    median_sigma: float = 0.05
+
+
+def estimate_alpha_map(
+    lf: np.ndarray,
+    stack: np.ndarray,
+    *,
+    alphas: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    settings: DepthSettings = DepthSettings(),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(alpha_map, confidence)``, both ``(y, x)`` float32.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        ``(u, v, y, x, channel)`` light field.
+    stack : numpy.ndarray
+        ``(alpha, y, x, channel)`` focal stack of ``lf`` at ``alphas``.
+    alphas : numpy.ndarray, keyword-only
+        The stack's α grid (ascending, equal steps, ≥ 3 values).
+    u, v : numpy.ndarray, keyword-only
+        View offsets of ``lf``.
+    settings : DepthSettings, keyword-only
+        Cue weights, windows and penalties.
+
+    Raises
+    ------
+    ValueError
+        On mismatched shapes, a bad α grid or non-finite input.
+    """
+    lf = np.asarray(lf, dtype=np.float32)
+    stack = np.asarray(stack, dtype=np.float32)
+    alphas = np.asarray(alphas, dtype=np.float64)
+    if lf.ndim != 5 or stack.ndim != 4:
+        raise ValueError(f"need lf (u, v, y, x, channel) and stack (alpha, y, x, channel), got {lf.shape}, {stack.shape}")
+    if stack.shape[1:3] != lf.shape[2:4] or stack.shape[0] != alphas.size:
+        raise ValueError(f"focal stack {stack.shape} does not match light field {lf.shape} and {alphas.size} α")
+    if alphas.size < 3:
+        raise ValueError(f"need at least 3 α values for a depth map, got {alphas.size}")
+    for name, arr in (("light field", lf), ("focal stack", stack)):
+        if not np.isfinite(arr).all():
+            raise ValueError(f"{name} holds NaN/inf values")
+    s = settings
+    gray_lf = luma(lf)[..., None]
+    corr = angular_cost_volume(gray_lf, u=u, v=v, alphas=alphas)
+    if s.cost_window > 1:
+        for i in range(corr.shape[0]):
+            corr[i] = cv2.boxFilter(corr[i], -1, (s.cost_window, s.cost_window), borderType=cv2.BORDER_REPLICATE)
+    corr /= np.maximum(corr.mean(axis=0), np.float32(1e-12))
+    focus = focus_volume(stack, window=s.focus_window)
+    cost = corr
+    cost += np.float32(s.focus_weight) * (1 - focus / np.maximum(focus.max(axis=0), np.float32(1e-12)))
+    del focus
+    mean = cost.mean(axis=0)
+    confidence = np.clip(1 - cost.min(axis=0) / np.maximum(mean, 1e-12), 0, 1).astype(np.float32)
+    centre = lf[lf.shape[0] // 2, lf.shape[1] // 2]
+    aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge)
+    del cost
+    alpha = subsample_extremum(aggregated, alphas, minimum=True)
+    alpha = weighted_median(alpha, confidence=confidence, guide=centre, radius=s.median_radius, sigma=s.median_sigma)
+    return alpha, confidence

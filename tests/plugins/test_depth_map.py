@@ -1,0 +1,113 @@
+"""Stage ``depth-map``: per-pixel α against ground truth from outside the code (the HCI file,
+the synthetic scene's parameters), the stage's output contract and its bad-input messages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfgraph.model import make_light_field
+from lfgraph.stage import StageContext
+from lfgraph.testing import shared_data
+from lfgraph_plugins.depth.estimate import estimate_alpha_map
+from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
+from lfgraph_plugins.depth.stage import DepthMap
+from lfgraph_plugins.refocus.shift_sum import focal_stack
+from lfgraph_plugins.refocus.stage import stack_dataset
+
+CROP = (slice(96, 288), slice(112, 368))  # the head and the wall behind it
+ALPHAS = np.round(np.arange(-3.2, 3.45, 0.1), 6)
+
+
+@pytest.fixture(scope="module")
+def antinous_crop():
+    from lfgraph_plugins.readers.hci4d import load_hci4d
+
+    ds = load_hci4d(shared_data("hci4d_antinous"))
+    lf = ds["lf"].values[:, :, CROP[0], CROP[1]]
+    gt = ds["gt_alpha"].values[CROP]  # = −HCI disparity, read from the PFM file
+    u, v = ds["u"].values, ds["v"].values
+    stack, _ = focal_stack(lf, alphas=ALPHAS, u=u, v=v)
+    return lf, stack, gt, u, v
+
+
+def _badpix(est, gt, border=15):
+    err = np.abs(est - gt)[border:-border, border:-border]
+    return float((err > 0.07).mean() * 100), float((err**2).mean() * 100)
+
+
+def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
+    lf, stack, gt, u, v = antinous_crop
+    alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
+    ours_bad, ours_mse = _badpix(alpha, gt)
+    dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
+    # measured on this crop: ours 21.6 % / MSE×100 34.8; plain depth from focus 43.8 % / 182
+    assert ours_bad < 25.0, (ours_bad, ours_mse)
+    assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
+    assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
+    # confidence means something: the confident half of the pixels is more accurate
+    err = np.abs(alpha - gt)
+    high = conf >= np.median(conf)
+    assert np.median(err[high]) < np.median(err[~high])
+
+
+SCENE = {
+    "objects": [
+        {"name": "near", "alpha": -1.2, "rect": [20, 70, 16, 66]},
+        {"name": "far", "alpha": 0.5, "rect": [30, 80, 84, 140]},
+    ],
+    "background": {"alpha": 1.2, "texture": {"kind": "noise", "scale": 6.0, "contrast": 0.3}},
+    "views": (9, 9),
+    "size": (100, 160),
+    "nearer": "smaller-alpha",
+}
+
+
+def _scene_inputs(alphas=np.round(np.arange(-2.0, 2.05, 0.1), 6)):
+    from lfgraph_plugins.synthetic_scene.scene import make_scene
+
+    lf_ds = make_scene(**SCENE)
+    lf = lf_ds["lf"].values
+    stack, wsum = focal_stack(lf, alphas=alphas, u=lf_ds["u"].values, v=lf_ds["v"].values)
+    return lf_ds, stack_dataset(lf_ds, stack, wsum, alphas)
+
+
+def _ctx(tmp_path):
+    return StageContext(capture="scene", node="depth", artifact_dir=tmp_path / "depth.files")
+
+
+def test_stage_recovers_the_planes_of_a_synthetic_scene(tmp_path):
+    lf_ds, stack_ds = _scene_inputs()
+    stage = DepthMap()
+    out = stage.run({"lf": lf_ds, "stack": stack_ds}, stage.Params(), _ctx(tmp_path))
+    assert out["alpha_map"].dims == ("y", "x") and out["confidence"].dims == ("y", "x")
+    alpha = out["alpha_map"].values
+    # truth from the scene's parameters above, 6 px inside each rectangle (edges move with α)
+    for obj in SCENE["objects"]:
+        y0, y1, x0, x1 = obj["rect"]
+        inner = alpha[y0 + 6 : y1 - 6, x0 + 6 : x1 - 6]
+        assert np.abs(np.median(inner) - obj["alpha"]) < 0.02, obj
+        assert np.mean(np.abs(inner - obj["alpha"]) < 0.07) > 0.95, obj
+    assert np.abs(np.median(alpha[88:95, 10:150]) - 1.2) < 0.02  # background strip
+    png = tmp_path / "depth.files" / "alpha_map.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_nan_light_field_names_the_capture(tmp_path):
+    lf_ds, stack_ds = _scene_inputs()
+    lf_ds["lf"].values[0, 0, 5, 5, 0] = np.nan
+    with pytest.raises(ValueError, match=r"capture 'scene'.*light field holds NaN"):
+        DepthMap().run({"lf": lf_ds, "stack": stack_ds}, DepthMap.Params(), _ctx(tmp_path))
+    assert not (tmp_path / "depth.files" / "alpha_map.png").exists()
+
+
+def test_mismatched_stack_and_short_grid_are_errors(tmp_path):
+    lf_ds, stack_ds = _scene_inputs()
+    with pytest.raises(ValueError, match=r"capture 'scene'.*focal stack .* does not match light field"):
+        DepthMap().run({"lf": lf_ds, "stack": stack_ds.isel(x=slice(0, 50))}, DepthMap.Params(), _ctx(tmp_path))
+    _, short = _scene_inputs(alphas=[0.0, 0.5])
+    with pytest.raises(ValueError, match=r"at least 3 α values"):
+        DepthMap().run({"lf": lf_ds, "stack": short}, DepthMap.Params(), _ctx(tmp_path))
+    lf_empty = lf_ds.isel(y=slice(0, 0))
+    with pytest.raises(ValueError, match=r"capture 'scene': empty input"):
+        DepthMap().run({"lf": lf_empty, "stack": stack_ds.isel(y=slice(0, 0))}, DepthMap.Params(), _ctx(tmp_path))
