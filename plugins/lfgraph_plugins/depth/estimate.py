@@ -20,8 +20,6 @@ Confidence: ``1 − min/mean`` of the combined (unaggregated) cost curve — how
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import cv2
 import numpy as np
 
@@ -29,20 +27,7 @@ from lfgraph_plugins.depth.aggregate import semi_global
 from lfgraph_plugins.depth.cost_volume import angular_cost_volume
 from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
 from lfgraph_plugins.depth.regularise import weighted_median
-
-
-@dataclass(frozen=True)
-class DepthSettings:
-    """Tuning of :func:`estimate_alpha_map` (defaults measured on HCI antinous, see README)."""
-
-    focus_weight: float = 0.3
-    focus_window: int = 7
-    cost_window: int = 3
-    p1: float = 0.15
-    p2: float = 1.5
-    edge: float = 0.05
-    median_radius: int = 2
-    median_sigma: float = 0.05
+from lfgraph_plugins.depth.settings import DepthSettings
 
 
 def estimate_alpha_map(

@@ -10,8 +10,7 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import STACK_VAR, json_attr, lf_arrays
-from lfgraph_plugins.depth.colormap import write_depth_png
-from lfgraph_plugins.depth.estimate import DepthSettings, estimate_alpha_map
+from lfgraph_plugins.depth.settings import DepthSettings
 
 ALPHA_MAP_VAR = "alpha_map"
 CONFIDENCE_VAR = "confidence"
@@ -48,6 +47,9 @@ class DepthMap(Stage):
     outputs = {ALPHA_MAP_VAR: MAP_DIMS, CONFIDENCE_VAR: MAP_DIMS}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.depth.colormap import write_depth_png  # kernels load when the stage runs
+        from lfgraph_plugins.depth.estimate import estimate_alpha_map
+
         lf_ds, stack_ds = inputs["lf"], inputs["stack"]
         where = f"capture {ctx.capture!r}"
         if STACK_VAR not in stack_ds:

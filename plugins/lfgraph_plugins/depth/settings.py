@@ -1,0 +1,19 @@
+"""The tuning of the depth-map estimate (no heavy imports: the stage module reads the defaults)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class DepthSettings:
+    """Tuning of :func:`estimate_alpha_map` (defaults measured on HCI antinous, see README)."""
+
+    focus_weight: float = 0.3
+    focus_window: int = 7
+    cost_window: int = 3
+    p1: float = 0.15
+    p2: float = 1.5
+    edge: float = 0.05
+    median_radius: int = 2
+    median_sigma: float = 0.05
