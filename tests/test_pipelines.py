@@ -83,8 +83,7 @@ def test_scene_batch_on_a_local_cluster_matches_threads(tmp_path):
     registry = load_plugins().registry
     cluster_plan = compile_pipeline(tmp_path / "pipeline.yaml", registry, workdir=tmp_path / "cluster")
     results = run_plan(cluster_plan, scheduler="distributed", workers=2, progress=False)
-    assert {r.status for r in results} == {COMPUTED}
-    assert len({r.worker for r in results}) == 2, "both workers did work"
+    assert {r.status for r in results} == {COMPUTED}  # which worker ran what is the scheduler's choice
     thread_plan = compile_pipeline(tmp_path / "pipeline.yaml", registry, workdir=tmp_path / "threads")
     run_plan(thread_plan, progress=False)
     for cap in cluster_plan.captures:

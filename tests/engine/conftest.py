@@ -22,7 +22,6 @@ def pytest_configure(config):
 TOY_PLUGIN = textwrap.dedent('''
     """toyplug: a third-party lfgraph plugin used by the engine tests."""
     import os
-    import time
 
     import numpy as np
     import xarray as xr
@@ -30,13 +29,16 @@ TOY_PLUGIN = textwrap.dedent('''
     from lfgraph import Params, Reader, Stage, hookimpl
     from lfgraph.model import make_light_field
 
+    EVENT_DEADLINE = 120.0  # seconds; only a hang ever reaches it
+
 
     class RampParams(Params):
         seed: int = 0
         views: int = 3
         size: list[int] = [8, 10]
         fail: bool = False
-        delay: float = 0.0
+        set_event: str = ""  # set this dask.distributed Event on starting
+        wait_event: str = ""  # then wait for this one (the deadline only bounds a hang)
         crash: bool = False  # kill the dask.distributed worker process running it
 
 
@@ -49,7 +51,15 @@ TOY_PLUGIN = textwrap.dedent('''
         def run(self, inputs, params, ctx):
             if params.fail:
                 raise ValueError(f"capture {ctx.capture}: told to fail")
-            time.sleep(params.delay)
+            if params.set_event:
+                from distributed import Event
+
+                Event(params.set_event).set()
+            if params.wait_event:
+                from distributed import Event
+
+                if not Event(params.wait_event).wait(timeout=EVENT_DEADLINE):
+                    raise TimeoutError(f"capture {ctx.capture}: event {params.wait_event!r} never set")
             if params.crash:
                 from distributed import get_worker
 

@@ -1,18 +1,22 @@
 """dask.distributed: a real LocalCluster with 2 workers, and a scheduler address."""
 
+import distributed
 import numpy as np
-import pytest
 import xarray as xr
 
 from lfgraph.cli import main
 
-distributed = pytest.importorskip("distributed")
+
+def _catalog_text(*, rendezvous: bool) -> str:
+    """Six captures; with ``rendezvous`` cap-0 and cap-1 each wait for the other to have started."""
+    args = {0: ", set_event: started-0, wait_event: started-1",
+            1: ", set_event: started-1, wait_event: started-0"} if rendezvous else {}
+    return "sources:\n" + "".join(
+        f"  cap-{i}:\n    driver: toy-ramp\n    args: {{seed: {i}{args.get(i, '')}}}\n" for i in range(6))
 
 
-def _slow_catalog(proj):
-    text = "sources:\n" + "".join(
-        f"  cap-{i}:\n    driver: toy-ramp\n    args: {{seed: {i}, delay: 0.5}}\n" for i in range(6))
-    (proj / "catalog.yaml").write_text(text)
+def _rendezvous_catalog(proj):
+    (proj / "catalog.yaml").write_text(_catalog_text(rendezvous=True))
     (proj / "pipeline.yaml").write_text((proj / "pipeline.yaml").read_text().replace(
         "sources: [cap-a, cap-b, cap-c, cap-d]\n", ""))
 
@@ -22,7 +26,9 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
     from lfgraph.execute import COMPUTED, run_plan
     from lfgraph.plugins import load_plugins
 
-    _slow_catalog(toy_project)
+    # cap-0 and cap-1 can only finish while running at the same time: with one thread per
+    # worker that takes both workers, whatever the scheduler's placement or the machine's load
+    _rendezvous_catalog(toy_project)
     registry = load_plugins().registry
     pipeline = toy_project / "pipeline.yaml"
     plan = compile_pipeline(pipeline, registry, workdir=tmp_path / "cluster")
@@ -30,9 +36,12 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
     assert {r.status for r in results} == {COMPUTED}
     bar = capsys.readouterr()
     assert "100% Completed" in bar.err and "Completed" not in bar.out  # the bar goes to stderr only
-    workers = {r.worker for r in results}
-    assert len(workers) == 2 and all(w.startswith("tcp://") for w in workers), workers
+    by_node = {(r.capture, r.node): r.worker for r in results}
+    assert by_node[("cap-0", "source")] != by_node[("cap-1", "source")]
+    assert all(w.startswith("tcp://") for w in by_node.values()), by_node
 
+    # the reference: the same seeds without the events (they exist on a cluster only)
+    (toy_project / "catalog.yaml").write_text(_catalog_text(rendezvous=False))
     ref = compile_pipeline(pipeline, registry, workdir=tmp_path / "threads")
     run_plan(ref, scheduler="threads", progress=False)
     for cap in plan.captures:
@@ -43,13 +52,26 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
                 np.testing.assert_array_equal(a[var].values, b[var].values)
 
 
-def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys):
+def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys, monkeypatch):
     import dask
 
-    # cap-bad's reader kills its worker process (after cap-a's quick tasks are done): that
-    # capture fails, the other one still runs and is reported
+    # cap-bad's reader kills its worker process once the client holds all three of cap-a's
+    # results (a distributed Event set from the client's own stream of completed futures):
+    # that capture fails, the other one still runs and is reported
     catalog = toy_project / "catalog.yaml"
-    catalog.write_text(catalog.read_text().replace("{seed: 5, fail: true}", "{seed: 5, crash: true, delay: 1.0}"))
+    catalog.write_text(catalog.read_text().replace(
+        "{seed: 5, fail: true}", "{seed: 5, crash: true, wait_event: cap-a-fetched}"))
+    real_as_completed = distributed.as_completed
+
+    def as_completed_then_signal(futures, **kwargs):
+        fetched = 0
+        for future, value in real_as_completed(futures, **kwargs):
+            yield future, value
+            fetched += getattr(value, "capture", None) == "cap-a"
+            if fetched == 3:
+                distributed.Event("cap-a-fetched", client=future.client).set()
+
+    monkeypatch.setattr(distributed, "as_completed", as_completed_then_signal)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
             distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
                                      dashboard_address=None) as cluster:
