@@ -15,6 +15,31 @@ float32, radiometrically linear, nominally in [0, 1]:
 * ``y`` / ``x`` are the pixel row / column of each sub-aperture image.
 * ``channel`` is labelled ``"R", "G", "B"`` (or ``"L"`` for mono).
 
+These four names mean only that, everywhere in the code: other axes get other names (a lenslet
+is ``(r, c)`` of the grid, the lattice basis vectors are ``a``, ``b``, raw sensor pixels are
+``(row, col)``).
+
+The centre view
+---------------
+The optical centre is view offset ``(0, 0)``. Stages that need one actual view (a brightness
+reference, the displayed view of a filtered light field, a comparison) take index
+:func:`centre_view_index` along each view axis: ``(n − 1) // 2``, the view at offset 0 for an odd
+count and the one at offset −½ for an even count (LFToolbox ``LFDisp``'s ``round(N/2)``, 1-based).
+Refocused images (α) are always in the frame of offset 0, which for an even count lies between
+views; :func:`centre_view` applies the same rule to a dataset's offset coordinates.
+
+Focal stack
+-----------
+Variable ``focal_stack`` (:data:`FOCAL_STACK_VAR`), dims ``("alpha", "y", "x", "channel")``.
+Stores written before the rename call it ``stack`` (it shadowed ``Dataset.stack``);
+:func:`focal_stack_of` reads both.
+
+Raw captures
+------------
+Variable ``raw`` (dims ``("row", "col")``, integers as stored), optional ``white`` and ``dark``
+frames of the same shape; their attrs use the ``ATTR_RAW_*`` names below (Bayer pattern,
+per-site black / white levels, bit depth …). Readers write and decoders read only these names.
+
 An optional ``weight`` variable (dims ``u, v, y, x``, float32 in [0, 1]) gives each sample's
 confidence; refocus and filters normalise by it.
 
@@ -38,8 +63,12 @@ import xarray as xr
 
 LF_VAR = "lf"
 WEIGHT_VAR = "weight"
-STACK_VAR = "stack"
+FOCAL_STACK_VAR = "focal_stack"
+LEGACY_FOCAL_STACK_VAR = "stack"  # stores written before the rename; read, never written
+STACK_VAR = FOCAL_STACK_VAR  # old name of the constant, kept for third-party stages
 RAW_VAR = "raw"
+WHITE_VAR = "white"  # white image (same sensor, diffuser) beside ``raw``
+DARK_VAR = "dark"  # dark frame beside ``raw``
 
 LF_DIMS = ("u", "v", "y", "x", "channel")
 WEIGHT_DIMS = ("u", "v", "y", "x")
@@ -66,6 +95,21 @@ ATTR_MEMBERS = "lfgraph:members"  # a group node's member captures, in order
 ATTR_CAMERA = "camera"
 ATTR_GRID = "lenslet_grid"
 ATTR_GROUND_TRUTH = "ground_truth"
+ATTR_ROIS = "rois"
+# Raw-capture attrs (on the dataset and, for its own levels, on the ``white`` frame).
+ATTR_RAW_BAYER = "bayer_pattern"  # "GRBG", "RGGB", … or "mono"
+ATTR_RAW_BLACK = "black"  # black level per CFA site (list of 4) or one number
+ATTR_RAW_WHITE = "white"  # white (saturation) level per CFA site or one number
+ATTR_RAW_BIT_DEPTH = "bit_depth"
+ATTR_RAW_WHITE_BALANCE = "white_balance"  # per-site gains
+ATTR_RAW_CCM = "ccm"  # 3×3 colour-correction matrix, row-major
+ATTR_RAW_EXPOSURE_BIAS = "exposure_bias"
+ATTR_RAW_DRIVER = "driver"  # the reader id that produced the capture
+ATTR_RAW_SOURCE_FILE = "source_file"
+ATTR_RAW_CAMERA_METADATA = "camera_metadata"  # the camera's own metadata, JSON text
+ATTR_RAW_LENSLET_HINT = "lenslet_hint"  # grid kind / pitch / n_views known from the camera
+ATTR_RAW_WHITE_IMAGE = "white_image"  # which white image the reader picked
+ATTR_RAW_WHITE_METADATA = "white_metadata"  # that white image's metadata, JSON text
 
 
 #: File stem of one view written to disk (``lfgraph decode``): ``row`` / ``col`` are the 0-based
@@ -96,6 +140,52 @@ def view_offsets(n: int) -> np.ndarray:
     if n < 1:
         raise ValueError(f"need at least one view, got {n}")
     return np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+
+
+def centre_view_index(n: int) -> int:
+    """Index of the centre view among ``n`` views along one view axis: ``(n − 1) // 2``.
+
+    Parameters
+    ----------
+    n : int
+        Number of views (≥ 1).
+
+    Returns
+    -------
+    int
+        The view at offset 0 for odd ``n``, the one at offset −½ for even ``n`` (the rule of
+        the module docstring, used by every stage).
+    """
+    if n < 1:
+        raise ValueError(f"need at least one view, got {n}")
+    return (n - 1) // 2
+
+
+def centre_view(ds: xr.Dataset) -> tuple[int, int]:
+    """``(iu, iv)`` index of a light field's centre view, from its offset coordinates.
+
+    The view nearest offset 0 along each axis; of two equally near (an even count), the one
+    at the lower offset, so standard coordinates give :func:`centre_view_index` of each size.
+    """
+    return centre_index_of_offsets(ds["u"].values), centre_index_of_offsets(ds["v"].values)
+
+
+def centre_index_of_offsets(offsets) -> int:
+    """Index of the centre view given one axis's view-offset coordinates (see :func:`centre_view`)."""
+    coords = np.asarray(offsets, dtype=float).ravel()
+    if coords.size == 0:
+        raise ValueError("no views: cannot pick a centre view")
+    dist = np.round(np.abs(coords), 9)
+    nearest = np.flatnonzero(dist == dist.min())
+    return int(nearest[np.argmin(coords[nearest])])
+
+
+def focal_stack_of(ds: xr.Dataset) -> xr.DataArray:
+    """The focal-stack variable of a store: ``focal_stack``, or ``stack`` in older stores."""
+    for name in (FOCAL_STACK_VAR, LEGACY_FOCAL_STACK_VAR):
+        if name in ds.data_vars and tuple(ds[name].dims) == STACK_DIMS:
+            return ds[name]
+    raise ValueError(f"no {FOCAL_STACK_VAR!r} variable with dims {STACK_DIMS} (has {sorted(ds.data_vars)})")
 
 
 def make_light_field(

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from lfgraph import StageContext
-from lfgraph.model import make_light_field
+from lfgraph.model import centre_view_index, make_light_field
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, lftoolbox_shiftsum_slope_from_alpha, slope_from_alpha
 from lfgraph_plugins.baselines.filt4d import MIN_WEIGHT, filt4d_fft, filt4d_reference
 from lfgraph_plugins.baselines.freq_filters import FreqFilter, build_hyperfan, build_plane
@@ -21,7 +21,6 @@ from lfgraph_plugins.baselines.stage import (
     HyperfanFilterParams,
     PlanarFilter,
     PlanarFilterParams,
-    center_view_index,
 )
 from lfgraph_plugins.quality.metrics import tenengrad
 
@@ -223,7 +222,7 @@ def _plane_scene(alpha0, n=9, size=32, seed=5):
 def test_planar_filter_focuses_at_alpha_of_the_plane():
     alpha0 = 0.6
     lf, truth = _plane_scene(alpha0)
-    c = center_view_index(lf.shape[0])
+    c = centre_view_index(lf.shape[0])
     alphas = alpha0 + np.array([-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0])
     sharp, corr = [], []
     for a in alphas:

@@ -34,14 +34,15 @@ def test_export_png_writes_one_file_per_roi_in_rgb_order(tmp_path):
     ds = xr.Dataset(
         {
             "refocused": (("roi", "y", "x", "channel"), img),
-            "stack": (("alpha", "y", "x", "channel"), img),
+            "focal_stack": (("alpha", "y", "x", "channel"), img),
         },
         coords={"roi": ["lion", "brown bear"], "alpha": [-0.21, 0.0]},
     )
     c = ctx(tmp_path)
     out = ExportPng().run({"images": ds}, ExportPng.Params(), c)
     assert out.attrs["files"] == [
-        "refocused_lion.png", "refocused_brown_bear.png", "stack_000_alpha-0.210.png", "stack_001_alpha+0.000.png",
+        "refocused_lion.png", "refocused_brown_bear.png", "focal_stack_000_alpha-0.210.png",
+        "focal_stack_001_alpha+0.000.png",
     ]
     lion = cv2.imread(str(c.artifact_dir / "refocused_lion.png"), cv2.IMREAD_UNCHANGED)
     assert lion.shape == (6, 8, 3) and lion.dtype == np.uint8
@@ -63,8 +64,17 @@ def test_export_png_mono_image_and_errors(tmp_path):
     assert out.attrs["files"] == ["image.png"] and grey.shape == (5, 7) and grey[0, 0] == 118
     with pytest.raises(ValueError, match="nothing to export"):
         ExportPng().run({"images": xr.Dataset({"lf": (("a",), [1.0])})}, ExportPng.Params(), c)
-    with pytest.raises(ValueError, match="no variable 'stack' to export"):
+    with pytest.raises(ValueError, match="no variable 'focal_stack' to export"):
         ExportPng().run({"images": ds}, ExportPng.Params(variables=["stack"]), c)
+
+
+def test_export_png_reads_a_focal_stack_stored_under_its_old_name(tmp_path):
+    img = np.full((2, 4, 5, 1), 0.5, np.float32)
+    old = xr.Dataset({"stack": (("alpha", "y", "x", "channel"), img)}, coords={"alpha": [0.0, 0.5]})
+    c = ctx(tmp_path)
+    for variables in (None, ["stack"], ["focal_stack"]):
+        out = ExportPng().run({"images": old}, ExportPng.Params(variables=variables), c)
+        assert out.attrs["files"] == ["focal_stack_000_alpha+0.000.png", "focal_stack_001_alpha+0.500.png"]
 
 
 def search_ds():

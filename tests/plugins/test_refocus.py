@@ -163,13 +163,13 @@ def test_focal_stack_stage_output_and_params():
     out = stage.run({"lf": ds}, stage.Params(), ctx)
     grid = AlphaRange(**PAPER_ALPHA).values()
     assert len(grid) == 20
-    assert out["stack"].dims == ("alpha", "y", "x", "channel")
+    assert out["focal_stack"].dims == ("alpha", "y", "x", "channel")
     assert out["weight_sum"].dims == ("alpha", "y", "x")
     np.testing.assert_allclose(out["alpha"].values, grid)
     assert list(out["channel"].values) == ["R", "G", "B"]
     assert out.attrs["camera"] == "test"
     ref, _ = focal_stack(lf, alphas=grid, u=ds["u"].values, v=ds["v"].values, weight=weight)
-    np.testing.assert_array_equal(out["stack"].values, ref)
+    np.testing.assert_array_equal(out["focal_stack"].values, ref)
     # A dict range and an explicit list both validate.
     p = stage.Params.model_validate({"alpha": {"start": -1, "stop": 1, "step": 0.5}})
     assert stage.run({"lf": ds}, p, ctx).sizes["alpha"] == 5

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from lfgraph.model import centre_index_of_offsets
+
 from lfgraph_plugins.aberration.dehaze import dehaze
 
 LUMA = np.array([0.299, 0.587, 0.114])
@@ -28,12 +30,6 @@ def view_means(lf: np.ndarray) -> np.ndarray:
     """Mean luma (Rec. 601; mono: the channel) of every view of a ``(u, v, y, x, channel)`` array."""
     means = lf.mean(axis=(2, 3), dtype=np.float64)  # (u, v, channel)
     return means @ LUMA if means.shape[-1] == 3 else means.mean(axis=-1)
-
-
-def centre_views(u: np.ndarray, v: np.ndarray) -> list[tuple[int, int]]:
-    """Indices ``(iu, iv)`` of the views nearest the optical centre ``(0, 0)``."""
-    d = np.hypot(np.asarray(u, float)[:, None], np.asarray(v, float)[None, :])
-    return [tuple(int(i) for i in ij) for ij in np.argwhere(np.isclose(d, d.min()))]
 
 
 def border_keep(coords: np.ndarray, n_keep: float, *, dim: str) -> np.ndarray:
@@ -92,11 +88,11 @@ def correct_dim_views(
     """
     if not 0 < threshold <= 1:
         raise ValueError(f"the dim-view threshold must be in (0, 1], got {threshold}")
-    centre = centre_views(u, v)
+    centre = (centre_index_of_offsets(u), centre_index_of_offsets(v))  # lfgraph.model's one rule
     before = view_means(lf)
-    centre_mean = float(np.mean([before[ij] for ij in centre]))
+    centre_mean = float(before[centre])
     if centre_mean <= 0:
-        raise ValueError(f"the centre view(s) {centre} are black (mean {centre_mean:g}): no brightness reference")
+        raise ValueError(f"the centre view {centre} is black (mean {centre_mean:g}): no brightness reference")
     ratio_before = before / centre_mean
     dim = ratio_before < threshold
     out = lf.copy()

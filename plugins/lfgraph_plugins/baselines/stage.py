@@ -21,7 +21,8 @@ import xarray as xr
 from pydantic import Field, model_validator
 
 from lfgraph import Params, Stage
-from lfgraph.model import IMAGE_DIMS, LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, check_light_field, json_attr
+from lfgraph.model import (IMAGE_DIMS, LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, centre_view_index,
+                           check_light_field, json_attr)
 from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, slope_from_alpha
 from lfgraph_plugins.baselines.freq_grid import MIN_WEIGHT  # numpy only: kernels load when a filter runs
@@ -129,11 +130,6 @@ class HyperfanFilterParams(_FilterParams):
                 slope_from_alpha(self.alpha2, aspect4d=self.aspect4d))
 
 
-def center_view_index(n: int) -> int:
-    """Index of LFDisp's view ``round(n/2)`` (1-based): ``(n − 1)//2``."""
-    return (n - 1) // 2
-
-
 def checked_light_field(ds: xr.Dataset, *, what: str = "input 'lf'") -> tuple[np.ndarray, np.ndarray | None]:
     """Return ``(lf, weight)`` of a light field fit for a 4-D filter, else raise ``ValueError``."""
     check_light_field(ds, what=what)
@@ -154,7 +150,7 @@ def checked_light_field(ds: xr.Dataset, *, what: str = "input 'lf'") -> tuple[np
 
 
 def _output(ds: xr.Dataset, out: np.ndarray, wout: np.ndarray | None, info: dict) -> xr.Dataset:
-    cu, cv = center_view_index(out.shape[0]), center_view_index(out.shape[1])
+    cu, cv = centre_view_index(out.shape[0]), centre_view_index(out.shape[1])
     data = {LF_VAR: (LF_DIMS, out), "image": (IMAGE_DIMS, np.ascontiguousarray(out[cu, cv]))}
     if wout is not None:
         data[WEIGHT_VAR] = (WEIGHT_DIMS, wout)
@@ -175,7 +171,7 @@ def _filter(lf, weight, h, params) -> tuple[np.ndarray, np.ndarray | None]:
 
 def _filtered_centre(lf, weight, h, params) -> np.ndarray:
     out, _ = _filter(lf, weight, h, params)
-    return np.ascontiguousarray(out[center_view_index(out.shape[0]), center_view_index(out.shape[1])])
+    return np.ascontiguousarray(out[centre_view_index(out.shape[0]), centre_view_index(out.shape[1])])
 
 
 class _FrequencyFilter(Stage):

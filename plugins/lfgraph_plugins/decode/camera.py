@@ -38,7 +38,8 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from lfgraph import Params, Reader
-from lfgraph.model import ATTR_GRID, RAW_DIMS, json_attr
+from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_RAW_DRIVER, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR,
+                           json_attr)
 from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, Level, _parse_grid
 
 
@@ -70,7 +71,7 @@ class LensletCamera(Reader):
     version = "1"
     description = "Generic lenslet camera: raw + white + dark images, sensor levels and lenslet-grid hints from the catalog."
     Params = LensletCameraParams
-    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS, "dark": RAW_DIMS}
+    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
     patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 
     def run(self, inputs, params: LensletCameraParams, ctx):
@@ -84,8 +85,8 @@ class LensletCamera(Reader):
         hint = {k: v for k, v in (("kind", params.grid_kind), ("pitch", params.pitch), ("n_views", params.n_views))
                 if v is not None}
         ds.attrs[ATTR_LENSLET_HINT] = json_attr(hint)
-        ds.attrs["driver"] = self.id
-        ds.attrs["camera"] = {"driver": self.id}
+        ds.attrs[ATTR_RAW_DRIVER] = self.id
+        ds.attrs[ATTR_CAMERA] = {"driver": self.id}
         if params.grid is not None:
             ds.attrs[ATTR_GRID] = _parse_grid(params.grid, what=f"{ctx.capture}: args.grid").to_attrs()
         return ds

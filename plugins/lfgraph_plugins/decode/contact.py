@@ -8,6 +8,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from lfgraph.model import centre_view_index
+
 
 def _display(image: np.ndarray, *, low: float, high: float, gamma: float) -> np.ndarray:
     out = (np.asarray(image, dtype=np.float32) - low) / max(high - low, 1e-12)
@@ -60,8 +62,9 @@ def contact_sheet(
         raise ValueError(f"contact_sheet expects (u, v, y, x, 1|3) data, got shape {lf.shape}")
     nu, nv, ny, nx, nc = lf.shape
     step = max(1, int(every))
-    us = sorted(set(range(nu // 2 % step, nu, step)) | {nu // 2})
-    vs = sorted(set(range(nv // 2 % step, nv, step)) | {nv // 2})
+    cu, cv = centre_view_index(nu), centre_view_index(nv)
+    us = sorted(set(range(cu % step, nu, step)) | {cu})
+    vs = sorted(set(range(cv % step, nv, step)) | {cv})
     scale = min(1.0, (max_width - gap * (len(vs) - 1)) / float(len(vs) * nx))
     if nx < min_view_width:
         scale = float(max(1, min(int(np.ceil(min_view_width / nx)), int(max_width // max(1, len(vs) * (nx + gap))))))

@@ -9,13 +9,15 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import (ATTR_GRID, ATTR_GROUND_TRUTH, LF_DIMS, LF_VAR, RAW_VAR, WEIGHT_DIMS, check_light_field,
-                           json_attr, make_light_field)
+from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_GROUND_TRUTH, ATTR_RAW_BAYER, ATTR_RAW_BLACK,
+                           ATTR_RAW_CCM, ATTR_RAW_LENSLET_HINT, ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE,
+                           ATTR_RAW_WHITE_BALANCE, ATTR_ROIS, DARK_VAR, LF_DIMS, LF_VAR, RAW_VAR,
+                           WEIGHT_DIMS, WHITE_VAR, check_light_field, json_attr, make_light_field)
 from lfgraph_plugins.lenslet.grid_model import GridModel
 
 #: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``,
 #: and optionally the camera's decode default ``"n_views"`` (used when the stage's own is unset).
-ATTR_LENSLET_HINT = "lenslet_hint"
+ATTR_LENSLET_HINT = ATTR_RAW_LENSLET_HINT
 #: Views per angular axis when neither the stage params nor the raw's lenslet hint give them.
 DEFAULT_N_VIEWS = 15
 Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
@@ -65,15 +67,16 @@ class LensletDecode(Stage):
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
         grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"))
         raw = np.asarray(raw_ds[RAW_VAR].values)
-        white = np.asarray(raw_ds["white"].values) if "white" in raw_ds else None
-        dark = np.asarray(raw_ds["dark"].values) if "dark" in raw_ds else None
-        bayer = params.bayer if params.bayer is not None else raw_ds.attrs.get("bayer_pattern", "mono")
-        black = params.black_level if params.black_level is not None else raw_ds.attrs.get("black", 0.0)
-        wlevel = params.white_level if params.white_level is not None else raw_ds.attrs.get("white")
+        white = np.asarray(raw_ds[WHITE_VAR].values) if WHITE_VAR in raw_ds else None
+        dark = np.asarray(raw_ds[DARK_VAR].values) if DARK_VAR in raw_ds else None
+        bayer = params.bayer if params.bayer is not None else raw_ds.attrs.get(ATTR_RAW_BAYER, "mono")
+        black = params.black_level if params.black_level is not None else raw_ds.attrs.get(ATTR_RAW_BLACK, 0.0)
+        wlevel = params.white_level if params.white_level is not None else raw_ds.attrs.get(ATTR_RAW_WHITE)
         radius = params.aperture_radius if params.mask_views else np.inf
         n_views, n_views_source = resolve_n_views(params.n_views, raw_ds.attrs.get(ATTR_LENSLET_HINT))
-        wattrs = raw_ds["white"].attrs if white is not None else {}
-        white_levels = (wattrs["black"], wattrs["white"]) if "black" in wattrs and "white" in wattrs else None
+        wattrs = raw_ds[WHITE_VAR].attrs if white is not None else {}
+        white_levels = ((wattrs[ATTR_RAW_BLACK], wattrs[ATTR_RAW_WHITE])
+                        if ATTR_RAW_BLACK in wattrs and ATTR_RAW_WHITE in wattrs else None)
         lf, weight, info = decode_lenslet(
             raw, grid=grid, white=white, dark=dark, bayer=bayer, black_level=black, white_level=wlevel,
             white_levels=white_levels,
@@ -88,8 +91,8 @@ class LensletDecode(Stage):
         colour = "mono" if not normalise_pattern(bayer) else "camera RGB" + (
             ", normalised by the white image" if info["devignetted"] else "") + " (no white balance / colour matrix applied)"
         attrs: dict[str, Any] = {ATTR_GRID: grid.to_attrs(), "decode": info, "colour": colour}
-        for key in ("camera", "lens", "white_balance", "ccm", "bayer_pattern", "source_file", "capture",
-                    ATTR_GROUND_TRUTH, "rois"):
+        for key in (ATTR_CAMERA, "lens", ATTR_RAW_WHITE_BALANCE, ATTR_RAW_CCM, ATTR_RAW_BAYER, ATTR_RAW_SOURCE_FILE,
+                    "capture", ATTR_GROUND_TRUTH, ATTR_ROIS):
             if key in raw_ds.attrs:
                 attrs[key] = raw_ds.attrs[key]
         ds = make_light_field(lf, weight=weight, attrs=json_attr(attrs))
@@ -155,7 +158,7 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None) -> tuple[GridMo
     from lfgraph_plugins.lenslet.estimate import estimate_grid
 
     hint = dict(raw_ds.attrs.get(ATTR_LENSLET_HINT) or {})
-    name = "white" if "white" in raw_ds else RAW_VAR
+    name = WHITE_VAR if WHITE_VAR in raw_ds else RAW_VAR
     est = estimate_grid(np.asarray(raw_ds[name].values), kind=hint.get("kind"), approx_pitch=hint.get("pitch"),
                         what=f"input 'raw' variable {name!r}")
     return est.model, f"estimated from {name!r}"

@@ -37,11 +37,6 @@ def relative_tenengrad(image: np.ndarray) -> float:
     return tenengrad(grey / np.float32(mean))
 
 
-def central_index(n_u: int, n_v: int) -> tuple[int, int]:
-    """Index of the central view (the lower-right of the four middle ones for an even count)."""
-    return n_u // 2, n_v // 2
-
-
 def views_mean(lf: np.ndarray, *, weight: np.ndarray | None = None) -> np.ndarray:
     """Weighted mean over the views of ``lf(u, v, y, x, channel)`` (the refocus at α = 0)."""
     lf = np.asarray(lf, dtype=np.float32)

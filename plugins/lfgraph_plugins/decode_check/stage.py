@@ -9,9 +9,11 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import ATTR_GRID, IMAGE_DIMS, RAW_VAR, json_attr, lf_arrays
+from lfgraph.model import (ATTR_GRID, ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, DARK_VAR, IMAGE_DIMS,
+                           RAW_VAR, WHITE_VAR, centre_view_index, json_attr, lf_arrays)
 from lfgraph.params import ROI
 from lfgraph_plugins.decode.stage import Level, _parse_grid
+
 
 KINDS = ("central", "naive", "views_mean")
 KIND_LABELS = {"central": "central view", "naive": "naive average", "views_mean": "mean of views"}
@@ -60,16 +62,17 @@ class LensletNaiveCompare(Stage):
         ny, nx = lf.shape[2:4]
         if ny != grid.n_rows:
             raise ValueError(f"input 'lf': {ny} rows of views but its {ATTR_GRID!r} has {grid.n_rows} lenslet rows")
-        bayer = info.get("bayer", raw_ds.attrs.get("bayer_pattern", "mono"))
-        white = np.asarray(raw_ds["white"].values) if "white" in raw_ds else None
-        wattrs = raw_ds["white"].attrs if white is not None else {}
+        bayer = info.get("bayer", raw_ds.attrs.get(ATTR_RAW_BAYER, "mono"))
+        white = np.asarray(raw_ds[WHITE_VAR].values) if WHITE_VAR in raw_ds else None
+        wattrs = raw_ds[WHITE_VAR].attrs if white is not None else {}
         image = sensor_image(
             np.asarray(raw_ds[RAW_VAR].values), white=white,
-            dark=np.asarray(raw_ds["dark"].values) if "dark" in raw_ds else None,
+            dark=np.asarray(raw_ds[DARK_VAR].values) if DARK_VAR in raw_ds else None,
             bayer=None if bayer in ("mono", "RGB") else bayer,
-            black_level=params.black_level if params.black_level is not None else raw_ds.attrs.get("black", 0.0),
-            white_level=params.white_level if params.white_level is not None else raw_ds.attrs.get("white"),
-            white_levels=(wattrs["black"], wattrs["white"]) if "black" in wattrs and "white" in wattrs else None,
+            black_level=params.black_level if params.black_level is not None else raw_ds.attrs.get(ATTR_RAW_BLACK, 0.0),
+            white_level=params.white_level if params.white_level is not None else raw_ds.attrs.get(ATTR_RAW_WHITE),
+            white_levels=((wattrs[ATTR_RAW_BLACK], wattrs[ATTR_RAW_WHITE])
+                          if ATTR_RAW_BLACK in wattrs and ATTR_RAW_WHITE in wattrs else None),
             white_floor=params.white_floor,
         )
         if image.shape[2] != lf.shape[4]:
@@ -80,7 +83,7 @@ class LensletNaiveCompare(Stage):
             raise ValueError(f"input 'lf': {nx} columns do not match its {ATTR_GRID!r} ({grid.n_cols} lenslet columns)")
         radius = params.radius_fraction * grid.pitch_x
         naive = naive_lenslet_image(image, grid=grid, radius=radius, squared=squared, x_scale=x_scale, n_out=nx)
-        cu, cv = central_index(lf.shape[0], lf.shape[1])
+        cu, cv = centre_view_index(lf.shape[0]), centre_view_index(lf.shape[1])
         images = {"central": lf[cu, cv], "naive": naive, "views_mean": views_mean(lf, weight=weight)}
         region = params.region or ctx.metadata.get("compare_roi") or default_region((ny, nx), border=params.border)
         rois = params.rois if params.rois is not None else dict(ctx.metadata.get("rois") or {})
@@ -153,11 +156,10 @@ class ContactSheet(Stage):
 
     def run(self, inputs, params: ContactSheetParams, ctx) -> xr.Dataset:
         from lfgraph_plugins.decode.contact import contact_sheet  # kernels load when the stage runs
-        from lfgraph_plugins.decode_check.compare import central_index
         from lfgraph_plugins.decode_check.sheets import grey_world_gains
 
         lf, weight, _, _ = lf_arrays(inputs["lf"])
-        cu, cv = central_index(lf.shape[0], lf.shape[1])
+        cu, cv = centre_view_index(lf.shape[0]), centre_view_index(lf.shape[1])
         gains = np.ones(lf.shape[4], np.float32)
         if params.white_balance == "grey-world":
             gains = grey_world_gains(lf[cu, cv], weight=None if weight is None else weight[cu, cv])

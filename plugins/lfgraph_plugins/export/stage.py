@@ -9,10 +9,10 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import IMAGE_DIMS, STACK_DIMS, STACK_VAR, json_attr
+from lfgraph.model import FOCAL_STACK_VAR, IMAGE_DIMS, LEGACY_FOCAL_STACK_VAR, STACK_DIMS, json_attr
 
 REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
-EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, STACK_VAR: STACK_DIMS}
+EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, FOCAL_STACK_VAR: STACK_DIMS}
 
 
 def _labels(da: xr.DataArray, dim: str) -> list[str]:
@@ -39,13 +39,14 @@ class ExportPngParams(Params):
     exposure: Annotated[float, Field(gt=0, description="multiplier before clipping to [0, 1]")] = 1.0
     bit_depth: Literal[8, 16] = 8
     variables: Annotated[
-        list[Literal["refocused", "image", "stack"]] | None, Field(description="which to write; null: all present")
+        list[Literal["refocused", "image", "focal_stack", "stack"]] | None,
+        Field(description="which to write; null: all present ('stack': old name of focal_stack)"),
     ] = None
 
 
 class ExportPng(Stage):
     id = "export-png"
-    version = "1"
+    version = "2"  # 2: focal-stack files are named focal_stack_*.png
     description = "Write refocused images (one PNG per ROI), an image and / or a focal stack as sRGB or linear PNGs."
     Params = ExportPngParams
     inputs = ("images",)
@@ -55,11 +56,14 @@ class ExportPng(Stage):
         from lfgraph_plugins.export.png import safe_name, write_png  # kernels load when the stage runs
 
         ds = inputs["images"]
-        wanted = params.variables or [v for v in EXPORTABLE if v in ds]
+        if LEGACY_FOCAL_STACK_VAR in ds.data_vars and FOCAL_STACK_VAR not in ds.data_vars:
+            ds = ds.rename({LEGACY_FOCAL_STACK_VAR: FOCAL_STACK_VAR})  # a store written before the rename
+        wanted = [FOCAL_STACK_VAR if v == LEGACY_FOCAL_STACK_VAR else v for v in params.variables or ()]
+        wanted = list(dict.fromkeys(wanted)) or [v for v in EXPORTABLE if v in ds]
         if not wanted:
             raise ValueError(
                 f"input 'images': nothing to export — no 'refocused' {REFOCUSED_DIMS}, 'image' {IMAGE_DIMS} "
-                f"or 'stack' {STACK_DIMS} (has {sorted(ds.data_vars)})"
+                f"or '{FOCAL_STACK_VAR}' {STACK_DIMS} (has {sorted(ds.data_vars)})"
             )
         enc = {"transfer": params.transfer, "exposure": params.exposure, "bit_depth": params.bit_depth}
         files: list[str] = []

@@ -78,8 +78,9 @@ def index_points(
     return idx, good
 
 
-def _poly_terms(u: np.ndarray, v: np.ndarray, degree: int) -> np.ndarray:
-    return np.column_stack([u**p * v**q for p in range(degree + 1) for q in range(degree + 1 - p)])
+def _poly_terms(yn: np.ndarray, xn: np.ndarray, degree: int) -> np.ndarray:
+    """Monomials ``yn**p · xn**q`` (``p + q ≤ degree``) of normalised image coordinates."""
+    return np.column_stack([yn**p * xn**q for p in range(degree + 1) for q in range(degree + 1 - p)])
 
 
 def _fit_inverse(points, ij, *, origin, scale, pitch):
@@ -93,13 +94,13 @@ def _fit_inverse(points, ij, *, origin, scale, pitch):
     spread = np.sqrt(np.linalg.eigvalsh(np.cov(points.T))[0])
     if spread < 1.5 * pitch:
         return None
-    u, v = ((points - origin) / scale).T
+    yn, xn = ((points - origin) / scale).T
     best = None
     for degree in (1, 2, 3):
         n_terms = (degree + 1) * (degree + 2) // 2
         if degree > 1 and len(points) < 30 * n_terms:
             break
-        design = _poly_terms(u, v, degree)
+        design = _poly_terms(yn, xn, degree)
         coef, *_ = np.linalg.lstsq(design, ij.astype(float), rcond=None)
         resid = np.max(np.abs(design @ coef - ij), axis=1)
         keep = resid < max(0.15, 3.0 * np.median(resid))
@@ -114,8 +115,8 @@ def _fit_inverse(points, ij, *, origin, scale, pitch):
     _, degree, coef = best
 
     def mapping(p):
-        uu, vv = ((p - origin) / scale).T
-        return _poly_terms(uu, vv, degree) @ coef
+        yn, xn = ((p - origin) / scale).T
+        return _poly_terms(yn, xn, degree) @ coef
 
     return mapping
 

@@ -75,7 +75,7 @@ def _parabola(m: float, c: float, p: float) -> float:
 
 
 def _coarse_basis(flat: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """Shortest strong, independent autocorrelation peaks ``(u, v)`` and the best peak score."""
+    """Shortest strong, independent autocorrelation peaks ``(e1, e2)`` and the best peak score."""
     max_lag = int(min(flat.shape) // 3)
     ac = autocorrelation(flat, max_lag=max_lag)
     hi = min(hi, float(max_lag - 1))
@@ -101,15 +101,16 @@ def _coarse_basis(flat: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, n
         dy = _parabola(ac[iy - 1, ix], ac[iy, ix], ac[iy + 1, ix])
         dx = _parabola(ac[iy, ix - 1], ac[iy, ix], ac[iy, ix + 1])
         vecs.append(np.array([iy + dy - max_lag, ix + dx - max_lag]))
-    u = vecs[0]
-    others = [v for v in vecs[1:] if abs(u[0] * v[1] - u[1] * v[0]) > 0.5 * np.hypot(*u) * np.hypot(*v)]
+    e1 = vecs[0]
+    others = [e2 for e2 in vecs[1:]
+              if abs(e1[0] * e2[1] - e1[1] * e2[0]) > 0.5 * np.hypot(*e1) * np.hypot(*e2)]
     if not others:
         raise ValueError(
             "no lenslet grid could be found: the periodic structure is one-dimensional "
-            f"(stripes of spacing {np.hypot(*u):.2f} px, no second lattice direction)"
+            f"(stripes of spacing {np.hypot(*e1):.2f} px, no second lattice direction)"
         )
-    u, v = _reduce(u, others[0])
-    return u, v, best
+    e1, e2 = _reduce(e1, others[0])
+    return e1, e2, best
 
 
 def power_spectrum(image: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,7 +154,7 @@ def _spectral_peaks(flat: np.ndarray):
     return power, ky, kx, my, mx, peaky[my, mx]
 
 
-def _spectral_refine(peaks, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def _spectral_refine(peaks, e1: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Refine a basis from the spectral peaks its reciprocal lattice predicts (None: not found).
 
     ``peaks`` is :func:`_spectral_peaks`'s result.
@@ -162,7 +163,7 @@ def _spectral_refine(peaks, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, n
     if my.size == 0:
         return None
     kpos = np.column_stack([ky[my], kx[mx]])
-    recip = np.linalg.inv(np.array([u, v])).T  # rows: k_u, k_v with k_u·u = 1, k_u·v = 0
+    recip = np.linalg.inv(np.array([e1, e2])).T  # rows: k1, k2 with k1·e1 = 1, k1·e2 = 0
     found = []
     for k in recip:
         near = np.hypot(*(kpos - k).T) < 0.25 * np.hypot(*k)
@@ -174,29 +175,29 @@ def _spectral_refine(peaks, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, n
     return basis[0], basis[1]
 
 
-def _reduce(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lagrange–Gauss reduction: the shortest basis of the lattice spanned by ``u``, ``v``."""
-    if u @ u > v @ v:
-        u, v = v, u
+def _reduce(e1: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lagrange–Gauss reduction: the shortest basis of the lattice spanned by ``e1``, ``e2``."""
+    if e1 @ e1 > e2 @ e2:
+        e1, e2 = e2, e1
     for _ in range(32):
-        m = np.round((u @ v) / (u @ u))
+        m = np.round((e1 @ e2) / (e1 @ e1))
         if m == 0:
             break
-        v = v - m * u
-        if v @ v < u @ u:
-            u, v = v, u
+        e2 = e2 - m * e1
+        if e2 @ e2 < e1 @ e1:
+            e1, e2 = e2, e1
         else:
             break
-    return u, v
+    return e1, e2
 
 
-def _canonical(u: np.ndarray, v: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
+def _canonical(e1: np.ndarray, e2: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """Pick ``a`` closest to +x and ``b`` the neighbour in the next row (+y side)."""
     if kind == "hex":
-        third = u - v if u @ v > 0 else u + v
-        cands = [u, v, third]
+        third = e1 - e2 if e1 @ e2 > 0 else e1 + e2
+        cands = [e1, e2, third]
     else:
-        cands = [u, v]
+        cands = [e1, e2]
     cands = cands + [-c for c in cands]
     angle = [abs(np.arctan2(c[0], c[1])) for c in cands]
     a = cands[int(np.argmin(angle))]
@@ -251,32 +252,32 @@ def estimate_basis(
     lo, hi = MIN_PITCH, float(min(wh, ww))
     if approx_pitch is not None:
         lo, hi = max(lo, 0.75 * approx_pitch), 1.33 * approx_pitch
-    u, v, score = _coarse_basis(flat, lo, hi)
+    e1, e2, score = _coarse_basis(flat, lo, hi)
     peaks = _spectral_peaks(flat)
     for _ in range(4):  # each round may move the basis by up to 25 %; stop when it settles
-        refined = _spectral_refine(peaks, u, v)
+        refined = _spectral_refine(peaks, e1, e2)
         if refined is None:
             break
-        ru, rv = _reduce(*refined)
-        moved = max(abs(np.hypot(*ru) - np.hypot(*u)), abs(np.hypot(*rv) - np.hypot(*v))) / np.hypot(*u)
-        u, v = ru, rv
+        r1, r2 = _reduce(*refined)
+        moved = max(abs(np.hypot(*r1) - np.hypot(*e1)), abs(np.hypot(*r2) - np.hypot(*e2))) / np.hypot(*e1)
+        e1, e2 = r1, r2
         if moved < 1e-3:
             break
-    ratio = np.hypot(*v) / np.hypot(*u)
-    cosang = abs(u @ v) / (np.hypot(*u) * np.hypot(*v))
+    ratio = np.hypot(*e2) / np.hypot(*e1)
+    cosang = abs(e1 @ e2) / (np.hypot(*e1) * np.hypot(*e2))
     found = "hex" if cosang > 0.25 else "square"
     angle = np.degrees(np.arccos(cosang))
     if ratio > 2.0 or (found == "hex" and ratio > 1.25):
         raise ValueError(
             "no lenslet grid could be found: the periodic peaks do not form a hexagonal or "
-            f"square lattice (basis lengths {np.hypot(*u):.2f} and {np.hypot(*v):.2f} px, "
+            f"square lattice (basis lengths {np.hypot(*e1):.2f} and {np.hypot(*e2):.2f} px, "
             f"angle {angle:.1f}°)"
         )
     if kind is not None and kind != found:
         raise ValueError(
             f"grid kind {kind!r} was requested but the lattice is "
             f"{'hexagonal' if found == 'hex' else 'square'} (basis angle {angle:.1f}°, pitch "
-            f"{np.hypot(*u):.2f} px)"
+            f"{np.hypot(*e1):.2f} px)"
         )
-    a, b = _canonical(u, v, found)
+    a, b = _canonical(e1, e2, found)
     return LatticeBasis(a=a, b=b, kind=found, score=float(score))

@@ -9,7 +9,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import ATTR_GRID, RAW_DIMS, RAW_VAR, json_attr
+from lfgraph.model import ATTR_GRID, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr
 
 CENTRES_DIMS = ("lens_row", "lens_col", "yx")
 DETECTED_DIMS = ("n", "yx")
@@ -28,15 +28,15 @@ class LensletGridParams(Params):
 
 def _image(ds: xr.Dataset) -> tuple[np.ndarray, str]:
     """The image to estimate on: ``white`` (dark-subtracted) if present, else ``raw``."""
-    name = "white" if "white" in ds else RAW_VAR
+    name = WHITE_VAR if WHITE_VAR in ds else RAW_VAR
     if name not in ds:
         raise ValueError(f"input 'raw': no variable 'white' or {RAW_VAR!r} (has {sorted(ds.data_vars)})")
     var = ds[name]
     if tuple(var.dims) != RAW_DIMS:
         raise ValueError(f"input 'raw': {name!r} has dims {var.dims}, expected {RAW_DIMS}")
     image = np.asarray(var.values, dtype=np.float32)
-    if "dark" in ds:
-        dark = ds["dark"]
+    if DARK_VAR in ds:
+        dark = ds[DARK_VAR]
         if tuple(dark.dims) != RAW_DIMS or dark.shape != var.shape:
             raise ValueError(f"input 'raw': 'dark' {dark.dims} {dark.shape} does not match {name!r} {var.shape}")
         image = image - np.asarray(dark.values, dtype=np.float32)
@@ -63,7 +63,7 @@ class LensletGrid(Stage):
         model = est.model
         write_overlay(ctx.artifact("grid_overlay.png"), image, est, crop=params.overlay_crop)
         attrs = est.attrs()
-        attrs.update(source=source, dark_subtracted="dark" in inputs["raw"], notes=list(est.notes))
+        attrs.update(source=source, dark_subtracted=DARK_VAR in inputs[RAW_VAR], notes=list(est.notes))
         return xr.Dataset(
             {
                 "centres": (CENTRES_DIMS, model.centres()),

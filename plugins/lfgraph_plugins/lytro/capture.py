@@ -18,6 +18,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVER, ATTR_RAW_LENSLET_HINT,
+                           ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE_IMAGE, WHITE_VAR)
 from lfgraph_plugins.lytro.container import LytroContainer, LytroFormatError, read_container
 from lfgraph_plugins.lytro.generic import raw_dataset
 from lfgraph_plugins.lytro.raw import decode_payload, lookup
@@ -61,20 +63,20 @@ def load_lfr(path: str | Path, *, white_images: str | Path | None = None) -> xr.
     lens = {k: lookup(md, f"devices.lens.{k}", required=False)
             for k in ("zoomStep", "focusStep", "focalLength", "fNumber")}
     unused = [{k: s[k] for k in ("index", "sha1", "length", "paths", "content")} for s in c.unused_sections]
-    attrs = {"driver": "lytro-lfr", "source_file": str(path), **fmt.to_attrs(),
-             "camera": {k: v for k, v in camera.items() if v is not None},
+    attrs = {ATTR_RAW_DRIVER: "lytro-lfr", ATTR_RAW_SOURCE_FILE: str(path), **fmt.to_attrs(),
+             ATTR_CAMERA: {k: v for k, v in camera.items() if v is not None},
              "lens": {k: v for k, v in lens.items() if v is not None},
-             "camera_metadata": json.dumps(md), "private_metadata": json.dumps(pm),
+             ATTR_RAW_CAMERA_METADATA: json.dumps(md), "private_metadata": json.dumps(pm),
              "container": {"sections": len(c.sections), "unused_sections": unused}}
     hint = lenslet_hint(md)
     if hint:
-        attrs["lenslet_hint"] = hint
+        attrs[ATTR_RAW_LENSLET_HINT] = hint
     frames = {}
     if white_images is not None:
         entry = select_white_for(c, white_images)
         white, wattrs = load_white_image(entry, shape=raw.shape)
-        frames["white"] = (white, wattrs)
-        attrs["white_image"] = {k: wattrs[k] for k in ("file", "serial", "zoomStep", "focusStep")}
+        frames[WHITE_VAR] = (white, wattrs)
+        attrs[ATTR_RAW_WHITE_IMAGE] = {k: wattrs[k] for k in ("file", "serial", "zoomStep", "focusStep")}
     return raw_dataset(raw, attrs, frames=frames)
 
 

@@ -21,7 +21,9 @@ from typing import Any, Sequence
 import numpy as np
 import xarray as xr
 
-from lfgraph.model import RAW_DIMS, RAW_VAR, json_attr
+from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK,
+                           ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVER, ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE,
+                           ATTR_RAW_WHITE_BALANCE, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr)
 from lfgraph_plugins.lytro.white_db import read_plain_image
 
 PATTERNS = ("RGGB", "GRBG", "GBRG", "BGGR")
@@ -106,7 +108,7 @@ def load_raw_image(path: str | Path, *, white: str | Path | None = None, dark: s
     if not 1 <= bits <= 8 * raw.dtype.itemsize:
         raise ValueError(f"{path}: bit_depth {bits} does not fit its {raw.dtype} pixels")
     frames = {}
-    for name, frame_path in (("white", white), ("dark", dark)):
+    for name, frame_path in ((WHITE_VAR, white), (DARK_VAR, dark)):
         if frame_path is None:
             continue
         frame = _mosaic_image(Path(frame_path), to_gray=to_gray, what=f"{name} frame")
@@ -116,10 +118,11 @@ def load_raw_image(path: str | Path, *, white: str | Path | None = None, dark: s
         frames[name] = (frame, {"file": str(frame_path)})
     args = {"bayer": pattern, "black_level": black_level, "white_level": white_level, "bit_depth": bits}
     attrs = {
-        "driver": "raw-image", "source_file": str(path), "bayer_pattern": pattern,
-        "black": per_site(0 if black_level is None else black_level, what="black_level"),
-        "white": per_site((1 << bits) - 1 if white_level is None else white_level, what="white_level"),
-        "bit_depth": bits, "camera": {"driver": "raw-image"}, "camera_metadata": json.dumps(json_attr(args)),
+        ATTR_RAW_DRIVER: "raw-image", ATTR_RAW_SOURCE_FILE: str(path), ATTR_RAW_BAYER: pattern,
+        ATTR_RAW_BLACK: per_site(0 if black_level is None else black_level, what="black_level"),
+        ATTR_RAW_WHITE: per_site((1 << bits) - 1 if white_level is None else white_level, what="white_level"),
+        ATTR_RAW_BIT_DEPTH: bits, ATTR_CAMERA: {"driver": "raw-image"},
+        ATTR_RAW_CAMERA_METADATA: json.dumps(json_attr(args)),
     }
     return raw_dataset(raw, attrs, frames=frames)
 
@@ -172,10 +175,11 @@ def load_rawpy(path: str | Path) -> xr.Dataset:
                 "daylight_whitebalance": r.daylight_whitebalance, "rgb_xyz_matrix": r.rgb_xyz_matrix,
                 "num_colors": r.num_colors, "sizes": dict(r.sizes._asdict())}
     attrs = {
-        "driver": "rawpy", "source_file": str(path), "bayer_pattern": pattern, "black": black.tolist(),
-        "white": per_site(white, what="white_level"), "bit_depth": max(1, white.bit_length()),
-        "camera": {"driver": "rawpy", "color_desc": desc}, "camera_metadata": json.dumps(json_attr(meta)),
+        ATTR_RAW_DRIVER: "rawpy", ATTR_RAW_SOURCE_FILE: str(path), ATTR_RAW_BAYER: pattern,
+        ATTR_RAW_BLACK: black.tolist(), ATTR_RAW_WHITE: per_site(white, what="white_level"),
+        ATTR_RAW_BIT_DEPTH: max(1, white.bit_length()), ATTR_CAMERA: {"driver": "rawpy", "color_desc": desc},
+        ATTR_RAW_CAMERA_METADATA: json.dumps(json_attr(meta)),
     }
     if wb.size == 4 and np.all(wb[:3] > 0):
-        attrs["white_balance"] = wb[sites].tolist()
+        attrs[ATTR_RAW_WHITE_BALANCE] = wb[sites].tolist()
     return raw_dataset(raw, attrs)

@@ -26,6 +26,9 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from lfgraph.model import (ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK, ATTR_RAW_CCM,
+                           ATTR_RAW_EXPOSURE_BIAS, ATTR_RAW_WHITE, ATTR_RAW_WHITE_BALANCE)
+
 ILLUM_SHAPE = (5368, 7728)  # (rows, cols)
 F01_SHAPE = (3280, 3280)
 
@@ -272,14 +275,14 @@ class RawFormat:
 
     def to_attrs(self) -> dict:
         """Return the JSON-serialisable attrs shared by the raw readers."""
-        attrs = {"bayer_pattern": self.pattern, "black": self.per_site(self.black),
-                 "white": self.per_site(self.white), "bit_depth": int(self.bits)}
+        attrs = {ATTR_RAW_BAYER: self.pattern, ATTR_RAW_BLACK: self.per_site(self.black),
+                 ATTR_RAW_WHITE: self.per_site(self.white), ATTR_RAW_BIT_DEPTH: int(self.bits)}
         if self.white_balance is not None:
-            attrs["white_balance"] = self.per_site(self.white_balance)
+            attrs[ATTR_RAW_WHITE_BALANCE] = self.per_site(self.white_balance)
         if self.ccm is not None:
-            attrs["ccm"] = self.ccm
+            attrs[ATTR_RAW_CCM] = self.ccm
         if self.exposure_bias is not None:
-            attrs["exposure_bias"] = float(self.exposure_bias)
+            attrs[ATTR_RAW_EXPOSURE_BIAS] = float(self.exposure_bias)
         return attrs
 
 

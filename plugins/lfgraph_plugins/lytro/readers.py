@@ -15,8 +15,8 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from lfgraph import Params, Reader
+from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
 from lfgraph.stage import read_magic
-from lfgraph.model import RAW_DIMS
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
 from lfgraph_plugins.lytro.generic import load_raw_image, load_rawpy
@@ -45,7 +45,7 @@ class LytroLfrReader(Reader):
     version = "1"
     description = "Lytro Illum .LFR / F01 raw .lfp: verified container, unpacked raw mosaic, optional white image."
     Params = LytroLfrParams
-    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS}
+    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS}
     patterns = ("*.lfr", "*.LFR", "*.lfp", "*.LFP")
 
     def run(self, inputs, params, ctx):
@@ -87,7 +87,7 @@ class RawImageReader(Reader):
     version = "1"
     description = "A plain PNG/TIFF/JPEG lenslet image with optional white and dark frames (generic cameras)."
     Params = RawImageParams
-    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS, "dark": RAW_DIMS}
+    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
     patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 
     @classmethod

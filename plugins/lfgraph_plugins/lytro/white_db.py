@@ -26,6 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from lfgraph.model import ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_WHITE_METADATA
 from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, pack_raw, raw_format, unpack_raw
 
 RAW_SUFFIXES = (".raw",)
@@ -215,10 +216,10 @@ def load_white_image(entry: WhiteEntry, *, shape: tuple[int, int] | None = None)
     if fmt is not None:
         attrs.update(fmt.to_attrs())
     else:
-        for key in ("black", "white", "bayer_pattern"):
+        for key in (ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_BAYER):
             if key in entry.metadata:
                 attrs[key] = entry.metadata[key]
-    attrs["white_metadata"] = json.dumps(entry.metadata)
+    attrs[ATTR_RAW_WHITE_METADATA] = json.dumps(entry.metadata)
     return image, attrs
 
 

@@ -7,7 +7,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_DIMS, STACK_VAR, json_attr, lf_arrays
+from lfgraph.model import STACK_DIMS, FOCAL_STACK_VAR, json_attr, lf_arrays
 from lfgraph.params import PAPER_ALPHA, AlphaRange, AlphaSpec, alpha_values
 
 WEIGHT_SUM_VAR = "weight_sum"
@@ -22,14 +22,14 @@ class FocalStackParams(Params):
 
 class FocalStack(Stage):
     id = "focal-stack"
-    version = "1"
+    version = "2"  # 2: the variable is ``focal_stack`` (was ``stack``)
     description = (
         "Refocus by bilinear shift-and-sum (replicated borders, weight-normalised) at every α "
         "of a grid: the paper's focal stack (default α = −2:0.21:2)."
     )
     Params = FocalStackParams
     inputs = ("lf",)
-    outputs = {STACK_VAR: STACK_DIMS, WEIGHT_SUM_VAR: ("alpha", "y", "x")}
+    outputs = {FOCAL_STACK_VAR: STACK_DIMS, WEIGHT_SUM_VAR: ("alpha", "y", "x")}
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack  # kernels load when the stage runs
@@ -45,7 +45,7 @@ class FocalStack(Stage):
 
 
 def stack_dataset(ds: xr.Dataset, stack: np.ndarray, wsum: np.ndarray, alphas) -> xr.Dataset:
-    """Wrap a focal stack as a dataset with ``stack`` and ``weight_sum``, coordinates from ``ds``.
+    """Wrap a focal stack as a dataset with ``focal_stack`` and ``weight_sum``, coordinates from ``ds``.
 
     Parameters
     ----------
@@ -69,7 +69,7 @@ def stack_dataset(ds: xr.Dataset, stack: np.ndarray, wsum: np.ndarray, alphas) -
     )
     return xr.Dataset(
         {
-            STACK_VAR: (STACK_DIMS, stack),
+            FOCAL_STACK_VAR: (STACK_DIMS, stack),
             WEIGHT_SUM_VAR: (("alpha", "y", "x"), wsum),
         },
         coords={

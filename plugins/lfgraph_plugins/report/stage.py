@@ -12,7 +12,8 @@ from html import unescape as html_unescape
 import xarray as xr
 
 from lfgraph import Params, Stage
-from lfgraph.model import ATTR_SECONDS, ATTR_STAGE, ATTR_STORE_BYTES, LF_VAR
+from lfgraph.model import (ATTR_SECONDS, ATTR_STAGE, ATTR_STORE_BYTES, LF_VAR, centre_index_of_offsets,
+                           centre_view_index)
 from lfgraph_plugins.report.html import Section, fmt, line_plot, png_bytes, render_html
 
 MAX_TABLE_CELLS = 600
@@ -110,7 +111,9 @@ def _thumbnails(name: str, var: xr.DataArray, *, width: int):
 
     lead = [d for d in var.dims if d not in ("y", "x", "channel")]
     if lead and lead[0] == "u" and "v" in lead:  # a light field: show its centre view
-        var = var.isel(u=var.sizes["u"] // 2, v=var.sizes["v"] // 2)
+        iu, iv = (centre_index_of_offsets(var[d].values) if d in var.coords else centre_view_index(var.sizes[d])
+                  for d in ("u", "v"))
+        var = var.isel(u=iu, v=iv)
         lead = []
     items = []
     if not lead:

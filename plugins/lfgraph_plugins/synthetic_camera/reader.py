@@ -11,7 +11,7 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from lfgraph import Params, Reader
-from lfgraph.model import ATTR_GRID, ATTR_GROUND_TRUTH, RAW_DIMS, json_attr
+from lfgraph.model import ATTR_GRID, ATTR_GROUND_TRUTH, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr
 from lfgraph_plugins.synthetic_camera.optics import camera_for_lenslets
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
 
@@ -44,7 +44,7 @@ class SyntheticLytro(Reader):
                    "textured planes at known distances: writes .LFR + white images + ground truth to the "
                    "artifact folder, returns raw/white as lytro-lfr does plus attrs ground_truth and rois.")
     Params = SyntheticLytroParams
-    outputs = {"raw": RAW_DIMS, "white": RAW_DIMS}
+    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS}
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.lytro.capture import load_lfr
