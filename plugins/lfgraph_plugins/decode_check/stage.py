@@ -48,7 +48,7 @@ class LensletNaiveCompare(Stage):
         # kernels load when the stage runs
         from lfgraph_plugins.decode.dehex import output_width
         from lfgraph_plugins.decode.pipeline import needs_squaring
-        from lfgraph_plugins.decode_check.compare import central_index, compare_sharpness, default_region, views_mean
+        from lfgraph_plugins.decode_check.compare import compare_sharpness, default_region, views_mean
         from lfgraph_plugins.decode_check.naive import naive_lenslet_image, sensor_image
 
         raw_ds, lf_ds = inputs["raw"], inputs["lf"]
