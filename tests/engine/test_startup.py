@@ -51,7 +51,7 @@ def test_a_stage_still_finds_its_kernels_when_it_runs(tmp_path):
         "st = FocalStack()\n"
         "out = st.run({'lf': ds}, st.Params(alpha=[0.0]), StageContext(capture='c', node='n'))\n"
         "assert 'numba' in sys.modules\n"
-        "print(float(out['stack'].values.mean()))\n"
+        "print(float(out['focal_stack'].values.mean()))\n"
     )
     done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
