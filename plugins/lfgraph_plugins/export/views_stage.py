@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_DIMS, STACK_VAR, check_light_field, view_file_stem
+from lfgraph.model import check_light_field, focal_stack_of, view_file_stem
 from lfgraph_plugins.export.stage import _listing
 
 SWEEP_GIF = "refocus_sweep.gif"
@@ -66,9 +66,10 @@ class ExportGif(Stage):
         files, extra = [], {}
         if "stack" in inputs:
             ds = inputs["stack"]
-            if STACK_VAR not in ds or tuple(ds[STACK_VAR].dims) != STACK_DIMS:
-                raise ValueError(f"input 'stack': no {STACK_VAR!r} {STACK_DIMS} (has {sorted(ds.data_vars)})")
-            stack = np.asarray(ds[STACK_VAR].values, dtype=np.float32)
+            try:
+                stack = np.asarray(focal_stack_of(ds).values, dtype=np.float32)  # also a pre-rename store's 'stack'
+            except ValueError as exc:
+                raise ValueError(f"input 'stack': {exc}") from None
             write_gif(ctx.artifact(SWEEP_GIF), list(stack), duration_ms=params.duration_ms, exposure=params.exposure)
             files.append(SWEEP_GIF)
             extra["sweep_alpha"] = [float(a) for a in ds["alpha"].values]

@@ -45,7 +45,7 @@ class DecodeRecipe(Recipe):
                 [float(a) for a in refocus]
             stages["stack"] = {"plugin": "focal-stack", "inputs": {"lf": lf}, "params": {"alpha": alpha}}
             stages["refocused"] = {"plugin": "export-png", "inputs": {"images": "stack"},
-                                   "params": {"variables": ["stack"]}}
+                                   "params": {"variables": ["focal_stack"]}}
         if options.gif:
             sweep = "stack"
             if refocus is None or isinstance(refocus, (list, tuple)):  # a few α are no sweep: make one
