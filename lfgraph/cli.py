@@ -57,12 +57,25 @@ plugins: any distribution with an entry point in the group 'lfgraph';
 LFGRAPH_DISABLE_PLUGINS=name,other skips some ('*' skips all)."""
 
 
+def _version() -> str:
+    """The installed distribution's version (the package's own when run from a source tree)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("lfgraph")
+    except PackageNotFoundError:
+        from lfgraph import __version__
+
+        return __version__
+
+
 def _parser() -> argparse.ArgumentParser:
     fmt = argparse.RawDescriptionHelpFormatter
     p = argparse.ArgumentParser(
         prog="lfgraph", formatter_class=fmt, epilog=_EPILOG,
         description="Light-field batch engine: pipeline YAML + data catalog → one Dask graph over "
                     "captures × stages → zarr stores {workdir}/{capture}/{node}.zarr.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     run = sub.add_parser(
@@ -87,7 +100,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--sources", default=None, metavar="A,B",
                      help="comma-separated catalog sources (overrides the pipeline's selection)")
     run.add_argument("--workdir", type=Path, default=None, help="override the pipeline's workdir")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--no-progress", action="store_true",
+                     help="no progress report (default: a status line naming the running stage and capture "
+                          "on a terminal, plain lines when stderr is a file or pipe)")
+    run.add_argument("--dashboard", action="store_true",
+                     help="print the dask dashboard address (a LocalCluster started here serves one; "
+                          "alone it implies --scheduler distributed)")
+    run.add_argument("--performance-report", type=Path, default=None, metavar="FILE",
+                     help="write dask's HTML performance report of the run to FILE (a dask.distributed run; "
+                          "alone it implies --scheduler distributed)")
     run.add_argument("-v", "--verbose", action="store_true", help="print tracebacks of failures")
     run.add_argument("--json", action="store_true",
                      help="print the summary (per node and the rows of results.csv) as JSON on stdout")
@@ -171,12 +192,31 @@ def _cmd_run(args) -> int:
     from lfgraph.execute import FAILED, NodeFailed, check_scheduler, run_plan, was_interrupted, INTERRUPTED
     from lfgraph.summary import format_summary, one_line
 
-    scheduler = args.scheduler or ("distributed" if args.workers else "threads")
+    wants_cluster = args.workers or args.dashboard or args.performance_report
+    scheduler = args.scheduler or ("distributed" if wants_cluster else "threads")
     try:
         check_scheduler(scheduler)
     except ValueError as exc:
         print(f"error: --scheduler: {exc}", file=sys.stderr)
         return 2
+    local = scheduler in ("threads", "processes", "synchronous")
+    for flag, value in (("--dashboard", args.dashboard), ("--performance-report", args.performance_report)):
+        if value and local:
+            print(f"error: {flag} needs a dask.distributed run, not --scheduler {scheduler} "
+                  f"(use --workers N, --scheduler distributed or a scheduler address)", file=sys.stderr)
+            return 2
+    report_file = args.performance_report
+    if report_file is not None:
+        report_file = report_file.resolve()
+        if not report_file.parent.is_dir():
+            print(f"error: --performance-report: {report_file.parent}: no such folder", file=sys.stderr)
+            return 2
+
+    def on_client(client):
+        if args.dashboard:
+            link = client.dashboard_link
+            print(f"dashboard: {link}" if link else "dashboard: the scheduler serves none (bokeh missing there?)",
+                  file=sys.stderr, flush=True)
     sources = None
     if args.sources is not None:
         sources = [s.strip() for s in args.sources.split(",") if s.strip()]
@@ -184,7 +224,8 @@ def _cmd_run(args) -> int:
     start = time.perf_counter()
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
-                           fail_fast=args.fail_fast, progress=False if args.no_progress else None)
+                           fail_fast=args.fail_fast, progress=False if args.no_progress else None,
+                           dashboard=args.dashboard, performance_report=report_file, on_client=on_client)
     except NodeFailed as exc:
         print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return 1
@@ -209,6 +250,8 @@ def _cmd_run(args) -> int:
         print(format_summary(results, wall=wall))
         print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
               f"files in <node>.files/" + (f"; per capture × ROI: {csv_path}" if csv_path else ""))
+    if report_file is not None:
+        print(f"performance report: {report_file}", file=sys.stderr)
     if was_interrupted(results):
         n = sum(r.error == INTERRUPTED for r in results)
         print(f"interrupted: {n} node(s) did not start; the ones that had started finished and were "

@@ -29,6 +29,7 @@ from typing import Iterator
 import dask
 import xarray as xr
 
+from lfgraph import progress
 from lfgraph.compile import NodeTask, Plan
 from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS, ATTR_PARAMS,
                            ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
@@ -99,7 +100,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
         with replacing_folder(task.context.artifact_dir):
             inputs = {name: ({m: _load_input(p) for m, p in path.items()} if isinstance(path, dict)
                              else _load_input(path)) for name, path in task.input_stores.items()}
-            out = task.stage.run(inputs, task.params, task.context)
+            with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
+                out = task.stage.run(inputs, task.params, task.context)
             if not isinstance(out, xr.Dataset):
                 raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
             seconds = time.perf_counter() - start
@@ -182,7 +184,9 @@ def check_scheduler(scheduler: str) -> None:
 
 
 def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = None,
-             force: bool = False, fail_fast: bool = False, progress: bool | None = None) -> list[NodeResult]:
+             force: bool = False, fail_fast: bool = False, progress: bool | None = None,
+             dashboard: bool = False, performance_report: str | os.PathLike | None = None,
+             on_client=None) -> list[NodeResult]:
     """Execute the plan and return one :class:`NodeResult` per node.
 
     Parameters
@@ -193,23 +197,47 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     workers : int, optional
         Worker count (local pools or the LocalCluster; ``workers`` alone implies a LocalCluster).
     progress : bool, optional
-        Show a progress bar on stderr; default when stderr is a terminal.
+        Report progress on stderr (:mod:`lfgraph.progress`): ``None`` (default) draws a status
+        line naming the running stages and captures on a terminal and prints plain lines
+        otherwise; ``False`` is silent.
+    dashboard : bool
+        Serve the dask dashboard of a LocalCluster started here (on a free port).
+    performance_report : path, optional
+        Write dask's HTML performance report of the run there (dask.distributed runs only).
+    on_client : callable, optional
+        Called with the ``distributed.Client`` once it is connected (e.g. to print its dashboard).
 
     On dask.distributed, a node whose task is lost (e.g. its worker died) is ``failed`` and its
     dependents ``skipped``; the other captures carry on.
     """
     check_scheduler(scheduler)
-    if progress is None:
-        progress = sys.stderr.isatty()
     with _interruptible(plan.workdir) as interrupt_file:
         graph = build_graph(plan, force=force, fail_fast=fail_fast, interrupt_file=interrupt_file)
         keys = list(graph)
-        with _scheduler(scheduler, workers) as (client, local):
-            if client is not None:
-                return _run_distributed(plan, client, graph, keys, progress=progress, fail_fast=fail_fast)
-            with _local_progress(progress):
-                values = dask.compute(*[graph[k] for k in keys], **local)
+        with _scheduler(scheduler, workers, dashboard=dashboard) as (client, local):
+            if client is None and performance_report is not None:
+                raise ValueError("a performance report needs a dask.distributed run "
+                                 "(--workers N, --scheduler distributed or a scheduler address)")
+            board = progress_board(len(keys)) if progress is not False else contextlib.nullcontext()
+            with board as bar:
+                if client is not None:
+                    if on_client is not None:
+                        on_client(client)
+                    report = contextlib.nullcontext()
+                    if performance_report is not None:
+                        from distributed import performance_report as dask_report
+
+                        report = dask_report(filename=os.fspath(performance_report))
+                    with report:
+                        return _run_distributed(plan, client, graph, keys, bar=bar, fail_fast=fail_fast)
+                with _local_progress(bar, {graph[k].key: k for k in keys}):
+                    values = dask.compute(*[graph[k] for k in keys], **local)
         return list(values)
+
+
+def progress_board(total: int) -> progress.Progress:
+    """The run's display on stderr: a status line on a terminal, plain lines otherwise."""
+    return progress.Progress(total)
 
 
 def was_interrupted(results: list[NodeResult]) -> bool:
@@ -249,26 +277,22 @@ def _interruptible(workdir) -> Iterator[str | None]:
             flag.unlink()
 
 
-def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, progress: bool,
-                     fail_fast: bool) -> list[NodeResult]:
+def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool) -> list[NodeResult]:
     from distributed import as_completed
 
     futures = client.compute([graph[k] for k in keys])
     index = {future.key: i for i, future in enumerate(futures)}
     fetched: dict[int, NodeResult] = {}
-    bar = _TextBar(len(futures)) if progress else None
-    try:  # results are fetched as they finish: a worker that dies later cannot take them along
-        completed = as_completed(futures, with_results=True, raise_errors=False)
-        for done, (future, value) in enumerate(completed, start=1):
-            if bar is not None:
-                bar.draw(done)
-            if isinstance(value, NodeResult):
-                fetched[index[future.key]] = value
-            elif fail_fast:
-                raise value if isinstance(value, BaseException) else future.exception()
-    finally:
+    # results are fetched as they finish: a worker that dies later cannot take them along
+    for future, value in as_completed(futures, with_results=True, raise_errors=False):
+        i = index[future.key]
         if bar is not None:
-            bar.close()
+            ok = isinstance(value, NodeResult)
+            bar.finish(keys[i], value.status if ok else "lost", value.seconds if ok else None)
+        if isinstance(value, NodeResult):
+            fetched[i] = value
+        elif fail_fast:
+            raise value if isinstance(value, BaseException) else future.exception()
     results: dict[tuple[str, str], NodeResult] = {}
     for i, (key, future) in enumerate(zip(keys, futures)):
         capture, node = key
@@ -288,30 +312,8 @@ def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, progress: b
     return [results[k] for k in keys]
 
 
-class _TextBar:
-    """dask's text progress bar, drawn on stderr (distributed's own draws on stdout)."""
-
-    def __init__(self, total: int, *, width: int = 40, out=None):
-        self.total, self.width = total, width
-        self.out = out if out is not None else sys.stderr
-        self.start = time.perf_counter()
-        self.draw(0)
-
-    def draw(self, done: int) -> None:
-        from dask.utils import format_time
-
-        frac = done / self.total if self.total else 1.0
-        elapsed = format_time(time.perf_counter() - self.start)
-        self.out.write(f"\r[{'#' * int(self.width * frac):<{self.width}}] | {int(100 * frac)}% Completed | {elapsed}")
-        self.out.flush()
-
-    def close(self) -> None:
-        self.out.write("\n")
-        self.out.flush()
-
-
 @contextlib.contextmanager
-def _scheduler(scheduler: str, workers: int | None) -> Iterator:
+def _scheduler(scheduler: str, workers: int | None, *, dashboard: bool = False) -> Iterator:
     if scheduler.startswith(ADDRESS_PREFIXES):
         from distributed import Client
 
@@ -321,7 +323,7 @@ def _scheduler(scheduler: str, workers: int | None) -> Iterator:
         from distributed import Client, LocalCluster
 
         with LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+                          dashboard_address=":0" if dashboard else None) as cluster, Client(cluster) as client:
             yield client, None
     else:
         local = {"scheduler": scheduler}
@@ -331,11 +333,21 @@ def _scheduler(scheduler: str, workers: int | None) -> Iterator:
 
 
 @contextlib.contextmanager
-def _local_progress(show: bool) -> Iterator[None]:
-    if show:
-        from dask.diagnostics import ProgressBar
+def _local_progress(bar, names: dict) -> Iterator[None]:
+    """Feed ``bar`` from dask's local scheduler: a task started / finished (``names``: key → task)."""
+    if bar is None:
+        yield
+        return
+    from dask.callbacks import Callback
 
-        with ProgressBar(out=sys.stderr):
-            yield
-    else:
+    def pretask(key, dsk, state):
+        if key in names:
+            bar.begin(names[key])
+
+    def posttask(key, result, dsk, state, worker_id):
+        if key in names:
+            ok = isinstance(result, NodeResult)
+            bar.finish(names[key], result.status if ok else "done", result.seconds if ok else None)
+
+    with Callback(pretask=pretask, posttask=posttask):
         yield

@@ -2,6 +2,7 @@
 
 import os
 import pty
+import re
 import subprocess
 import sys
 import time
@@ -10,7 +11,8 @@ import pytest
 
 from lfgraph.cli import main
 
-BAR = "% Completed"
+BAR = re.compile(r"\[#* *\] \d+/12 +\d+%")  # lfgraph.progress status line: [###   ] 3/12  25%
+CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f]")  # anything but newline
 
 
 def _run_in_pty(argv, *, cwd, timeout=60.0):
@@ -40,14 +42,18 @@ def test_progress_bar_on_a_terminal_and_not_on_a_pipe(toy_project, toy_only):
     pipeline = str(toy_project / "pipeline.yaml")
     code, out = _run_in_pty([sys.executable, "-m", "lfgraph", "run", pipeline], cwd=toy_project)
     assert code == 0, out
-    assert BAR in out and "100% Completed" in out, out  # dask's bar, drawn on the terminal
+    assert BAR.search(out), out  # the status line, redrawn on the terminal
     assert "12 computed, 0 reused, 0 failed" in out
+    # erased before the results: the last status line leaves nothing on screen
+    assert not BAR.search(out.rsplit("\r\x1b[K", 1)[1]), out
 
     # the same command with stdout / stderr on pipes: a log, no bar (and a clean summary)
     proc = subprocess.run([sys.executable, "-m", "lfgraph", "run", pipeline, "--force"],
                           cwd=toy_project, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
-    assert BAR not in proc.stdout and BAR not in proc.stderr
+    assert not BAR.search(proc.stdout) and not BAR.search(proc.stderr)
+    assert not CONTROL.search(proc.stderr), repr(proc.stderr)  # plain lines, no \r or escapes
+    assert "lfgraph: [12/12] " in proc.stderr
     assert "12 computed, 0 reused, 0 failed" in proc.stdout
 
 

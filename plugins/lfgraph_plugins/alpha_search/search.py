@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfgraph import progress
 from lfgraph.params import check_roi
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
 from lfgraph_plugins.alpha_search.window import sample_reach, window_for
@@ -215,4 +216,5 @@ def search_alpha(
         best[i] = alphas[int(np.argmax(sharp[i]))]
         sharp_fine[i] = fine_sharpness(lf, u=u, v=v, roi=slices[name], alphas=best[i] + offsets, weight=weight)
         refined[i] = parabola_peak(best[i] + offsets, sharp_fine[i], halfwidth=max(refine_halfwidth, 2 * refine_step))
+        progress.report(i + 1, len(names), what="ROI")
     return AlphaSearchResult(names, alphas, sharp, best, offsets, sharp_fine, refined)
