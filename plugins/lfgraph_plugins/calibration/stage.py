@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-import cv2
 import numpy as np
 import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import LF_VAR, check_light_field, json_attr
-from lfgraph_plugins.calibration.corners import BoardNotFound, board_points, find_corners, grid_spacing_px
-from lfgraph_plugins.calibration.zhang import MIN_POSES, calibrate
+from lfgraph_plugins.calibration.limits import MIN_POSES  # the kernels (OpenCV) load when a stage runs
 
 XY, XYZ = ["x", "y"], ["x", "y", "z"]
 POSES_KIND = "checkerboard-poses"
@@ -47,6 +45,8 @@ class CheckerboardCorners(Stage):
     outputs = {"corners": ("corner", "xy"), "board_mm": ("corner", "xyz")}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.calibration.corners import BoardNotFound, board_points, find_corners, grid_spacing_px
+
         image, u, v = central_view(inputs["lf"])
         square = _pair(params.square_mm)
         try:
@@ -88,6 +88,8 @@ class CameraCalibration(Stage):
                "tvec": ("pose", "xyz"), "reprojection_rms": ("pose",), "board_centre_mm": ("pose", "xyz")}
 
     def run(self, inputs, params, ctx):
+        from lfgraph_plugins.calibration.zhang import calibrate
+
         found = inputs["corners"]
         poses = list(found)
         sizes = {tuple(found[p].attrs["image_size"]) for p in poses}
@@ -113,6 +115,8 @@ class CameraCalibration(Stage):
 
 def calibration_dataset(cal, poses: list[str], boards: list[np.ndarray], *, image_size: list[int]) -> xr.Dataset:
     """The store of a calibration: intrinsics, distortion, per-pose extrinsics and errors."""
+    import cv2
+
     centres = cal.board_centres(boards)
     std = cal.intrinsics_std
     return xr.Dataset(

@@ -19,9 +19,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-#: Unknowns: fx, fy, cx, cy, k1, k2 (+ 6 per pose); Zhang needs ≥ 3 views of a plane for a
-#: general K (2 with a known principal point).
-MIN_POSES = 3
+from lfgraph_plugins.calibration.limits import MIN_POSES
+
 #: A pose whose board foreshortens by less than this across its extent counts as fronto-parallel.
 MIN_FORESHORTENING = 0.01
 
