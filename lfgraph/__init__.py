@@ -9,5 +9,17 @@ through the ``lfgraph`` entry-point group, as any third-party plugin does.
 from lfgraph.hookspecs import hookimpl
 from lfgraph.stage import Params, Reader, Stage, StageContext
 
-__all__ = ["hookimpl", "Params", "Reader", "Stage", "StageContext"]
+
+
+def open(path, *, white=None, reader=None, decode=False):  # noqa: A001 - lfgraph.open, like xarray's
+    """Open a capture (any installed reader's) or an lfgraph store as an ``xarray.Dataset``.
+
+    See :func:`lfgraph.opening.open_any` for the parameters.
+    """
+    from lfgraph.opening import open_any
+
+    return open_any(path, white=white, reader=reader, decode=decode)
+
+
+__all__ = ["hookimpl", "open", "Params", "Reader", "Stage", "StageContext"]
 __version__ = "0.1.0"

@@ -2,10 +2,7 @@
 through the CLI, checked against the camera's ground truth and independent formulas; bad input."""
 
 import csv
-import io
 import json
-import tarfile
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -16,12 +13,9 @@ from PIL import Image
 
 from lfgraph.cli import main
 
-pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarning")
+from capture_facts import FOCUS, N_VIEWS, SERIAL, ZOOM, retag
 
-SIZE = (60, 80)  # lenslet rows × cols: a 748 × 1146 sensor crop of the synthetic Illum
-N_VIEWS = 15  # the Illum decode: 15 × 15 views
-SERIAL, ZOOM, FOCUS = "SYNTH-ILLUM-0001", -1040, -300  # the synthetic camera's defaults
-OTHER_ALPHAS = (-1.6, 1.4)
+pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarning")
 
 
 def _srgb(x):
@@ -35,64 +29,6 @@ def _tenengrad(gray):
     gx = cv2.Sobel(gray, cv2.CV_64F, 1, 0, ksize=3)
     gy = cv2.Sobel(gray, cv2.CV_64F, 0, 1, ksize=3)
     return float(np.mean(gx ** 2 + gy ** 2))
-
-
-def _retag(txt: bytes, *, serial=None, zoom=None, focus=None) -> bytes:
-    doc = json.loads(txt)
-    frame = doc["master"]["picture"]["frameArray"][0]["frame"]
-    if serial is not None:
-        frame["privateMetadata"]["camera"]["serialNumber"] = serial
-    lens = frame["metadata"]["devices"]["lens"]
-    lens["zoomStep"] = lens["zoomStep"] if zoom is None else zoom
-    lens["focusStep"] = lens["focusStep"] if focus is None else focus
-    return json.dumps(doc).encode()
-
-
-def _add(tar, name, data: bytes):
-    info = tarfile.TarInfo(name)
-    info.size = len(data)
-    tar.addfile(info, io.BytesIO(data))
-
-
-@pytest.fixture(scope="module")
-def capture(tmp_path_factory):
-    """The synthetic camera's LFR + white image, and a caldata tar in the camera's layout holding the
-    right white image among decoys (other zoom, other focus: black frames that would ruin a decode)."""
-    from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture
-    from lfgraph_plugins.synthetic_camera.reader import SyntheticLytroParams, resolve_camera
-
-    root = tmp_path_factory.mktemp("decode")
-    params = SyntheticLytroParams(size=SIZE)
-    paths = write_synthetic_capture(root / "cam", resolve_camera(params), params.scene, ideal_lf=False)
-    white_raw, white_txt = paths["white_raw"].read_bytes(), paths["white_txt"].read_bytes()
-    black = bytes(len(white_raw))
-    tar_path = root / f"caldata-{SERIAL}.tar"
-    with tarfile.open(tar_path, "w") as tar:
-        manifest = {"calibrationFiles": [{"name": f"MOD_000{i}.GCT", "hash": "0" * 40} for i in range(3)]}
-        _add(tar, "unitdata/cal_file_manifest.json", json.dumps(manifest).encode())
-        _add(tar, "unitdata/MOD_0000.RAW", black)
-        _add(tar, "unitdata/MOD_0000.TXT", _retag(white_txt, zoom=ZOOM + 400))
-        _add(tar, "unitdata/MOD_0001.RAW", white_raw)
-        _add(tar, "unitdata/MOD_0001.TXT", white_txt)
-        _add(tar, "unitdata/MOD_0002.RAW", black)
-        _add(tar, "unitdata/MOD_0002.TXT", _retag(white_txt, focus=FOCUS + 250))
-    truth = json.loads(paths["ground_truth"].read_text())
-    return {"lfr": paths["lfr"], "white_dir": paths["white_images"], "tar": tar_path, "truth": truth,
-            "root": root, "white_txt": white_txt, "white_raw": white_raw}
-
-
-@pytest.fixture(scope="module")
-def decoded(capture):
-    """One decode through the CLI: views, refocus at each object's α and two others, GIFs, ROIs."""
-    objects = capture["truth"]["objects"]
-    alphas = [round(o["alpha"], 4) + 0.0 for o in objects.values()] + list(OTHER_ALPHAS)  # + 0.0: no "-0"
-    rois = capture["root"] / "rois.yaml"
-    rois.write_text("".join(f"{name}: {o['roi']}\n" for name, o in objects.items()))
-    out = capture["root"] / "out"
-    argv = ["decode", str(capture["lfr"]), "--white", str(capture["tar"]), "--out", str(out), "--gif",
-            "--refocus=" + ",".join(f"{a:g}" for a in alphas), "--rois", str(rois), "--no-progress"]
-    code = main(argv)
-    return {"code": code, "out": out, "alphas": alphas, "argv": argv}
 
 
 def test_decode_writes_every_view_named_by_row_and_column(decoded, capsys):
@@ -212,7 +148,7 @@ def test_white_folder_without_the_cameras_white_image(capture, tmp_path, capsys)
     folder = tmp_path / "whites"
     folder.mkdir()
     (folder / "MOD_0000.RAW").write_bytes(capture["white_raw"])
-    (folder / "MOD_0000.TXT").write_bytes(_retag(capture["white_txt"], serial="B5143301610"))
+    (folder / "MOD_0000.TXT").write_bytes(retag(capture["white_txt"], serial="B5143301610"))
     err = _fails(["decode", str(capture["lfr"]), "--white", str(folder), "--out", str(tmp_path / "o")], capsys,
                  tmp_path / "o")
     assert f"no white image for camera serial {SERIAL} (zoomStep {ZOOM}, focusStep {FOCUS}) in {folder}" in err

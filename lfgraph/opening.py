@@ -1,0 +1,102 @@
+"""``lfgraph.open(PATH)``: any capture a reader opens, or any lfgraph store, as an ``xarray.Dataset``.
+
+* A zarr store (``{workdir}/{capture}/{node}.zarr``) opens with ``xarray.open_zarr`` — lazy,
+  chunked as written (one view per chunk).
+* A capture (a file or folder an installed reader opens; chosen as ``lfgraph decode`` chooses,
+  by :meth:`lfgraph.Reader.guess_can_open`, or by ``reader=``) is read by that reader: a raw
+  capture gives ``raw(row, col)`` (and ``white`` with ``white=``), a decoded one
+  ``lf(u, v, y, x, channel)``.
+* ``decode=True`` turns a raw capture into its light field in memory by the stages of the
+  registered ``decode`` recipe (the same ones ``lfgraph decode`` runs, up to the light field).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from lfgraph.model import LF_VAR
+
+
+def is_store(path: Path) -> bool:
+    """Whether ``path`` is a zarr store folder (v3 ``zarr.json`` or v2 ``.zgroup``)."""
+    return path.is_dir() and ((path / "zarr.json").is_file() or (path / ".zgroup").is_file())
+
+
+def open_any(path, *, white=None, reader: str | None = None, decode: bool = False):
+    """Open a capture or a store with the conventions' dims.
+
+    Parameters
+    ----------
+    path : str or Path
+        A capture file / folder, or a zarr store.
+    white : str or Path, keyword-only, optional
+        White images for a raw capture (a folder or a ``caldata-*.tar``).
+    reader : str, keyword-only, optional
+        The reader id (default: the first installed reader whose ``guess_can_open`` says yes).
+    decode : bool, keyword-only
+        Decode a raw capture to its light field.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    ValueError
+        When no reader opens the path (the message names it and the readers tried).
+    FileNotFoundError
+        When the path does not exist.
+    """
+    import xarray as xr
+
+    from lfgraph.plugins import default_plugins
+    from lfgraph.stage import StageContext
+
+    path = Path(path).expanduser()
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
+    if is_store(path):
+        return xr.open_zarr(str(path))
+    registry = default_plugins().registry
+    if reader is None:
+        hits = [rid for rid, cls in registry.readers.items() if _guess(cls, path)]
+        if not hits:
+            raise ValueError(f"{path}: no installed reader can open it (readers: {', '.join(sorted(registry.readers))}; "
+                             f"pass reader=NAME)")
+        reader = hits[0]
+    cls = registry.reader(reader)
+    white_path = Path(white).expanduser().resolve() if white is not None else None
+    params = cls.Params(**cls.catalog_args(path.resolve(), white=white_path))
+    with tempfile.TemporaryDirectory(prefix="lfgraph-open-") as tmp:
+        ctx = StageContext(capture=path.stem, node="source", artifact_dir=Path(tmp), catalog_dir=path.parent)
+        ds = cls().run({}, params, ctx).load()
+        if decode and LF_VAR not in ds:
+            ds = _decode(ds, cls, registry, ctx)
+    return ds
+
+
+def _guess(cls, path: Path) -> bool:
+    try:
+        return bool(cls.guess_can_open(path))
+    except Exception:  # noqa: BLE001 - a failing guess is a "no"
+        return False
+
+
+def _decode(ds, reader_cls, registry, ctx):
+    """Run the ``decode`` recipe's stages that lead to the light field, in memory."""
+    from dataclasses import replace
+
+    from lfgraph.recipes import RecipeOptions
+
+    stages = registry.recipe("decode")().stages(source_outputs=dict(reader_cls.outputs),
+                                                options=RecipeOptions(views=""))
+    outputs = {"source": ds}
+    for node, spec in stages.items():
+        cls = registry.stage(spec["plugin"])
+        inputs = {name: outputs[up] for name, up in spec.get("inputs", {}).items()}
+        outputs[node] = cls().run(inputs, cls.Params(**spec.get("params", {})), replace(ctx, node=node))
+    last = [out for out in outputs.values() if LF_VAR in out]
+    if not last:
+        raise ValueError(f"{ctx.capture}: the decode recipe gave no light field")
+    return last[-1]
