@@ -52,9 +52,13 @@ def index_points(
     pitch = min(np.hypot(*a), np.hypot(*b))
     centre = np.median(points, axis=0) if seed is None else np.asarray(seed, float)
     # seed: a centre in a dense patch (many detections within 4 pitches), near the centre
-    counts = cKDTree(points).query_ball_point(points, 4.0 * pitch, return_length=True)
+    # (densities of a strided sample of ≤ FIT_SAMPLE points plus the 1000 nearest the centre: the
+    # threshold needs the typical density, the seed only the centre's neighbourhood)
+    near_centre = np.argsort(np.hypot(*(points - centre).T))[:1000]
+    probe = np.union1d(_sample(n), near_centre)
+    counts = cKDTree(points).query_ball_point(points[probe], 4.0 * pitch, return_length=True)
     dense = counts >= 0.8 * counts.max()
-    cand = np.flatnonzero(dense)
+    cand = probe[dense]
     origin = points[cand[np.argmin(np.hypot(*(points[cand] - centre).T))]]
     dist = np.hypot(*(points - origin).T)
     inv = np.linalg.inv(np.array([a, b]))
@@ -71,11 +75,23 @@ def index_points(
         idx[sel] = near.astype(np.int64)
         if radius >= far:
             break
-        refit = _fit_inverse(points[good], idx[good], origin=origin, scale=radius, pitch=pitch)
+        fit_on = np.flatnonzero(good)
+        fit_on = fit_on[_sample(len(fit_on))]
+        refit = _fit_inverse(points[fit_on], idx[fit_on], origin=origin, scale=radius, pitch=pitch)
         if refit is not None:
             mapping = refit
         radius = min(1.5 * radius, far)
     return idx, good
+
+
+#: At most this many centres (an even stride through them) fit the index map and probe the
+#: density: a map of ≤ 10 coefficients is fixed long before, and a full Illum frame has 235 000.
+FIT_SAMPLE = 20_000
+
+
+def _sample(n: int) -> np.ndarray:
+    """Indices of an even stride of at most :data:`FIT_SAMPLE` of ``n`` items."""
+    return np.arange(0, n, max(1, -(-n // FIT_SAMPLE)))
 
 
 def _poly_terms(yn: np.ndarray, xn: np.ndarray, degree: int) -> np.ndarray:

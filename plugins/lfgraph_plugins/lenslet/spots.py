@@ -13,8 +13,8 @@ stays symmetric.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-from scipy import ndimage
 
 from lfgraph_plugins.lenslet.filters import gaussian
 
@@ -52,17 +52,65 @@ def find_candidates(
     s_raw = gaussian(raw, sigma)
     size = max(3, int(0.6 * pitch) | 1)
     big = max(5, int(1.2 * pitch) | 1)
-    is_max = s == ndimage.maximum_filter(s, size=size, mode="nearest")
-    ys, xs = np.nonzero(is_max)
+    ys, xs = _local_maxima(s, size // 2)
     if ys.size == 0:
         return np.zeros((0, 2), np.int64), np.zeros(0)
-    c_flat = s[ys, xs] - ndimage.minimum_filter(s, size=big, mode="nearest")[ys, xs]
-    c_raw = s_raw[ys, xs] - ndimage.minimum_filter(s_raw, size=big, mode="nearest")[ys, xs]
+    c_flat = s[ys, xs] - _window_min(s, ys, xs, big // 2)
+    c_raw = s_raw[ys, xs] - _window_min(s_raw, ys, xs, big // 2)
     keep = (c_flat > min_contrast * np.percentile(c_flat, 90)) & (
         c_raw > min_contrast * np.percentile(c_raw, 90)
     )
     keep &= c_flat > 0
     return np.stack([ys[keep], xs[keep]], axis=1).astype(np.int64), c_flat[keep]
+
+
+def _local_maxima(s: np.ndarray, r: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(ys, xs)`` of the pixels equal to the maximum of their ``(2r+1)²`` window (edges replicated).
+
+    The same pixels as ``s == scipy.ndimage.maximum_filter(s, 2r+1, mode="nearest")``, in row-major
+    order; the full window is checked only where the 3×3 one already holds.
+    """
+    mask = np.empty(s.shape, np.bool_)
+    _local_max_mask(s, r, mask)
+    return np.nonzero(mask)
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _local_max_mask(s, r, mask):
+    h, w = s.shape
+    for y in numba.prange(h):
+        ya, yb = max(y - 1, 0), min(y + 1, h - 1)
+        for x in range(w):
+            v = s[y, x]
+            xa, xb = max(x - 1, 0), min(x + 1, w - 1)
+            # the 4-neighbours first: in a smooth image nearly every pixel has a larger one
+            is_max = not (s[y, xb] > v or s[y, xa] > v or s[yb, x] > v or s[ya, x] > v
+                          or s[ya, xa] > v or s[ya, xb] > v or s[yb, xa] > v or s[yb, xb] > v)
+            if is_max:
+                for yy in range(y - r, y + r + 1):
+                    wy = min(max(yy, 0), h - 1)
+                    for xx in range(x - r, x + r + 1):
+                        if s[wy, min(max(xx, 0), w - 1)] > v:
+                            is_max = False
+                            break
+                    if not is_max:
+                        break
+            mask[y, x] = is_max
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _window_min(s, ys, xs, r):
+    """Minimum of the ``(2r+1)²`` window (edges replicated) at each ``(ys, xs)``:
+    ``scipy.ndimage.minimum_filter(s, 2r+1, mode="nearest")[ys, xs]``."""
+    h, w = s.shape
+    out = np.empty(ys.shape[0], s.dtype)
+    for k in numba.prange(ys.shape[0]):
+        m = s[ys[k], xs[k]]
+        for yy in range(max(ys[k] - r, 0), min(ys[k] + r, h - 1) + 1):
+            for xx in range(max(xs[k] - r, 0), min(xs[k] + r, w - 1) + 1):
+                m = min(m, s[yy, xx])
+        out[k] = m
+    return out
 
 
 def refine_centres(
@@ -74,7 +122,6 @@ def refine_centres(
     max_shift: float,
     max_iter: int = 40,
     tol: float = 2e-3,
-    chunk_pixels: int = 1_000_000,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Refine spot centres to sub-pixel precision (iterated windowed centroid).
 
@@ -92,8 +139,6 @@ def refine_centres(
         Spots that wander further than this from ``init`` are rejected.
     max_iter, tol : keyword-only
         Iteration limit and convergence tolerance (pixels).
-    chunk_pixels : int, keyword-only
-        Work-array budget (spots × window pixels) per chunk.
 
     Returns
     -------
@@ -105,19 +150,14 @@ def refine_centres(
     half = max(1, int(np.ceil(radius)) + 2)
     gy, gx = np.mgrid[-half : half + 1, -half : half + 1]
     disc = gy * gy + gx * gx <= (radius + 1.5) ** 2  # the window never reaches further
-    dy, dx = gy[disc].astype(np.float64), gx[disc].astype(np.float64)
+    dy, dx = gy[disc].astype(np.int64), gx[disc].astype(np.int64)
     image = np.pad(np.asarray(image, dtype=np.float32), half, mode="edge")
-    per = max(1, chunk_pixels // dy.size)
-    out = init.copy()
-    ok = np.zeros(len(init), dtype=bool)
-    for s0 in range(0, len(init), per):
-        part = init[s0 : s0 + per]
-        c, good = _refine_chunk(image, part + half, dy, dx, half, radius, max_iter, tol)
-        c -= half
-        room = _border_room(c, h, w)
-        out[s0 : s0 + per] = c
-        ok[s0 : s0 + per] = good & (room >= min_radius) & (np.hypot(*(c - part).T) <= max_shift)
-    return out, ok
+    c = init + half
+    good = _refine_kernel(image, c, dy, dx, half, h, w, float(radius), int(max_iter), float(tol))
+    c -= half
+    room = _border_room(c, h, w)
+    ok = good & (room >= min_radius) & (np.hypot(*(c - init).T) <= max_shift)
+    return c, ok
 
 
 def _border_room(c: np.ndarray, h: int, w: int) -> np.ndarray:
@@ -125,53 +165,62 @@ def _border_room(c: np.ndarray, h: int, w: int) -> np.ndarray:
     return np.minimum.reduce([c[:, 0], h - 1 - c[:, 0], c[:, 1], w - 1 - c[:, 1]])
 
 
-def _refine_chunk(image, init, dy, dx, half, radius, max_iter, tol):
-    """Iterate on ``image`` padded by ``half`` (``init`` in padded coordinates)."""
-    h, w = image.shape[0] - 2 * half, image.shape[1] - 2 * half
-    idy, idx = dy.astype(np.int64), dx.astype(np.int64)
-    c = init.copy()
-    n = len(c)
-    good = np.ones(n, dtype=bool)
-    done = np.zeros(n, dtype=bool)
-    base0 = np.round(c).astype(np.int64)
-    patch0 = image[base0[:, :1] + idy, base0[:, 1:] + idx]
-    inside0 = (dy * dy + dx * dx)[None, :] <= radius * radius
-    background = np.where(inside0, patch0, np.inf).min(axis=1)
-    prev = np.zeros(n)
-    for _ in range(max_iter):
-        act = np.flatnonzero(~done & good)
-        if act.size == 0:
-            break
-        cc = c[act]
-        base = np.round(cc).astype(np.int64)
-        base[:, 0] = np.clip(base[:, 0], half, h + half - 1)
-        base[:, 1] = np.clip(base[:, 1], half, w + half - 1)
-        # symmetric window: shrink the radius near the image border
-        rad = np.minimum(radius, np.maximum(_border_room(cc - half, h, w), 0.0))[:, None]
-        yy = base[:, :1] + idy
-        xx = base[:, 1:] + idx
-        ry = yy - cc[:, :1]
-        rx = xx - cc[:, 1:]
-        r = np.sqrt(ry * ry + rx * rx)
-        taper = np.clip(rad + 0.5 - r, 0.0, 1.0)  # pixel coverage of a disc of radius rad
-        vals = image[yy, xx] - background[act, None]
-        wgt = taper * np.maximum(vals, 0.0)
-        mass = wgt.sum(axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step_y = (wgt * ry).sum(axis=1) / mass
-            step_x = (wgt * rx).sum(axis=1) / mass
-        bad = ~(mass > 0) | ~np.isfinite(step_y) | ~np.isfinite(step_x)
-        step_y[bad] = 0.0
-        step_x[bad] = 0.0
-        good[act[bad]] = False
-        # the fixed-point map contracts by κ per step; extrapolate with κ estimated from the
-        # ratio of successive steps (κ < 0.9 only), which cuts the iterations about threefold
-        size = np.hypot(step_y, step_x)
-        kappa = np.where(prev[act] > 0, size / np.maximum(prev[act], 1e-12), 0.0)
-        gain = np.where((kappa > 0.2) & (kappa < 0.9), 1.0 / (1.0 - kappa), 1.0)
-        gain = np.minimum(gain, 0.5 * radius / np.maximum(size, 1e-12))
-        prev[act] = size
-        c[act, 0] += gain * step_y
-        c[act, 1] += gain * step_x
-        done[act[size < tol]] = True
-    return c, good & done
+@numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
+def _refine_kernel(image, c, dy, dx, half, h, w, radius, max_iter, tol):
+    """Iterate every spot of ``c`` (padded coordinates, updated in place); returns its validity.
+
+    One spot per ``prange`` task: background = the least value inside the first window; then
+    the coverage-tapered, background-subtracted centroid step, extrapolated by the contraction
+    ratio of successive steps (κ in (0.2, 0.9): gain 1 / (1 − κ), capped at half a radius).
+    """
+    n = c.shape[0]
+    m = dy.shape[0]
+    good = np.ones(n, np.bool_)
+    r2 = radius * radius
+    for s in numba.prange(n):
+        by, bx = np.int64(np.rint(c[s, 0])), np.int64(np.rint(c[s, 1]))
+        background = np.float32(np.inf)
+        for k in range(m):
+            if dy[k] * dy[k] + dx[k] * dx[k] <= r2:
+                background = min(background, image[by + dy[k], bx + dx[k]])
+        prev = 0.0
+        done = False
+        for _ in range(max_iter):
+            cy, cx = c[s, 0], c[s, 1]
+            by = min(max(np.int64(np.rint(cy)), half), h + half - 1)
+            bx = min(max(np.int64(np.rint(cx)), half), w + half - 1)
+            room = min(min(cy - half, h - 1 - (cy - half)), min(cx - half, w - 1 - (cx - half)))
+            rad = min(radius, max(room, 0.0))
+            mass = 0.0
+            sy = 0.0
+            sx = 0.0
+            reach2 = (rad + 0.5) * (rad + 0.5)
+            for k in range(m):
+                yy, xx = by + dy[k], bx + dx[k]
+                ry, rx = yy - cy, xx - cx
+                d2 = ry * ry + rx * rx
+                if d2 >= reach2:  # outside the tapered disc: weight 0
+                    continue
+                taper = min(max(rad + 0.5 - np.sqrt(d2), 0.0), 1.0)
+                v = np.float64(image[yy, xx] - background)  # float32 difference, as numpy did
+                wgt = taper * max(v, 0.0)
+                mass += wgt
+                sy += wgt * ry
+                sx += wgt * rx
+            step_y = sy / mass
+            step_x = sx / mass
+            if not (mass > 0) or not np.isfinite(step_y) or not np.isfinite(step_x):
+                good[s] = False
+                break
+            size = np.hypot(step_y, step_x)
+            kappa = size / max(prev, 1e-12) if prev > 0 else 0.0
+            gain = 1.0 / (1.0 - kappa) if 0.2 < kappa < 0.9 else 1.0
+            gain = min(gain, 0.5 * radius / max(size, 1e-12))
+            prev = size
+            c[s, 0] = cy + gain * step_y
+            c[s, 1] = cx + gain * step_x
+            if size < tol:
+                done = True
+                break
+        good[s] = good[s] and done
+    return good
