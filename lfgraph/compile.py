@@ -20,6 +20,10 @@ from lfgraph.groups import GroupLayout, group_key, layout_groups, members_finger
 from lfgraph.registry import Registry, did_you_mean
 from lfgraph.stage import Params, Stage, StageContext
 
+#: The workdir's folder of content-addressed caches shared by all nodes (``StageContext.cache_dir``);
+#: a leading dot, so no capture (names never start with '.') can collide with it.
+CACHE_DIR = ".lfgraph-cache"
+
 
 @dataclass(frozen=True)
 class NodeTask:
@@ -301,7 +305,8 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
         inputs = dict(spec.stages[node].inputs)
     upstream = {name: _upstream_key(plan, capture, up) for name, up in inputs.items()}
     ctx = StageContext(capture=capture, node=node, metadata=metadata,
-                       artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir)
+                       artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir,
+                       cache_dir=plan.workdir / CACHE_DIR)
     _add_task(plan, (capture, node), stage, params, inputs, ctx,
               input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
               input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
@@ -334,8 +339,8 @@ def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, di
         upstream += keys.values()
     member_metadata = {m: metadata[m] for m in members}
     ctx = StageContext(capture=key, node=node, artifact_dir=plan.workdir / key / f"{node}.files",
-                       catalog_dir=catalog_dir, group=group, members=tuple(members),
-                       member_metadata=member_metadata)
+                       catalog_dir=catalog_dir, cache_dir=plan.workdir / CACHE_DIR, group=group,
+                       members=tuple(members), member_metadata=member_metadata)
     _add_task(plan, (key, node), stage, params, inputs, ctx, input_fps=input_fps, input_stores=input_stores,
               upstream=tuple(dict.fromkeys(upstream)), metadata={"members": member_metadata})
 

@@ -47,6 +47,11 @@ class StageContext:
         For a group stage: the member captures, in the group's order.
     member_metadata : dict
         For a group stage: member → its catalog ``metadata``.
+    cache_dir : pathlib.Path or None
+        A folder shared by every node of the workdir (``{workdir}/.lfgraph-cache``) for content-addressed
+        caches that outlive one capture (e.g. the lenslet grid of a white image); ``None``
+        outside the engine. A stage that uses it keys entries by content, so reuse never
+        changes a result.
     """
 
     capture: str
@@ -57,6 +62,7 @@ class StageContext:
     group: str = ""
     members: tuple[str, ...] = ()
     member_metadata: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    cache_dir: Path | None = None
 
     def artifact(self, name: str) -> Path:
         """Return ``artifact_dir / name``, creating the folder."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Any, Literal, Mapping
 
 import numpy as np
@@ -65,7 +66,7 @@ class LensletDecode(Stage):
             return raw_ds.assign_attrs({"decode": {"passed_through": "input was already a light field"}})
         if RAW_VAR not in raw_ds:
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
-        grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"))
+        grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"), cache_dir=ctx.cache_dir)
         raw = np.asarray(raw_ds[RAW_VAR].values)
         white = np.asarray(raw_ds[WHITE_VAR].values) if WHITE_VAR in raw_ds else None
         dark = np.asarray(raw_ds[DARK_VAR].values) if DARK_VAR in raw_ds else None
@@ -134,9 +135,12 @@ def resolve_n_views(n_views: int | None, hint: Any) -> tuple[int, str]:
     return int(value), "lenslet_hint"
 
 
-def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None) -> tuple[GridModel, str]:
+def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
+                 cache_dir: Path | None = None) -> tuple[GridModel, str]:
     """The lenslet grid: the ``grid`` input's ``lenslet_grid`` attrs, else the raw's, else an
-    estimate from the white (or raw) image using the raw's ``lenslet_hint``.
+    estimate from the white (or raw) image using the raw's ``lenslet_hint`` — through the
+    white-image grid database in ``cache_dir`` (:mod:`lfgraph_plugins.lenslet.grid_cache`):
+    estimated once per white image.
 
     Returns
     -------
@@ -155,13 +159,13 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None) -> tuple[GridMo
         return _parse_grid(grid_ds.attrs[ATTR_GRID], what="input 'grid'"), "input 'grid'"
     if ATTR_GRID in raw_ds.attrs:
         return _parse_grid(raw_ds.attrs[ATTR_GRID], what="input 'raw'"), "input 'raw' attrs"
-    from lfgraph_plugins.lenslet.estimate import estimate_grid
+    from lfgraph_plugins.lenslet.grid_cache import cached_estimate
 
     hint = dict(raw_ds.attrs.get(ATTR_LENSLET_HINT) or {})
     name = WHITE_VAR if WHITE_VAR in raw_ds else RAW_VAR
-    est = estimate_grid(np.asarray(raw_ds[name].values), kind=hint.get("kind"), approx_pitch=hint.get("pitch"),
-                        what=f"input 'raw' variable {name!r}")
-    return est.model, f"estimated from {name!r}"
+    est, reused = cached_estimate(np.asarray(raw_ds[name].values), cache_dir=cache_dir, kind=hint.get("kind"),
+                                  approx_pitch=hint.get("pitch"), what=f"input 'raw' variable {name!r}")
+    return est.model, f"{'grid cache' if reused else 'estimated'} from {name!r}"
 
 
 def _parse_grid(attrs: Any, *, what: str) -> GridModel:

@@ -48,22 +48,25 @@ class LensletGrid(Stage):
     version = "1"
     description = (
         "Estimate the lenslet grid (sub-pixel centres, pitch, rotation, hex/square) from the white "
-        "image, or the raw image when there is none; fit a regular GridModel; write an overlay PNG."
+        "image, or the raw image when there is none; fit a regular GridModel; write an overlay PNG. "
+        "Estimated once per white image: reused from the workdir's grid database by content."
     )
     Params = LensletGridParams
     inputs = ("raw",)
     outputs = {"centres": CENTRES_DIMS, "detected": DETECTED_DIMS, "detected_index": INDEX_DIMS}
 
     def run(self, inputs, params, ctx):
-        from lfgraph_plugins.lenslet.estimate import estimate_grid  # kernels load when the stage runs
+        from lfgraph_plugins.lenslet.grid_cache import cached_estimate  # kernels load when the stage runs
         from lfgraph_plugins.lenslet.overlay import write_overlay
 
         image, source = _image(inputs["raw"])
-        est = estimate_grid(image, kind=params.kind, approx_pitch=params.approx_pitch, what=f"input 'raw'.{source}")
+        est, reused = cached_estimate(image, cache_dir=ctx.cache_dir, kind=params.kind,
+                                      approx_pitch=params.approx_pitch, what=f"input 'raw'.{source}")
         model = est.model
         write_overlay(ctx.artifact("grid_overlay.png"), image, est, crop=params.overlay_crop)
         attrs = est.attrs()
-        attrs.update(source=source, dark_subtracted=DARK_VAR in inputs[RAW_VAR], notes=list(est.notes))
+        attrs.update(source=source, dark_subtracted=DARK_VAR in inputs[RAW_VAR], notes=list(est.notes),
+                     from_grid_cache=reused)
         return xr.Dataset(
             {
                 "centres": (CENTRES_DIMS, model.centres()),
