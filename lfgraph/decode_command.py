@@ -343,6 +343,7 @@ def where_everything_went(plan, results, *, csv_path: Path | None = None) -> lis
     lines = ["outputs:"]
     for capture in plan.captures:
         lines.append(f"  {capture}:")
+        first = len(lines)
         for node in plan.node_order:
             if (capture, node) not in ok:
                 continue
@@ -357,6 +358,8 @@ def where_everything_went(plan, results, *, csv_path: Path | None = None) -> lis
                     lines.append(f"    {node}: light field {task.store} (lfgraph.open or xarray.open_zarr)")
             except (OSError, ValueError, KeyError):
                 pass
+        if len(lines) == first:
+            lines.append("    nothing (it failed: see above)")
     if csv_path is not None:
         lines.append(f"  per capture × ROI: {csv_path}")
     lines.append(f"  run again: lfgraph run {plan.pipeline_file}")

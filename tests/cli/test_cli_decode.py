@@ -138,6 +138,18 @@ def test_file_no_reader_opens(tmp_path, capsys):
     assert f"{junk}: no installed reader can open this file" in err and "lytro-lfr" in err
 
 
+def test_truncated_capture(capture, tmp_path, capsys):
+    data = capture["lfr"].read_bytes()
+    cut = tmp_path / "cut.LFR"
+    cut.write_bytes(data[: len(data) // 3])  # the LFP magic is there, the raw section is not whole
+    # its reader is known by the magic; reading fails when the node runs: exit 1, nothing complete
+    assert main(["decode", str(cut), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
+    out = capsys.readouterr().out
+    assert f"FAILED cut/source: LytroFormatError: {cut}: section" in out and "truncated payload" in out
+    assert "nothing (it failed: see above)" in out
+    assert not list((tmp_path / "o").rglob("*.zarr"))
+
+
 def test_glob_matching_nothing(tmp_path, capsys):
     pattern = str(tmp_path / "*.LFR")
     err = _fails(["decode", pattern, "--out", str(tmp_path / "o")], capsys, tmp_path / "o")
