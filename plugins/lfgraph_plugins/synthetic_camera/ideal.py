@@ -89,7 +89,7 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
     offs = view_offsets(n)
     ij = np.array([(i, j) for i in range(n) for j in range(n)], np.int64).reshape(-1, 2)
     d = np.array([opt.view_offset_raw(offs[i], offs[j]) for i, j in ij]).reshape(-1, 2) * opt.pix
-    scene = pack_scene(planes)
+    scene = pack_scene(planes, optics(camera))
     if len(scene.p):
         ideal_views(*scene, cx, cy, np.ascontiguousarray(d[:, 1]), np.ascontiguousarray(d[:, 0]),
                     np.ascontiguousarray(mx * (1 - g)), np.ascontiguousarray(my * (1 - g)),
@@ -137,12 +137,32 @@ def object_roi(opt: Optics, plane: Plane, *, margin: int = ROI_MARGIN) -> list[i
 
     ``None`` when the object is not in view (or thinner than ``2·margin + 1`` pixels).
     """
+    if plane.pose is not None or any(opt.camera.distortion):
+        return _projected_roi(opt, plane, margin=margin)
     x0, x1, y0, y1 = plane.rect
     ry, rx = opt.world_to_raw(np.array([x0, x1, x0, x1]), np.array([y0, y0, y1, y1]), plane.distance)
     dy, dx = opt.raw_to_decoded(ry, rx)
     ny, nx = opt.decoded_shape
     a0, a1 = max(0, math.ceil(dy.min()) + margin), min(ny, math.floor(dy.max()) + 1 - margin)
     b0, b1 = max(0, math.ceil(dx.min()) + margin), min(nx, math.floor(dx.max()) + 1 - margin)
+    return [int(a0), int(a1), int(b0), int(b1)] if a1 > a0 and b1 > b0 else None
+
+
+def _projected_roi(opt: Optics, plane: Plane, *, margin: int) -> list[int] | None:
+    """The bounding box of a (posed / distorted) plane's outline through the central view's pinhole."""
+    from lfgraph_plugins.synthetic_camera.pinhole import central_pinhole
+    from lfgraph_plugins.synthetic_camera.poses import PlanePose
+
+    x0, x1, y0, y1 = plane.rect
+    pose = plane.pose or PlanePose(np.eye(3), np.array([(x0 + x1) / 2, (y0 + y1) / 2, plane.distance]))
+    t = np.linspace(-0.5, 0.5, 9)
+    edge = np.concatenate([np.column_stack([t, np.full(9, s)]) for s in (-0.5, 0.5)]
+                          + [np.column_stack([np.full(9, s), t]) for s in (-0.5, 0.5)])
+    pts = pose.to_lens(edge * np.array([x1 - x0, y1 - y0]))
+    xy = central_pinhole(opt).project(pts)
+    ny, nx = opt.decoded_shape
+    a0, a1 = max(0, math.ceil(xy[:, 1].min()) + margin), min(ny, math.floor(xy[:, 1].max()) + 1 - margin)
+    b0, b1 = max(0, math.ceil(xy[:, 0].min()) + margin), min(nx, math.floor(xy[:, 0].max()) + 1 - margin)
     return [int(a0), int(a1), int(b0), int(b1)] if a1 > a0 and b1 > b0 else None
 
 
@@ -169,11 +189,17 @@ def ground_truth(camera: CameraParams, scene: SceneParams, *, planes: list[Plane
         ``objects`` ``{name: {distance_m, alpha, alpha_u, alpha_v, kappa, image_distance_m, roi,
         feature_m, texture}}`` (nearest first), ``background`` (same keys but ``roi``), ``rois``
         ``{name: [y0, y1, x0, x1]}`` in decoded-view pixels, ``camera`` (all parameters),
-        ``optics`` (derived geometry, lenslet grid, decode sampling), ``light_field_shape`` and
-        the α formula and convention.
+        ``optics`` (derived geometry, lenslet grid, decode sampling), ``light_field_shape``,
+        ``central_view`` (the central view's pinhole model, :mod:`.pinhole`: fx, fy, cx, cy,
+        k1, k2, projection centre, FOV), per posed object ``pose`` (calibration frame; a
+        checkerboard's OpenCV board pose) and the α formula and convention.
     """
+    from lfgraph_plugins.synthetic_camera.pinhole import central_pinhole, plane_truth
+    from lfgraph_plugins.synthetic_camera.poses import PlanePose
+
     opt = optics(camera)
     planes = resolve_scene(camera, scene, opt) if planes is None else planes
+    pin = central_pinhole(opt)
     objects, rois, background = {}, {}, None
     for pl in planes:
         au, av = opt.alpha(pl.distance)
@@ -185,6 +211,12 @@ def ground_truth(camera: CameraParams, scene: SceneParams, *, planes: list[Plane
             continue
         entry["rect_m"] = list(pl.rect)
         entry["roi"] = object_roi(opt, pl)
+        size = (pl.rect[1] - pl.rect[0], pl.rect[3] - pl.rect[2])
+        pose = pl.pose or PlanePose(np.eye(3), np.array([(pl.rect[0] + pl.rect[1]) / 2, (pl.rect[2] + pl.rect[3]) / 2,
+                                                         pl.distance]))
+        entry["pose"] = plane_truth(pin, pose, spec=pl.spec, size=size)
+        if pl.pose is not None:
+            entry["alpha_note"] = "alpha, kappa, distance_m: at the object's centre (a tilted plane spans a range)"
         objects[pl.name] = entry
         if entry["roi"] is not None:
             rois[pl.name] = entry["roi"]
@@ -193,6 +225,7 @@ def ground_truth(camera: CameraParams, scene: SceneParams, *, planes: list[Plane
         "objects": objects, "background": background, "rois": rois,
         "camera": camera.model_dump(mode="json"), "optics": opt.summary(),
         "light_field_shape": [n, n, *opt.decoded_shape, 3],
+        "central_view": pin.to_attrs(),
         "alpha_formula": ALPHA_FORMULA,
         "alpha_convention": ("lfgraph.model: refocus samples view (u, v) at (y + alpha*u, x + alpha*v); "
                              "u = view row (micro-image rows top to bottom), v = view column; "

@@ -22,8 +22,10 @@ Extending the camera (object poses, lens distortion, camera yaw) means extending
 render and the ideal light field both go through them.
 
 The scene is packed by :func:`.scene.pack_scene` into flat arrays: per plane ``(P_Z, B_Z)``,
-``has_rect`` and ``rect = (x0, x1, y0, y1)``, texture origin / texel, and all texture rasters
-concatenated in ``tex_data`` (plane ``k``'s ``(3, h, w)`` raster from ``tex_off[k]``).
+``has_rect`` and ``rect = (x0, x1, y0, y1)``, texture origin / texel, all texture rasters
+concatenated in ``tex_data`` (plane ``k``'s ``(3, h, w)`` raster from ``tex_off[k]``), then
+``posed``, ``pose`` (float64 ``(n, 14)``), ``zmin`` and the camera's ``lens`` vector
+(:func:`ray_hit_general`).
 """
 
 from __future__ import annotations
@@ -55,13 +57,17 @@ def texture_sample(tex_data, off, h, w, x0, y0, texel, xw, yw, ch):
 
 
 @numba.njit(inline="always", **_JIT)
-def ray_hit(p, b, has_rect, rect, cx, cy, dx, dy, skip):
-    """``(k, xw, yw)``: the nearest plane the ray meets, and where; ``k = −1`` if none.
+def ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
+    """``(k, xw, yw)``: the nearest plane the ray meets, and where (texture coordinates); ``k = −1`` if none.
 
     The ray through lenslet centre ``c`` with offset ``δ`` meets the plane at distance ``Z`` at
     scene ``B_Z·δ − P_Z·c`` (see :mod:`.optics`); planes are ordered nearest first; planes
-    with ``skip[k]`` set are ignored (they cannot be hit by these rays).
+    with ``skip[k]`` set are ignored (they cannot be hit by these rays). ``lens[0] == 0`` (no
+    posed plane, no distortion) is that float32 formulation, bit for bit; otherwise
+    :func:`ray_hit_general`.
     """
+    if lens[0] != 0:
+        return ray_hit_general(has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
     for k in range(p.shape[0]):
         if skip[k]:
             continue
@@ -75,10 +81,70 @@ def ray_hit(p, b, has_rect, rect, cx, cy, dx, dy, skip):
 
 
 @numba.njit(inline="always", **_JIT)
+def ray_hit_general(has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
+    """The nearest hit (float64) with posed planes and the main lens' radial distortion.
+
+    The object-space ray is ``X(Z) = X0 + Z·S`` (lens frame), ``X0 = (L_M/L_m)·δ − c``,
+    ``S = ((1 − L_M/f)/L_m)·δ + c/f`` (``lens[3:6]``). With distortion ``(k1, k2) = lens[1:3]``
+    the ray turns about its point on the stop plane ``Z = s = lens[6]``: ``S ← S·r_u/r_d``,
+    ``r_d = |S|`` (see :mod:`.pinhole`). A plane ``k`` is fronto-parallel at ``Z = zmin[k]``
+    unless ``posed[k]``: then ``pose[k] = (R row-major (9), centre (3), texture centre (2))``,
+    the hit's local coordinates are ``(a, b) = (R[:, 0], R[:, 1])·(X − C)`` and its texture
+    coordinates ``texture centre + (a, b)``. Planes are sorted by ``zmin`` (the nearest depth
+    they reach): the search stops at the first plane that cannot be nearer than the hit found.
+    """
+    x0x = lens[3] * dx - cx
+    x0y = lens[3] * dy - cy
+    sx = lens[4] * dx + lens[5] * cx
+    sy = lens[4] * dy + lens[5] * cy
+    k1, k2 = lens[1], lens[2]
+    if k1 != 0.0 or k2 != 0.0:
+        s = lens[6]
+        qx, qy = x0x + s * sx, x0y + s * sy
+        rd = np.sqrt(sx * sx + sy * sy)
+        if rd > 0.0:
+            r = rd
+            for _ in range(12):
+                r2 = r * r
+                g = r * (1.0 + k1 * r2 + k2 * r2 * r2) - rd
+                r = r - g / (1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2)
+            sx, sy = sx * r / rd, sy * r / rd
+        x0x, x0y = qx - s * sx, qy - s * sy
+    best = np.inf
+    hit = -1
+    hx, hy = 0.0, 0.0
+    for k in range(zmin.shape[0]):
+        if skip[k]:
+            continue
+        if zmin[k] >= best:
+            break
+        if not posed[k]:
+            z = zmin[k]
+            xw = x0x + z * sx
+            yw = x0y + z * sy
+        else:
+            q = pose[k]
+            nx_, ny_, nz_ = q[2], q[5], q[8]
+            denom = nx_ * sx + ny_ * sy + nz_
+            if abs(denom) < 1e-12:
+                continue
+            z = (nx_ * (q[9] - x0x) + ny_ * (q[10] - x0y) + nz_ * q[11]) / denom
+            if z <= 0.0 or z >= best:
+                continue
+            ex, ey, ez = x0x + z * sx - q[9], x0y + z * sy - q[10], z - q[11]
+            xw = q[12] + q[0] * ex + q[3] * ey + q[6] * ez
+            yw = q[13] + q[1] * ex + q[4] * ey + q[7] * ez
+        if has_rect[k] and not (xw >= rect[k, 0] and xw <= rect[k, 1] and yw >= rect[k, 2] and yw <= rect[k, 3]):
+            continue
+        best, hit, hx, hy = z, k, xw, yw
+    return hit, np.float32(hx), np.float32(hy)
+
+
+@numba.njit(inline="always", **_JIT)
 def shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-              cx, cy, dx, dy, ch, skip):
+              posed, pose, zmin, lens, cx, cy, dx, dy, ch, skip):
     """Radiance (float64) of one ray in channel ``ch``; 0 when it meets no plane."""
-    k, xw, yw = ray_hit(p, b, has_rect, rect, cx, cy, dx, dy, skip)
+    k, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
     if k < 0:
         return 0.0
     return texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k], tex_texel[k],
@@ -87,13 +153,13 @@ def shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_t
 
 @numba.njit(parallel=True, **_JIT)
 def shade_rays(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-               cx, cy, dx, dy, channel, out):
+               posed, pose, zmin, lens, cx, cy, dx, dy, channel, out):
     """Radiance of rays into ``out``: ``(n,)`` for a channel per ray, ``(n, 3)`` RGB when ``channel`` is empty."""
     n = cx.shape[0]
     rgb = channel.shape[0] == 0
     skip = np.zeros(p.shape[0], np.bool_)
     for i in numba.prange(n):
-        k, xw, yw = ray_hit(p, b, has_rect, rect, cx[i], cy[i], dx[i], dy[i], skip)
+        k, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[i], cy[i], dx[i], dy[i], skip)
         if k < 0:
             if rgb:
                 for c in range(3):
@@ -202,7 +268,7 @@ def _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv):
 @numba.njit(parallel=True, **_JIT)
 def render_rows(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
                 p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                e_scene, e_white):
+                posed, pose, zmin, lens, e_scene, e_white):
     """Irradiance of sensor rows ``r0 … r0 + n_rows − 1`` into ``e_scene`` / ``e_white`` (float32).
 
     ``sub`` are the sub-sample offsets, ``chan_sites`` the ``(2, 2)`` Bayer colour index,
@@ -234,8 +300,8 @@ def render_rows(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
                 rad = np.float32(0)
                 if wgt > 0:
                     rad = np.float32(shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0,
-                                               tex_texel, tex_data, cxv[k, col], cyv[k, col], dxv[k, col],
-                                               dyv[k, col], ch, skip[i]))
+                                               tex_texel, tex_data, posed, pose, zmin, lens, cxv[k, col],
+                                               cyv[k, col], dxv[k, col], dyv[k, col], ch, skip[i]))
                 vals[k] = rad * wgt
             e_scene[i, col] = numpy_order_sum(vals, n) * norm
 
@@ -276,7 +342,7 @@ def stop_weight(ddx_pix, ddy_pix, mx_tail, my_tail, lm2, out):
 
 @numba.njit(parallel=True, **_JIT)
 def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, out):
+                posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, out):
     """RGB radiance of views ``(view_i[k], view_j[k])`` into ``out[i, j, y, x, :]``.
 
     The ray of decoded pixel ``(y, x)`` in view ``k`` has lenslet centre ``(cx, cy)[y, x]``
@@ -290,7 +356,7 @@ def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex
         for x in range(nx):
             dx = np.float32(ddx_pix[k] + mx_tail[y, x])
             dy = np.float32(ddy_pix[k] + my_tail[y, x])
-            h, xw, yw = ray_hit(p, b, has_rect, rect, cx[y, x], cy[y, x], dx, dy, skip)
+            h, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[y, x], cy[y, x], dx, dy, skip)
             for c in range(3):
                 if h < 0:
                     out[i, j, y, x, c] = 0

@@ -47,8 +47,20 @@ class DecodeGrid(Params):
     spacing_px: Annotated[float, Field(gt=0)] | None = None
 
 
+#: The Illum's three main-lens focal lengths of the seed paper's Table 5 (zoom presets), metres.
+ILLUM_FOCAL_PRESETS_M = {"9.40mm": 0.0094, "18.80mm": 0.0188, "28.21mm": 0.02821}
+FocalPreset = Literal["9.40mm", "18.80mm", "28.21mm"]
+
+
 class CameraParams(Params):
     """A thin-lens plenoptic 1.0 camera (see :mod:`.optics`).
+
+    ``focal_preset`` picks one of the Illum zooms of Table 5 (``9.40mm``, ``18.80mm``,
+    ``28.21mm``) and sets ``focal_length_m``. ``distortion`` is Brown's radial ``(k1, k2)`` of the
+    main lens in the central view's focal-normalised coordinates (what a calibration estimates;
+    see :mod:`.pinhole`). ``yaw_deg`` turns the camera about the vertical axis through the
+    central view's projection centre (positive: to the right, as seen from behind the camera):
+    the scene is given in the world frame, the camera's frame at yaw 0.
 
     ``exit_pupil_distance_m`` ``None`` puts the aperture stop in the lens' front focal plane
     (image-space telecentric: the micro-image centres are the lenslet centres, as decoders
@@ -61,6 +73,10 @@ class CameraParams(Params):
     height: Annotated[int, Field(ge=16)] = ILLUM_HEIGHT
     pixel_pitch_m: Pos = ILLUM_PIXEL_PITCH
     focal_length_m: Pos = 0.0188
+    focal_preset: Annotated[FocalPreset | None, Field(description="Illum zoom of Table 5; sets focal_length_m")] = None
+    distortion: Annotated[tuple[float, float], Field(
+        description="Brown radial (k1, k2) of the main lens, central view's focal-normalised coordinates")] = (0.0, 0.0)
+    yaw_deg: Annotated[float, Field(ge=-180, le=180, description="camera yaw about the vertical axis, degrees")] = 0.0
     focus_distance_m: Pos = 0.25
     f_number: Pos = 2.0
     exit_pupil_distance_m: Pos | None = None
@@ -90,9 +106,24 @@ class CameraParams(Params):
     focus_step: int = -300
     decode: DecodeGrid = DecodeGrid()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data):
+        if isinstance(data, dict) and data.get("focal_preset") in ILLUM_FOCAL_PRESETS_M:
+            f = ILLUM_FOCAL_PRESETS_M[data["focal_preset"]]
+            given = data.get("focal_length_m")
+            if given is not None and abs(float(given) - f) > 1e-12:
+                raise ValueError(f"focal_preset {data['focal_preset']} sets focal_length_m = {f}; "
+                                 f"focal_length_m {given} contradicts it (give one of them)")
+            data = {**data, "focal_length_m": f}
+        return data
+
     @model_validator(mode="after")
     def _consistent(self) -> "CameraParams":
         f, z = self.focal_length_m, self.focus_distance_m
+        k1, k2 = self.distortion
+        if not (abs(k1) < 10 and abs(k2) < 100):
+            raise ValueError(f"distortion (k1, k2) = {self.distortion}: coefficients this large fold the image")
         if z <= f * 1.001:
             raise ValueError(f"focus_distance_m ({z:g} m) must exceed the focal length ({f:g} m): "
                              "a thin lens cannot focus on a plane at or inside its focal length")
@@ -123,7 +154,7 @@ class CameraParams(Params):
         return self
 
 
-TextureKind = Literal["noise", "text", "checker", "dot", "uniform"]
+TextureKind = Literal["noise", "text", "checker", "dot", "uniform", "checkerboard", "edge"]
 
 
 class TextureSpec(Params):
@@ -138,6 +169,9 @@ class TextureSpec(Params):
     feature_m: Pos | None = None
     contrast: Annotated[float, Field(ge=0, le=1)] = 0.8
     colour: RGBTriple = (0.8, 0.8, 0.8)
+    squares: Annotated[tuple[int, int], Field(description="checkerboard: squares (cols, rows); 9 × 7 has 8 × 6 "
+                                                          "inner corners")] = (9, 7)
+    margin: Annotated[float, Field(ge=0.25, le=4, description="checkerboard: white border, in squares")] = 0.75
 
     @model_validator(mode="after")
     def _colour(self) -> "TextureSpec":
@@ -147,17 +181,47 @@ class TextureSpec(Params):
 
 
 class PlaneObject(Params):
-    """A fronto-parallel textured rectangle.
+    """A textured rectangle, fronto-parallel or posed.
 
     ``centre_m`` / ``size_m`` are ``(x, y)`` in the scene plane, x to the right and y down as seen
-    in the decoded views, origin on the optical axis.
+    in the decoded views, origin on the optical axis; ``distance_m`` is the centre's distance in
+    front of the main lens. ``rotation_deg = (rx, ry, rz)`` turns the rectangle about its centre:
+    ``R = Rz(rz)·Ry(ry)·Rx(rx)`` maps its local axes (x right, y down, normal away from the
+    camera) to the camera's; rx tilts it about the horizontal axis, ry about the vertical one, rz
+    rolls it in its plane. ``size_m`` ``None`` is 0.03 × 0.03 m, or for a ``checkerboard``
+    texture of square ``feature_m`` the board with its margin ((9 + 1.5) × 20 mm by (7 + 1.5) ×
+    20 mm by default).
     """
 
     name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
     distance_m: Pos
     centre_m: Pair = (0.0, 0.0)
-    size_m: tuple[Pos, Pos] = (0.03, 0.03)
+    size_m: tuple[Pos, Pos] | None = None
+    rotation_deg: Annotated[tuple[float, float, float], Field(
+        description="(rx, ry, rz) about the object's centre, R = Rz Ry Rx; (0, 0, 0) fronto-parallel")] = (0.0, 0.0, 0.0)
     texture: TextureSpec = TextureSpec()
+
+    @model_validator(mode="after")
+    def _board(self) -> "PlaneObject":
+        if self.texture.kind == "checkerboard" and self.texture.feature_m is None:
+            raise ValueError(f"object {self.name!r}: a checkerboard texture needs feature_m (the square size, m)")
+        if any(abs(a) >= 89 for a in self.rotation_deg[:2]):
+            raise ValueError(f"object {self.name!r}: tilts {self.rotation_deg[:2]} must stay below 89° "
+                             "(the board would be seen edge-on)")
+        return self
+
+    @property
+    def posed(self) -> bool:
+        return any(a != 0 for a in self.rotation_deg)
+
+    def extent_m(self) -> tuple[float, float]:
+        """``size_m`` or its default (see the class docstring)."""
+        if self.size_m is not None:
+            return self.size_m
+        if self.texture.kind == "checkerboard":
+            sq, (c, r), m = self.texture.feature_m, self.texture.squares, self.texture.margin
+            return ((c + 2 * m) * sq, (r + 2 * m) * sq)
+        return (0.03, 0.03)
 
 
 class Background(Params):

@@ -102,7 +102,7 @@ def render_irradiance(camera: CameraParams, planes: list[Plane] | None, *,
         raise ValueError(f"rows [{r0}, {r1}) outside the sensor's {camera.height} rows")
     e_white = np.empty((r1 - r0, camera.width), np.float32)
     e_scene = np.empty((r1 - r0, camera.width), np.float32) if planes is not None else np.empty((1, 1), np.float32)
-    scene = pack_scene(planes or [])
+    scene = pack_scene(planes or [], opt)
     n_s = camera.supersample
     sub = ((np.arange(n_s) + 0.5) / n_s - 0.5).astype(np.float32)
     sites = np.asarray(BAYER_SITES[camera.bayer], np.int64)

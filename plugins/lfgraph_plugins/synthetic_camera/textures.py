@@ -11,7 +11,13 @@ point-sampled ideal light field is an exact ground truth. Kinds:
 * ``text`` — rows of random 3×5-stroke glyphs grouped in words, dark ink on the colour (the
   labels of the paper's objects);
 * ``checker`` — squares of one feature; ``dot`` — one bright disc of radius ``feature`` on
-  black, centred (for parallax measurements); ``uniform`` — the colour.
+  black, centred (for parallax measurements); ``uniform`` — the colour;
+* ``checkerboard`` — a calibration target: ``squares = (cols, rows)`` squares of ``feature``
+  (the top-left one dark) centred on the object, a white border around them; 16 texels per
+  square and the square edges on texel boundaries (for the default sizes), so the inner corners
+  lie exactly at ``centre + ((i − cols/2)·sq, (j − rows/2)·sq)``, ``i = 1 … cols − 1``;
+* ``edge`` — a black/white step edge: the left half dark, the right half the colour, the step
+  at the object's centre (the paper's Fig. 12 target).
 
 The random draws use ``numpy.random.default_rng([seed, kind])``, so a texture depends only on
 its spec and size.
@@ -29,6 +35,7 @@ from scipy import ndimage
 from lfgraph_plugins.synthetic_camera.params import TextureSpec
 
 TEXELS_PER_FEATURE = 4
+TEXELS_PER_SQUARE = 16  # checkerboard targets: sharp, exactly placed square edges
 MAX_TEXELS = 4096
 
 
@@ -87,7 +94,7 @@ def make_texture(spec: TextureSpec, *, width_m: float, height_m: float, feature_
     if not (feature_m > 0 and width_m > 0 and height_m > 0):
         raise ValueError(f"texture needs a positive size and feature, got {width_m}×{height_m} m, "
                          f"feature {feature_m} m")
-    texel = feature_m / TEXELS_PER_FEATURE
+    texel = feature_m / (TEXELS_PER_SQUARE if spec.kind == "checkerboard" else TEXELS_PER_FEATURE)
     texel = max(texel, max(width_m, height_m) / MAX_TEXELS)
     w = max(2, int(math.ceil(width_m / texel)))
     h = max(2, int(math.ceil(height_m / texel)))
@@ -109,6 +116,15 @@ def make_texture(spec: TextureSpec, *, width_m: float, height_m: float, feature_
         sq = (((xx + 0.5) // k + (yy + 0.5) // k) % 2).astype(np.float32)
         sq = ndimage.gaussian_filter(sq, sigma=k / 4, mode="nearest")
         data = colour * (1 - c + c * sq[None])
+    elif spec.kind == "checkerboard":
+        dark = _checkerboard(h, w, texel=texel, square=feature_m, squares=spec.squares, width_m=width_m,
+                             height_m=height_m)
+        data = colour * (1 - c * dark[None])
+    elif spec.kind == "edge":
+        xx = (np.arange(w) + 0.5) * texel
+        dark = np.broadcast_to((xx < width_m / 2).astype(np.float32), (h, w))
+        dark = ndimage.gaussian_filter(dark, sigma=0.5, mode="nearest")
+        data = colour * (1 - c * dark[None])
     elif spec.kind == "dot":
         yy, xx = np.mgrid[0:h, 0:w]
         r = np.hypot(xx + 0.5 - w / 2, yy + 0.5 - h / 2)
@@ -151,3 +167,15 @@ def _text(rng: np.random.Generator, h: int, w: int, *, stroke: float) -> np.ndar
     xx = ((np.arange(w) + 0.5) / stroke).astype(int).clip(0, cols - 1)
     ink = grid[yy[:, None], xx[None, :]]
     return np.clip(ndimage.gaussian_filter(ink, sigma=stroke / 4, mode="constant"), 0, 1)
+
+
+def _checkerboard(h: int, w: int, *, texel: float, square: float, squares: tuple[int, int], width_m: float,
+                  height_m: float) -> np.ndarray:
+    """Dark coverage in [0, 1] of a ``cols × rows`` checkerboard centred on a ``width_m × height_m`` raster."""
+    cols, rows = squares
+    u = (np.arange(w) + 0.5) * texel / square - (width_m / square - cols) / 2  # in squares from the board's corner
+    v = (np.arange(h) + 0.5) * texel / square - (height_m / square - rows) / 2
+    iu, iv = np.floor(u).astype(int), np.floor(v).astype(int)
+    inside = ((iu >= 0) & (iu < cols))[None, :] & ((iv >= 0) & (iv < rows))[:, None]
+    dark = inside & (((iu[None, :] + iv[:, None]) % 2) == 0)
+    return ndimage.gaussian_filter(dark.astype(np.float32), sigma=0.5, mode="nearest")
