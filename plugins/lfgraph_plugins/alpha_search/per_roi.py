@@ -14,11 +14,25 @@ def refined_alphas(search: xr.Dataset | None, *, what: str) -> np.ndarray:
     Raises
     ------
     ValueError
-        Starting with ``what`` (e.g. "input 'search' of capture 'x'") when there is none.
+        Starting with ``what`` (e.g. "input 'search' of capture 'x'") when there is none, or
+        when a ROI has no α (its search status is flat / ambiguous), naming the ROI and reason.
     """
     if search is None or "alpha_refined" not in search:
         raise ValueError(f"{what} has no 'alpha_refined' (connect an alpha-search node)")
-    return np.asarray(search["alpha_refined"].values, np.float64)
+    alphas = np.asarray(search["alpha_refined"].values, np.float64)
+    missing = [i for i, a in enumerate(alphas) if not np.isfinite(a)]
+    if missing:
+        names = [str(n) for n in search["roi"].values]
+        why = [f"{names[i]!r} ({_status(search, i)})" for i in missing]
+        raise ValueError(f"{what}: no α for ROI {', '.join(why)}; a per-ROI stage needs an α for every "
+                         "ROI — give the ROI texture or leave it out of 'rois'")
+    return alphas
+
+
+def _status(search: xr.Dataset, i: int) -> str:
+    if "status" in search and "status_reason" in search:
+        return f"{search['status'].values[i]}: {search['status_reason'].values[i]}"
+    return "alpha_refined is NaN"
 
 
 def per_roi_images(lf: xr.Dataset, search: xr.Dataset, images, alphas, *, attrs: dict) -> xr.Dataset:

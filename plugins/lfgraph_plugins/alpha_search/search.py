@@ -5,7 +5,11 @@ the ROI is taken (eq. 12); the grid argmax is the paper's greedy search (eq. 11)
 search then refines it: Tenengrad on a fine grid ``α_best ± halfwidth`` (by default of a cubic
 B-spline refocus, :mod:`.spline`, which avoids bilinear pixel locking) and the vertex of a
 least-squares parabola through the fine samples within ``halfwidth`` of the fine maximum
-(:func:`parabola_peak`).
+(:func:`parabola_peak`). The refinement never leaves the searched interval: fine samples
+outside ``[min α, max α]`` are not taken (NaN in ``sharpness_fine``) and the vertex is clipped.
+
+A ROI whose grid curve is flat or ambiguous (:mod:`.ambiguity`) gets α = NaN, its status and
+the reason, and no refinement: a curve without information never yields a confident α.
 
 Only a window around each ROI is refocused: the ROI grown by the largest sample offset
 ``⌈max|α|·max|view offset|⌉ + 1`` and clipped to the image. Inside the ROI this equals refocusing
@@ -22,6 +26,7 @@ import numpy as np
 
 from lfgraph import progress
 from lfgraph.params import check_roi
+from lfgraph_plugins.alpha_search.ambiguity import OK, curve_status
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
 from lfgraph_plugins.alpha_search.window import sample_reach, window_for
 from lfgraph_plugins.quality.metrics import tenengrad
@@ -47,7 +52,9 @@ class AlphaSearchResult:
     sharpness_fine : numpy.ndarray
         Tenengrad on the fine grid, ``(n_roi, n_fine)``.
     alpha_refined : numpy.ndarray
-        Refined α per ROI.
+        Refined α per ROI (NaN when the status is not ``ok``).
+    status, reason : tuple of str
+        Per ROI: ``ok``, ``flat`` or ``ambiguous`` and why (see :mod:`.ambiguity`).
     """
 
     names: tuple[str, ...]
@@ -57,6 +64,8 @@ class AlphaSearchResult:
     refine_offsets: np.ndarray
     sharpness_fine: np.ndarray
     alpha_refined: np.ndarray
+    status: tuple[str, ...] = ()
+    reason: tuple[str, ...] = ()
 
 
 def grid_step(alphas) -> float | None:
@@ -123,6 +132,8 @@ def parabola_peak(alphas: np.ndarray, values: np.ndarray, *, halfwidth: float) -
     """
     alphas = np.asarray(alphas, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
+    finite = np.isfinite(values)  # samples outside the searched interval are NaN
+    alphas, values = alphas[finite], values[finite]
     k = int(np.argmax(values))
     keep = np.abs(alphas - alphas[k]) <= halfwidth + 1e-9
     if keep.sum() < 3:
@@ -211,10 +222,27 @@ def search_alpha(
     sharp_fine = np.empty((len(names), offsets.size))
     best = np.empty(len(names))
     refined = np.empty(len(names))
+    lo, hi = float(alphas.min()), float(alphas.max())
+    floor = (1e-6 * float(np.max(np.abs(lf)) if lf.size else 0.0)) ** 2  # Tenengrad ∝ intensity²
+    if step is None:  # a single α: the interval searched is the refinement's own
+        lo, hi = lo - refine_halfwidth, hi + refine_halfwidth
+    status, reason = [], []
     for i, name in enumerate(names):
         sharp[i] = roi_sharpness(lf, u=u, v=v, roi=slices[name], alphas=alphas, weight=weight)
+        order = np.argsort(alphas, kind="stable")
+        st, why = curve_status(alphas[order], sharp[i][order], floor=floor)
+        status.append(st)
+        reason.append(why)
+        sharp_fine[i] = np.nan
+        if st != OK:
+            best[i] = refined[i] = np.nan
+            progress.report(i + 1, len(names), what="ROI")
+            continue
         best[i] = alphas[int(np.argmax(sharp[i]))]
-        sharp_fine[i] = fine_sharpness(lf, u=u, v=v, roi=slices[name], alphas=best[i] + offsets, weight=weight)
-        refined[i] = parabola_peak(best[i] + offsets, sharp_fine[i], halfwidth=max(refine_halfwidth, 2 * refine_step))
+        fine = best[i] + offsets
+        inside = (fine >= lo - 1e-9) & (fine <= hi + 1e-9)
+        sharp_fine[i, inside] = fine_sharpness(lf, u=u, v=v, roi=slices[name], alphas=fine[inside], weight=weight)
+        refined[i] = float(np.clip(parabola_peak(fine, sharp_fine[i], halfwidth=max(refine_halfwidth, 2 * refine_step)),
+                                   lo, hi))
         progress.report(i + 1, len(names), what="ROI")
-    return AlphaSearchResult(names, alphas, sharp, best, offsets, sharp_fine, refined)
+    return AlphaSearchResult(names, alphas, sharp, best, offsets, sharp_fine, refined, tuple(status), tuple(reason))

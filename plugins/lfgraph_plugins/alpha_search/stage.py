@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Annotated, Literal
 
 import numpy as np
@@ -13,6 +14,10 @@ from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
 from lfgraph.params import PAPER_ALPHA, ROI, AlphaRange, AlphaSpec, alpha_values
 
 BOUNDS = ("y0", "y1", "x0", "x1")
+
+
+class NoAlphaWarning(UserWarning):
+    """A ROI's focus curve is flat or ambiguous: its α is NaN (see the store's ``status``)."""
 
 
 class AlphaSearchParams(Params):
@@ -37,11 +42,12 @@ class AlphaSearchParams(Params):
 
 class AlphaSearch(Stage):
     id = "alpha-search"
-    version = "1"
+    version = "2"
     description = (
         "Per ROI: Tenengrad (eq. 12) at every α of a grid, its argmax (eq. 11), a sub-step "
         "refinement (cubic-spline refocus of a window, parabola fit), and the whole image "
-        "refocused (bilinear) at the refined α: the paper's depth-reconstructed image."
+        "refocused (bilinear) at the refined α: the paper's depth-reconstructed image. A flat or "
+        "ambiguous curve gives α = NaN with a per-ROI status and reason."
     )
     Params = AlphaSearchParams
     inputs = ("lf",)
@@ -49,6 +55,8 @@ class AlphaSearch(Stage):
         "sharpness": ("roi", "alpha"),
         "alpha_best": ("roi",),
         "alpha_refined": ("roi",),
+        "status": ("roi",),
+        "status_reason": ("roi",),
         "sharpness_fine": ("roi", "refine_offset"),
         "roi_bounds": ("roi", "bound"),
         "refocused": ("roi",) + IMAGE_DIMS,
@@ -81,7 +89,14 @@ class AlphaSearch(Stage):
             )
         except ValueError as err:
             raise ValueError(f"alpha-search on capture {ctx.capture!r}, input 'lf': {err}") from None
-        refocused, _ = focal_stack(lf, alphas=res.alpha_refined, u=u, v=v, weight=weight)
+        found = np.isfinite(res.alpha_refined)
+        refocused = np.full((len(res.names),) + lf.shape[2:], np.nan, np.float32)
+        if found.any():
+            refocused[found], _ = focal_stack(lf, alphas=res.alpha_refined[found], u=u, v=v, weight=weight)
+        for name, status, reason in zip(res.names, res.status, res.reason):
+            if status != "ok":
+                warnings.warn(f"alpha-search: capture {ctx.capture!r}, ROI {name!r}: no α ({status}: {reason})",
+                              NoAlphaWarning, stacklevel=2)
         attrs = {k: val for k, val in ds.attrs.items() if not str(k).startswith("lfgraph:")}
         attrs["rois"] = {name: [int(c) for c in rois[name]] for name in res.names}
         attrs["metric"] = "tenengrad (seed paper eq. 12) on the ROI of the refocused image"
@@ -90,6 +105,8 @@ class AlphaSearch(Stage):
                 "sharpness": (("roi", "alpha"), res.sharpness),
                 "alpha_best": (("roi",), res.alpha_best),
                 "alpha_refined": (("roi",), res.alpha_refined),
+                "status": (("roi",), np.array(res.status, dtype=str)),
+                "status_reason": (("roi",), np.array(res.reason, dtype=str)),
                 "sharpness_fine": (("roi", "refine_offset"), res.sharpness_fine),
                 "roi_bounds": (("roi", "bound"), np.array([attrs["rois"][n] for n in res.names], np.int64)),
                 "refocused": (("roi",) + IMAGE_DIMS, refocused),
@@ -111,6 +128,10 @@ class AlphaSearch(Stage):
         lines = []
         for name in ds["roi"].values:
             found = float(ds["alpha_refined"].sel(roi=name))
+            if "status" in ds and str(ds["status"].sel(roi=name).values) != "ok":
+                lines.append(f"{name}: no alpha — {ds['status'].sel(roi=name).values}: "
+                             f"{ds['status_reason'].sel(roi=name).values}")
+                continue
             grid = float(ds["alpha_best"].sel(roi=name))
             truth = float(ds["alpha_truth"].sel(roi=name)) + 0.0  # no "-0.000"
             text = f"{name}: alpha {found:+.3f} (grid argmax {grid:+.2f})"
