@@ -22,7 +22,7 @@ from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVE
                            ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE_IMAGE, WHITE_VAR)
 from lfgraph_plugins.lytro.container import LytroContainer, LytroFormatError, read_container
 from lfgraph_plugins.lytro.generic import raw_dataset
-from lfgraph_plugins.lytro.raw import decode_payload, lookup
+from lfgraph_plugins.lytro.raw import _real, decode_payload, lookup
 from lfgraph_plugins.lytro.white_db import WhiteEntry, capture_keys, load_white_image, select_white_image
 
 
@@ -47,11 +47,22 @@ def load_lfr(path: str | Path, *, white_images: str | Path | None = None) -> xr.
     Raises
     ------
     LytroFormatError
-        Container errors, or no raw frame / no metadata in the file.
-    ValueError
-        Missing metadata keys (named by key path), a raw payload of the wrong size, no
-        matching white image, or a white image of another size.
+        (an :class:`lfgraph.errors.InputError`) for every problem of the file: container errors,
+        no raw frame / no metadata, a missing or mistyped metadata key (named by key path, with
+        what was expected), a raw payload of the wrong size, no matching white image.
+    FileNotFoundError
+        The file is missing.
     """
+    try:
+        return _load_lfr(path, white_images=white_images)
+    except (LytroFormatError, FileNotFoundError):
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, RecursionError, OverflowError) as exc:
+        # a case the checks above did not foresee still names the file
+        raise LytroFormatError(f"{path}: cannot read this Lytro capture: {type(exc).__name__}: {exc}") from exc
+
+
+def _load_lfr(path, *, white_images) -> xr.Dataset:
     c = read_container(path)
     payload = c.require_raw()
     if c.metadata is None:
@@ -68,7 +79,7 @@ def load_lfr(path: str | Path, *, white_images: str | Path | None = None) -> xr.
              "lens": {k: v for k, v in lens.items() if v is not None},
              ATTR_RAW_CAMERA_METADATA: json.dumps(md), "private_metadata": json.dumps(pm),
              "container": {"sections": len(c.sections), "unused_sections": unused}}
-    hint = lenslet_hint(md)
+    hint = lenslet_hint(md, what=f"{path}: metadata")
     if hint:
         attrs[ATTR_RAW_LENSLET_HINT] = hint
     frames = {}
@@ -80,21 +91,21 @@ def load_lfr(path: str | Path, *, white_images: str | Path | None = None) -> xr.
     return raw_dataset(raw, attrs, frames=frames)
 
 
-def lenslet_hint(metadata: dict) -> dict:
+def lenslet_hint(metadata: dict, *, what: str = "metadata") -> dict:
     """Approximate lenslet grid from the metadata: ``{kind, pitch (px), rotation (rad)}`` or ``{}``.
 
     ``pitch = devices.mla.lensPitch / devices.sensor.pixelPitch`` (≈ 14.29 px on the Illum);
     ``kind`` is ``"hex"`` for a ``hex…`` tiling, else ``"square"``. Decode's grid estimation
     reads it as the ``lenslet_hint`` attr.
     """
-    lens_pitch = lookup(metadata, "devices.mla.lensPitch", required=False)
-    pixel_pitch = lookup(metadata, "devices.sensor.pixelPitch", required=False)
+    lens_pitch = _real(metadata, "devices.mla.lensPitch", what=what)
+    pixel_pitch = _real(metadata, "devices.sensor.pixelPitch", what=what)
     if not lens_pitch or not pixel_pitch:
         return {}
     tiling = str(lookup(metadata, "devices.mla.tiling", required=False) or "")
     hint = {"kind": "hex" if tiling.lower().startswith("hex") else "square",
-            "pitch": float(lens_pitch) / float(pixel_pitch)}
-    rotation = lookup(metadata, "devices.mla.rotation", required=False)
+            "pitch": lens_pitch / pixel_pitch}
+    rotation = _real(metadata, "devices.mla.rotation", what=what)
     if rotation is not None:
-        hint["rotation"] = float(rotation)
+        hint["rotation"] = rotation
     return hint

@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lfgraph.errors import MAX_CONTAINER_BYTES, MAX_JSON_DEPTH, json_depth_problem
+from lfgraph_plugins.lytro.errors import LytroFormatError
 from lfgraph_plugins.lytro.illum_lfr import write_lfr
 from lfgraph_plugins.lytro.sections import (FILE_MAGIC, HEADER, LFC_MAGIC, LFM_MAGIC, sha1_ref,
                                             write_container)
@@ -42,10 +44,6 @@ from lfgraph_plugins.lytro.sections import (FILE_MAGIC, HEADER, LFC_MAGIC, LFM_M
 _SHA1 = re.compile(r"^sha1-[0-9a-fA-F]{40}$")
 _NONZERO = re.compile(rb"[^\x00]")
 _KINDS = {LFM_MAGIC[:4]: "LFM", LFC_MAGIC[:4]: "LFC"}
-
-
-class LytroFormatError(ValueError):
-    """A malformed or unexpected Lytro container; the message names file, section and offset."""
 
 
 @dataclass(frozen=True)
@@ -114,7 +112,9 @@ class LytroContainer:
 
     def json_payload(self, sha1: str) -> Any:
         """Return the payload of section ``sha1`` parsed as JSON."""
-        return _parse_json(self.payload(sha1), f"{self.path}: section {sha1}")
+        sec = self.section(sha1)
+        where = f" (section {sec.index}, payload at byte offset {sec.payload_offset})" if sec else ""
+        return _parse_json(self.payload(sha1), f"{self.path}: section {sha1}{where}")
 
     @property
     def frame(self) -> dict:
@@ -207,8 +207,15 @@ def read_container(path: str | Path) -> LytroContainer:
         payload; no or unparsable table of contents.
     """
     path = Path(path)
-    data = path.read_bytes()
     where = str(path)
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{where}: Lytro file not found") from None
+    if size > MAX_CONTAINER_BYTES:  # refused before reading a byte (a sparse 100 GiB file too)
+        raise LytroFormatError(f"{where}: file is {size / 1024**3:.1f} GiB, larger than any Lytro capture "
+                               f"(at most {MAX_CONTAINER_BYTES / 1024**3:g} GiB read)")
+    data = path.read_bytes()
     if len(data) < 16:
         raise LytroFormatError(f"{where}: truncated file header: 16 bytes expected, {len(data)} available")
     if data[:8] != FILE_MAGIC[:8]:
@@ -284,9 +291,16 @@ def _resolve(path: Path, data: bytes, sections: list[Section]) -> LytroContainer
 
 def _parse_json(payload: bytes, what: str) -> Any:
     try:
-        return json.loads(payload.decode("utf-8"))
+        doc = json.loads(payload.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise LytroFormatError(f"{what}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise LytroFormatError(f"{what}: JSON nested too deep to parse (expected at most "
+                               f"{MAX_JSON_DEPTH} levels)") from None
+    problem = json_depth_problem(doc)
+    if problem:
+        raise LytroFormatError(f"{what}: JSON {problem} (real Lytro metadata is < 10 deep)")
+    return doc
 
 
 def _walk_refs(node: Any, prefix: str):

@@ -28,6 +28,8 @@ import numpy as np
 
 from lfgraph.model import (ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK, ATTR_RAW_CCM,
                            ATTR_RAW_EXPOSURE_BIAS, ATTR_RAW_WHITE, ATTR_RAW_WHITE_BALANCE)
+from lfgraph.errors import MAX_IMAGE_SIDE
+from lfgraph_plugins.lytro.errors import LytroFormatError
 
 ILLUM_SHAPE = (5368, 7728)  # (rows, cols)
 F01_SHAPE = (3280, 3280)
@@ -193,6 +195,11 @@ def lookup(doc: Mapping[str, Any], paths: str | Iterable[str], *, what: str = "m
     ValueError
         Naming every key path tried, when none is present and ``required``.
     """
+    return _find(doc, paths, what=what, required=required)[1]
+
+
+def _find(doc: Any, paths: str | Iterable[str], *, what: str, required: bool) -> tuple[str | None, Any]:
+    """``(path, value)`` at the first dotted key path present in ``doc``; ``(None, None)`` if none."""
     paths = [paths] if isinstance(paths, str) else list(paths)
     for path in paths:
         node: Any = doc
@@ -202,11 +209,42 @@ def lookup(doc: Mapping[str, Any], paths: str | Iterable[str], *, what: str = "m
             else:
                 break
         else:
-            return node
+            return path, node
     if required:
         tried = " or ".join(repr(p) for p in paths)
-        raise ValueError(f"{what}: missing required key {tried}")
-    return None
+        raise LytroFormatError(f"{what}: missing required key {tried}")
+    return None, None
+
+
+def _whole(doc, paths, *, what: str, lo: int, hi: int, required: bool = True) -> int | None:
+    """A whole number in ``lo…hi`` at one of ``paths`` (a float with no fraction is accepted)."""
+    path, value = _find(doc, paths, what=what, required=required)
+    if path is None:
+        return None
+    ok = (isinstance(value, int) and not isinstance(value, bool)) or (
+        isinstance(value, float) and np.isfinite(value) and value.is_integer())
+    if not ok or not lo <= int(value) <= hi:
+        raise LytroFormatError(f"{what}: {path} is {_show(value)}, expected a whole number {lo}…{hi}")
+    return int(value)
+
+
+def _real(doc, paths, *, what: str, required: bool = False) -> float | None:
+    """A finite number at one of ``paths``."""
+    path, value = _find(doc, paths, what=what, required=required)
+    if path is None:
+        return None
+    return _number(value, what=f"{what}: {path}")
+
+
+def _number(value: Any, *, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise LytroFormatError(f"{what} is {_show(value)}, expected a finite number")
+    return float(value)
+
+
+def _show(value: Any) -> str:
+    text = repr(value) if not isinstance(value, (dict, list)) else f"a JSON {'object' if isinstance(value, dict) else 'list'}"
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def frame_metadata(doc: Mapping[str, Any]) -> tuple[dict, dict | None]:
@@ -215,9 +253,13 @@ def frame_metadata(doc: Mapping[str, Any]) -> tuple[dict, dict | None]:
     A white-image ``.TXT`` (``master.picture.frameArray[0].frame``) is unwrapped; any other
     document is taken as the frame metadata itself (private metadata ``None``).
     """
+    if not isinstance(doc, Mapping):
+        raise LytroFormatError(f"the frame metadata is {_show(doc)}, expected a JSON object")
     frames = lookup(doc, "master.picture.frameArray", required=False)
     if isinstance(frames, list) and frames and isinstance(frames[0], Mapping) and "frame" in frames[0]:
         frame = frames[0]["frame"]
+        if not isinstance(frame, Mapping) or not isinstance(frame.get("metadata") or {}, Mapping):
+            raise LytroFormatError("master.picture.frameArray[0].frame.metadata is not a JSON object")
         return dict(frame.get("metadata") or {}), frame.get("privateMetadata")
     return dict(doc), None
 
@@ -306,45 +348,65 @@ def raw_format(doc: Mapping[str, Any], *, what: str = "metadata") -> RawFormat:
     ValueError
         Naming the key path of a missing required key (size, packing, mosaic, black, white).
     """
-    md, _ = frame_metadata(doc)
-    width = int(lookup(md, ("image.width", "devices.sensor.pixelWidth"), what=what))
-    height = int(lookup(md, ("image.height", "devices.sensor.pixelHeight"), what=what))
-    bits = int(lookup(md, ("image.pixelPacking.bitsPerPixel", "image.rawDetails.pixelPacking.bitsPerPixel",
-                           "devices.sensor.bitsPerPixel"), what=what))
-    endian = lookup(md, ("image.pixelPacking.endianness", "image.rawDetails.pixelPacking.endianness"),
-                    what=what, required=False) or ("big" if bits == 12 else "little")
-    mosaic = lookup(md, ("image.mosaic", "image.rawDetails.mosaic", "devices.sensor.mosaic"), what=what)
-    tile = lookup(mosaic, "tile", what=f"{what} mosaic")
-    upper_left = lookup(mosaic, "upperLeftPixel", what=f"{what} mosaic")
-    pattern, sites = bayer_pattern(str(tile), str(upper_left))
+    try:
+        md, _ = frame_metadata(doc)
+    except LytroFormatError as exc:
+        raise LytroFormatError(f"{what}: {exc}") from None
+    width = _whole(md, ("image.width", "devices.sensor.pixelWidth"), what=what, lo=1, hi=MAX_IMAGE_SIDE)
+    height = _whole(md, ("image.height", "devices.sensor.pixelHeight"), what=what, lo=1, hi=MAX_IMAGE_SIDE)
+    bits_path, _ = _find(md, ("image.pixelPacking.bitsPerPixel", "image.rawDetails.pixelPacking.bitsPerPixel",
+                              "devices.sensor.bitsPerPixel"), what=what, required=True)
+    bits = _whole(md, bits_path, what=what, lo=1, hi=32)
+    if bits not in (10, 12, 16):
+        raise LytroFormatError(f"{what}: {bits_path} is {bits}, expected 10, 12 or 16 bits per pixel")
+    endian_path, endian = _find(md, ("image.pixelPacking.endianness", "image.rawDetails.pixelPacking.endianness"),
+                                what=what, required=False)
+    if endian is None:
+        endian = "big" if bits == 12 else "little"
+    elif endian not in ("big", "little"):
+        raise LytroFormatError(f"{what}: {endian_path} is {_show(endian)}, expected 'big' or 'little'")
+    mosaic_path, mosaic = _find(md, ("image.mosaic", "image.rawDetails.mosaic", "devices.sensor.mosaic"),
+                                what=what, required=True)
+    if not isinstance(mosaic, Mapping):
+        raise LytroFormatError(f"{what}: {mosaic_path} is {_show(mosaic)}, expected an object with tile and upperLeftPixel")
+    tile = lookup(mosaic, "tile", what=f"{what} {mosaic_path}")
+    upper_left = lookup(mosaic, "upperLeftPixel", what=f"{what} {mosaic_path}")
+    if not isinstance(tile, str) or not isinstance(upper_left, str):
+        raise LytroFormatError(f"{what}: {mosaic_path}.tile / upperLeftPixel are {_show(tile)} / {_show(upper_left)}, "
+                               "expected strings such as 'r,gr:gb,b' and 'gr'")
+    try:
+        pattern, sites = bayer_pattern(tile, upper_left)
+    except ValueError as exc:
+        raise LytroFormatError(f"{what}: {mosaic_path}: {exc}") from None
     channels = ("l",) if pattern == "mono" else _LYTRO_CHANNELS
     levels = {}
     for name in ("black", "white"):
-        paths = (f"image.pixelFormat.{name}", f"image.rawDetails.pixelFormat.{name}")
-        levels[name] = _per_channel(lookup(md, paths, what=what), channels, what=f"{what} {paths[0]}")
-    wb = lookup(md, ("algorithms.awb.computed.gain", "image.color.whiteBalanceGain"), what=what, required=False)
-    ccm = lookup(md, ("image.color.ccm", "image.color.ccmRgbToSrgbArray"), what=what, required=False)
+        path, value = _find(md, (f"image.pixelFormat.{name}", f"image.rawDetails.pixelFormat.{name}"),
+                            what=what, required=True)
+        levels[name] = _per_channel(value, channels, what=f"{what}: {path}")
+    wb_path, wb = _find(md, ("algorithms.awb.computed.gain", "image.color.whiteBalanceGain"), what=what,
+                        required=False)
+    ccm_path, ccm = _find(md, ("image.color.ccm", "image.color.ccmRgbToSrgbArray"), what=what, required=False)
     if ccm is not None:
-        ccm = np.asarray(ccm, dtype=float)
-        if ccm.size != 9:
-            raise ValueError(f"{what}: colour matrix has {ccm.size} values, expected 9")
-        ccm = ccm.reshape(3, 3).tolist()
-    bias = lookup(md, "image.modulationExposureBias", what=what, required=False)
+        if not isinstance(ccm, list) or len(ccm) != 9:
+            raise LytroFormatError(f"{what}: {ccm_path} is {_show(ccm)}, expected a list of 9 numbers (3×3 row-major)")
+        ccm = np.array([_number(c, what=f"{what}: {ccm_path}[{i}]") for i, c in enumerate(ccm)]).reshape(3, 3).tolist()
+    bias = _real(md, "image.modulationExposureBias", what=what)
     return RawFormat(width=width, height=height, bits=bits, endianness=str(endian), pattern=pattern,
                      sites=sites, black=levels["black"], white=levels["white"],
-                     white_balance=None if wb is None else _per_channel(wb, channels, what=f"{what} gain"),
-                     ccm=ccm, exposure_bias=None if bias is None else float(bias))
+                     white_balance=None if wb is None else _per_channel(wb, channels, what=f"{what}: {wb_path}"),
+                     ccm=ccm, exposure_bias=bias)
 
 
 def _per_channel(value: Any, channels: tuple[str, ...], *, what: str) -> dict:
     if isinstance(value, Mapping):
         missing = [c for c in channels if c not in value]
         if missing:
-            raise ValueError(f"{what}: missing required key(s) {', '.join(missing)}")
-        return {c: float(value[c]) for c in channels}
-    if isinstance(value, (int, float)):
-        return {c: float(value) for c in channels}
-    raise ValueError(f"{what}: expected a number or a per-channel mapping, got {value!r}")
+            raise LytroFormatError(f"{what}: missing required key(s) {', '.join(missing)}")
+        return {c: _number(value[c], what=f"{what}.{c}") for c in channels}
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return {c: _number(value, what=what) for c in channels}
+    raise LytroFormatError(f"{what} is {_show(value)}, expected a number or a per-channel mapping {{r, gr, gb, b}}")
 
 
 def decode_payload(payload, doc: Mapping[str, Any], *, what: str = "raw payload") -> tuple[np.ndarray, RawFormat]:

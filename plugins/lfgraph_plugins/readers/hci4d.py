@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from lfgraph.errors import MAX_VIEWS, MAX_VIEWS_PER_AXIS, InputError
 from lfgraph.model import ATTR_CAMERA, ATTR_GROUND_TRUTH, json_attr, make_light_field
 from lfgraph_plugins.readers.images import read_views
 from lfgraph_plugins.readers.pfm import read_pfm
@@ -63,7 +64,7 @@ def read_parameters(path: str | Path) -> dict[str, dict[str, Any]]:
 
     Raises
     ------
-    ValueError
+    InputError
         When the file is not valid INI (the message names the file).
     """
     path = Path(path)
@@ -71,8 +72,15 @@ def read_parameters(path: str | Path) -> dict[str, dict[str, Any]]:
     try:
         parser.read_string(path.read_text(encoding="utf-8", errors="replace"), source=str(path))
     except configparser.Error as exc:
-        raise ValueError(f"{path}: not a valid parameters.cfg ({exc.__class__.__name__}: {exc})") from None
+        raise InputError(f"{path}: not a valid parameters.cfg ({exc.__class__.__name__}: {exc})") from None
     return {section: {k: _number(v) for k, v in parser[section].items()} for section in parser.sections()}
+
+
+def _view_count(cfg: Path, extr: dict, key: str) -> int:
+    value = extr[key]
+    if not isinstance(value, int) or not 1 <= value <= MAX_VIEWS_PER_AXIS:
+        raise InputError(f"{cfg}: [extrinsics] {key} = {value}: expected a whole number 1…{MAX_VIEWS_PER_AXIS}")
+    return value
 
 
 def _number(text: str) -> Any:
@@ -109,25 +117,29 @@ def find_hci_files(folder: str | Path, *, ground_truth: bool = True) -> HciFiles
     if not folder.exists():
         raise FileNotFoundError(f"{folder}: HCI scene folder not found")
     if not folder.is_dir():
-        raise ValueError(f"{folder}: is not a folder (an hci4d source needs the scene folder)")
+        raise InputError(f"{folder}: is not a folder (an hci4d source needs the scene folder)")
     found = {}
     for path in folder.glob("input_Cam*.png"):
         match = VIEW_RE.fullmatch(path.name)
         if match:
             found[int(match.group(1))] = path
     if not found:
-        raise ValueError(f"{folder}: no HCI view files input_CamNNN.png")
+        raise InputError(f"{folder}: no HCI view files input_CamNNN.png")
     cfg = folder / CFG_FILE
     params = read_parameters(cfg) if cfg.is_file() else {}
     extr = params.get("extrinsics", {})
     if "num_cams_y" in extr and "num_cams_x" in extr:
-        n_rows, n_cols = int(extr["num_cams_y"]), int(extr["num_cams_x"])
+        n_rows, n_cols = (_view_count(cfg, extr, key) for key in ("num_cams_y", "num_cams_x"))
     else:
         n_rows = n_cols = math.isqrt(max(found)) + 1  # the smallest square holding every index
     count = n_rows * n_cols
+    if count > MAX_VIEWS or count > 2 * len(found) + 16:  # checked before any list of views is built
+        where = f"{cfg}: [extrinsics] num_cams_y × num_cams_x" if "num_cams_x" in extr else f"{folder}: the view indices"
+        raise InputError(f"{where} = {n_rows}×{n_cols} = {count} views, but the folder holds "
+                         f"{len(found)} input_CamNNN.png (at most {MAX_VIEWS} views)")
     extra = sorted(i for i in found if i >= count)
     if extra:
-        raise ValueError(
+        raise InputError(
             f"{folder}: {found[extra[0]].name} is beyond the {n_rows}×{n_cols} grid "
             f"(input_Cam000 … input_Cam{count - 1:03d})"
         )
@@ -135,7 +147,7 @@ def find_hci_files(folder: str | Path, *, ground_truth: bool = True) -> HciFiles
     if missing:
         names = ", ".join(f"input_Cam{i:03d}.png" for i in missing[:12])
         more = f" and {len(missing) - 12} more" if len(missing) > 12 else ""
-        raise ValueError(
+        raise InputError(
             f"{folder}: {len(missing)} view(s) missing from the {n_rows}×{n_cols} grid: {names}{more}"
         )
     gt = folder / GT_FILE
@@ -184,7 +196,7 @@ def load_hci4d(folder: str | Path, *, ground_truth: bool = True, threads: int | 
     if files.ground_truth is not None:
         disparity = read_pfm(files.ground_truth)
         if disparity.shape != lf.shape[2:4]:
-            raise ValueError(
+            raise InputError(
                 f"{files.ground_truth}: disparity is {disparity.shape[:2]} (shape {disparity.shape}) "
                 f"but the views are {lf.shape[2]}×{lf.shape[3]}"
             )

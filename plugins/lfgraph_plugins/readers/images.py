@@ -22,6 +22,8 @@ from typing import Sequence
 
 import numpy as np
 
+from lfgraph.errors import InputError
+
 #: Threads used by :func:`read_views`; OpenCV's decoders release the GIL.
 DEFAULT_THREADS = max(1, min(8, os.cpu_count() or 1))
 
@@ -50,15 +52,15 @@ def decode_image(path: str | os.PathLike) -> np.ndarray:
     if not path.exists():
         raise FileNotFoundError(f"{path}: image file not found")
     if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not an image file")
+        raise InputError(f"{path}: is a folder, not an image file")
     data = np.fromfile(path, dtype=np.uint8)  # also works for non-ASCII paths
     if data.size == 0:
-        raise ValueError(f"{path}: cannot decode image (the file is empty)")
+        raise InputError(f"{path}: cannot decode image (the file is empty)")
     import cv2  # imported when a file is read, not when the plugin registers
 
     image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
     if image is None or image.size == 0:
-        raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")
+        raise InputError(f"{path}: cannot decode image (truncated or corrupt)")
     return image
 
 
@@ -80,7 +82,7 @@ def to_float_rgb(image: np.ndarray, *, name: str = "image") -> np.ndarray:
     if image.ndim == 2:
         image = image[:, :, None]
     if image.ndim != 3 or image.shape[2] not in (1, 2, 3, 4):
-        raise ValueError(f"{name}: unsupported image layout {image.shape}")
+        raise InputError(f"{name}: unsupported image layout {image.shape}")
     nc = image.shape[2]
     if nc == 2:  # grey + alpha
         image = image[:, :, :1]
@@ -93,7 +95,7 @@ def to_float_rgb(image: np.ndarray, *, name: str = "image") -> np.ndarray:
         return np.multiply(image, scale, dtype=np.float32)
     if np.issubdtype(image.dtype, np.floating):
         return np.ascontiguousarray(image, dtype=np.float32)
-    raise ValueError(f"{name}: unsupported pixel type {image.dtype}")
+    raise InputError(f"{name}: unsupported pixel type {image.dtype}")
 
 
 def read_image(path: str | os.PathLike) -> np.ndarray:
@@ -160,7 +162,7 @@ def read_views(
     def fill(i: int) -> None:
         image = read_image(paths[i])
         if image.shape != first.shape:
-            raise ValueError(
+            raise InputError(
                 f"{paths[i]}: image is {_shape_text(image.shape)} but {paths[0].name} is "
                 f"{_shape_text(first.shape)} (all views must have the same shape)"
             )

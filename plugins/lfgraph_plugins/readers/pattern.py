@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lfgraph.errors import MAX_VIEWS, InputError
+
 _SPEC = re.compile(r"^(?:0(?P<width>\d+)d?|d?)$")
 MAX_LISTED = 12
 
@@ -177,7 +179,7 @@ def scan_view_grid(
     if not folder.exists():
         raise FileNotFoundError(f"{folder}: view folder not found")
     if not folder.is_dir():
-        raise ValueError(f"{folder}: is not a folder (a view-folder source needs the folder of the views)")
+        raise InputError(f"{folder}: is not a folder (a view-folder source needs the folder of the views)")
     compiled = compile_pattern(pattern)
     found: dict[tuple[int, int], Path] = {}
     for path in sorted(folder.glob(compiled.glob)):
@@ -186,16 +188,16 @@ def scan_view_grid(
             continue
         key = (int(match["row"]), int(match["col"]))
         if key in found:
-            raise ValueError(
+            raise InputError(
                 f"{folder}: {found[key].name} and {path.name} both give view row {key[0]}, "
                 f"col {key[1]} for pattern {pattern!r}"
             )
         found[key] = path
     if not found:
-        raise ValueError(f"{folder}: no file matches the view pattern {pattern!r}{_examples(folder)}")
+        raise InputError(f"{folder}: no file matches the view pattern {pattern!r}{_examples(folder)}")
     low = sorted(k for k in found if min(k) < index_base)
     if low:
-        raise ValueError(
+        raise InputError(
             f"{folder}: {found[low[0]].name} has row {low[0][0]}, col {low[0][1]}, below "
             f"index_base {index_base} (set index_base: 0 for 0-based names)"
         )
@@ -209,13 +211,18 @@ def scan_view_grid(
             raise ValueError(f"views = [{n_u}, {n_v}] must be positive")
         want_rows, want_cols = (n_v, n_u) if transpose else (n_u, n_v)
         if n_file_rows > want_rows or n_file_cols > want_cols:
-            raise ValueError(
+            raise InputError(
                 f"{folder}: wrong number of views: pattern {pattern!r} matches {len(found)} files with "
                 f"rows {index_base}…{file_rows[-1]} and cols {index_base}…{file_cols[-1]}, but views = "
                 f"[{n_u}, {n_v}] expects {n_u * n_v} ({_span(index_base, want_rows)} × {_span(index_base, want_cols)})"
             )
         n_file_rows, n_file_cols = want_rows, want_cols
     expected = n_file_rows * n_file_cols
+    if expected > MAX_VIEWS or expected > 2 * len(found) + 16:  # before listing what is missing
+        raise InputError(
+            f"{folder}: pattern {pattern!r} asks for a {n_file_rows}×{n_file_cols} grid = {expected} views "
+            f"(rows {index_base}…{index_base + n_file_rows - 1}, cols {index_base}…{index_base + n_file_cols - 1}) "
+            f"but matches {len(found)} files (at most {MAX_VIEWS} views)")
     missing = [
         (r, c)
         for r in range(index_base, index_base + n_file_rows)
@@ -225,7 +232,7 @@ def scan_view_grid(
     if missing:
         names = ", ".join(compiled.name(r, c) for r, c in missing[:MAX_LISTED])
         more = f" and {len(missing) - MAX_LISTED} more" if len(missing) > MAX_LISTED else ""
-        raise ValueError(
+        raise InputError(
             f"{folder}: {len(missing)} view(s) missing from the {n_file_rows}×{n_file_cols} grid "
             f"(found {len(found)} of {expected}): {names}{more}"
         )

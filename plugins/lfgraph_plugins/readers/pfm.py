@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lfgraph.errors import InputError
+
 
 def read_pfm(path: str | os.PathLike) -> np.ndarray:
     """Read a PFM file.
@@ -41,25 +43,25 @@ def read_pfm(path: str | os.PathLike) -> np.ndarray:
     data = path.read_bytes()
     tokens, pos = _header_tokens(data, 4)
     if len(tokens) < 4:
-        raise ValueError(f"{path}: not a PFM file (incomplete header)")
+        raise InputError(f"{path}: not a PFM file (incomplete header)")
     magic, w_text, h_text, scale_text = (t.decode("ascii", "replace") for t in tokens)
     if magic not in ("Pf", "PF"):
-        raise ValueError(f"{path}: not a PFM file (magic {magic!r}, expected 'Pf' or 'PF')")
+        raise InputError(f"{path}: not a PFM file (magic {magic!r}, expected 'Pf' or 'PF')")
     try:
         width, height, scale = int(w_text), int(h_text), float(scale_text)
     except ValueError:
-        raise ValueError(f"{path}: malformed PFM header ({w_text!r} {h_text!r} {scale_text!r})") from None
+        raise InputError(f"{path}: malformed PFM header ({w_text!r} {h_text!r} {scale_text!r})") from None
     if width <= 0 or height <= 0:
-        raise ValueError(f"{path}: PFM size {width}×{height} is not positive")
+        raise InputError(f"{path}: PFM size {width}×{height} is not positive")
     if scale == 0 or not np.isfinite(scale):
-        raise ValueError(f"{path}: PFM scale {scale_text!r} must be a non-zero number (its sign is the byte order)")
+        raise InputError(f"{path}: PFM scale {scale_text!r} must be a non-zero number (its sign is the byte order)")
     channels = 3 if magic == "PF" else 1
     count = width * height * channels
     body = data[pos:]
     if len(body) == 4 * count + 1 and body[:1] == b"\n":  # "\r\n" after the scale
         body = body[1:]
     if len(body) < 4 * count:
-        raise ValueError(
+        raise InputError(
             f"{path}: PFM data truncated ({len(body)} bytes for {width}×{height}×{channels} floats, "
             f"need {4 * count})"
         )
