@@ -179,7 +179,7 @@ stages:
   views:
     plugin: select-views
     inputs: {lf: source}
-    params: {views: 3}
+    params: {drop_border: 0}
 """
 CATALOG = """sources:
   scene:
@@ -222,8 +222,8 @@ def test_pipeline_and_catalog_yaml(registry, which, data):
             compile_pipeline(folder / "pipeline.yaml", registry)
         except ConfigErrors as exc:
             assert exc.errors
-            for err in exc.errors:
-                assert err.file.endswith(("pipeline.yaml", "catalog.yaml")) or err.file == "command line", err
+            for err in exc.errors:  # each names a file (the pipeline, the catalog or one it names)
+                assert err.file.startswith(str(folder)) and err.file.endswith(".yaml") or "catalog" in err.file, err
                 assert err.message
 
 
