@@ -17,7 +17,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``lfgraph`` console script; returns the exit code.
 
     Exit codes: 0 success, 1 a node failed (or the scheduler did), 2 bad config or usage
-    (every problem listed with ``file:line:col``), 130 interrupted.
+    (every problem listed with ``file:line:col``) or a workdir / path lfgraph will not write
+    (named), 130 interrupted.
     """
     parser = _parser()
     args = parser.parse_args(argv)
@@ -52,7 +53,8 @@ def _positive_int(text: str) -> int:
 
 
 _EPILOG = """exit codes: 0 ok; 1 a node or the scheduler failed; 2 bad config or usage (every problem is
-listed as file:line:col key.path: message); 130 interrupted.
+listed as file:line:col key.path: message), or a workdir / path lfgraph will not write into
+(named; nothing is run); 130 interrupted.
 plugins: any distribution with an entry point in the group 'lfgraph';
 LFGRAPH_DISABLE_PLUGINS=name,other skips some ('*' skips all)."""
 
@@ -100,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--sources", default=None, metavar="A,B",
                      help="comma-separated catalog sources (overrides the pipeline's selection)")
     run.add_argument("--workdir", type=Path, default=None, help="override the pipeline's workdir")
+    run.add_argument("--claim-workdir", action="store_true",
+                     help="use a non-empty workdir without lfgraph's marker (e.g. one written by an older "
+                          "lfgraph); lfgraph marks it and still never replaces a path it did not write")
     run.add_argument("--no-progress", action="store_true",
                      help="no progress report (default: a status line naming the running stage and capture "
                           "on a terminal, plain lines when stderr is a file or pipe)")
@@ -149,8 +154,13 @@ def _parser() -> argparse.ArgumentParser:
         epilog=_EPILOG,
         description="Describe an lfgraph zarr store: whether it is complete, its dims, each variable's\n"
                     "dims, dtype, shape and chunks, and its attrs including the provenance\n"
-                    "(lfgraph:stage, params, fingerprint, inputs).")
+                    "(lfgraph:stage, params, fingerprint, inputs). The metadata is checked first:\n"
+                    "a store asking for a data type or codec outside lfgraph's allow-list (object\n"
+                    "dtypes, pickle, zarr v2) is refused, naming the array and codec; exit code 1.")
     ins.add_argument("store", type=Path, help="a store folder, e.g. work/demo/<capture>/<node>.zarr")
+    ins.add_argument("--verify", action="store_true",
+                     help="also check the manifest and every chunk's crc32c checksum; exit code 1 "
+                          "naming the first corrupt chunk or file")
     ins.set_defaults(func=_cmd_inspect)
 
     from lfgraph.decode_command import add_parser as add_decode_parser
@@ -222,10 +232,16 @@ def _cmd_run(args) -> int:
         sources = [s.strip() for s in args.sources.split(",") if s.strip()]
     plan = compile_pipeline(args.pipeline, _load_registry().registry, sources=sources, workdir=args.workdir)
     start = time.perf_counter()
+    from lfgraph.integrity import StoreError
+
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
                            fail_fast=args.fail_fast, progress=False if args.no_progress else None,
-                           dashboard=args.dashboard, performance_report=report_file, on_client=on_client)
+                           dashboard=args.dashboard, performance_report=report_file, on_client=on_client,
+                           claim_workdir=args.claim_workdir)
+    except StoreError as exc:  # workdir refused or a path lfgraph did not write: nothing was run
+        print(f"error: {exc}\nnothing was run.", file=sys.stderr)
+        return 2
     except NodeFailed as exc:
         print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return 1
@@ -236,6 +252,9 @@ def _cmd_run(args) -> int:
               file=sys.stderr)
         return 1
     wall = time.perf_counter() - start
+    for r in results:
+        if r.detail.startswith("recomputed:"):
+            print(f"warning: {r.capture}/{r.node} {one_line(r.detail)}", file=sys.stderr)
     if args.verbose:
         for r in results:
             if r.status == FAILED:
@@ -378,20 +397,45 @@ def _cmd_catalog(args) -> int:
 
 
 def _cmd_inspect(args) -> int:
+    from lfgraph.integrity import StoreError, UnsafeStore, check_metadata, check_store, verify_chunks
     from lfgraph.store import read_attrs
 
     import xarray as xr
 
-    attrs = read_attrs(args.store)
-    if attrs is None:
-        print(f"error: {args.store}: not a zarr store", file=sys.stderr)
+    try:  # before anything is decoded: only allow-listed data types and codecs
+        arrays = check_metadata(args.store)
+    except UnsafeStore as exc:
+        print(f"error: refused: {exc}", file=sys.stderr)
         return 1
+    except StoreError as exc:
+        print(f"error: {args.store}: not a zarr store ({exc.reason})", file=sys.stderr)
+        return 1
+    attrs = read_attrs(args.store) or {}
     try:
-        ds = xr.open_zarr(str(args.store))
+        marker = check_store(args.store)
+        state = "complete" if attrs.get("lfgraph:complete") else "INCOMPLETE (not marked complete)"
+    except StoreError as exc:
+        marker, state = None, f"INCOMPLETE ({exc.reason})"
+    if args.verify:
+        if marker is None:
+            print(f"error: verification failed: {args.store}: {state}", file=sys.stderr)
+            return 1
+        try:
+            count = verify_chunks(args.store, arrays, marker["files"])
+        except StoreError as exc:
+            print(f"error: verification failed: {exc}", file=sys.stderr)
+            return 1
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = xr.open_zarr(str(args.store), zarr_format=3)
     except Exception as exc:  # noqa: BLE001 - a damaged store is reported, not a traceback
         print(f"error: {args.store}: cannot open as a dataset: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
-    print(f"{args.store}: {'complete' if attrs.get('lfgraph:complete') else 'INCOMPLETE'}")
+    print(f"{args.store}: {state}")
+    if args.verify:
+        print(f"verified: {len(marker['files'])} files as listed, {count} chunks of {len(arrays)} arrays "
+              "with matching crc32c checksums")
     print("dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items()))
     for name, var in ds.variables.items():
         chunks = var.encoding.get("chunks") or var.encoding.get("preferred_chunks")

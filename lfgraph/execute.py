@@ -32,10 +32,13 @@ import xarray as xr
 from lfgraph import progress
 from lfgraph.compile import NodeTask, Plan
 from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS, ATTR_PARAMS,
-                           ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION, ATTR_STORE_BYTES)
+                           ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
 from lfgraph.fingerprint import canonical_json
-from lfgraph.store import (artifacts_pending, is_complete, recover_stale, replacing_folder, store_bytes,
-                           write_store)
+from lfgraph.integrity import StoreError, check_store
+from lfgraph.locks import reading, writing
+from lfgraph.ownership import check_plan_paths, check_replaceable, prepare_workdir
+from lfgraph.store import (artifacts_pending, is_complete, open_input, recover_stale, replacing_folder,
+                           write_id, write_store)
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -76,10 +79,15 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
                  *upstream: NodeResult) -> NodeResult:
     """Compute (or reuse) one node's store; never raises unless ``fail_fast``.
 
-    A node is reused when its store is complete with the same fingerprint and no interrupted
-    write of its side files is pending. It is computed with its artifact folder under
+    Everything happens under the node's write lock (:mod:`lfgraph.locks`): a second run on the
+    same workdir waits, then reuses what the first wrote (with ``force`` too). A node is reused
+    when its store is complete with the same fingerprint, every chunk's checksum verifies and
+    no interrupted write of its side files is pending; a store that fails verification is
+    recomputed (said in the result's ``detail``). It is computed with read locks on its inputs
+    (each verified, :func:`lfgraph.store.open_input`) and its artifact folder under
     :func:`lfgraph.store.replacing_folder`, so a failure leaves the previous side files (and,
-    by :func:`lfgraph.store.write_store`, the previous store) as they were.
+    by :func:`lfgraph.store.write_store`, the previous store) as they were; paths lfgraph did
+    not write fail the node (:class:`lfgraph.ownership.NotOwned`) untouched.
     """
     start = time.perf_counter()
     worker = _worker_name()
@@ -93,19 +101,25 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
             raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
         return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
     try:
-        recover_stale(task.store)
-        if (not force and is_complete(task.store, task.fingerprint)
-                and not artifacts_pending(task.context.artifact_dir)):
-            return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
-        with replacing_folder(task.context.artifact_dir):
-            inputs = {name: ({m: _load_input(p) for m, p in path.items()} if isinstance(path, dict)
-                             else _load_input(path)) for name, path in task.input_stores.items()}
-            with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
-                out = task.stage.run(inputs, task.params, task.context)
-            if not isinstance(out, xr.Dataset):
-                raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
-            seconds = time.perf_counter() - start
-            write_store(out, task.store, provenance=_provenance(task, seconds))
+        before = write_id(task.store)
+        with writing(task.store, on_wait=lambda: _say_waiting(task)):
+            recover_stale(task.store)
+            # with --force, a store another run wrote while this one waited is that run's fresh result
+            fresh = not force or write_id(task.store) != before
+            note = _reusable(task) if fresh else "forced"
+            if note is None:
+                return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
+            check_replaceable(task.store, "store")
+            check_replaceable(task.context.artifact_dir, "files")
+            with reading(_input_paths(task)), replacing_folder(task.context.artifact_dir):
+                inputs = {name: ({m: open_input(p) for m, p in path.items()} if isinstance(path, dict)
+                                 else open_input(path)) for name, path in task.input_stores.items()}
+                with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
+                    out = task.stage.run(inputs, task.params, task.context)
+                if not isinstance(out, xr.Dataset):
+                    raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
+                seconds = time.perf_counter() - start
+                write_store(out, task.store, provenance=_provenance(task, seconds))
     except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
         if _HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
             raise  # the user's second Ctrl-C (synchronous scheduler): stop the run
@@ -114,7 +128,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
             raise NodeFailed(f"{task.capture}/{task.node}: {message}") from exc
         return NodeResult(task.capture, task.node, FAILED, time.perf_counter() - start, worker,
                           message, traceback.format_exc())
-    return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker)
+    detail = note if note and note.startswith(CORRUPT_NOTE) else ""
+    return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker, detail=detail)
 
 
 def skipped_reason(task: NodeTask, bad: list[NodeResult]) -> str:
@@ -125,11 +140,32 @@ def skipped_reason(task: NodeTask, bad: list[NodeResult]) -> str:
     return f"upstream {shown}" + (f" … ({len(bad)} in all)" if len(bad) > 5 else "")
 
 
-def _load_input(path) -> xr.Dataset:
-    """Open an upstream store lazily (numpy on access, no Dask inside a task); its size joins the attrs."""
-    ds = xr.open_zarr(str(path), chunks=None)
-    ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
-    return ds
+def _input_paths(task: NodeTask) -> list:
+    """Every input store of a node (a group input's member stores included)."""
+    paths = []
+    for path in task.input_stores.values():
+        paths += list(path.values()) if isinstance(path, dict) else [path]
+    return paths
+
+
+CORRUPT_NOTE = "recomputed: its store failed verification: "
+
+
+def _reusable(task: NodeTask) -> str | None:
+    """``None`` when the node's store can be reused (complete, same fingerprint, every chunk's
+    checksum verified, no side-file write pending); else why not."""
+    if not is_complete(task.store, task.fingerprint) or artifacts_pending(task.context.artifact_dir):
+        return "not complete"
+    try:
+        check_store(task.store, chunks=True)
+    except StoreError as exc:
+        return CORRUPT_NOTE + str(exc)
+    return None
+
+
+def _say_waiting(task: NodeTask) -> None:
+    print(f"{task.capture}/{task.node}: waiting for another lfgraph run writing {task.store}",
+          file=sys.stderr, flush=True)
 
 
 def _provenance(task: NodeTask, seconds: float) -> dict:
@@ -186,7 +222,8 @@ def check_scheduler(scheduler: str) -> None:
 def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = None,
              force: bool = False, fail_fast: bool = False, progress: bool | None = None,
              dashboard: bool = False, performance_report: str | os.PathLike | None = None,
-             on_client=None) -> list[NodeResult]:
+             on_client=None,
+             claim_workdir: bool = False) -> list[NodeResult]:
     """Execute the plan and return one :class:`NodeResult` per node.
 
     Parameters
@@ -206,11 +243,20 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
         Write dask's HTML performance report of the run there (dask.distributed runs only).
     on_client : callable, optional
         Called with the ``distributed.Client`` once it is connected (e.g. to print its dashboard).
+    claim_workdir : bool, keyword-only
+        Accept a non-empty workdir without lfgraph's marker (see
+        :func:`lfgraph.ownership.prepare_workdir`).
+
+    Before anything runs, the workdir is checked and marked and every node's store and side-file
+    folder is checked to be lfgraph's (:class:`lfgraph.ownership.NotOwned` /
+    :class:`lfgraph.ownership.WorkdirRefused` otherwise, nothing touched).
 
     On dask.distributed, a node whose task is lost (e.g. its worker died) is ``failed`` and its
     dependents ``skipped``; the other captures carry on.
     """
     check_scheduler(scheduler)
+    prepare_workdir(plan.workdir, claim=claim_workdir)
+    check_plan_paths(plan.tasks.values())
     with _interruptible(plan.workdir) as interrupt_file:
         graph = build_graph(plan, force=force, fail_fast=fail_fast, interrupt_file=interrupt_file)
         keys = list(graph)

@@ -1,17 +1,22 @@
-"""Zarr stores: ``{workdir}/{capture}/{node}.zarr``, written atomically, marked complete last.
+"""Zarr stores: ``{workdir}/{capture}/{node}.zarr``, written atomically, checksummed, owned.
 
-A store is first written under a temporary name (data, then the provenance attrs with
-``lfgraph:complete``, then consolidated metadata) and only then renamed into place, so a
-failed or interrupted stage never leaves a store that looks complete and never destroys the
-previous complete one. The previous store is moved aside for the rename and put back if the
-rename fails.
+A store is first written under a temporary name (its ownership marker first, then data, the
+provenance attrs with ``lfgraph:complete``, consolidated metadata, and last the marker's
+manifest of every file) and only then renamed into place, so a failed or interrupted stage
+never leaves a store that looks complete and never destroys the previous complete one. The
+previous store is moved aside for the rename and put back if the rename fails. Every array is
+written with :data:`CODECS`, which ends in a ``crc32c`` checksum of each chunk; a store is
+reused or read only after :func:`lfgraph.integrity.check_store` found it intact (see
+:mod:`lfgraph.integrity`), and nothing lfgraph did not write is ever replaced (see
+:mod:`lfgraph.ownership`).
 
-Temporaries are hidden siblings named ``.{name}.{kind}~{host}~{pid}~{token}``; what a killed
-writer left (its pid is gone) is tidied the next time that store is written:
-:func:`recover_stale` removes temporaries and puts back a previous store or artifact folder
-that was moved aside. A node's artifact folder is rewritten under :func:`replacing_folder`: a
-failing stage leaves the previous side files as they were, and a writer that was killed leaves
-a ``pending`` mark that makes the node recompute instead of being reused.
+Temporaries are hidden siblings named ``.{name}.{kind}~{host}~{pid}~{token}``. Every writer
+holds the node's write lock (:mod:`lfgraph.locks`), so whoever holds it knows the node's
+temporaries are a dead writer's: :func:`recover_stale` removes them (only those carrying
+lfgraph's marker) and puts back a previous store or side-file folder that was moved aside. A
+node's side-file folder is rewritten under :func:`replacing_folder`: a failing stage leaves the
+previous side files as they were, and a writer that was killed leaves a ``pending`` mark that
+makes the node recompute instead of being reused.
 """
 
 from __future__ import annotations
@@ -30,13 +35,40 @@ from typing import Any, Iterator
 import numpy as np
 import xarray as xr
 import zarr
+from zarr.codecs import Crc32cCodec, ZstdCodec
 
-from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT
+from lfgraph.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, UnsafeStore,
+                               check_metadata, check_store, read_marker, store_manifest)
+from lfgraph.locks import try_writing, writing
+from lfgraph.ownership import check_replaceable, finish_files_folder, write_marker
+from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT, ATTR_STORE_BYTES
 
 #: Dims chunked to one element per chunk: a chunk is one view, one α slice, one ROI.
 UNIT_CHUNK_DIMS = ("u", "v", "alpha", "roi")
 
 warnings.filterwarnings("ignore", message=".*Consolidated metadata.*", category=UserWarning)
+warnings.filterwarnings("ignore", message=f"Object at {MARKER} is not recognized")
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """zarr warns that the ownership marker is no part of the hierarchy (true, and meant)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=f".*{MARKER}.*")
+        warnings.filterwarnings("ignore", message=".*Consolidated metadata.*")
+        yield
+
+#: zstd level of every chunk (0 = zstd's default, 3).
+ZSTD_LEVEL = 0
+
+
+def codec_encoding() -> dict[str, Any]:
+    """The one codec pipeline of every array lfgraph writes (tune compression here).
+
+    Returns xarray/zarr v3 encoding keys. The last compressor must stay ``crc32c``: it appends
+    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies.
+    """
+    return {"compressors": (ZstdCodec(level=ZSTD_LEVEL), Crc32cCodec())}
 
 
 def chunk_plan(var: xr.DataArray) -> tuple[int, ...]:
@@ -45,26 +77,62 @@ def chunk_plan(var: xr.DataArray) -> tuple[int, ...]:
 
 
 def read_attrs(path: Path) -> dict[str, Any] | None:
-    """The root attrs of a store, or ``None`` when it does not exist or cannot be opened."""
+    """The root attrs of a zarr v3 store, read as JSON, or ``None`` when there are none to read."""
     try:
-        return dict(zarr.open_group(str(path), mode="r").attrs)
-    except Exception:  # noqa: BLE001 - absent or broken stores are simply not reusable
+        root = json.loads((Path(path) / "zarr.json").read_text())
+    except (OSError, ValueError):
         return None
+    attrs = root.get("attributes") if isinstance(root, dict) else None
+    return dict(attrs) if isinstance(attrs, dict) else None
 
 
 def is_complete(path: Path, fingerprint: str | None = None) -> bool:
-    """True when the store is marked complete (and, if given, has this fingerprint)."""
+    """True when lfgraph wrote this store, completely, unchanged since (chunks not re-read), and
+    (if given) with this fingerprint."""
+    try:
+        check_store(path)
+    except StoreError:
+        return False
     attrs = read_attrs(path)
     if not attrs or not attrs.get(ATTR_COMPLETE):
         return False
     return fingerprint is None or attrs.get(ATTR_FINGERPRINT) == fingerprint
 
 
-def open_store(path: Path) -> xr.Dataset:
-    """Open a complete store lazily (``xarray.open_zarr``)."""
-    if not is_complete(path):
-        raise FileNotFoundError(f"{path}: no complete lfgraph store here")
-    return xr.open_zarr(str(path))
+def write_id(path: Path) -> str | None:
+    """The identity of the write that produced the store at ``path`` (``None`` if none)."""
+    marker = read_marker(path)
+    return marker.get("write_id") if marker else None
+
+
+def open_store(path: Path, *, verify: bool = False, chunks: Any = "auto") -> xr.Dataset:
+    """Open a complete lfgraph store lazily (``xarray.open_zarr``), checked first.
+
+    Parameters
+    ----------
+    verify : bool, keyword-only
+        Also recompute every chunk's checksum before opening.
+    chunks : keyword-only
+        Passed to ``xarray.open_zarr`` (``None``: numpy-backed lazy arrays, no Dask).
+
+    Raises
+    ------
+    lfgraph.integrity.StoreError
+        Not a complete lfgraph store, corrupt (naming the chunk) or unsafe to decode.
+    """
+    check_store(path, chunks=verify)
+    attrs = read_attrs(path) or {}
+    if not attrs.get(ATTR_COMPLETE):
+        raise CorruptStore(path, "not marked complete")
+    with _quiet():
+        return xr.open_zarr(str(path), chunks=chunks, zarr_format=3, consolidated=True)
+
+
+def open_input(path: Path) -> xr.Dataset:
+    """Open an upstream store for a stage: every chunk verified, numpy-backed, its size in the attrs."""
+    ds = open_store(path, verify=True, chunks=None)
+    ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
+    return ds
 
 
 def store_bytes(path: Path) -> int:
@@ -73,7 +141,7 @@ def store_bytes(path: Path) -> int:
 
 
 def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> None:
-    """Write ``ds`` to ``path`` atomically and mark it complete.
+    """Write ``ds`` to ``path`` atomically, checksummed, and mark it complete (under the node's lock).
 
     Parameters
     ----------
@@ -83,28 +151,46 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
         Final store path.
     provenance : dict
         Engine attrs (stage, version, params, fingerprint, inputs …) added to the root attrs.
+
+    Raises
+    ------
+    lfgraph.ownership.NotOwned
+        Something lfgraph did not write is at ``path``: nothing is written.
     """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    recover_stale(path)
-    tmp = _sibling(path, "tmp")
-    try:
-        ds = ds.copy()
-        _check_json_attrs(ds)
-        for name in list(ds.data_vars) + list(ds.coords):
-            ds[name].encoding = {}
-            if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
-                ds[name] = ds[name].astype(object)
-        encoding = {name: {"chunks": chunk_plan(ds[name])} for name in ds.data_vars if ds[name].ndim}
-        # engine attrs of the inputs never leak into an output: provenance is written afresh
-        ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
-        ds.to_zarr(str(tmp), mode="w", encoding=encoding, consolidated=False, compute=True)
-        group = zarr.open_group(str(tmp), mode="r+")
-        group.attrs.update({**provenance, ATTR_COMPLETE: True})
-        zarr.consolidate_metadata(str(tmp))
-        replace_path(tmp, path)
-    except BaseException:
-        _remove(tmp)
-        raise
+    with writing(path):
+        recover_stale(path)
+        check_replaceable(path, "store")
+        tmp = _sibling(path, "tmp")
+        try:
+            tmp.mkdir()
+            write_marker(tmp, "store", state="writing")
+            ds = ds.copy()
+            _check_json_attrs(ds)
+            for name in list(ds.data_vars) + list(ds.coords):
+                ds[name].encoding = {}
+                if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
+                    ds[name] = ds[name].astype(object)
+            encoding = {name: codec_encoding() for name in ds.variables}
+            for name in ds.data_vars:
+                if ds[name].ndim:
+                    encoding[name]["chunks"] = chunk_plan(ds[name])
+            # engine attrs of the inputs never leak into an output: provenance is written afresh
+            ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
+            with _quiet():
+                ds.to_zarr(str(tmp), mode="a", encoding=encoding, consolidated=False, compute=True,
+                           zarr_format=3)
+                group = zarr.open_group(str(tmp), mode="r+")
+                group.attrs.update({**provenance, ATTR_COMPLETE: True})
+                zarr.consolidate_metadata(str(tmp))
+            write_marker(tmp, "store", format=STORE_FORMAT, write_id=uuid.uuid4().hex,
+                         files=store_manifest(tmp))
+            check_replaceable(path, "store")
+            replace_path(tmp, path)
+        except BaseException:
+            _remove(tmp)
+            raise
 
 
 def replace_path(new: Path, path: Path) -> None:
@@ -127,32 +213,41 @@ def replace_path(new: Path, path: Path) -> None:
 def replacing_folder(path: Path) -> Iterator[Path]:
     """Let the block write a fresh ``path`` (a node's side files) without losing the old one.
 
-    The existing folder is moved aside first. If the block raises, what it wrote is removed and
-    the old folder is put back; if it succeeds, the old folder is removed. While the block runs
-    a ``pending`` mark lies beside the folder: a writer that is killed leaves it, and
-    :func:`artifacts_pending` then tells the engine not to reuse the node.
+    Under the node's lock, the existing folder (which must be lfgraph's, see
+    :func:`lfgraph.ownership.check_replaceable`) is moved aside and a fresh one, marked
+    ``writing``, is made. If the block raises, what it wrote is removed and the old folder is
+    put back; if it succeeds, the files it wrote are listed in the marker (an empty folder is
+    removed) and the old folder is removed. While the block runs a ``pending`` mark lies beside
+    the folder: a writer that is killed leaves it, and :func:`artifacts_pending` then tells the
+    engine not to reuse the node.
     """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    recover_stale(path)
-    for mark in _pending_marks(path):  # a killed writer's mark: this run recomputes the node
-        _remove(mark)
-    mark = _sibling(path, "pending")
-    mark.touch()
-    old = None
-    try:
-        if os.path.lexists(path):
-            old = _sibling(path, "old")
-            path.rename(old)
-        yield path
-    except BaseException:
-        _remove(path)
+    with writing(path):
+        recover_stale(path)
+        check_replaceable(path, "files")
+        for mark in _pending_marks(path):  # a killed writer's mark: this run recomputes the node
+            _remove(mark)
+        mark = _sibling(path, "pending")
+        mark.write_text(json.dumps({"written_by": "lfgraph", "kind": "pending"}))
+        old = None
+        try:
+            if os.path.lexists(path):
+                old = _sibling(path, "old")
+                path.rename(old)
+            path.mkdir()
+            write_marker(path, "files", state="writing")
+            yield path
+            finish_files_folder(path)
+        except BaseException:
+            _remove(path)
+            if old is not None:
+                old.rename(path)
+            _remove(mark)
+            raise
         if old is not None:
-            old.rename(path)
+            _remove(old)
         _remove(mark)
-        raise
-    if old is not None:
-        _remove(old)
-    _remove(mark)
 
 
 def artifacts_pending(path: Path) -> bool:
@@ -161,20 +256,37 @@ def artifacts_pending(path: Path) -> bool:
 
 
 def recover_stale(path: Path) -> None:
-    """Tidy what killed writers (same host, pid gone) left beside ``path``.
+    """Tidy what dead writers left beside ``path``, if no live writer holds its lock.
 
-    Their temporaries are removed; a previous store or folder they had moved aside is put back
+    Their temporaries (only those lfgraph provably wrote: a folder with lfgraph's marker, an
+    empty folder) are removed; a previous store or folder they had moved aside is put back
     when ``path`` is missing (the writer died between the two renames), else removed.
-    Temporaries of live processes (other threads, workers) are never touched.
+    ``pending`` marks are left to :func:`replacing_folder`. Anything else named like a
+    temporary is left alone.
     """
-    for entry, kind, host, pid in _siblings(path):
-        if kind == "pending" or host != _HOST or _alive(pid):
-            continue
-        if kind == "old" and not os.path.lexists(path):
-            with contextlib.suppress(OSError):
-                entry.rename(path)
+    path = Path(path)
+    if not _siblings(path):
+        return
+    with try_writing(path) as held:
+        if not held:  # a live writer of this node: its temporaries are in use
+            return
+        for entry, kind, _host, _pid in _siblings(path):
+            if kind == "pending" or not _lfgraph_temporary(entry):
                 continue
-        _remove(entry)
+            if kind == "old" and not os.path.lexists(path):
+                with contextlib.suppress(OSError):
+                    entry.rename(path)
+                    continue
+            _remove(entry)
+
+
+def _lfgraph_temporary(entry: Path) -> bool:
+    """True for a temporary lfgraph provably wrote: a folder with its marker, or an empty folder."""
+    if entry.is_symlink() or not entry.is_dir():
+        return False
+    if read_marker(entry) is not None:
+        return True
+    return not any(entry.iterdir())
 
 
 _HOST = socket.gethostname().replace("~", "_") or "localhost"
@@ -195,19 +307,18 @@ def _siblings(path: Path) -> list[tuple[Path, str, str, int]]:
 
 
 def _pending_marks(path: Path) -> list[Path]:
-    return [entry for entry, kind, _, _ in _siblings(path) if kind == "pending"]
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # e.g. PermissionError: it exists, owned by someone else
-        return True
-    return True
+    """Pending marks lfgraph wrote beside ``path`` (a file holding its JSON)."""
+    marks = []
+    for entry, kind, _, _ in _siblings(path):
+        if kind != "pending" or entry.is_symlink() or not entry.is_file():
+            continue
+        try:
+            doc = json.loads(entry.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(doc, dict) and doc.get("written_by") == "lfgraph":
+            marks.append(entry)
+    return marks
 
 
 def _remove(path: Path) -> None:

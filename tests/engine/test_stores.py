@@ -1,6 +1,8 @@
 """Stores and side files: atomic replacement, completion marks, fingerprints, crash leftovers."""
 
+import json
 import os
+import shutil
 import subprocess
 import sys
 import threading
@@ -17,6 +19,7 @@ from lfgraph.compile import compile_pipeline
 from lfgraph.execute import COMPUTED, FAILED, REUSED, run_plan
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT
 from lfgraph.plugins import load_plugins
+from lfgraph.ownership import write_marker
 from lfgraph.store import is_complete, read_attrs, write_store
 
 
@@ -35,6 +38,11 @@ def _run(proj, registry, **kw):
 
 def _leftovers(folder: Path) -> list[Path]:
     return [p for p in folder.rglob(".*") if "~" in p.name]
+
+
+def _names(folder: Path) -> list[str]:
+    """What a folder holds, lock files aside (they stay: removing them would race with waiters)."""
+    return sorted(p.name for p in folder.iterdir() if not p.name.endswith(".lock"))
 
 
 def _dead_pid() -> int:
@@ -62,7 +70,7 @@ def test_interrupted_write_keeps_the_previous_store_and_no_temporaries(tmp_path,
     assert calls, "the failure was injected after the data were written"
     assert read_attrs(path)[ATTR_FINGERPRINT] == "one" and is_complete(path, "one")
     np.testing.assert_array_equal(xr.open_zarr(path)["a"].values, 1.0)
-    assert sorted(p.name for p in path.parent.iterdir()) == ["node.zarr"], "no temporary left"
+    assert _names(path.parent) == ["node.zarr"], "no temporary left"
 
 
 def test_failed_rename_into_place_puts_the_previous_store_back(tmp_path, monkeypatch):
@@ -81,7 +89,7 @@ def test_failed_rename_into_place_puts_the_previous_store_back(tmp_path, monkeyp
     monkeypatch.undo()
     assert is_complete(path, "one")
     np.testing.assert_array_equal(xr.open_zarr(path)["a"].values, 1.0)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["node.zarr"]
+    assert _names(tmp_path) == ["node.zarr"]
 
 
 def test_complete_store_with_another_fingerprint_is_recomputed(toy_project, registry):
@@ -95,7 +103,7 @@ def test_complete_store_with_another_fingerprint_is_recomputed(toy_project, regi
     assert read_attrs(store)[ATTR_FINGERPRINT] != "stale"
 
 
-@pytest.mark.parametrize("leftover", ["no completion mark", "completion mark false", "not a store"])
+@pytest.mark.parametrize("leftover", ["no completion mark", "completion mark false"])
 def test_store_folder_without_completion_mark_is_recomputed_not_reused(toy_project, registry, leftover):
     _run(toy_project, registry)
     store = toy_project / "work" / "cap-a" / "scaled.zarr"
@@ -105,18 +113,11 @@ def test_store_folder_without_completion_mark_is_recomputed_not_reused(toy_proje
         del group.attrs[ATTR_COMPLETE]
     elif leftover == "completion mark false":
         group.attrs[ATTR_COMPLETE] = False
-    if leftover == "not a store":
-        import shutil
-
-        shutil.rmtree(store)
-        store.mkdir()
-        (store / "junk.bin").write_bytes(b"\0" * 10)
-    else:
-        zarr.consolidate_metadata(str(store))
+    zarr.consolidate_metadata(str(store))
     assert not is_complete(store, fingerprint)
     s = _run(toy_project, registry)
     assert s[("cap-a", "scaled")].status == COMPUTED, s
-    assert is_complete(store, fingerprint) and not (store / "junk.bin").exists()
+    assert is_complete(store, fingerprint)
     assert not _leftovers(toy_project / "work")
 
 
@@ -127,15 +128,17 @@ def test_leftovers_of_a_killed_writer_are_tidied_and_a_moved_aside_store_restore
     # a temporary of a killed writer, and the previous store it had moved aside before dying
     tmp = cap / f".scaled.zarr.tmp~{host}~{dead}~0badc0de"
     tmp.mkdir()
+    write_marker(tmp, "store", state="writing")
     (tmp / "zarr.json").write_text("{}")
     (cap / "scaled.zarr").rename(cap / f".scaled.zarr.old~{host}~{dead}~0badc0de")
-    # a temporary of a live process (another worker) is never touched
-    live = cap / f".mean.zarr.tmp~{host}~{os.getpid()}~0000abcd"
-    live.mkdir()
+    # something named like a temporary that lfgraph did not write (no marker) is never touched
+    alien = cap / f".mean.zarr.tmp~{host}~{dead}~0000abcd"
+    alien.mkdir()
+    (alien / "mine.txt").write_text("user data")
     s = _run(toy_project, registry)
     assert s[("cap-a", "scaled")].status == REUSED, "the moved-aside complete store was put back"
-    assert not tmp.exists() and live.exists()
-    live.rmdir()
+    assert not tmp.exists() and (alien / "mine.txt").read_text() == "user data"
+    shutil.rmtree(alien)
     assert not _leftovers(toy_project / "work")
 
 
@@ -164,7 +167,7 @@ def test_killed_side_file_writer_makes_the_node_recompute(toy_project, registry)
     _run(toy_project, registry)
     cap = toy_project / "work" / "cap-a"
     mark = cap / f".note.files.pending~{store_mod._HOST}~{_dead_pid()}~0badc0de"
-    mark.touch()  # what a writer killed half-way through the side files leaves
+    mark.write_text(json.dumps({"written_by": "lfgraph", "kind": "pending"}))  # a killed writer's
     s = _run(toy_project, registry)
     assert s[("cap-a", "note")].status == COMPUTED and s[("cap-a", "scaled")].status == REUSED
     assert not mark.exists() and not _leftovers(toy_project / "work")
