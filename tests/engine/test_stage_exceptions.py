@@ -126,7 +126,11 @@ def _wait_for(predicate, what: str, timeout: float = 60.0):
 
 
 def _temporaries(work: Path) -> list[str]:
-    return sorted(str(p.relative_to(work)) for p in work.rglob(".*"))
+    """Hidden leftovers; lfgraph's ownership markers and lock files are meant to stay."""
+    from lfgraph.integrity import MARKER
+
+    return sorted(str(p.relative_to(work)) for p in work.rglob(".*")
+                  if p.name != MARKER and not p.name.endswith(".lock"))
 
 
 def test_ctrl_c_finishes_running_nodes_prints_the_summary_and_exits_130(fault_project, tmp_path):
