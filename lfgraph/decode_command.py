@@ -314,8 +314,16 @@ def _decode(args) -> int:
         print(f"# --- {out / PIPELINE_NAME}\n{texts[PIPELINE_NAME]}\n# --- {out / CATALOG_NAME}\n{texts[CATALOG_NAME]}",
               end="")
         return 0
+    from lfgraph.integrity import StoreError
+    from lfgraph.ownership import prepare_workdir
+
+    try:  # a new, empty or lfgraph-marked folder only: nothing of the user's is overwritten
+        prepare_workdir(out)
+    except StoreError as exc:
+        raise DecodeError(f"--out {exc}") from None
+    except OSError as exc:
+        raise DecodeError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
     try:
-        out.mkdir(parents=True, exist_ok=True)
         for name, text in texts.items():
             (out / name).write_text(text, encoding="utf-8")
     except OSError as exc:

@@ -12,6 +12,7 @@ import yaml
 from PIL import Image
 
 from lfgraph.cli import main
+from lfgraph.integrity import MARKER
 
 from capture_facts import FOCUS, N_VIEWS, SERIAL, ZOOM, retag
 
@@ -35,7 +36,7 @@ def test_decode_writes_every_view_named_by_row_and_column(decoded, capsys):
     assert decoded["code"] == 0
     folder = decoded["out"] / "capture" / "views.files"
     expected = {f"view_{r:02d}_{c:02d}.png" for r in range(N_VIEWS) for c in range(N_VIEWS)}
-    assert {p.name for p in folder.iterdir()} == expected
+    assert {p.name for p in folder.iterdir() if p.name != MARKER} == expected  # lfgraph's ownership marker aside
     lf = xr.open_zarr(decoded["out"] / "capture" / "decode.zarr")["lf"]
     assert lf.sizes["u"] == lf.sizes["v"] == N_VIEWS
     # view_RR_CC is view (u index RR, v index CC), 8-bit sRGB of the linear light field
