@@ -179,7 +179,7 @@ stages:
   views:
     plugin: select-views
     inputs: {lf: source}
-    params: {drop_border: 0}
+    params: {drop_border: 1}
 """
 CATALOG = """sources:
   scene:
