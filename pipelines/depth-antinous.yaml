@@ -13,3 +13,7 @@ stages:
   depth:
     plugin: depth-map
     inputs: {lf: source, stack: stack}
+  viewer:
+    plugin: vr-viewer
+    inputs: {images: stack, depth: depth}
+    params: {title: "HCI antinous: click to refocus", hfov_deg: 19.85}  # 35 mm sensor, f = 100 mm
