@@ -26,14 +26,21 @@ def test_raw_capture_with_its_metadata(capture, decoded):
     assert list(xr.open_dataset(capture["lfr"]).data_vars) == ["raw"]
 
 
-def test_decoded_light_field_is_the_decode_stage_output_chunked_by_view(capture, decoded):
+def test_decoded_light_field_is_the_decode_stage_output_decoded_on_first_read(capture, decoded, monkeypatch):
+    from lfgraph_plugins.decode.stage import LensletDecode
+
+    calls = []
+    real = LensletDecode.run
+    monkeypatch.setattr(LensletDecode, "run", lambda self, *a, **k: calls.append(1) or real(self, *a, **k))
     ds = xr.open_dataset(capture["lfr"], engine="lytro", white=capture["tar"], chunks={})
     store = xr.open_zarr(decoded["out"] / "capture" / "decode.zarr")
-    assert ds["lf"].dims == LF_DIMS
+    assert ds["lf"].dims == LF_DIMS and ds["lf"].shape == store["lf"].shape  # known before decoding
     assert ds["lf"].chunks[:2] == ((1,) * 15, (1,) * 15)  # one view per chunk (dask), as preferred
     np.testing.assert_array_equal(ds["u"].values, np.arange(-7, 8))
+    assert calls == []  # opening decoded nothing
     np.testing.assert_array_equal(ds["lf"].values, store["lf"].values)
     np.testing.assert_array_equal(ds["weight"].values, store["weight"].values)
+    assert len(calls) == 1  # 450 chunks, one decode
 
 
 def test_lfgraph_open_stores_and_captures(capture, decoded):
