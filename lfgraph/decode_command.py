@@ -345,7 +345,7 @@ def _decode(args) -> int:
 def where_everything_went(plan, results, *, csv_path: Path | None = None) -> list[str]:
     """Lines naming, per capture, each node's files and the light-field stores."""
     from lfgraph.execute import COMPUTED, REUSED
-    from lfgraph.store import open_store
+    from lfgraph.results import open_unchunked
 
     ok = {(r.capture, r.node) for r in results if r.status in (COMPUTED, REUSED)}
     lines = ["outputs:"]
@@ -357,12 +357,13 @@ def where_everything_went(plan, results, *, csv_path: Path | None = None) -> lis
                 continue
             task = plan.tasks[(capture, node)]
             folder = task.context.artifact_dir
-            files = sorted(p.name for p in folder.iterdir() if p.is_file()) if folder.is_dir() else []
+            files = sorted(p.name for p in folder.iterdir() if p.is_file() and not p.name.startswith(".")) \
+                if folder.is_dir() else []
             if node != "source" and files:
                 shown = ", ".join(files) if len(files) <= 3 else f"{files[0]} … {files[-1]}"
                 lines.append(f"    {node}: {len(files)} file{'s' if len(files) != 1 else ''} in {folder}/ ({shown})")
             try:
-                if "lf" in open_store(task.store):
+                if "lf" in open_unchunked(task.store):
                     lines.append(f"    {node}: light field {task.store} (lfgraph.open or xarray.open_zarr)")
             except (OSError, ValueError, KeyError):
                 pass

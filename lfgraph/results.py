@@ -88,7 +88,6 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
         ``capture``, ``roi``, ``status`` then ``NODE.VAR[.LABEL]`` columns.
     """
     from lfgraph.execute import COMPUTED, REUSED
-    from lfgraph.store import open_store
 
     by_key = {(r.capture, r.node): r for r in results}
     rows: list[dict[str, Any]] = []
@@ -104,7 +103,7 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
                 continue
             task = plan.tasks[(capture, node)]
             try:
-                table = task.stage.table(open_store(task.store), task.context)
+                table = task.stage.table(open_unchunked(task.store), task.context)
             except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
                 problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
                 continue
@@ -117,6 +116,17 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
         for roi, cols in per_roi.items():
             rows.append({"capture": capture, "roi": roi, "status": status, **cols})
     return rows
+
+
+def open_unchunked(path: Path):
+    """A complete store opened lazily without dask (reading a few ``(roi,)`` values needs none)."""
+    import xarray as xr
+
+    from lfgraph.store import is_complete
+
+    if not is_complete(Path(path)):
+        raise FileNotFoundError(f"{path}: no complete lfgraph store here")
+    return xr.open_zarr(str(path), chunks=None)
 
 
 def columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
