@@ -199,6 +199,15 @@ def test_bad_refocus_and_rois(capture, tmp_path, capsys):
     assert f"--rois {rois}: ROI 'lion' must be [y0, y1, x0, x1]" in err
 
 
+def test_unknown_reader_and_a_reader_that_takes_no_white(capture, tmp_path, capsys):
+    err = _fails(["decode", str(capture["lfr"]), "--out", str(tmp_path / "o"), "--reader", "lytro-lrf"], capsys,
+                 tmp_path / "o")
+    assert "--reader: unknown driver 'lytro-lrf'; did you mean 'lytro-lfr'?" in err
+    err = _fails(["decode", str(capture["lfr"]), "--out", str(tmp_path / "o"), "--reader", "rawpy",
+                  "--white", str(capture["white_dir"])], capsys, tmp_path / "o")
+    assert f"{capture['lfr']}: reader 'rawpy' takes no white images" in err
+
+
 def test_views_as_16_bit_linear_tiff(tmp_path):
     import tifffile
 
