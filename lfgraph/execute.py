@@ -16,6 +16,7 @@ atomically, the others are ``skipped`` with "interrupted"; a second Ctrl-C stops
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import signal
 import socket
@@ -54,6 +55,7 @@ class NodeResult:
     worker: str
     error: str = ""
     detail: str = ""
+    retries: int = 0  # times dask.distributed restarted it because its worker died
 
 
 class NodeFailed(RuntimeError):
@@ -339,6 +341,10 @@ def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_f
             fetched[i] = value
         elif fail_fast:
             raise value if isinstance(value, BaseException) else future.exception()
+    retried = _lost_counts(client, [f.key for f in futures])
+    for i, future in enumerate(futures):
+        if i in fetched and retried.get(str(future.key)):
+            fetched[i] = dataclasses.replace(fetched[i], retries=retried[str(future.key)])
     results: dict[tuple[str, str], NodeResult] = {}
     for i, (key, future) in enumerate(zip(keys, futures)):
         capture, node = key
@@ -356,6 +362,21 @@ def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_f
         else:
             results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
     return [results[k] for k in keys]
+
+
+def _lost_counts(client, keys: list) -> dict:
+    """Per task key, how often the scheduler saw its worker die while it ran (``suspicious``)."""
+    wanted = [str(k) for k in keys]
+
+    def count(dask_scheduler, wanted=wanted):
+        return {str(k): ts.suspicious for k, ts in dask_scheduler.tasks.items()
+                if str(k) in set(wanted) and getattr(ts, "suspicious", 0)}
+
+    try:
+        counts = client.run_on_scheduler(count)
+    except Exception:  # noqa: BLE001 - a report detail; never fail the run over it
+        return {}
+    return counts
 
 
 @contextlib.contextmanager

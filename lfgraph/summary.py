@@ -59,6 +59,9 @@ def format_summary(results: list[NodeResult], *, wall: float, width: int | None 
     failures = [r for r in results if r.status == FAILED]
     for r in failures[:max_failures]:
         lines.append(f"FAILED {r.capture}/{r.node}: {one_line(r.error)}")
+    for r in [r for r in results if r.retries][:max_failures]:
+        lines.append(f"RETRIED {r.capture}/{r.node}: its dask worker died {r.retries}× while it held the task; "
+                     f"recomputed on {r.worker or 'another worker'} ({r.status})")
     if len(failures) > max_failures:
         names = one_line(", ".join(sorted({r.node for r in failures[max_failures:]})), 120)
         lines.append(f"… and {len(failures) - max_failures} more failed node(s) ({names}); "

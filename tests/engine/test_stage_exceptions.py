@@ -14,79 +14,10 @@ import pytest
 
 from lfgraph.cli import main
 
-FAULT_PLUGIN = textwrap.dedent('''
-    """faultplug: stages that raise what a careless library might, and one that waits."""
-    import os
-    import sys
-    import time
-    from pathlib import Path
-
-    import numpy as np
-    import xarray as xr
-
-    from lfgraph import Params, Stage, hookimpl
-
-
-    class RaiseParams(Params):
-        what: str = "none"  # none, exit0, exit3, keyboard, generator
-
-
-    class Raise(Stage):
-        id = "fault-raise"
-        version = "1"
-        Params = RaiseParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            if params.what == "exit0":
-                sys.exit(0)
-            if params.what == "exit3":
-                raise SystemExit(3)
-            if params.what == "keyboard":
-                raise KeyboardInterrupt
-            if params.what == "generator":
-                raise GeneratorExit("closed")
-            return inputs["lf"].copy()
-
-
-    class WaitParams(Params):
-        started: str = ""   # file written when the stage starts
-        release: str = ""   # file the stage waits for (a deadline only bounds a hang)
-
-
-    class Wait(Stage):
-        id = "fault-wait"
-        version = "1"
-        Params = WaitParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            if params.started:
-                Path(params.started, f"{ctx.capture}.started").write_text(str(os.getpid()))
-            deadline = time.monotonic() + 60
-            while params.release and not Path(params.release).exists():
-                if time.monotonic() > deadline:
-                    raise TimeoutError("never released")
-                time.sleep(0.02)
-            return inputs["lf"].copy()
-
-
-    @hookimpl
-    def lfgraph_register_stages(register):
-        register(Raise)
-        register(Wait)
-''')
 
 
 @pytest.fixture
-def fault_project(toy_project, install_plugin, monkeypatch):
-    from importlib.metadata import entry_points
-
-    from lfgraph.plugins import DISABLE_ENV
-
-    install_plugin("faultplug", {"fault": "faultplug"}, {"faultplug": FAULT_PLUGIN})
-    names = sorted({e.name for e in entry_points(group="lfgraph")} - {"toy", "fault"})
-    monkeypatch.setenv(DISABLE_ENV, ",".join(names))  # quick subprocesses
+def fault_project(toy_project, fault_plugin):
     return toy_project
 
 
