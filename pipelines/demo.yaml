@@ -1,7 +1,8 @@
 # The embedded default: a synthetic Lytro Illum raw capture (LFR + white image, written by the
 # project's own physically based camera) → lenslet grid from the white image → decode to
 # 15×15 views → drop the border views (13×13) → focal stack α = −2:0.21:2 → α search per object
-# → PNGs of the depth-reconstructed images and sharpness-vs-α plots.
+# → PNGs of the depth-reconstructed images (labelled capture, ROI, α), sharpness-vs-α plots and an
+# offline HTML report (report.files/report.html).
 catalog: ../data-catalog.yaml
 sources: [synthetic-illum]
 workdir: ../work/demo
@@ -27,6 +28,14 @@ stages:
   png:
     plugin: export-png
     inputs: {images: search}
+    params: {label: true}   # a caption strip above each image: capture, ROI, α
   plot:
     plugin: plot-sharpness
     inputs: {search: search}
+  biqa:
+    plugin: biqa
+    inputs: {images: search}
+  report:
+    plugin: html-report
+    inputs: {lf: views, search: search, biqa: biqa}
+    params: {title: "lfgraph demo: synthetic Illum capture"}

@@ -103,4 +103,14 @@ stages:
       fr_hyperfan: fr_hyperfan
       planar: planar
       hyperfan: hyperfan
-    params: {title: "Seed paper tables (Khan et al. 2025) regenerated"}
+    params:
+      title: "Seed paper tables (Khan et al. 2025) regenerated"
+      paper:   # which input is the analogue of which of the paper's tables (shown beside its figures)
+        corrected: [table3, table10:corrected]
+        diff_vignetting: table7:corrected-uncorrected
+        diff_corrected: table7:original-corrected
+        diff_uncorrected: table7:original-uncorrected
+        fr_planar: table8:planar
+        fr_hyperfan: table8:hyperfan
+        fr_shiftsum: table8:proposed
+        original: table10:original

@@ -34,11 +34,13 @@ def test_demo_finds_each_objects_alpha_and_caches(tmp_path, capsys):
     for name in ("lion", "rhino", "bear"):
         assert f"synthetic-illum/search: {name}: alpha" in out and "ground truth" in out
     assert (tmp_path / "synthetic-illum" / "png.files" / "refocused_lion.png").stat().st_size > 1000
+    page = (tmp_path / "synthetic-illum" / "report.files" / "report.html").read_text()
+    assert all(f"<b>{name}</b> refocused at α =" in page for name in ("lion", "rhino", "bear"))
     assert (tmp_path / "synthetic-illum" / "plot.files" / "sharpness.png").exists()
     # the capture really went through an LFR container and a white image
     assert (tmp_path / "synthetic-illum" / "source.files" / "capture.LFR").read_bytes()[:4] == b"\x89LFP"
     code, out, _ = run(PIPELINES / "demo.yaml", tmp_path, capsys)
-    assert code == 0 and "0 computed, 8 reused, 0 failed" in out
+    assert code == 0 and "0 computed, 10 reused, 0 failed" in out
 
 
 def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
@@ -51,7 +53,7 @@ def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
     print("antinous |alpha_refined - (-d_gt)| per ROI:", np.round(errors, 3))
     assert np.all(errors <= 0.1), errors
     report = tmp_path / "hci-antinous" / "report.files" / "report.html"
-    assert "Size and time" in report.read_text()
+    assert "Timings and store sizes" in report.read_text()
 
 
 SMALL_SCENES = """\
@@ -109,7 +111,10 @@ def test_paper_tables_regenerate_on_synthetic_and_real_illum(tmp_path, capsys):
             fr = xr.open_zarr(base / f"{node}.zarr")
             assert np.all(fr["psnr"].values > 25) and np.all((fr["ssim"].values > 0.5) & (fr["ssim"].values <= 1))
         page = (base / "report.files" / "report.html").read_text()
-        assert "Size and time" in page and "diff_percent" in page and "psnr" in page
+        assert "Timings and store sizes" in page and "Diff % T (diff_corrected)" in page and "PSNR (fr_planar)" in page
+        for table in ("Table 3 analogue", "Table 4/7 analogue", "Table 8 analogue", "Table 10 analogue"):
+            assert table in page, table
+        assert "<td>44.22</td>" in page and "<td>0.71</td>" in page  # the paper's own figures beside ours
     # the vignetting figures on the real Illum views (Table 4 analogue)
     epi = tmp_path / "epinet-illum-2067"
     vig = xr.open_zarr(epi / "corrected_vignetting.zarr")

@@ -42,6 +42,8 @@ class ExportPngParams(Params):
         list[Literal["refocused", "image", "focal_stack", "stack"]] | None,
         Field(description="which to write; null: all present ('stack': old name of focal_stack)"),
     ] = None
+    label: Annotated[bool, Field(description="add a caption strip above each image: capture, ROI, α "
+                                             "(the image's pixels are unchanged below it)")] = False
 
 
 class ExportPng(Stage):
@@ -53,7 +55,8 @@ class ExportPng(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
-        from lfgraph_plugins.export.png import safe_name, write_png  # kernels load when the stage runs
+        from lfgraph_plugins.export.label import write_captioned_png  # kernels load when the stage runs
+        from lfgraph_plugins.export.png import safe_name, write_png
 
         ds = inputs["images"]
         if LEGACY_FOCAL_STACK_VAR in ds.data_vars and FOCAL_STACK_VAR not in ds.data_vars:
@@ -77,17 +80,26 @@ class ExportPng(Stage):
             if var == "image":
                 labels = [None]
                 values = values[None]
+                captions = [ctx.capture]
             elif var == "refocused":
                 labels = _labels(da, "roi")
+                alphas = ds["alpha_refined"].values if "alpha_refined" in ds else [np.nan] * len(labels)
+                captions = [f"{ctx.capture} · {roi} · α = {a:+.3f}" if np.isfinite(a) else f"{ctx.capture} · {roi}"
+                            for roi, a in zip(labels, alphas)]
             else:
-                labels = [f"{i:03d}_alpha{a:+.3f}" for i, a in enumerate(_coord(da, "alpha"))]
-            for label, img in zip(labels, values):
+                alphas = _coord(da, "alpha")
+                labels = [f"{i:03d}_alpha{a:+.3f}" for i, a in enumerate(alphas)]
+                captions = [f"{ctx.capture} · focal stack · α = {a:+.3f}" for a in alphas]
+            for label, caption, img in zip(labels, captions, values):
                 name = f"{var}.png" if label is None else f"{var}_{safe_name(label)}.png"
                 if name in files:
                     raise ValueError(f"input 'images': two {var!r} images map to the file name {name!r}")
-                write_png(ctx.artifact(name), img, **enc)
+                if params.label:
+                    write_captioned_png(ctx.artifact(name), img, caption, **enc)
+                else:
+                    write_png(ctx.artifact(name), img, **enc)
                 files.append(name)
-        return _listing(ctx, files, {"encoding": enc})
+        return _listing(ctx, files, {"encoding": enc, "captioned": params.label})
 
 
 class PlotSharpnessParams(Params):

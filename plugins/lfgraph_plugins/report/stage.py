@@ -1,65 +1,77 @@
-"""Stage ``html-report``: gather any nodes' tables, plots and images into one HTML page.
+"""Stage ``html-report``: one offline HTML page per capture, written for a researcher.
 
-It is generic over its inputs (any names): small numeric variables become tables,
-``(roi, alpha)`` curves become plots, ``(…, y, x[, channel])`` images become thumbnails, and
-every input's store size and compute time form the size/time table (the paper's Table 10).
+The page opens with the capture's card (:mod:`.card`): the central view with the ROIs drawn and
+named, each ROI refocused at its α, the sharpness-vs-α curves with the chosen α (and the ground
+truth) marked, a quality table with units and "higher / lower is better" marks, and the inputs'
+timings. Then the paper-table analogues the ``paper`` parameter names (ours beside the seed
+paper's figures, :mod:`.paper`), then every other input generically: small numeric variables as
+tables, ``(…, y, x[, channel])`` images as thumbnails.
 """
 
 from __future__ import annotations
 
-import numpy as np
 from html import unescape as html_unescape
+
+import numpy as np
 import xarray as xr
+from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import (ATTR_SECONDS, ATTR_STAGE, ATTR_STORE_BYTES, LF_VAR, centre_index_of_offsets,
-                           centre_view_index)
-from lfgraph_plugins.report.html import Section, fmt, line_plot, png_bytes, render_html
+from lfgraph.model import ATTR_STAGE, centre_index_of_offsets, centre_view_index
+from lfgraph_plugins.report.paper import PaperKey
 
 MAX_TABLE_CELLS = 600
 
 
 class ReportParams(Params):
     title: str = "lfgraph report"
-    thumbnail_width: int = 420
+    thumbnail_width: int = Field(520, ge=64, le=4000, description="width of the card's images (px)")
+    paper: dict[str, PaperKey | list[PaperKey]] = Field(
+        default_factory=dict,
+        description="input name → the seed paper's table it is the analogue of (table3, "
+                    "table7:original-corrected, …, table8:planar, table10:original): shown beside the paper's figures")
 
 
 class HtmlReport(Stage):
     id = "html-report"
-    version = "2"
-    description = "One offline HTML page of tables, sharpness plots, depth images and a size/time table."
+    version = "3"
+    description = ("One offline HTML page per capture: a card (central view with named ROIs, refocused crops at "
+                   "each ROI's α, sharpness-vs-α plot, quality table with units, timings), the paper-table "
+                   "analogues beside the paper's figures, then every other input.")
     Params = ReportParams
     variadic_inputs = True
     outputs = {"sections": ("section",)}
 
     def run(self, inputs, params, ctx):
-        sections = [_size_time_section(inputs)]
-        for name, ds in inputs.items():
-            sections.append(_input_section(name, ds, width=params.thumbnail_width))
-        page = render_html(f"{params.title} — {ctx.capture}", sections)
+        from lfgraph_plugins.report.card import capture_card  # kernels (matplotlib, OpenCV) load at run
+        from lfgraph_plugins.report.html import page, section_html
+        from lfgraph_plugins.report.paper import paper_tables
+
+        card, shown = capture_card(ctx.capture, inputs, width=params.thumbnail_width)
+        blocks, titles = [card], [f"card: {ctx.capture}"]
+        papers = paper_tables(inputs, dict(params.paper))
+        if papers:
+            blocks += ["<section class='paper'><h2>The seed paper's tables: ours beside theirs</h2>", *papers,
+                       "</section>"]
+            titles.append("paper tables")
+        rest = [n for n in inputs if n not in shown and n not in params.paper]
+        if rest:
+            blocks.append("<h2>Other inputs</h2>")
+        for name in rest:
+            sec = _input_section(name, inputs[name], width=min(params.thumbnail_width, 420))
+            blocks.append(section_html(sec))
+            titles.append(sec.title)
         path = ctx.artifact("report.html")
-        path.write_text(page, encoding="utf-8")
-        return xr.Dataset({"sections": ("section", [s.title for s in sections])},
-                          attrs={"report": str(path)})
+        path.write_text(page(f"{params.title} — {ctx.capture}", blocks), encoding="utf-8")
+        return xr.Dataset({"sections": ("section", titles)}, attrs={"report": str(path)})
 
     def summarize(self, ds, ctx):
         return [f"report {ds.attrs['report']}"]
 
 
-def _size_time_section(inputs: dict[str, xr.Dataset]) -> Section:
-    rows = []
-    for name, ds in inputs.items():
-        size = ds.attrs.get(ATTR_STORE_BYTES)
-        shape = " × ".join(str(n) for n in ds[LF_VAR].shape) if LF_VAR in ds else ""
-        rows.append([fmt(name), fmt(ds.attrs.get(ATTR_STAGE, "")), fmt(shape),
-                     fmt(f"{size / 2**20:.2f}" if size is not None else "—"),
-                     fmt(ds.attrs.get(ATTR_SECONDS, float("nan")))])
-    return Section("Size and time of each input (Table 10 analogue)",
-                   tables=[("store size on disk (MiB) and compute time (s)",
-                            ["node", "stage", "light field shape", "MiB", "seconds"], rows)])
+def _input_section(name: str, ds: xr.Dataset, *, width: int):
+    from lfgraph_plugins.report.html import Section, fmt
 
-
-def _input_section(name: str, ds: xr.Dataset, *, width: int) -> Section:
     sec = Section(f"{name} ({ds.attrs.get(ATTR_STAGE, '?')})")
     by_dim: dict[str, list[str]] = {}  # 1-D variables sharing a dim form one table
     for var_name, var in ds.data_vars.items():
@@ -86,6 +98,8 @@ def _labels(var: xr.DataArray, dim: str) -> list:
 
 
 def _table(name: str, var: xr.DataArray):
+    from lfgraph_plugins.report.html import fmt
+
     values = np.asarray(var.values)
     if var.ndim == 0:
         return name, ["value"], [[fmt(values.item())]]
@@ -96,6 +110,8 @@ def _table(name: str, var: xr.DataArray):
 
 
 def _sharpness_plot(ds: xr.Dataset, var_name: str):
+    from lfgraph_plugins.report.html import line_plot
+
     var = ds[var_name]
     series = {str(r): np.asarray(var.sel(roi=r).values, float) for r in var["roi"].values}
     marks = None
@@ -109,6 +125,8 @@ def _sharpness_plot(ds: xr.Dataset, var_name: str):
 def _thumbnails(name: str, var: xr.DataArray, *, width: int):
     import cv2
 
+    from lfgraph_plugins.report.html import fmt, png_bytes
+
     lead = [d for d in var.dims if d not in ("y", "x", "channel")]
     if lead and lead[0] == "u" and "v" in lead:  # a light field: show its centre view
         iu, iv = (centre_index_of_offsets(var[d].values) if d in var.coords else centre_view_index(var.sizes[d])
@@ -121,7 +139,8 @@ def _thumbnails(name: str, var: xr.DataArray, *, width: int):
     elif len(lead) == 1 and var.sizes[lead[0]] <= 24:
         dim = lead[0]
         labels = var[dim].values if dim in var.coords else range(var.sizes[dim])
-        items = [(f"{name} {dim}={lbl}", var.isel({dim: i})) for i, lbl in enumerate(labels)]
+        items = [(f"{name} {dim}={fmt(lbl) if isinstance(lbl, (float, np.floating)) else lbl}", var.isel({dim: i}))
+                 for i, lbl in enumerate(labels)]
     out = []
     for caption, img in items:
         arr = np.asarray(img.values, np.float32)
@@ -132,5 +151,5 @@ def _thumbnails(name: str, var: xr.DataArray, *, width: int):
             arr = cv2.resize(arr, (int(arr.shape[1] * scale), int(arr.shape[0] * scale)), interpolation=cv2.INTER_AREA)
             if arr.ndim == 2 and img.ndim == 3:
                 arr = arr[..., None]
-        out.append((caption, png_bytes(arr)))
+        out.append((caption, png_bytes(arr, percentile=99.5)))
     return out
