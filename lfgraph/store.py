@@ -105,7 +105,7 @@ def write_id(path: Path) -> str | None:
     return marker.get("write_id") if marker else None
 
 
-def open_store(path: Path, *, verify: bool = False, chunks: Any = "auto") -> xr.Dataset:
+def open_store(path: Path, *, verify: bool = False, chunks: Any = None) -> xr.Dataset:
     """Open a complete lfgraph store lazily (``xarray.open_zarr``), checked first.
 
     Parameters
@@ -113,7 +113,8 @@ def open_store(path: Path, *, verify: bool = False, chunks: Any = "auto") -> xr.
     verify : bool, keyword-only
         Also recompute every chunk's checksum before opening.
     chunks : keyword-only
-        Passed to ``xarray.open_zarr`` (``None``: numpy-backed lazy arrays, no Dask).
+        Passed to ``xarray.open_zarr`` (default ``None``: numpy-backed lazy arrays, no Dask;
+        ``"auto"`` fails on stores with string coordinates, which Dask cannot size).
 
     Raises
     ------
