@@ -39,7 +39,7 @@ from lfgraph.integrity import StoreError, check_store
 from lfgraph.locks import reading, writing
 from lfgraph.ownership import check_plan_paths, check_replaceable, prepare_workdir
 from lfgraph.store import (artifacts_pending, is_complete, open_input, recover_stale, replacing_folder,
-                           write_id, write_store)
+                           write_store, written_at)
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -103,14 +103,21 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
             raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
         return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
     try:
-        before = write_id(task.store)
-        with writing(task.store, on_wait=lambda: _say_waiting(task)):
-            recover_stale(task.store)
-            # with --force, a store another run wrote while this one waited is that run's fresh result
-            fresh = not force or write_id(task.store) != before
-            note = _reusable(task) if fresh else "forced"
+        since = _forced_since(force)
+        note = None
+        if since is None:  # reuse needs only a shared lock: other runs' readers do not block it
+            with reading([task.store], on_wait=lambda: _say_waiting(task)):
+                note = _reusable(task)
             if note is None:
                 return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
+        with writing(task.store, on_wait=lambda: _say_waiting(task)):
+            recover_stale(task.store)
+            # decided again under the write lock: another run may have written it meanwhile
+            # (with --force, a store written since this run started is that run's fresh result)
+            again = _reusable(task, since=since)
+            if again is None:
+                return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker)
+            note = note if since is None else again
             check_replaceable(task.store, "store")
             check_replaceable(task.context.artifact_dir, "files")
             with reading(_input_paths(task)), replacing_folder(task.context.artifact_dir):
@@ -153,11 +160,21 @@ def _input_paths(task: NodeTask) -> list:
 CORRUPT_NOTE = "recomputed: its store failed verification: "
 
 
-def _reusable(task: NodeTask) -> str | None:
-    """``None`` when the node's store can be reused (complete, same fingerprint, every chunk's
-    checksum verified, no side-file write pending); else why not."""
+def _forced_since(force: bool | float) -> float | None:
+    """``None`` without ``force``; else the time after which a store counts as this run's (the
+    run's start, set by :func:`run_plan`; now, for a task called with ``force=True``)."""
+    if force is False or force is None:
+        return None
+    return time.time() if force is True else float(force)
+
+
+def _reusable(task: NodeTask, *, since: float | None = None) -> str | None:
+    """``None`` when the node's store can be reused (complete, same fingerprint, written after
+    ``since`` if given, every chunk's checksum verified, no side-file write pending); else why not."""
     if not is_complete(task.store, task.fingerprint) or artifacts_pending(task.context.artifact_dir):
         return "not complete"
+    if since is not None and written_at(task.store) < since:
+        return "forced"
     try:
         check_store(task.store, chunks=True)
     except StoreError as exc:
@@ -189,7 +206,7 @@ def _store_text(store) -> str | dict[str, str]:
     return {m: str(p) for m, p in store.items()} if isinstance(store, dict) else str(store)
 
 
-def build_graph(plan: Plan, *, force: bool = False, fail_fast: bool = False,
+def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = False,
                 interrupt_file: str | None = None) -> dict:
     """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph.
 
@@ -260,7 +277,9 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     prepare_workdir(plan.workdir, claim=claim_workdir)
     check_plan_paths(plan.tasks.values())
     with _interruptible(plan.workdir) as interrupt_file:
-        graph = build_graph(plan, force=force, fail_fast=fail_fast, interrupt_file=interrupt_file)
+        # --force: recompute every store not written since this run started (by a concurrent run)
+        graph = build_graph(plan, force=time.time() if force else False, fail_fast=fail_fast,
+                            interrupt_file=interrupt_file)
         keys = list(graph)
         with _scheduler(scheduler, workers, dashboard=dashboard) as (client, local):
             if client is None and performance_report is not None:

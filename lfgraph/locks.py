@@ -102,22 +102,30 @@ def try_writing(store: Path) -> Iterator[bool]:
 
 
 @contextlib.contextmanager
-def reading(stores: Iterable[Path]) -> Iterator[None]:
-    """Hold read locks on ``stores`` (sorted, each once) for the block; waits for their writers."""
+def reading(stores: Iterable[Path], *, on_wait: Callable[[], None] | None = None) -> Iterator[None]:
+    """Hold read locks on ``stores`` (sorted, each once) for the block; waits for their writers.
+
+    ``on_wait`` is called before waiting for a writer (once per store held elsewhere).
+    """
     with contextlib.ExitStack() as stack:
         for store in sorted({Path(s) for s in stores}):
-            stack.enter_context(_reading(store))
+            stack.enter_context(_reading(store, on_wait))
         yield
 
 
 @contextlib.contextmanager
-def _reading(store: Path) -> Iterator[None]:
+def _reading(store: Path, on_wait: Callable[[], None] | None) -> Iterator[None]:
     key = lock_path(store).as_posix()
     if key in _held():  # this thread writes or reads it already
         yield
         return
     key, lock = _lock(store)
-    lock.acquire_read()
+    try:
+        lock.acquire_read(blocking=False)
+    except Timeout:
+        if on_wait is not None:
+            on_wait()
+        lock.acquire_read()
     _held()[key] = "read"
     try:
         yield

@@ -27,6 +27,7 @@ import json
 import os
 import shutil
 import socket
+import time
 import uuid
 import warnings
 from pathlib import Path
@@ -99,10 +100,11 @@ def is_complete(path: Path, fingerprint: str | None = None) -> bool:
     return fingerprint is None or attrs.get(ATTR_FINGERPRINT) == fingerprint
 
 
-def write_id(path: Path) -> str | None:
-    """The identity of the write that produced the store at ``path`` (``None`` if none)."""
-    marker = read_marker(path)
-    return marker.get("write_id") if marker else None
+def written_at(path: Path) -> float:
+    """When the store at ``path`` was completed (``time.time()``; 0 if unknown)."""
+    marker = read_marker(path) or {}
+    value = marker.get("written_at")
+    return float(value) if isinstance(value, (int, float)) else 0.0
 
 
 def open_store(path: Path, *, verify: bool = False, chunks: Any = None) -> xr.Dataset:
@@ -186,7 +188,7 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
                 group.attrs.update({**provenance, ATTR_COMPLETE: True})
                 zarr.consolidate_metadata(str(tmp))
             write_marker(tmp, "store", format=STORE_FORMAT, write_id=uuid.uuid4().hex,
-                         files=store_manifest(tmp))
+                         written_at=time.time(), files=store_manifest(tmp))
             check_replaceable(path, "store")
             replace_path(tmp, path)
         except BaseException:
