@@ -15,10 +15,11 @@ from lfgraph.config.errors import ConfigError, ConfigErrors
 from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec, name_problem,
                                    template_catalog_dir, validate_model)
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
-from lfgraph.fingerprint import node_fingerprint
+from lfgraph.codeid import code_identity
+from lfgraph.fingerprint import FingerprintError, json_value, named_paths, node_fingerprint, select_metadata
 from lfgraph.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.registry import Registry, did_you_mean
-from lfgraph.stage import Params, Stage, StageContext
+from lfgraph.stage import Params, Reader, Stage, StageContext
 
 #: The workdir's folder of content-addressed caches shared by all nodes (``StageContext.cache_dir``);
 #: a leading dot, so no capture (names never start with '.') can collide with it.
@@ -40,6 +41,7 @@ class NodeTask:
     context: StageContext
     error: str = ""  # a problem found while planning (e.g. a reader's files are unreadable)
     upstream: tuple[tuple[str, str], ...] = ()  # the (capture, node) task keys this task waits for
+    code: dict = field(default_factory=dict)  # lfgraph.codeid.code_identity of the stage (provenance)
 
 
 @dataclass
@@ -55,6 +57,8 @@ class Plan:
     groups: GroupLayout = field(default_factory=GroupLayout)
     #: stage class → the distribution that provides it (part of every fingerprint)
     distributions: dict[type, str] = field(default_factory=dict)
+    #: stage class → its code identity (computed once per plan, for the stages it uses)
+    codes: dict[type, dict] = field(default_factory=dict)
 
 
 def display_path(path: Path) -> str:
@@ -106,6 +110,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
                                default=_union(members) if spec.groups else None)
     readers = check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
     _check_per_source_names(spec, doc, catalog, errors)
+    _check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     if errors:
         raise ConfigErrors(errors)
@@ -293,6 +298,15 @@ def check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors) -> 
     return out
 
 
+def _check_metadata_values(selected, catalog, cat_doc, errors) -> None:
+    """Capture metadata enters cache keys: only JSON values (a YAML date, say, is refused)."""
+    for name in selected:
+        try:
+            json_value(catalog.sources[name].metadata, path=("sources", name, "metadata"))
+        except FingerprintError as exc:
+            errors.append(cat_doc.error(exc.path, exc.message))
+
+
 def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec, metadata: dict,
                        catalog_dir: Path) -> None:
     """One per-capture task; an input fed by a group node reads that group's store."""
@@ -304,6 +318,7 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
         params = overrides.get(capture, default)
         inputs = dict(spec.stages[node].inputs)
     upstream = {name: _upstream_key(plan, capture, up) for name, up in inputs.items()}
+    metadata = select_metadata(metadata, stage.metadata_keys)  # what it declares it reads, no more
     ctx = StageContext(capture=capture, node=node, metadata=metadata,
                        artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir,
                        cache_dir=plan.workdir / CACHE_DIR)
@@ -337,7 +352,7 @@ def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, di
         input_fps[name] = members_fingerprint({m: plan.tasks[k].fingerprint for m, k in keys.items()})
         input_stores[name] = {m: plan.tasks[k].store for m, k in keys.items()}
         upstream += keys.values()
-    member_metadata = {m: metadata[m] for m in members}
+    member_metadata = {m: select_metadata(metadata[m], stage.metadata_keys) for m in members}
     ctx = StageContext(capture=key, node=node, artifact_dir=plan.workdir / key / f"{node}.files",
                        catalog_dir=catalog_dir, cache_dir=plan.workdir / CACHE_DIR, group=group,
                        members=tuple(members), member_metadata=member_metadata)
@@ -355,8 +370,20 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, in
     # the providing distribution is part of the key: another package's stage of the same id and
     # version never reuses this one's stores
     dist = plan.distributions.get(type(stage), "?")
-    fp = node_fingerprint(stage_id=f"{dist}:{stage.id}", version=stage.version, params=params.model_dump(mode="json"),
-                          inputs=input_fps, files=files, metadata=metadata)
+    if type(stage) not in plan.codes:  # the stage's own code, so an edited kernel is never reused
+        plan.codes[type(stage)] = code_identity(type(stage), distribution=dist)
+    code = plan.codes[type(stage)]
+    if isinstance(stage, Reader) and not error:
+        # every existing file or folder the catalog args name, by content, whatever the reader
+        # declares (after its own checks in source_files passed)
+        files = list(dict.fromkeys([*map(Path, files), *named_paths(params.model_dump(mode="json"),
+                                                                      base=ctx.catalog_dir)]))
+    try:
+        fp = node_fingerprint(stage_id=f"{dist}:{stage.id}", version=stage.version,
+                              params=params.model_dump(mode="json"), inputs=input_fps, files=files,
+                              metadata=metadata, code={k: code[k] for k in ("distribution", "version", "digest")})
+    except (FingerprintError, OSError) as exc:
+        fp, error = "", error or f"{type(exc).__name__}: {exc}"
     capture, node = key
     plan.tasks[key] = NodeTask(capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
-                               input_stores, ctx, error, upstream)
+                               input_stores, ctx, error, upstream, code)

@@ -32,8 +32,8 @@ import xarray as xr
 
 from lfgraph import progress
 from lfgraph.compile import NodeTask, Plan
-from lfgraph.model import (ATTR_CAPTURE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS, ATTR_PARAMS,
-                           ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
+from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
+                           ATTR_PARAMS, ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
 from lfgraph.fingerprint import canonical_json
 from lfgraph.integrity import StoreError, check_store
 from lfgraph.locks import reading, writing
@@ -193,6 +193,7 @@ def _provenance(task: NodeTask, seconds: float) -> dict:
         **extra,
         ATTR_STAGE: task.stage.id,
         ATTR_STAGE_VERSION: task.stage.version,
+        ATTR_CODE: dict(task.code),
         ATTR_PARAMS: canonical_json(task.params.model_dump(mode="json")),
         ATTR_FINGERPRINT: task.fingerprint,
         ATTR_INPUTS: {name: {"node": node, "store": _store_text(task.input_stores[name])}

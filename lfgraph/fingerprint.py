@@ -1,65 +1,211 @@
-"""Cache keys: canonical JSON → sha256 of (stage id, version, params, inputs, files, metadata)."""
+"""Cache keys: canonical JSON → sha-256 of what determines a node's output.
+
+A node's key covers its stage (distribution, id, version and a digest of its code, see
+:mod:`lfgraph.codeid`), its validated params, its inputs' keys, the capture metadata the stage
+declares it reads, and the *content* of the external files it reads (sha-256, streamed, cached
+by path + size + ``mtime_ns``).
+
+Serialisation is exact: only JSON types enter a key (:func:`json_value`); a ``Path`` becomes its
+string and a numpy scalar its Python number by explicit rules, and anything else is refused with
+the key path named, never turned into its ``str()``.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import json
-from pathlib import Path
-from typing import Any
+import os
+import threading
+from pathlib import Path, PurePath
+from typing import Any, Iterable
+
+import numpy as np
+
+CHUNK = 1 << 20  # bytes read at a time while hashing a file
+
+
+class FingerprintError(ValueError):
+    """A value that cannot enter a cache key; ``path`` is its key path."""
+
+    def __init__(self, path: tuple, message: str):
+        self.path = tuple(path)
+        self.message = message
+        where = ".".join(str(p) for p in self.path) or "value"
+        super().__init__(f"{where}: {message}")
+
+
+def json_value(value: Any, *, path: tuple = ()) -> Any:
+    """Return ``value`` as JSON types only, by explicit rules.
+
+    ``dict`` (string keys) and ``list`` / ``tuple`` recurse; ``str``, ``bool``, ``int``,
+    ``float`` and ``None`` stay; a :class:`pathlib.PurePath` becomes its string; a numpy bool,
+    integer or floating scalar becomes the Python value (``float32(0.1)`` →
+    ``0.10000000149011612``, its exact value). Anything else (dates, sets, arrays, objects) raises
+    :class:`FingerprintError` naming the key path.
+
+    Parameters
+    ----------
+    value : object
+        The value to convert.
+    path : tuple, keyword-only
+        The key path of ``value``, for messages.
+    """
+    if value is None or isinstance(value, (str, bool)):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        return float(value)
+    if isinstance(value, PurePath):
+        return str(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, dict):
+        out = {}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise FingerprintError(path + (key,), f"key {key!r} is a {type(key).__name__}, not a string")
+            out[key] = json_value(item, path=path + (key,))
+        return out
+    if isinstance(value, (list, tuple)):
+        return [json_value(item, path=path + (i,)) for i, item in enumerate(value)]
+    kind = type(value).__name__
+    hint = " (quote it in the YAML to keep it as text)" if kind in ("date", "datetime", "time") else ""
+    raise FingerprintError(path, f"a {kind} ({value!r}) is not a JSON value{hint}")
 
 
 def canonical_json(value: Any) -> str:
-    """JSON with sorted keys and no whitespace: the same value always gives the same text."""
-    return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+    """JSON of :func:`json_value` with sorted keys and no whitespace: one text per value."""
+    return json.dumps(json_value(value), sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
-def file_signature(path: Path) -> dict:
-    """Path, size and modification time of a source file (or ``missing``).
+_digests: dict[tuple[str, int, int], str] = {}
+_digests_lock = threading.Lock()
 
-    A folder is signed by the relative path, size and mtime of every file below it: editing a
-    file in place does not change the folder's own mtime.
+
+def file_sha256(path: Path) -> str:
+    """sha-256 of a file's bytes, read in 1 MiB chunks; cached by path + size + ``mtime_ns``."""
+    st = os.stat(path)
+    key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+    with _digests_lock:
+        hit = _digests.get(key)
+    if hit is not None:
+        return hit
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(CHUNK):
+            h.update(chunk)
+    digest = h.hexdigest()
+    with _digests_lock:
+        _digests[key] = digest
+    return digest
+
+
+def content_signature(path: Path) -> dict:
+    """What the key knows of an external file or folder: its path and content digest.
+
+    A file: ``{"path", "size", "sha256"}``. A folder: the sha-256 of every file below it with
+    its relative path (editing, adding, removing or renaming one changes it). Missing:
+    ``{"path", "missing": True}``.
     """
+    path = Path(path)
     try:
-        st = path.stat()
+        is_dir = path.is_dir()
+        if not is_dir:
+            size = path.stat().st_size
     except OSError:
         return {"path": str(path), "missing": True}
-    if path.is_dir():
-        listing = []
-        for f in sorted(path.rglob("*")):
+    if not is_dir:
+        return {"path": str(path), "size": size, "sha256": file_sha256(path)}
+    listing = []
+    for f in sorted(path.rglob("*")):
+        try:
+            if f.is_file():
+                listing.append([f.relative_to(path).as_posix(), file_sha256(f)])
+        except OSError:
+            continue
+    digest = hashlib.sha256(canonical_json(listing).encode()).hexdigest()
+    return {"path": str(path), "dir": True, "files": len(listing), "sha256": digest}
+
+
+file_signature = content_signature  # the former name
+
+
+def named_paths(args: Any, *, base: Path | None = None) -> list[Path]:
+    """Existing files and folders named by the strings in ``args`` (a reader's catalog args).
+
+    Absolute strings are taken as they are, relative ones against ``base`` (the catalog
+    folder). Strings naming nothing that exists are ignored (a Bayer pattern, a mode name).
+    """
+    found: list[Path] = []
+
+    def walk(value):
+        if isinstance(value, dict):
+            for item in value.values():
+                walk(item)
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                walk(item)
+        elif isinstance(value, (str, PurePath)) and str(value).strip() and "\0" not in str(value):
+            p = Path(value)
+            if not p.is_absolute():
+                if base is None:
+                    return
+                p = base / p
             try:
-                fs = f.stat()
+                if p.exists():
+                    found.append(p.resolve())
             except OSError:
-                continue
-            if not f.is_dir():
-                listing.append([f.relative_to(path).as_posix(), fs.st_size, fs.st_mtime_ns])
-        digest = hashlib.sha256(canonical_json(listing).encode()).hexdigest()
-        return {"path": str(path), "dir": True, "files": len(listing), "listing": digest}
-    return {"path": str(path), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+                pass
+
+    walk(args)
+    return list(dict.fromkeys(found))
+
+
+def select_metadata(metadata: dict | None, keys: Iterable[str] | None) -> dict:
+    """The part of a capture's metadata a stage reads: ``keys`` of it, or all when ``None``."""
+    metadata = dict(metadata or {})
+    if keys is None:
+        return metadata
+    return {k: metadata[k] for k in keys if k in metadata}
 
 
 def node_fingerprint(*, stage_id: str, version: str, params: dict, inputs: dict[str, str],
-                     files: list[Path] = (), metadata: dict | None = None) -> str:
-    """Return the sha256 hex digest identifying one node's output.
+                     files: Iterable[Path] = (), metadata: dict | None = None,
+                     code: dict | None = None) -> str:
+    """Return the sha-256 hex digest identifying one node's output.
 
     Parameters
     ----------
     stage_id, version : str
-        The stage's identity.
+        The stage's identity (``distribution:id``) and its explicit version knob.
     params : dict
         The validated parameters in JSON mode.
     inputs : dict
         Input name → the upstream node's fingerprint.
-    files : list of pathlib.Path
-        External files read (size + mtime join the key).
+    files : iterable of pathlib.Path
+        External files and folders read; their content digests join the key.
     metadata : dict, optional
-        The capture's catalog metadata (ROIs and ground truth steer some stages).
+        The capture metadata the stage reads (already narrowed to its declared keys).
+    code : dict, optional
+        :func:`lfgraph.codeid.code_identity` of the stage: distribution, version, code digest.
+
+    Raises
+    ------
+    FingerprintError
+        When a param or metadata value is not a JSON value (the key path is named).
     """
     payload = {
         "stage": stage_id,
         "version": version,
-        "params": params,
+        "code": code or {},
+        "params": json_value(params, path=("params",)),
         "inputs": inputs,
-        "files": [file_signature(Path(f)) for f in files],
-        "metadata": metadata or {},
+        "files": [content_signature(Path(f)) for f in files],
+        "metadata": json_value(metadata or {}, path=("metadata",)),
     }
     return hashlib.sha256(canonical_json(payload).encode()).hexdigest()

@@ -89,6 +89,7 @@ ATTR_COMPLETE = "lfgraph:complete"
 ATTR_CAPTURE = "lfgraph:capture"
 ATTR_SECONDS = "lfgraph:seconds"
 ATTR_STORE_BYTES = "lfgraph:store_bytes"  # set on inputs handed to a stage
+ATTR_CODE = "lfgraph:code"  # {"distribution", "version", "digest", "files"} of the stage's code
 ATTR_GROUP = "lfgraph:group"  # a group node's group (its capture is "_groups/{group}")
 ATTR_MEMBERS = "lfgraph:members"  # a group node's member captures, in order
 # Domain attrs shared by stages.

@@ -87,6 +87,10 @@ class Stage:
         Required input names (keys of the pipeline's ``inputs:`` mapping).
     optional_inputs : tuple of str
         Inputs that may be omitted.
+    metadata_keys : tuple of str or None
+        The capture ``metadata`` keys :meth:`run` reads (e.g. ``("rois",)``): the engine hands
+        the stage only these and only these join its cache key, so editing another key never
+        recomputes it. ``None`` (the default) means all of the metadata.
     variadic_inputs : bool
         Accept any input names besides the declared ones (a report gathering many nodes).
     outputs : dict
@@ -108,6 +112,9 @@ class Stage:
     inputs: ClassVar[tuple[str, ...]] = ()
     optional_inputs: ClassVar[tuple[str, ...]] = ()
     variadic_inputs: ClassVar[bool] = False  # any input names accepted (e.g. a report)
+    #: capture metadata keys the stage reads (``ctx.metadata`` holds only these, and only these
+    #: join its cache key); ``None``: all of it (the safe default for a stage that does not say)
+    metadata_keys: ClassVar[tuple[str, ...] | None] = None
     outputs: ClassVar[dict[str, tuple[str, ...]]] = {}
     group_stage: ClassVar[bool] = False
     group_kinds: ClassVar[tuple[str, ...]] = ()

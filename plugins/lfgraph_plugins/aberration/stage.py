@@ -57,6 +57,7 @@ def distortion_model(params: DistortionParams, metadata, shape: tuple[int, int])
 class DistortionCorrection(Stage):
     id = "distortion-correction"
     version = "1"
+    metadata_keys = ("calibration",)
     description = (
         "Undistort every view with the radial model of eq. 4 (exact inverse resampling, one map for all "
         "views) and report R of eq. 23 at the nine Table-3 points."
@@ -122,6 +123,7 @@ class VignettingParams(Params):
 class VignettingCorrection(Stage):
     id = "vignetting-correction"
     version = "1"
+    metadata_keys = ()
     description = (
         "Drop the border views (eq. 6), then dehaze (dark channel prior, ref. 66) and gain-match the views "
         "still dimmer than the centre view."

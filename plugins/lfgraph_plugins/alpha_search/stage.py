@@ -43,6 +43,7 @@ class AlphaSearchParams(Params):
 class AlphaSearch(Stage):
     id = "alpha-search"
     version = "2"
+    metadata_keys = ("rois", "ground_truth")
     description = (
         "Per ROI: Tenengrad (eq. 12) at every α of a grid, its argmax (eq. 11), a sub-step "
         "refinement (cubic-spline refocus of a window, parabola fit), and the whole image "

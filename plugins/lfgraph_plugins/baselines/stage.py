@@ -207,6 +207,7 @@ class _FrequencyFilter(Stage):
 class PlanarFilter(_FrequencyFilter):
     id = "planar-filter"
     version = "1"
+    metadata_keys = ()
     description = "Dansereau's 4-D planar frequency-domain filter (LFToolbox LFBuild4DFreqPlane + LFFilt4DFFT)."
     Params = PlanarFilterParams
 
@@ -232,6 +233,7 @@ class PlanarFilter(_FrequencyFilter):
 class HyperfanFilter(_FrequencyFilter):
     id = "hyperfan-filter"
     version = "1"
+    metadata_keys = ()
     description = "Dansereau's 4-D hyperfan frequency-domain filter (LFToolbox LFBuild4DFreqHyperfan + LFFilt4DFFT)."
     Params = HyperfanFilterParams
 

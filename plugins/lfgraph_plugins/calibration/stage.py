@@ -37,6 +37,7 @@ def _pair(value) -> tuple[float, float]:
 class CheckerboardCorners(Stage):
     id = "checkerboard-corners"
     version = "1"
+    metadata_keys = ()
     description = ("Sub-pixel inner corners of a checkerboard in the central sub-aperture view (§3.1): corners(corner, "
                    "xy) px and their board coordinates board_mm(corner, xyz); a clear error naming the capture when "
                    "the board is not found.")
@@ -76,6 +77,7 @@ class CalibrationParams(Params):
 class CameraCalibration(Stage):
     id = "camera-calibration"
     version = "1"
+    metadata_keys = ()
     description = ("Zhang's planar calibration (OpenCV calibrateCamera) over a group of checkerboard poses (§3.1, "
                    "Table 1): camera_matrix, distortion k1, k2 (focal-normalised), per pose rvec, tvec (mm), "
                    "reprojection_rms, board_centre_mm, tilt_deg.")
@@ -152,6 +154,7 @@ class LFToolboxParams(Params):
 class LFToolboxPoseComparison(Stage):
     id = "lftoolbox-pose-comparison"
     version = "1"
+    metadata_keys = None  # the member metadata key it reads is a parameter (metadata_key)
     description = ("Per pose, the distance to the board centre (after one common offset along the optical axis) and the "
                    "board tilt of a camera-calibration against an LFToolbox CalInfo.json.")
     Params = LFToolboxParams

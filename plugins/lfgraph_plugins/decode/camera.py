@@ -69,6 +69,7 @@ class LensletCameraParams(Params):
 class LensletCamera(Reader):
     id = "lenslet-camera"
     version = "1"
+    metadata_keys = ()
     description = "Generic lenslet camera: raw + white + dark images, sensor levels and lenslet-grid hints from the catalog."
     Params = LensletCameraParams
     outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}

@@ -45,6 +45,7 @@ class LensletDecodeParams(Params):
 class LensletDecode(Stage):
     id = "lenslet-decode"
     version = "1"
+    metadata_keys = ()
     description = (
         "Decode a raw lenslet image (Dansereau simple decode): dark/black removal, ÷ white image, demosaic, "
         "rotate+scale so lenslet centres lie on an integer grid, slice views, de-hex and square the pixels."

@@ -36,6 +36,7 @@ class NaiveCompareParams(Params):
 class LensletNaiveCompare(Stage):
     id = "lenslet-naive-compare"
     version = "1"
+    metadata_keys = ("compare_roi", "rois")
     description = (
         "Compare a decode's central view with the naive per-lenslet average of the devignetted raw (one pixel "
         "per lenslet, the mean of its micro-image) and with the mean of all views, by exposure-free Tenengrad."
@@ -145,6 +146,7 @@ def _listing(ctx, files: list[str], extra: dict) -> xr.Dataset:
 class ContactSheet(Stage):
     id = "contact-sheet"
     version = "1"
+    metadata_keys = ()
     description = (
         "PNGs for people: the decoded views as a contact sheet (views.png), the central view beside the naive "
         "lenslet average (compare.png) and the images refocused at each ROI's α with the ROI drawn (refocused.png)."

@@ -37,6 +37,7 @@ class DepthMapParams(Params):
 class DepthMap(Stage):
     id = "depth-map"
     version = "1"
+    metadata_keys = ()
     description = (
         "Per pixel the α of best focus: occlusion-aware angular variance of the views plus the "
         "focal stack's windowed Tenengrad, semi-global aggregation, sub-step parabola, joint "

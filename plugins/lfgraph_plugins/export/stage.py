@@ -49,6 +49,7 @@ class ExportPngParams(Params):
 class ExportPng(Stage):
     id = "export-png"
     version = "2"  # 2: focal-stack files are named focal_stack_*.png
+    metadata_keys = ()
     description = "Write refocused images (one PNG per ROI), an image and / or a focal stack as sRGB or linear PNGs."
     Params = ExportPngParams
     inputs = ("images",)
@@ -120,6 +121,7 @@ def _ground_truth(metadata, names) -> dict[str, float]:
 class PlotSharpness(Stage):
     id = "plot-sharpness"
     version = "2"
+    metadata_keys = ("ground_truth",)
     description = "PNG of sharpness vs α per ROI with the chosen α (and ground-truth α from the catalog) marked."
     Params = PlotSharpnessParams
     inputs = ("search",)

@@ -23,6 +23,7 @@ class ExportViewsParams(Params):
 class ExportViews(Stage):
     id = "export-views"
     version = "1"
+    metadata_keys = ()
     description = ("Every view of a light field as an image named view_{row:02d}_{col:02d} (0-based along u, v): "
                    "8-bit sRGB PNG or 16-bit linear TIFF.")
     Params = ExportViewsParams
@@ -52,6 +53,7 @@ class ExportGifParams(Params):
 class ExportGif(Stage):
     id = "export-gif"
     version = "1"
+    metadata_keys = ()
     description = ("Animated GIFs: the focal stack swept over α (refocus_sweep.gif, one frame per α) and a circular "
                    "walk over the views (wiggle.gif).")
     Params = ExportGifParams

@@ -46,6 +46,7 @@ def _image(ds: xr.Dataset) -> tuple[np.ndarray, str]:
 class LensletGrid(Stage):
     id = "lenslet-grid"
     version = "1"
+    metadata_keys = ()
     description = (
         "Estimate the lenslet grid (sub-pixel centres, pitch, rotation, hex/square) from the white "
         "image, or the raw image when there is none; fit a regular GridModel; write an overlay PNG. "

@@ -43,6 +43,7 @@ class LytroLfrParams(Params):
 class LytroLfrReader(Reader):
     id = "lytro-lfr"
     version = "1"
+    metadata_keys = ()
     description = "Lytro Illum .LFR / F01 raw .lfp: verified container, unpacked raw mosaic, optional white image."
     Params = LytroLfrParams
     outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS}
@@ -85,6 +86,7 @@ class RawImageParams(Params):
 class RawImageReader(Reader):
     id = "raw-image"
     version = "1"
+    metadata_keys = ()
     description = "A plain PNG/TIFF/JPEG lenslet image with optional white and dark frames (generic cameras)."
     Params = RawImageParams
     outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
@@ -112,6 +114,7 @@ class RawpyParams(Params):
 class RawpyReader(Reader):
     id = "rawpy"
     version = "1"
+    metadata_keys = ()
     description = "Camera raw files through LibRaw (rawpy): the visible Bayer mosaic and its levels."
     Params = RawpyParams
     outputs = {"raw": RAW_DIMS}

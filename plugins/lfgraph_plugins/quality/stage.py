@@ -23,6 +23,7 @@ METRIC_DEFINITIONS = {
 class Biqa(Stage):
     id = "biqa"
     version = "1"
+    metadata_keys = ("rois",)
     description = "Blind IQA per ROI: Tenengrad, variance of Laplacian, gradient magnitude, mean intensity."
     inputs = ("images",)
     outputs = {"metrics": ("roi", "metric")}
@@ -53,6 +54,7 @@ def _metrics(ds: xr.Dataset, what: str) -> xr.DataArray:
 class BiqaDiff(Stage):
     id = "biqa-diff"
     version = "1"
+    metadata_keys = ()
     description = "Paper eq. 13: Diff % = (M_test − M_orig)/M_orig × 100 per ROI and metric (NaN where M_orig = 0)."
     inputs = ("original", "test")
     outputs = {"diff_percent": ("roi", "metric"), "original": ("roi", "metric"), "test": ("roi", "metric")}
@@ -93,6 +95,7 @@ def _index(side: RoiImages, name: str) -> int:
 class FrIqa(Stage):
     id = "fr-iqa"
     version = "1"
+    metadata_keys = ("rois",)
     description = "Full-reference IQA per ROI window and over the full image: PSNR (dB) and SSIM, explicit data_range."
     Params = FrIqaParams
     inputs = ("reference", "test")

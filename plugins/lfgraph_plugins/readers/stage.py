@@ -28,6 +28,7 @@ class Hci4dParams(Params):
 class Hci4dReader(Reader):
     id = "hci4d"
     version = "1"
+    metadata_keys = ()
     description = (
         "HCI 4D benchmark scene folder: 9×9 input_CamNNN.png (row-major), optional "
         "gt_disp_lowres.pfm → gt_disparity and gt_alpha = −disparity, parameters.cfg → attrs."
@@ -62,6 +63,7 @@ class ViewFolderParams(Params):
 class ViewFolderReader(Reader):
     id = "view-folder"
     version = "1"
+    metadata_keys = ()
     description = (
         "A folder of sub-aperture views named by a pattern giving (row, col), e.g. "
         "2067_{row:02d}_{col:02d}.png; 8/16-bit PNG, TIFF or JPEG."
@@ -106,6 +108,7 @@ class ImageFileParams(Params):
 class ImageFileReader(Reader):
     id = "image-file"
     version = "1"
+    metadata_keys = ()
     description = "One image file as a light field of a single view (u = v = 0), e.g. a central-view thumbnail."
     Params = ImageFileParams
     outputs = {"lf": LF_DIMS}

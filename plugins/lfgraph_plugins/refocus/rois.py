@@ -15,6 +15,7 @@ from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
 class RefocusRois(Stage):
     id = "refocus-rois"
     version = "1"
+    metadata_keys = ()
     description = ("Shift-and-sum refocus of 'lf' at each ROI's alpha_refined from 'search' "
                    "(e.g. the original light field at the corrected one's α: the FR-IQA reference).")
     inputs = ("lf", "search")

@@ -23,6 +23,7 @@ class FocalStackParams(Params):
 class FocalStack(Stage):
     id = "focal-stack"
     version = "2"  # 2: the variable is ``focal_stack`` (was ``stack``)
+    metadata_keys = ()
     description = (
         "Refocus by bilinear shift-and-sum (replicated borders, weight-normalised) at every α "
         "of a grid: the paper's focal stack (default α = −2:0.21:2)."

@@ -35,6 +35,7 @@ class ReportParams(Params):
 class HtmlReport(Stage):
     id = "html-report"
     version = "3"
+    metadata_keys = ()
     description = ("One offline HTML page per capture: a card (central view with named ROIs, refocused crops at "
                    "each ROI's α, sharpness-vs-α plot, quality table with units, timings), the paper-table "
                    "analogues beside the paper's figures, then every other input.")

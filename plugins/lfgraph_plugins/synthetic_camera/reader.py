@@ -40,6 +40,7 @@ def resolve_camera(params: SyntheticLytroParams) -> CameraParams:
 class SyntheticLytro(Reader):
     id = "synthetic-lytro"
     version = "1"
+    metadata_keys = ()
     description = ("Synthetic Lytro Illum (thin lens, hexagonal MLA, GRBG 10-bit, vignetting, noise) imaging "
                    "textured planes at known distances: writes .LFR + white images + ground truth to the "
                    "artifact folder, returns raw/white as lytro-lfr does plus attrs ground_truth and rois.")

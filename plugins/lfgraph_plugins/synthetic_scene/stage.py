@@ -51,6 +51,7 @@ class SyntheticSceneParams(Params):
 class SyntheticScene(Reader):
     id = "synthetic-scene"
     version = "1"
+    metadata_keys = ()
     description = (
         "Deterministic layered scene (textured planes of known α before a background), rendered "
         "exactly per view; attrs ground_truth.objects[name].alpha and rois[name]."

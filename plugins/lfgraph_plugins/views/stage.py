@@ -23,6 +23,7 @@ class SelectViewsParams(Params):
 class SelectViews(Stage):
     id = "select-views"
     version = "1"
+    metadata_keys = ()
     description = "Select views by view-offset coordinate (e.g. 15×15 → 13×13) and crop pixels."
     Params = SelectViewsParams
     inputs = ("lf",)
