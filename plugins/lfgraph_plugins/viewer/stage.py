@@ -34,6 +34,7 @@ class VrViewerParams(Params):
 class VrViewer(Stage):
     id = "vr-viewer"
     version = "1"
+    metadata_keys = ("ground_truth",)
     description = (
         "Offline index.html (Canvas/WebGL/WebXR, no remote URL) of the depth images: click to "
         "refocus on the object there (its ROI) or the α map's depth; ←/→ pan, +/− step; Enter VR "
