@@ -35,7 +35,8 @@ def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_pa
     results = run_plan(plan, scheduler="distributed", workers=2, progress=True)
     assert {r.status for r in results} == {COMPUTED}
     bar = capsys.readouterr()
-    assert "100% Completed" in bar.err and "Completed" not in bar.out  # the bar goes to stderr only
+    done = f"[{len(results)}/{len(results)}]"
+    assert done in bar.err and done not in bar.out  # progress goes to stderr only
     by_node = {(r.capture, r.node): r.worker for r in results}
     assert by_node[("cap-0", "source")] != by_node[("cap-1", "source")]
     assert all(w.startswith("tcp://") for w in by_node.values()), by_node
