@@ -38,8 +38,8 @@ from lfgraph.fingerprint import canonical_json
 from lfgraph.integrity import StoreError, check_store
 from lfgraph.locks import reading, writing
 from lfgraph.ownership import check_plan_paths, check_replaceable, prepare_workdir
-from lfgraph.store import (artifacts_pending, is_complete, open_input, recover_stale, replacing_folder,
-                           write_store, written_at)
+from lfgraph.store import (artifacts_pending, is_complete, locate_corruption, open_input, recover_stale,
+                           replacing_folder, write_store, written_at)
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -86,7 +86,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     when its store is complete with the same fingerprint, every chunk's checksum verifies and
     no interrupted write of its side files is pending; a store that fails verification is
     recomputed (said in the result's ``detail``). It is computed with read locks on its inputs
-    (each verified, :func:`lfgraph.store.open_input`) and its artifact folder under
+    (each checked, every chunk read verified: :func:`lfgraph.store.open_input`) and its
+    artifact folder under
     :func:`lfgraph.store.replacing_folder`, so a failure leaves the previous side files (and,
     by :func:`lfgraph.store.write_store`, the previous store) as they were; paths lfgraph did
     not write fail the node (:class:`lfgraph.ownership.NotOwned`) untouched.
@@ -123,12 +124,18 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
             with reading(_input_paths(task)), replacing_folder(task.context.artifact_dir):
                 inputs = {name: ({m: open_input(p) for m, p in path.items()} if isinstance(path, dict)
                                  else open_input(path)) for name, path in task.input_stores.items()}
-                with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
-                    out = task.stage.run(inputs, task.params, task.context)
-                if not isinstance(out, xr.Dataset):
-                    raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
-                seconds = time.perf_counter() - start
-                write_store(out, task.store, provenance=_provenance(task, seconds))
+                try:  # every chunk read is checksummed by its codec; a mismatch is named
+                    with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
+                        out = task.stage.run(inputs, task.params, task.context)
+                    if not isinstance(out, xr.Dataset):
+                        raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
+                    seconds = time.perf_counter() - start
+                    write_store(out, task.store, provenance=_provenance(task, seconds))
+                except ValueError as exc:
+                    corrupt = locate_corruption(exc, _input_paths(task))
+                    if corrupt is None:
+                        raise
+                    raise corrupt from exc
     except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
         if _HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
             raise  # the user's second Ctrl-C (synchronous scheduler): stop the run

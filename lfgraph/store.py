@@ -132,10 +132,35 @@ def open_store(path: Path, *, verify: bool = False, chunks: Any = None) -> xr.Da
 
 
 def open_input(path: Path) -> xr.Dataset:
-    """Open an upstream store for a stage: every chunk verified, numpy-backed, its size in the attrs."""
-    ds = open_store(path, verify=True, chunks=None)
+    """Open an upstream store for a stage: checked (marker, manifest, metadata allow-list),
+    numpy-backed, its size in the attrs.
+
+    Every chunk the stage reads is verified as it is decoded, by the ``crc32c`` codec that
+    ends every array's pipeline (one checksum per chunk, no second pass over the bytes);
+    :func:`locate_corruption` turns that codec's error into one naming store and chunk.
+    """
+    ds = open_store(path, chunks=None)
     ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
     return ds
+
+
+#: What zarr's crc32c codec says when a chunk's checksum does not match (zarr 3.x).
+CODEC_CHECKSUM_ERROR = "Stored and computed checksum do not match"
+
+
+def locate_corruption(exc: BaseException, stores) -> CorruptStore | None:
+    """If ``exc`` is the checksum codec's error, the :class:`CorruptStore` naming which of
+    ``stores`` holds the bad chunk (each is re-verified); else ``None``."""
+    if not isinstance(exc, ValueError) or CODEC_CHECKSUM_ERROR not in str(exc):
+        return None
+    for path in stores:
+        try:
+            check_store(path, chunks=True)
+        except CorruptStore as found:
+            return found
+        except StoreError:
+            continue
+    return None
 
 
 def store_bytes(path: Path) -> int:

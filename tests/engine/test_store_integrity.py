@@ -17,12 +17,12 @@ import xarray as xr
 
 from lfgraph.cli import main
 from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, REUSED, run_plan
+from lfgraph.execute import COMPUTED, FAILED, REUSED, NodeResult, execute_node, run_plan
 from lfgraph.integrity import CorruptStore, UnsafeStore, check_metadata, check_store
 from lfgraph.model import ATTR_FINGERPRINT
 from lfgraph.ownership import NotOwned
 from lfgraph.plugins import load_plugins
-from lfgraph.store import is_complete, open_input, read_attrs, write_store
+from lfgraph.store import is_complete, read_attrs, write_store
 
 
 @pytest.fixture
@@ -60,12 +60,17 @@ def test_a_flipped_bit_is_found_by_inspect_verify_naming_store_and_chunk(tmp_pat
     assert f"{path}: array 'a' chunk c/1/0: checksum mismatch" in err, err
 
 
-def test_a_corrupt_input_store_is_refused_naming_the_chunk(tmp_path):
-    path, values = _store(tmp_path)
-    np.testing.assert_array_equal(open_input(path)["a"].values, values)
-    _flip_a_bit(path / "a" / "c" / "0" / "0")
-    with pytest.raises(CorruptStore, match=r"node\.zarr: array 'a' chunk c/0/0: checksum mismatch"):
-        open_input(path)
+def test_a_node_reading_a_corrupt_input_fails_naming_store_and_chunk(toy_project, registry):
+    _run(toy_project, registry)
+    plan = compile_pipeline(toy_project / "pipeline.yaml", registry, sources=["cap-a"])
+    scaled = toy_project / "work" / "cap-a" / "scaled.zarr"
+    chunk = sorted(p for p in (scaled / "lf" / "c").rglob("*") if p.is_file())[4]
+    _flip_a_bit(chunk)  # after its producer finished: the reader's checksums must catch it
+    upstream = [NodeResult("cap-a", n, COMPUTED, 0.0, "") for n in ("scaled", "source")]
+    result = execute_node(plan.tasks[("cap-a", "mean")], True, False, None, *upstream)
+    assert result.status == FAILED
+    where = chunk.relative_to(scaled / "lf").as_posix()
+    assert f"CorruptStore: {scaled}: array 'lf' chunk {where}: checksum mismatch" in result.error, result.error
 
 
 @pytest.mark.parametrize("damage", ["chunk deleted", "chunk added", "metadata edited"])
