@@ -21,6 +21,42 @@ sources:
     description: The same camera and scene on the full 7728×5368 Illum sensor (benchmarks)
     driver: synthetic-lytro
     args: {size: full, seed: 0}
+  # --- three captures turned about the vertical axis (issue 11: the VR scene, Fig. 17) ---
+  # Nine objects: lion / rhino / bear at 20 / 25 / 30 cm in each of three directions (yaw −6°,
+  # 0°, +6°: the 120×170-lenslet crop sees 10.4° horizontally, so neighbours overlap by 42 %).
+  vr-scene-left:
+    description: Synthetic Illum crop turned -6° about the vertical axis (the VR scene, left)
+    driver: synthetic-lytro
+    args:
+      size: [120, 170]
+      seed: 0
+      ideal_lf: false
+      camera: {yaw_deg: -6.0}
+      scene: {objects: [{"name": "lion_left", "distance_m": 0.2, "centre_m": [-0.025466, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 11, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_left", "distance_m": 0.25, "centre_m": [-0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 12, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_left", "distance_m": 0.3, "centre_m": [-0.019663, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 13, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_centre", "distance_m": 0.2, "centre_m": [-0.006328, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 14, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_centre", "distance_m": 0.25, "centre_m": [0.0, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 15, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_centre", "distance_m": 0.3, "centre_m": [0.00982, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 16, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_right", "distance_m": 0.2, "centre_m": [0.012671, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 17, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_right", "distance_m": 0.25, "centre_m": [0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 18, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_right", "distance_m": 0.3, "centre_m": [0.03952, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 19, "colour": [0.55, 0.38, 0.25]}}]}
+    metadata:
+      yaw_deg: -6.0   # the stated turn, used where the views cannot be matched
+  vr-scene-centre:
+    description: Synthetic Illum crop turned +0° about the vertical axis (the VR scene, centre)
+    driver: synthetic-lytro
+    args:
+      size: [120, 170]
+      seed: 0
+      ideal_lf: false
+      camera: {yaw_deg: 0.0}
+      scene: {objects: [{"name": "lion_left", "distance_m": 0.2, "centre_m": [-0.025466, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 11, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_left", "distance_m": 0.25, "centre_m": [-0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 12, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_left", "distance_m": 0.3, "centre_m": [-0.019663, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 13, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_centre", "distance_m": 0.2, "centre_m": [-0.006328, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 14, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_centre", "distance_m": 0.25, "centre_m": [0.0, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 15, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_centre", "distance_m": 0.3, "centre_m": [0.00982, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 16, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_right", "distance_m": 0.2, "centre_m": [0.012671, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 17, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_right", "distance_m": 0.25, "centre_m": [0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 18, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_right", "distance_m": 0.3, "centre_m": [0.03952, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 19, "colour": [0.55, 0.38, 0.25]}}]}
+    metadata:
+      yaw_deg: 0.0   # the stated turn, used where the views cannot be matched
+  vr-scene-right:
+    description: Synthetic Illum crop turned +6° about the vertical axis (the VR scene, right)
+    driver: synthetic-lytro
+    args:
+      size: [120, 170]
+      seed: 0
+      ideal_lf: false
+      camera: {yaw_deg: 6.0}
+      scene: {objects: [{"name": "lion_left", "distance_m": 0.2, "centre_m": [-0.025466, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 11, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_left", "distance_m": 0.25, "centre_m": [-0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 12, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_left", "distance_m": 0.3, "centre_m": [-0.019663, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, -6.0, 0.0], "texture": {"kind": "noise", "seed": 13, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_centre", "distance_m": 0.2, "centre_m": [-0.006328, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 14, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_centre", "distance_m": 0.25, "centre_m": [0.0, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 15, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_centre", "distance_m": 0.3, "centre_m": [0.00982, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 0.0, 0.0], "texture": {"kind": "noise", "seed": 16, "colour": [0.55, 0.38, 0.25]}}, {"name": "lion_right", "distance_m": 0.2, "centre_m": [0.012671, 0.0], "size_m": [0.00506, 0.010123], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 17, "colour": [0.85, 0.65, 0.35]}}, {"name": "rhino_right", "distance_m": 0.25, "centre_m": [0.0243, 0.0], "size_m": [0.006457, 0.012916], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 18, "colour": [0.6, 0.6, 0.65]}}, {"name": "bear_right", "distance_m": 0.3, "centre_m": [0.03952, 0.0], "size_m": [0.007853, 0.015709], "rotation_deg": [0.0, 6.0, 0.0], "texture": {"kind": "noise", "seed": 19, "colour": [0.55, 0.38, 0.25]}}]}
+    metadata:
+      yaw_deg: 6.0   # the stated turn, used where the views cannot be matched
   synthetic-scene:
     description: Layered synthetic light field (13×13 views), three objects at known α before a background
     driver: synthetic-scene

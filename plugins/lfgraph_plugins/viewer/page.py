@@ -54,9 +54,11 @@ def _jpeg(image: np.ndarray, quality: int) -> bytes:
 
 
 def _alpha_map_json(alpha_map: np.ndarray) -> dict:
-    lo, hi = float(np.min(alpha_map)), float(np.max(alpha_map))
-    scale = (hi - lo) / 65535 if hi > lo else 1.0
-    q = np.round((alpha_map - lo) / scale).astype("<u2")
+    """uint16 little-endian, base64; 65535 marks a gap (NaN: no capture saw the pixel)."""
+    finite = np.isfinite(alpha_map)
+    lo, hi = float(np.min(alpha_map[finite])), float(np.max(alpha_map[finite]))
+    scale = (hi - lo) / 65534 if hi > lo else 1.0
+    q = np.where(finite, np.round((np.where(finite, alpha_map, lo) - lo) / scale), 65535).astype("<u2")
     return {"width": int(alpha_map.shape[1]), "height": int(alpha_map.shape[0]), "offset": lo, "scale": scale,
             "data": base64.b64encode(q.tobytes()).decode("ascii")}
 
@@ -84,7 +86,7 @@ def write_viewer(
     objects : list of SceneObject
         Objects with ROIs in scene pixels; each is shown at its own level (``object`` name).
     alpha_map : numpy.ndarray or None
-        ``(y, x)`` α per pixel (any size; scaled to the scene), finite.
+        ``(y, x)`` α per pixel (any size; scaled to the scene); NaN marks gaps.
     focal_px : float
         Focal length in scene pixels (pinhole) or pixels per radian (cylinder).
     projection : {"pinhole", "cylinder"}
@@ -103,8 +105,8 @@ def write_viewer(
     for lv in levels:
         if lv.image.shape != shape or lv.image.dtype != np.uint8 or lv.image.ndim != 3:
             raise ValueError(f"depth image {lv.label!r} is {lv.image.shape} {lv.image.dtype}, expected {shape} uint8")
-    if alpha_map is not None and not np.isfinite(alpha_map).all():
-        raise ValueError("the α map holds NaN/inf values")
+    if alpha_map is not None and not np.isfinite(alpha_map).any():
+        raise ValueError("the α map holds no finite value")
     height, width = shape[:2]
     levels = sorted(levels, key=lambda lv: lv.alpha)
     by_object = {lv.object: i for i, lv in enumerate(levels) if lv.object}

@@ -79,6 +79,10 @@ class VrViewer(Stage):
                 if "refocused" in search and search["refocused"].shape[1:3] == (ny, nx):
                     img = _rgb(encode(search["refocused"].values[i], exposure=params.exposure))
                     levels.append(Level(alpha=alpha, image=img, label=f"{name} α {alpha:+.3f}", object=name))
+        if not objects and params.objects_from == "search":
+            for o in images.attrs.get("objects") or []:  # a merged wide scene carries its objects
+                objects.append(SceneObject(name=str(o["name"]), roi=[int(c) for c in o["roi"]], alpha=float(o["alpha"]),
+                                           distance_mm=o.get("distance_mm")))
         alpha_map = None
         depth = inputs.get("depth")
         if depth is not None:
@@ -88,7 +92,10 @@ class VrViewer(Stage):
             alpha_map = np.asarray(depth["alpha_map"].values, float)
             if alpha_map.size == 0:
                 raise ValueError(f"{where}: the α map of {dsource} is empty")
-            bad = int((~np.isfinite(alpha_map)).sum())
+            gaps = np.asarray(depth["coverage"].values) == 0 if "coverage" in depth else np.zeros(alpha_map.shape, bool)
+            if gaps.all():
+                raise ValueError(f"{where}: the α map of {dsource} covers no pixel")
+            bad = int((~np.isfinite(alpha_map) & ~gaps).sum())
             if bad:
                 raise ValueError(f"{where}: the α map of {dsource} holds {bad} NaN/inf pixels")
         proj = images.attrs.get(PROJECTION_ATTR) or {}

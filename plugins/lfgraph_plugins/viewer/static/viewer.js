@@ -20,7 +20,8 @@
     return { width: d.width, height: d.height, at(x, y) {
       const xi = Math.min(d.width - 1, Math.max(0, Math.floor(x * d.width / S.width)));
       const yi = Math.min(d.height - 1, Math.max(0, Math.floor(y * d.height / S.height)));
-      return d.offset + d.scale * q[yi * d.width + xi];
+      const v = q[yi * d.width + xi];
+      return v === 65535 ? NaN : d.offset + d.scale * v;  // 65535: a gap no capture saw
     } };
   }
 

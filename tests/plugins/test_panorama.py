@@ -1,0 +1,148 @@
+"""Group stage ``wide-scene``: yaw between captures and the merge on a cylinder.
+
+The captures are rendered here from a world texture by an independent pinhole formula (a
+camera at yaw ψ sees world direction d at K·R_y(−ψ)·d), so the truth — the yaws, the world
+directions of marker dots and where a single cylindrical camera puts them — comes from the
+test's own parameters, not from the stage.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.model import STACK_VAR, make_light_field
+from lfgraph.stage import StageContext
+from lfgraph_plugins.panorama.stage import WideScene
+
+FX, W, H = 300.0, 160, 120
+K = np.array([[FX, 0, (W - 1) / 2], [0, FX, (H - 1) / 2], [0, 0, 1.0]])
+HFOV = math.degrees(2 * math.atan(W / 2 / FX))  # 29.9°, like the Illum's 30.4°
+E_RES = 1000.0  # world texture: px per radian, finer than the cameras' 300
+E_THETA, E_PHI = math.radians(75), math.radians(30)  # half extents
+DOTS = [(-28.0, -5.0), (-12.0, 4.0), (-3.0, 0.0), (9.0, -6.0), (16.0, 5.0), (27.0, 2.0)]  # (azimuth, elevation) °
+
+
+def _world_images(seed=0):
+    rng = np.random.default_rng(seed)
+    w, h = int(2 * E_THETA * E_RES), int(2 * E_PHI * E_RES)
+    tex = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 5)
+    tex = (tex - tex.min()) / np.ptp(tex)
+    dots = np.zeros((h, w), np.float32)
+    yy, xx = np.mgrid[0:h, 0:w]
+    for az, el in DOTS:
+        cx, cy = (math.radians(az) + E_THETA) * E_RES, (math.radians(el) + E_PHI) * E_RES
+        dots += np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * 6.0**2)).astype(np.float32)
+    return tex, dots
+
+
+TEX, DOT_IMG = _world_images()
+
+
+def _render(yaw_deg, world):
+    """The pinhole view at yaw ψ: ray K⁻¹x turned by R_y(ψ), looked up by azimuth / elevation."""
+    ys, xs = np.mgrid[0:H, 0:W].astype(np.float64)
+    r = np.stack([(xs - K[0, 2]) / FX, (ys - K[1, 2]) / FX, np.ones_like(xs)], -1)
+    c, s = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    d = r @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).T
+    theta = np.arctan2(d[..., 0], d[..., 2])
+    phi = np.arctan2(d[..., 1], np.hypot(d[..., 0], d[..., 2]))
+    mx = ((theta + E_THETA) * E_RES).astype(np.float32)
+    my = ((phi + E_PHI) * E_RES).astype(np.float32)
+    return cv2.remap(world, mx, my, cv2.INTER_LINEAR)
+
+
+def _inputs(yaws, *, size=(H, W)):
+    stacks, views = {}, {}
+    for i, yaw in enumerate(yaws):
+        tex, dots = _render(yaw, TEX), _render(yaw, DOT_IMG)
+        if size != (H, W):
+            tex, dots = tex[: size[0], : size[1]], dots[: size[0], : size[1]]
+        img = np.stack([tex, dots])[..., None].repeat(3, -1)  # two "depths": texture, marker dots
+        name = f"cap{i}"
+        stacks[name] = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), img.astype(np.float32))},
+                                  coords={"alpha": [0.0, 0.5], "channel": ["R", "G", "B"]})
+        views[name] = make_light_field(tex[None, None, ..., None])
+    return {"stack": stacks, "views": views}
+
+
+def _ctx(n, metadata=None):
+    members = tuple(f"cap{i}" for i in range(n))
+    meta = metadata or {m: {"calibration": {"camera_matrix": K.tolist()}} for m in members}
+    return StageContext(capture="_groups/g", node="wide", group="g", members=members, member_metadata=meta)
+
+
+def _dot_centroids(img, predicted, half=7):
+    out = []
+    for x, y in predicted:
+        x0, y0 = int(round(x)) - half, int(round(y)) - half
+        win = img[y0 : y0 + 2 * half + 1, x0 : x0 + 2 * half + 1]
+        win = np.clip(win - 0.05, 0, None)
+        yy, xx = np.mgrid[0 : win.shape[0], 0 : win.shape[1]]
+        out.append((x0 + (win * xx).sum() / win.sum(), y0 + (win * yy).sum() / win.sum()))
+    return np.array(out)
+
+
+def test_estimated_yaw_and_merged_points_match_one_wide_camera():
+    yaws = [-20.0, 0.0, 20.0]  # 33 % overlap between neighbours
+    out = WideScene().run(_inputs(yaws), WideScene.Params(), _ctx(3))
+    assert out.attrs["yaw_sources"] == ["estimated", "estimated"]
+    est = [p["yaw_deg"] for p in out.attrs["yaw_pairs"]]
+    print("estimated yaw steps (truth 20°):", est)
+    assert all(abs(e - 20.0) < 0.2 for e in est)
+    assert np.allclose(out["yaw_deg"].values, yaws, atol=0.2)
+    # where a single cylindrical camera (same f, same centre row) puts each dot, from its world direction
+    proj = out.attrs["viewer_projection"]
+    theta0, f, cy = proj["theta0_rad"], proj["focal_px"], K[1, 2]
+    truth = np.array([((math.radians(az) - theta0) * f, cy + f * math.tan(math.radians(el))) for az, el in DOTS])
+    found = _dot_centroids(out[STACK_VAR].values[1, ..., 0], truth)
+    err = np.hypot(*(found - truth).T)
+    print("dot position error in the merged image (px):", np.round(err, 3))
+    assert err.max() < 1.0
+    # no gap along the centre row where neighbours overlap (beyond the outermost half pixel)
+    assert (out["coverage"].values[int(cy), 1:-1] > 0).all()
+
+
+def test_paper_step_without_overlap_uses_the_stated_yaw_and_keeps_gaps():
+    step = 36.67  # the paper's rotation (its diagonal FOV) > the 29.9° horizontal FOV
+    meta = {f"cap{i}": {"yaw_deg": (i - 1) * step, "calibration": {"camera_matrix": K.tolist()}} for i in range(3)}
+    out = WideScene().run(_inputs([-step, 0.0, step]), WideScene.Params(), _ctx(3, meta))
+    assert out.attrs["yaw_sources"] == ["stated", "stated"]
+    assert np.allclose(out["yaw_deg"].values, [-step, 0, step])
+    gap_cols = np.flatnonzero((out["coverage"].values == 0).all(axis=0))
+    runs = np.split(gap_cols, np.flatnonzero(np.diff(gap_cols) > 1) + 1)
+    inner = out.sizes["x"] - 1
+    widths = [len(r) for r in runs if len(r) and r[0] > 0 and r[-1] < inner]  # not the outer half-pixel columns
+    expected = math.radians(step - HFOV) * FX  # 35 px of nothing between neighbours
+    assert len(widths) == 2 and all(abs(w - expected) <= 2 for w in widths), (widths, expected)
+    assert (out[STACK_VAR].values[:, :, gap_cols] == 0).all()  # gaps shown as gaps
+
+
+def test_no_overlap_and_no_stated_yaw_is_an_error():
+    with pytest.raises(ValueError, match=r"yaw between captures 'cap0' and 'cap1' cannot be estimated .* not stated"):
+        WideScene().run(_inputs([-40.0, 0.0, 40.0]), WideScene.Params(), _ctx(3))
+
+
+def test_inconsistent_captures_are_errors():
+    inputs = _inputs([-20.0, 0.0])
+    small = _inputs([20.0], size=(H, W - 8))
+    inputs["stack"]["cap1"], inputs["views"]["cap1"] = small["stack"]["cap0"], small["views"]["cap0"]
+    with pytest.raises(ValueError, match=r"group 'g': captures differ in size: cap0 \(2, 120, 160, 3\), cap1 \(2, 120, 152, 3\)"):
+        WideScene().run(inputs, WideScene.Params(), _ctx(2))
+    other = K.copy()
+    other[0, 0] = other[1, 1] = 310.0
+    meta = {"cap0": {"calibration": {"camera_matrix": K.tolist()}}, "cap1": {"calibration": {"camera_matrix": other.tolist()}}}
+    with pytest.raises(ValueError, match=r"capture 'cap1' has another camera than 'cap0'"):
+        WideScene().run(_inputs([-20.0, 0.0]), WideScene.Params(), _ctx(2, meta))
+
+
+def test_nan_depth_map_names_the_capture():
+    inputs = _inputs([-20.0, 0.0])
+    inputs["depth"] = {m: xr.Dataset({"alpha_map": (("y", "x"), np.zeros((H, W), np.float32))}) for m in ("cap0", "cap1")}
+    inputs["depth"]["cap1"]["alpha_map"].values[3, 3] = np.nan
+    with pytest.raises(ValueError, match=r"capture 'cap1': the α map of input 'depth' is empty or holds NaN"):
+        WideScene().run(inputs, WideScene.Params(), _ctx(2))
