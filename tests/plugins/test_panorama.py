@@ -146,3 +146,71 @@ def test_nan_depth_map_names_the_capture():
     inputs["depth"]["cap1"]["alpha_map"].values[3, 3] = np.nan
     with pytest.raises(ValueError, match=r"capture 'cap1': the α map of input 'depth' is empty or holds NaN"):
         WideScene().run(inputs, WideScene.Params(), _ctx(2))
+
+
+def _dot_search(yaws):
+    """Per capture an alpha-search-like store: a 16-px box around each dot it sees (pinhole formula)."""
+    out = {}
+    for i, yaw in enumerate(yaws):
+        names, bounds, alphas = [], [], []
+        for j, (az, el) in enumerate(DOTS):
+            rel = math.radians(az - yaw)
+            if abs(rel) >= math.radians(HFOV / 2):
+                continue
+            x = K[0, 2] + FX * math.tan(rel)
+            y = K[1, 2] + FX * math.tan(math.radians(el)) / math.cos(rel)
+            if 8 <= x < W - 8 and 8 <= y < H - 8:
+                names.append(f"dot{j}")
+                bounds.append([int(y) - 8, int(y) + 8, int(x) - 8, int(x) + 8])
+                alphas.append(0.5)
+        out[f"cap{i}"] = xr.Dataset({"roi_bounds": (("roi", "bound"), np.array(bounds, np.int64)),
+                                     "alpha_refined": (("roi",), np.array(alphas))},
+                                    coords={"roi": names, "bound": ["y0", "y1", "x0", "x1"]})
+    return out
+
+
+def test_wide_scene_in_the_viewer_and_a_vr_select_on_the_cylinder(chromium, tmp_path):
+    from test_viewer import _iwer_bundle, _quat_from_minus_z
+
+    from browser import open_offline
+    from lfgraph_plugins.viewer.stage import VrViewer
+
+    yaws = [-20.0, 0.0, 20.0]
+    inputs = _inputs(yaws)
+    inputs["search"] = _dot_search(yaws)
+    wide = WideScene().run(inputs, WideScene.Params(), _ctx(3))
+    proj = wide.attrs["viewer_projection"]
+    theta0, f = proj["theta0_rad"], proj["focal_px"]
+    objects = {o["name"]: o for o in wide.attrs["objects"]}
+    assert sorted(objects) == [f"dot{j}" for j in range(len(DOTS))]  # every dot seen by some capture
+    for j, (az, el) in enumerate(DOTS):  # ROIs (16-px boxes from int pixel positions) land around the dots
+        y0, y1, x0, x1 = objects[f"dot{j}"]["roi"]
+        truth = ((math.radians(az) - theta0) * f, K[1, 2] + f * math.tan(math.radians(el)))
+        assert abs((x0 + x1) / 2 - truth[0]) < 1.5 and abs((y0 + y1) / 2 - truth[1]) < 1.5, (j, objects[f"dot{j}"])
+    ctx = StageContext(capture="_groups/g", node="viewer", artifact_dir=tmp_path / "viewer.files")
+    VrViewer().run({"images": wide}, VrViewer.Params(), ctx)
+    page = open_offline(chromium, tmp_path / "viewer.files" / "index.html", width=1200)
+    page.page.add_init_script(path=str(_iwer_bundle()))
+    page.page.add_init_script("window.__xrdevice = new IWER.XRDevice(IWER.metaQuest3);"
+                              " window.__xrdevice.installRuntime({forceInstall: true});")
+    page.page.reload(wait_until="load")
+    page.page.wait_for_selector("#enter-vr:not([hidden])", timeout=30_000)
+    page.page.click("#enter-vr")
+    page.page.wait_for_function("() => lfgraphViewer.state.xr && (lfgraphViewer.state.xrFrames || 0) > 3", timeout=30_000)
+    head = page.page.evaluate("() => [__xrdevice.position.x, __xrdevice.position.y, __xrdevice.position.z]")
+    for j in (0, 5, 2):  # far left, far right (±28° azimuth), centre
+        az, el = DOTS[j]
+        # aim the controller at the dot's world direction; the wide image is a cylinder (x = cx + f·θ)
+        direction = [math.sin(math.radians(az)), -math.tan(math.radians(el)), -math.cos(math.radians(az))]  # XR: y up
+        before = page.page.evaluate("() => lfgraphViewer.state.selects")
+        page.page.evaluate("([c, q]) => { const r = __xrdevice.controllers.right; r.position.set(c[0], c[1], c[2]);"
+                           " r.quaternion.set(q[0], q[1], q[2], q[3]); r.updateButtonValue('trigger', 1); }",
+                           [head, _quat_from_minus_z(direction)])
+        page.page.wait_for_function(f"() => lfgraphViewer.state.selects > {before}", timeout=10_000)
+        page.page.evaluate("() => __xrdevice.controllers.right.updateButtonValue('trigger', 0)")
+        page.page.wait_for_timeout(100)
+        state = page.page.evaluate("() => lfgraphViewer.state")
+        truth = ((math.radians(az) - theta0) * f, K[1, 2] + f * math.tan(math.radians(el)))
+        assert abs(state["lastSelect"][0] - truth[0]) < 1 and abs(state["lastSelect"][1] - truth[1]) < 1, (j, state)
+        assert state["object"] == f"dot{j}", state
+    assert page.problems() == []
