@@ -1,12 +1,41 @@
 # Camera calibration (paper §3.1, Tables 1–3):
+#   (a) 12 synthetic checkerboard poses, 20–80 cm, tilts ≤ 30°, a main lens with known k1, k2: raw Illum
+#       captures → decode (true lenslet grid) → corners on the central view → Zhang's calibration → the
+#       figures against the closed-form truth;
 #   (b) the real Lytro F01 checkerboard poses: corners on the central view → Zhang's calibration →
 #       per-pose distance and tilt against the LFToolbox v0.5.1 result in CalInfo.json.
 #   lfgraph run pipelines/calibration.yaml
 catalog: ../calibration-catalog.yaml
 workdir: ../work/calibration
 groups:
+  synthetic: {metadata: {calibration_set: synthetic}, kind: checkerboard-poses}
   f01: {metadata: {calibration_set: f01}, kind: checkerboard-poses}
+  table3: {sources: [calib-pose-03]}   # the board at 30 cm (Table 3)
 stages:
+  decode:
+    plugin: lenslet-decode
+    members_of: synthetic
+    inputs: {raw: source}
+  corners:
+    plugin: checkerboard-corners
+    members_of: synthetic
+    inputs: {lf: decode}        # pattern and square size: each capture's metadata `board`
+  calibration:
+    plugin: camera-calibration
+    group: synthetic
+    inputs: {corners: corners}
+  vs-truth:
+    plugin: calibration-vs-truth
+    group: synthetic
+    inputs: {calibration: calibration, truth: source}
+  key-parameters:                     # Table 2, z = the farthest pose's board distance
+    plugin: key-parameters
+    group: synthetic
+    inputs: {calibration: calibration}
+  undistort:                          # Table 3: R at the nine points from the calibrated k1, k2
+    plugin: distortion-correction
+    members_of: table3
+    inputs: {lf: decode, calibration: calibration}
   f01-corners:
     plugin: checkerboard-corners
     members_of: f01

@@ -65,6 +65,21 @@ class RadialDistortion:
         r = 0.5 * float(np.hypot(ny, nx)) if norm_radius is None else float(norm_radius)
         return cls(float(k1), float(k2), c, r)
 
+    @classmethod
+    def from_opencv(cls, shape: tuple[int, int], *, k1: float, k2: float, fx: float, cx: float, cy: float,
+                    norm_radius: float | None = None):
+        """Convert OpenCV / Brown coefficients (centre ``(cx, cy)``, radius unit ``fx`` px) to this model.
+
+        The same displacement in pixels needs ``k1' = k1·(R/fx)²`` and ``k2' = k2·(R/fx)⁴`` for the
+        radius unit ``R`` (default half the image diagonal): ``ρ' = r·fx/R``. OpenCV normalises y by
+        ``fy``; this radial model uses one unit, exact when ``fx = fy`` (a calibration's ``fy/fx − 1``
+        is the size of the approximation).
+        """
+        ny, nx = shape
+        r = 0.5 * float(np.hypot(ny, nx)) if norm_radius is None else float(norm_radius)
+        s = r / float(fx)
+        return cls(float(k1) * s ** 2, float(k2) * s ** 4, (float(cy), float(cx)), r)
+
     def g(self, rho: np.ndarray) -> np.ndarray:
         """Normalised distorted radius ``ρ_d = ρ·(1 + k1·ρ² + k2·ρ⁴)``."""
         r2 = rho * rho

@@ -64,6 +64,7 @@ class DistortionCorrection(Stage):
     )
     Params = DistortionParams
     inputs = ("lf",)
+    optional_inputs = ("calibration",)  # a camera-calibration store: its k1, k2, fx, cx, cy replace the params
     outputs = {
         "lf": LF_DIMS,
         "weight": WEIGHT_DIMS,
@@ -80,7 +81,10 @@ class DistortionCorrection(Stage):
         check_light_field(ds, what="input 'lf'")
         lf, weight, _, _ = lf_arrays(ds)
         shape = lf.shape[2:4]
-        model, source = distortion_model(params, ctx.metadata, shape)
+        if "calibration" in inputs:
+            model, source = calibrated_model(inputs["calibration"], shape)
+        else:
+            model, source = distortion_model(params, ctx.metadata, shape)
         out_lf, out_w = undistort_views(lf, model, interpolation=params.interpolation, weight=weight)
         pts = measurement_points(shape)
         r, pts_u = relative_radial_distortion(model, pts)
@@ -99,6 +103,20 @@ class DistortionCorrection(Stage):
         attrs["measurement_points"] = list(POINT_NAMES)
         attrs["R_definition"] = "|p_d - p_ud| / |c - p_ud| * 100 at distorted points (paper eq. 23); 0 at the centre"
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def calibrated_model(cal: xr.Dataset, shape: tuple[int, int]):
+    """The model of a ``camera-calibration`` store (OpenCV k1, k2 at radius unit fx), converted to half the diagonal."""
+    from lfgraph_plugins.aberration.distortion import RadialDistortion
+
+    k = np.asarray(cal["camera_matrix"].values, float)
+    k1, k2 = (float(v) for v in cal["distortion"].values)
+    size = [int(v) for v in cal.attrs.get("image_size", [shape[1], shape[0]])]
+    if size != [shape[1], shape[0]]:
+        raise ValueError(f"the calibration is of {size[0]}×{size[1]} views, these are {shape[1]}×{shape[0]}")
+    model = RadialDistortion.from_opencv(shape, k1=k1, k2=k2, fx=k[0, 0], cx=k[0, 2], cy=k[1, 2])
+    return model, (f"calibration (OpenCV k1 {k1:.5g}, k2 {k2:.5g} at radius unit fx {k[0, 0]:.2f} px, centre "
+                   f"({k[0, 2]:.2f}, {k[1, 2]:.2f}); fy/fx − 1 = {k[1, 1] / k[0, 0] - 1:+.2e})")
 
 
 class VignettingParams(Params):

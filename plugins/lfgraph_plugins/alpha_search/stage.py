@@ -52,6 +52,7 @@ class AlphaSearch(Stage):
     )
     Params = AlphaSearchParams
     inputs = ("lf",)
+    optional_inputs = ("depth_calibration",)  # a depth-calibration store: α → distance_mm per ROI
     outputs = {
         "sharpness": ("roi", "alpha"),
         "alpha_best": ("roi",),
@@ -98,6 +99,11 @@ class AlphaSearch(Stage):
             if status != "ok":
                 warnings.warn(f"alpha-search: capture {ctx.capture!r}, ROI {name!r}: no α ({status}: {reason})",
                               NoAlphaWarning, stacklevel=2)
+        metric = {}
+        if "depth_calibration" in inputs:  # the calibration plugin's model (its kernel loads here)
+            from lfgraph_plugins.calibration.depth_stage import distance_of_alpha
+
+            metric = {k: (("roi",), v) for k, v in distance_of_alpha(inputs["depth_calibration"], res.alpha_refined).items()}
         attrs = {k: val for k, val in ds.attrs.items() if not str(k).startswith("lfgraph:")}
         attrs["rois"] = {name: [int(c) for c in rois[name]] for name in res.names}
         attrs["metric"] = "tenengrad (seed paper eq. 12) on the ROI of the refocused image"
@@ -112,6 +118,7 @@ class AlphaSearch(Stage):
                 "roi_bounds": (("roi", "bound"), np.array([attrs["rois"][n] for n in res.names], np.int64)),
                 "refocused": (("roi",) + IMAGE_DIMS, refocused),
                 "alpha_truth": (("roi",), _truth(ds, ctx, attrs["rois"], res.names)),
+                **metric,
             },
             coords={
                 "roi": list(res.names),
@@ -138,6 +145,9 @@ class AlphaSearch(Stage):
             text = f"{name}: alpha {found:+.3f} (grid argmax {grid:+.2f})"
             if np.isfinite(truth):
                 text += f", ground truth {truth:+.3f}, error {abs(found - truth):.3f}"
+            if "distance_mm" in ds:
+                text += (f", distance {float(ds['distance_mm'].sel(roi=name)):.1f} ± "
+                         f"{float(ds['distance_std_mm'].sel(roi=name)):.1f} mm")
             lines.append(text)
         return lines
 

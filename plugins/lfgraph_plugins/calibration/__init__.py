@@ -6,8 +6,16 @@ from lfgraph import hookimpl
 
 @hookimpl
 def lfgraph_register_stages(register):
-    from lfgraph_plugins.calibration.stage import CameraCalibration, CheckerboardCorners, LFToolboxPoseComparison
+    from lfgraph_plugins.calibration.depth_stage import DepthCalibration
+    from lfgraph_plugins.calibration.fov_stage import PixelSizeFov
+    from lfgraph_plugins.calibration.keyparams_stage import KeyParameters
+    from lfgraph_plugins.calibration.stage import (CalibrationVsTruth, CameraCalibration, CheckerboardCorners,
+                                                   LFToolboxPoseComparison)
 
     register(CheckerboardCorners)
     register(CameraCalibration)
     register(LFToolboxPoseComparison)
+    register(CalibrationVsTruth)
+    register(PixelSizeFov)
+    register(DepthCalibration)
+    register(KeyParameters)

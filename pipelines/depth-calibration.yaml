@@ -1,0 +1,50 @@
+# Depth calibration, pixel size and FOV (paper §3.3–§3.4, Tables 5–6, Figs. 11–14):
+#   the synthetic 20–40 cm sweep (1 cm steps, f_M 18.80 mm): α per distance by the Tenengrad maximum → the fitted
+#   α(z), refocusing intervals on the 0.21 grid, step-edge width and text sharpness per depth; unseen targets get
+#   distance_mm from their α;
+#   the three-f_M FOV table: per Illum zoom, four board poses → corners → calibration → pixel size at 40 cm →
+#   FOV (diagonal as the paper, horizontal, vertical) → yaw_step_deg for the wide VR scene.
+#   lfgraph run pipelines/depth-calibration.yaml
+catalog: ../calibration-catalog.yaml
+workdir: ../work/depth-calibration
+groups:
+  sweep: {metadata: {calibration_set: depth-sweep}, kind: depth-sweep}
+  unseen: {metadata: {calibration_set: unseen-targets}}
+  fov: {glob: "fov-*", kind: checkerboard-poses}
+  fov-940: {metadata: {calibration_set: fov-940}, kind: checkerboard-poses}
+  fov-1880: {metadata: {calibration_set: fov-1880}, kind: checkerboard-poses}
+  fov-2821: {metadata: {calibration_set: fov-2821}, kind: checkerboard-poses}
+stages:
+  decode: {plugin: lenslet-decode, inputs: {raw: source}}
+  search:
+    plugin: alpha-search
+    members_of: sweep
+    inputs: {lf: decode}                       # ROIs board, label, edge: the captures' ground truth
+  depth-cal:
+    plugin: depth-calibration
+    group: sweep
+    inputs: {search: search}
+    params: {roi: board, edge_roi: edge, text_roi: label}
+  search-unseen:
+    plugin: alpha-search
+    members_of: unseen
+    inputs: {lf: decode, depth_calibration: depth-cal}   # → distance_mm per ROI
+  corners: {plugin: checkerboard-corners, members_of: fov, inputs: {lf: decode}}
+  calibration-940: {plugin: camera-calibration, group: fov-940, inputs: {corners: corners}}
+  calibration-1880: {plugin: camera-calibration, group: fov-1880, inputs: {corners: corners}}
+  calibration-2821: {plugin: camera-calibration, group: fov-2821, inputs: {corners: corners}}
+  fov-940:
+    plugin: pixel-size-fov
+    group: fov-940
+    inputs: {corners: corners, calibration: calibration-940}
+    params: {frame_size: [624, 433]}
+  fov-1880:
+    plugin: pixel-size-fov
+    group: fov-1880
+    inputs: {corners: corners, calibration: calibration-1880}
+    params: {frame_size: [624, 433]}
+  fov-2821:
+    plugin: pixel-size-fov
+    group: fov-2821
+    inputs: {corners: corners, calibration: calibration-2821}
+    params: {frame_size: [624, 433]}
