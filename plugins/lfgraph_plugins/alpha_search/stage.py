@@ -99,11 +99,11 @@ class AlphaSearch(Stage):
             if status != "ok":
                 warnings.warn(f"alpha-search: capture {ctx.capture!r}, ROI {name!r}: no α ({status}: {reason})",
                               NoAlphaWarning, stacklevel=2)
-        metric = {}
+        distances = {}
         if "depth_calibration" in inputs:  # the calibration plugin's model (its kernel loads here)
             from lfgraph_plugins.calibration.depth_stage import distance_of_alpha
 
-            metric = {k: (("roi",), v) for k, v in distance_of_alpha(inputs["depth_calibration"], res.alpha_refined).items()}
+            distances = {k: (("roi",), v) for k, v in distance_of_alpha(inputs["depth_calibration"], res.alpha_refined).items()}
         attrs = {k: val for k, val in ds.attrs.items() if not str(k).startswith("lfgraph:")}
         attrs["rois"] = {name: [int(c) for c in rois[name]] for name in res.names}
         attrs["metric"] = "tenengrad (seed paper eq. 12) on the ROI of the refocused image"
@@ -118,7 +118,7 @@ class AlphaSearch(Stage):
                 "roi_bounds": (("roi", "bound"), np.array([attrs["rois"][n] for n in res.names], np.int64)),
                 "refocused": (("roi",) + IMAGE_DIMS, refocused),
                 "alpha_truth": (("roi",), _truth(ds, ctx, attrs["rois"], res.names)),
-                **metric,
+                **distances,
             },
             coords={
                 "roi": list(res.names),
