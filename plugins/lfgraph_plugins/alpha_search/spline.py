@@ -64,6 +64,28 @@ def _spline_shift_sum(coef, fy, ty, fx, tx, y0, x0, ny, nx):
     return out
 
 
+@numba.njit(cache=True, parallel=True)
+def _spline_stack(num, den, fy, ty, fx, tx, pad, ny, nx, eps):
+    """:func:`_spline_shift_sum` at every α (row ``k`` of ``fy … tx``), one α per ``prange`` task.
+
+    Returns ``(n_alpha, ny, nx)``: ``Σ num / n`` (``den`` empty) or ``Σ num / Σ den`` where
+    ``Σ den ≥ eps`` and 0 elsewhere — the same values as one call per α.
+    """
+    na = fy.shape[0]
+    n_views = num.shape[0] * num.shape[1]
+    out = np.empty((na, ny, nx))
+    for k in numba.prange(na):
+        image = _spline_shift_sum(num, fy[k], ty[k], fx[k], tx[k], pad, pad, ny, nx)
+        if den.shape[0] == 0:
+            out[k] = image / n_views
+        else:
+            wsum = _spline_shift_sum(den, fy[k], ty[k], fx[k], tx[k], pad, pad, ny, nx)
+            for y in range(ny):
+                for x in range(nx):
+                    out[k, y, x] = image[y, x] / wsum[y, x] if wsum[y, x] >= eps else 0.0
+    return out
+
+
 def _coefficients(images: np.ndarray) -> np.ndarray:
     """Cubic B-spline coefficients of each ``(u, v)`` image (float64)."""
     coef = np.empty(images.shape, np.float64)
@@ -111,16 +133,8 @@ def spline_roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
         w = w[:, :, rows - rows[0]][:, :, :, cols - cols[0]].astype(np.float64)
         num, den = _coefficients(grey * w), _coefficients(w)
     ny, nx = ys.stop - ys.start, xs.stop - xs.start
-    out = np.empty(alphas.size)
-    for k, a in enumerate(alphas):
-        sy, sx = a * u, a * v
-        fy, fx = np.floor(sy), np.floor(sx)
-        args = (fy.astype(np.int64), sy - fy, fx.astype(np.int64), sx - fx, pad, pad, ny, nx)
-        image = _spline_shift_sum(num, *args)
-        if den is None:
-            image /= u.size * v.size
-        else:
-            wsum = _spline_shift_sum(den, *args)
-            image = np.where(wsum >= WEIGHT_EPS, image / np.where(wsum >= WEIGHT_EPS, wsum, 1.0), 0.0)
-        out[k] = tenengrad(image.astype(np.float32))
-    return out
+    sy, sx = alphas[:, None] * u[None, :], alphas[:, None] * v[None, :]
+    fy, fx = np.floor(sy), np.floor(sx)
+    images = _spline_stack(num, np.zeros((0, 0, 0, 0)) if den is None else den, fy.astype(np.int64), sy - fy,
+                           fx.astype(np.int64), sx - fx, pad, ny, nx, WEIGHT_EPS)
+    return np.array([tenengrad(image.astype(np.float32)) for image in images])

@@ -1,0 +1,286 @@
+"""Benchmark: one full-size synthetic Illum capture end to end, and a batch sharing a white image.
+
+    python benchmarks/bench_capture.py                   # one capture, 3 timed runs per mode (≈ 4 min on 2 cores)
+    python benchmarks/bench_capture.py --runs 1          # one timed run per mode
+    python benchmarks/bench_capture.py --batch 8 --workers 2   # also 8 captures on a 2-worker LocalCluster
+
+The pipeline is ``source (synthetic-lytro, 7728×5368) → lenslet-decode → vignetting-correction
+→ distortion-correction → alpha-search → biqa`` (the nodes of ``pipelines/full-capture.yaml``,
+the paper's §2–3 chain), synchronous scheduler (one capture; the kernels use both cores). The
+source is rendered once first (like a capture read from the camera) and reused; each timed run
+recomputes every other node in a fresh subprocess (imports, plugin loading, numba cache loads),
+so its peak RSS (``ru_maxrss``) is the pipeline's. Per node it prints the kernel time (the
+stage's pure functions: grid estimation, decode, dehaze, undistortion, α search, metrics),
+store read (opening and loading the input stores), store write (``write_store``: encode,
+compress, checksum, rename) and other (the stage wrapper around its kernels). ``cold`` runs
+start without the white image's grid in the workdir's grid database, ``warm`` ones with it
+(every capture after the first of a camera setting). The ratio is to the paper's 148 s per
+capture (MATLAB).
+
+``--batch N`` renders N captures (seeds 0…N−1: one camera setting, hence one noise-free white
+image), then runs them on a fresh ``LocalCluster`` of ``--workers`` processes: captures per minute
+(sources reused), peak RSS per worker (``client.run``), and how many grids were estimated.
+
+Figures from a shared machine are noisy: quote medians and the printed load average.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+PAPER_SECONDS = 148.0
+NODES = ("decode", "vignetting", "corrected", "search", "biqa")
+#: Kernel functions per stage (module, attribute): their time is the node's "kernel" column.
+KERNELS = (
+    ("lfgraph_plugins.lenslet.estimate", "estimate_grid"),
+    ("lfgraph_plugins.decode.pipeline", "decode_lenslet"),
+    ("lfgraph_plugins.aberration.vignetting", "correct_dim_views"),
+    ("lfgraph_plugins.aberration.distortion", "undistort_views"),
+    ("lfgraph_plugins.alpha_search.search", "search_alpha"),
+    ("lfgraph_plugins.refocus.shift_sum", "focal_stack"),
+    ("lfgraph_plugins.quality.metrics", "biqa_metrics"),
+)
+
+
+def pipeline_text(catalog: Path, workdir: Path, sources: list[str], extra: str = "") -> str:
+    """The benchmark pipeline (``extra`` is appended to the intermediate nodes, e.g. a persist option)."""
+    return textwrap.dedent(f"""\
+        catalog: {catalog}
+        sources: [{", ".join(sources)}]
+        workdir: {workdir}
+        stages:
+          decode:
+            plugin: lenslet-decode
+            inputs: {{raw: source}}
+            params: {{contact_sheet: false}}{extra}
+          vignetting:
+            plugin: vignetting-correction
+            inputs: {{lf: decode}}
+            params: {{drop_border: 1, threshold: 0.97}}{extra}
+          corrected:
+            plugin: distortion-correction
+            inputs: {{lf: vignetting}}
+            params: {{k1: -0.02, k2: 0.004}}
+          search:
+            plugin: alpha-search
+            inputs: {{lf: corrected}}
+          biqa:
+            plugin: biqa
+            inputs: {{images: search}}
+        """)
+
+
+def catalog_text(n: int) -> str:
+    lines = ["sources:"]
+    for i in range(n):
+        lines.append(f"  capture-{i}: {{driver: synthetic-lytro, args: {{size: full, seed: {i}, ideal_lf: false}}}}")
+    return "\n".join(lines) + "\n"
+
+
+def _instrument() -> dict:
+    """Patch the engine and the kernels to time store reads / writes and kernels per node."""
+    import importlib
+
+    import lfgraph.execute as ex
+
+    times: dict[str, dict[str, float]] = {}
+    state = {"node": None}
+
+    def add(col, dt):
+        times.setdefault(state["node"], {}).setdefault(col, 0.0)
+        times[state["node"]][col] += dt
+
+    real_exec, real_load, real_write = ex.execute_node, ex._load_input, ex.write_store
+
+    def execute_node(task, *a, **k):
+        state["node"] = task.node
+        t = time.perf_counter()
+        res = real_exec(task, *a, **k)
+        add("total", time.perf_counter() - t)
+        return res
+
+    def load_input(*a, **k):
+        t = time.perf_counter()
+        ds = real_load(*a, **k)
+        ds = ds.load()  # the stage reads it all anyway: time the read here
+        add("read", time.perf_counter() - t)
+        return ds
+
+    def write_store(*a, **k):
+        t = time.perf_counter()
+        out = real_write(*a, **k)
+        add("write", time.perf_counter() - t)
+        return out
+
+    ex.execute_node, ex._load_input, ex.write_store = execute_node, load_input, write_store
+    depth = {"n": 0}
+    for mod_name, attr in KERNELS:
+        mod = importlib.import_module(mod_name)
+        real = getattr(mod, attr)
+
+        def wrapped(*a, _real=real, **k):
+            depth["n"] += 1
+            t = time.perf_counter()
+            try:
+                return _real(*a, **k)
+            finally:
+                depth["n"] -= 1
+                if depth["n"] == 0:
+                    add("kernel", time.perf_counter() - t)
+
+        for m in list(sys.modules.values()):  # also names bound by `from … import` at module level
+            if getattr(m, "__name__", "").startswith("lfgraph_plugins") and getattr(m, attr, None) is real:
+                setattr(m, attr, wrapped)
+    return times
+
+
+def child(pipeline: str, out: str) -> None:
+    """One timed run (in a fresh process): every node but the source recomputed."""
+    import resource
+
+    t0 = time.perf_counter()
+    times = _instrument()
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.execute import run_plan
+    from lfgraph.plugins import load_plugins
+
+    plan = compile_pipeline(pipeline, load_plugins().registry)
+    t_start = time.perf_counter()
+    results = run_plan(plan, scheduler="synchronous", progress=False)
+    wall = time.perf_counter() - t_start
+    bad = [r for r in results if r.status not in ("computed", "reused")]
+    if bad:
+        raise SystemExit(f"pipeline failed: {bad[0].node}: {bad[0].error}")
+    doc = {"times": times, "wall": wall, "wall_with_imports": time.perf_counter() - t0,
+           "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+           "status": {r.node: r.status for r in results}}
+    Path(out).write_text(json.dumps(doc))
+
+
+def _clear(workdir: Path, captures: list[str], *, grids: bool) -> None:
+    for c in captures:
+        for node in NODES:
+            for p in (workdir / c).glob(f"{node}.*"):
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+    if grids:
+        shutil.rmtree(workdir / ".lfgraph-cache", ignore_errors=True)
+
+
+def timed_run(pipeline: Path, workdir: Path, captures: list[str], *, grids: bool) -> dict:
+    _clear(workdir, captures, grids=grids)
+    out = workdir.parent / "bench-run.json"
+    subprocess.run([sys.executable, __file__, "--child", str(pipeline), str(out)], check=True)
+    return json.loads(out.read_text())
+
+
+def table(runs: list[dict], label: str) -> None:
+    def med(xs):
+        return statistics.median(xs) if xs else 0.0
+
+    print(f"\n{label}: median of {len(runs)} run(s)")
+    print(f"{'node':<12}{'total':>8}{'kernel':>9}{'read':>8}{'write':>8}{'other':>8}")
+    for node in NODES:
+        cols = {c: med([r["times"].get(node, {}).get(c, 0.0) for r in runs]) for c in ("total", "kernel", "read", "write")}
+        other = cols["total"] - cols["kernel"] - cols["read"] - cols["write"]
+        print(f"{node:<12}{cols['total']:8.2f}{cols['kernel']:9.2f}{cols['read']:8.2f}{cols['write']:8.2f}{other:8.2f}")
+    wall = med([r["wall"] for r in runs])
+    whole = med([r["wall_with_imports"] for r in runs])
+    rss = max(r["rss_mb"] for r in runs)
+    print(f"pipeline wall {wall:.1f} s ({whole:.1f} s with imports and plugin loading); "
+          f"paper {PAPER_SECONDS:.0f} s → {PAPER_SECONDS / whole:.1f}× faster; peak RSS {rss:.0f} MB")
+
+
+def _peak_mb() -> float:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def batch(root: Path, n: int, workers: int, extra: str) -> None:
+    import xarray as xr
+    from distributed import Client, LocalCluster
+
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.execute import run_plan
+    from lfgraph.plugins import load_plugins
+
+    cat = root / "batch-catalog.yaml"
+    cat.write_text(catalog_text(n))
+    work = root / "batch-work"
+    captures = [f"capture-{i}" for i in range(n)]
+    pipe = root / "batch.yaml"
+    pipe.write_text(pipeline_text(cat, work, captures, extra))
+    src = root / "batch-sources.yaml"
+    src.write_text(pipeline_text(cat, work, captures).split("stages:")[0] + "stages: {}\n")
+    registry = load_plugins().registry
+    t = time.perf_counter()
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        run_plan(compile_pipeline(src, registry), scheduler=cluster.scheduler_address, progress=False)
+    print(f"\nbatch: {n} sources rendered in {time.perf_counter() - t:.1f} s (not counted below)")
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:  # fresh workers: their peak RSS is the processing's
+        t = time.perf_counter()
+        results = run_plan(compile_pipeline(pipe, registry), scheduler=cluster.scheduler_address, progress=False)
+        wall = time.perf_counter() - t
+        rss = client.run(_peak_mb)
+    bad = [r for r in results if r.status != "computed" and r.node != "source"]
+    estimated = sum(xr.open_zarr(work / c / "decode.zarr").attrs["decode"]["grid_source"].startswith("estimated")
+                    for c in captures if (work / c / "decode.zarr").exists())
+    print(f"batch: {n} captures on {workers} workers in {wall:.1f} s → {60 * n / wall:.1f} captures/min; "
+          f"peak RSS per worker {', '.join(f'{v:.0f}' for v in rss.values())} MB; "
+          f"grid estimated {estimated}× for {n} decodes; failed nodes {len(bad)}")
+
+
+def main() -> None:
+    if len(sys.argv) == 4 and sys.argv[1] == "--child":
+        child(sys.argv[2], sys.argv[3])
+        return
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--modes", default="cold,warm", help="grid-database states to time: cold, warm or both")
+    ap.add_argument("--batch", type=int, default=0, help="also a batch of N captures sharing one white image")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--keep", help="work folder to keep (default a temporary one)")
+    ap.add_argument("--extra", default="", help="text appended to the decode and vignetting nodes, e.g. "
+                                                "'\\n    persist: false'")
+    args = ap.parse_args()
+    extra = args.extra.replace("\\n", "\n")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (figures under load are noisy)")
+    root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench-capture-"))
+    root.mkdir(parents=True, exist_ok=True)
+    try:
+        cat = root / "catalog.yaml"
+        cat.write_text(catalog_text(1))
+        work = root / "work"
+        pipe = root / "pipeline.yaml"
+        pipe.write_text(pipeline_text(cat, work, ["capture-0"], extra))
+        t = time.perf_counter()
+        first = timed_run(pipe, work, ["capture-0"], grids=True)  # renders the source, warms the caches
+        print(f"first run (source render + every node, numba caches): {time.perf_counter() - t:.1f} s")
+        modes = args.modes.split(",")
+        runs = {"first": first}
+        for mode, grids, label in (("cold", True, "cold grid database (grid estimated in decode)"),
+                                   ("warm", False, "warm grid database (grid reused by content)")):
+            if mode in modes:
+                runs[mode] = [timed_run(pipe, work, ["capture-0"], grids=grids) for _ in range(args.runs)]
+                table(runs[mode], label)
+        (root / "bench-results.json").write_text(json.dumps(runs))
+        if args.batch:
+            batch(root, args.batch, args.workers, extra)
+    finally:
+        if not args.keep:
+            shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
