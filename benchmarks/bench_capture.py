@@ -100,7 +100,8 @@ def _instrument() -> dict:
         times.setdefault(state["node"], {}).setdefault(col, 0.0)
         times[state["node"]][col] += dt
 
-    real_exec, real_load, real_write = ex.execute_node, ex._load_input, ex.write_store
+    loader = "open_input" if hasattr(ex, "open_input") else "_load_input"  # the engine before the checksums
+    real_exec, real_load, real_write = ex.execute_node, getattr(ex, loader), ex.write_store
 
     def execute_node(task, *a, **k):
         state["node"] = task.node
@@ -112,7 +113,7 @@ def _instrument() -> dict:
     def load_input(*a, **k):
         t = time.perf_counter()
         ds = real_load(*a, **k)
-        ds = ds.load()  # the stage reads it all anyway: time the read here
+        ds = ds.load()  # the stage reads it all anyway: time the read (checksums verified) here
         add("read", time.perf_counter() - t)
         return ds
 
@@ -122,7 +123,8 @@ def _instrument() -> dict:
         add("write", time.perf_counter() - t)
         return out
 
-    ex.execute_node, ex._load_input, ex.write_store = execute_node, load_input, write_store
+    ex.execute_node, ex.write_store = execute_node, write_store
+    setattr(ex, loader, load_input)
     depth = {"n": 0}
     for mod_name, attr in KERNELS:
         mod = importlib.import_module(mod_name)

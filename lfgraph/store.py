@@ -36,7 +36,7 @@ from typing import Any, Iterator
 import numpy as np
 import xarray as xr
 import zarr
-from zarr.codecs import Crc32cCodec, ZstdCodec
+from zarr.codecs import BloscCodec, Crc32cCodec
 
 from lfgraph.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, UnsafeStore,
                                check_metadata, check_store, read_marker, store_manifest)
@@ -59,8 +59,11 @@ def _quiet() -> Iterator[None]:
         warnings.filterwarnings("ignore", message=".*Consolidated metadata.*")
         yield
 
-#: zstd level of every chunk (0 = zstd's default, 3).
-ZSTD_LEVEL = 0
+#: Blosc LZ4 with byte shuffle, level 5, on every chunk: measured against zstd levels, Blosc zstd
+#: and bitshuffle on a full-size light field (benchmarks/bench_store.py, README "Stores"): as
+#: small as zstd-3 or smaller (the shuffle groups the float32 exponent bytes) at a fraction of
+#: its write and read time; Blosc runs on all cores.
+BLOSC = {"cname": "lz4", "clevel": 5, "shuffle": "shuffle"}
 
 
 def codec_encoding() -> dict[str, Any]:
@@ -69,7 +72,7 @@ def codec_encoding() -> dict[str, Any]:
     Returns xarray/zarr v3 encoding keys. The last compressor must stay ``crc32c``: it appends
     each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies.
     """
-    return {"compressors": (ZstdCodec(level=ZSTD_LEVEL), Crc32cCodec())}
+    return {"compressors": (BloscCodec(**BLOSC), Crc32cCodec())}
 
 
 def chunk_plan(var: xr.DataArray) -> tuple[int, ...]:

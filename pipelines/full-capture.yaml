@@ -1,0 +1,26 @@
+# One full-size synthetic Illum capture (7728×5368 raw, 15×15 views) through the paper's chain:
+# decode (lenslet grid estimated from the white image once, then reused from the workdir's grid
+# database for every capture with that white image) → vignetting correction (border views
+# dropped, dim views dehazed) → distortion correction → α search per object → BIQA.
+# Timed node by node in benchmarks/bench_capture.py (README "A whole capture").
+catalog: ../data-catalog.yaml
+sources: [synthetic-illum-full]
+workdir: ../work/full-capture
+stages:
+  decode:
+    plugin: lenslet-decode
+    inputs: {raw: source}
+  vignetting:
+    plugin: vignetting-correction
+    inputs: {lf: decode}
+    params: {drop_border: 1, threshold: 0.97}
+  corrected:
+    plugin: distortion-correction
+    inputs: {lf: vignetting}
+    params: {k1: -0.02, k2: 0.004}
+  search:
+    plugin: alpha-search
+    inputs: {lf: corrected}
+  biqa:
+    plugin: biqa
+    inputs: {images: search}
