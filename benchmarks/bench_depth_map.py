@@ -11,8 +11,10 @@ Both methods get the same input: the light field and its focal stack at α = −
   (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
 
 Printed, as the HCI 4D toolkit computes them (15-pixel border left out): BadPix0.07 (% of pixels
-with |α − α_gt| > 0.07), BadPix0.03, MSE × 100; median time of ``--runs`` runs (the focal stack
-not included: it is an input) and the peak RSS above the loaded light field + stack.
+with |α − α_gt| > 0.07), BadPix0.03, MSE × 100; median wall time of ``--runs`` runs (the focal
+stack not included: it is an input), the CPU time of all threads (on a shared machine the wall
+time is inflated by other jobs; CPU time / 2 is what 2 idle cores would take) with the load
+average, and the peak RSS above the loaded light field + stack.
 """
 
 from __future__ import annotations
@@ -70,10 +72,12 @@ def main(argv: list[str] | None = None) -> int:
     base_rss = _rss()
 
     times = {"depth-map": [], "dff": []}
+    cpu = []
     for _ in range(args.runs):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         ours, conf = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
         times["depth-map"].append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
         t = time.perf_counter()
         dff = tenengrad_argmax_depth(stack, alphas)
         times["dff"].append(time.perf_counter() - t)
@@ -88,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"BadPix0.07 of dff / depth-map: ×{ratio:.2f}; MSE×100 ratio ×{results['dff']['mse100'] / results['depth-map']['mse100']:.2f}")
     floor = scores(ours, gt, rows=slice(0, 440 - BORDER))
     print(f"depth-map without the glossy floor (rows ≥ 440): BadPix0.07 {floor['badpix007']:.2f} %, MSE×100 {floor['mse100']:.2f}")
+    load = os.getloadavg()[0]
+    print(f"depth-map CPU time (all threads) median {np.median(cpu):.2f} s = {np.median(cpu) / 2:.2f} s per core of 2 "
+          f"(wall on 2 idle cores ≈ that); load average during the run {load:.1f}")
     print(f"peak RSS above light field + stack: {peak / 2**30:.2f} GiB; cores: {os.cpu_count()}")
     return 0
 
