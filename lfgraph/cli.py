@@ -281,11 +281,15 @@ def _cmd_run(args) -> int:
 
 def _write_results(plan, results):
     """``{workdir}/results.csv`` (one row per capture × ROI); ``(None, rows)`` if it cannot be written."""
+    from lfgraph.integrity import StoreError
     from lfgraph.results import gather_rows, write_results_csv
 
     rows = gather_rows(plan, results)
     try:
         return write_results_csv(plan.workdir, rows), rows
+    except StoreError as exc:  # a results.csv lfgraph did not write
+        print(f"error: {exc}", file=sys.stderr)
+        return None, rows
     except OSError as exc:
         print(f"error: cannot write {plan.workdir / 'results.csv'}: {exc}", file=sys.stderr)
         return None, rows

@@ -315,10 +315,14 @@ def _decode(args) -> int:
               end="")
         return 0
     from lfgraph.integrity import StoreError
-    from lfgraph.ownership import prepare_workdir
+    from lfgraph.ownership import check_workdir_file, prepare_workdir, record_workdir_file
 
     try:  # a new, empty or lfgraph-marked folder only: nothing of the user's is overwritten
         prepare_workdir(out)
+        for name in texts:
+            check_workdir_file(out, name)
+        for name in texts:
+            record_workdir_file(out, name)
     except StoreError as exc:
         raise DecodeError(f"--out {exc}") from None
     except OSError as exc:

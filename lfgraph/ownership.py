@@ -33,6 +33,8 @@ SYSTEM_TREES = ("/bin", "/boot", "/dev", "/etc", "/lib", "/lib32", "/lib64", "/l
 SYSTEM_FOLDERS = ("/", "/home", "/media", "/mnt", "/opt", "/root", "/run", "/srv", "/tmp", "/var")
 
 HINT = "lfgraph replaces only what it wrote; move it away or delete it, then rerun"
+#: Files lfgraph writes at the top of a workdir (checked before a run, listed in its marker).
+WORKDIR_FILES = ("results.csv",)
 
 
 class NotOwned(StoreError):
@@ -88,6 +90,8 @@ def prepare_workdir(workdir: Path, *, claim: bool = False) -> None:
     if workdir.is_dir():
         marker = read_marker(workdir)
         if marker is not None and marker.get("kind") == "workdir":
+            for name in WORKDIR_FILES:
+                check_workdir_file(workdir, name)
             return
         if any(workdir.iterdir()) and not claim:
             raise WorkdirRefused(
@@ -97,7 +101,29 @@ def prepare_workdir(workdir: Path, *, claim: bool = False) -> None:
                          "delete it, choose another --workdir, or pass --claim-workdir to use this "
                          "folder anyway (paths lfgraph did not write are still never replaced)")
     workdir.mkdir(parents=True, exist_ok=True)
-    write_marker(workdir, "workdir")
+    for name in WORKDIR_FILES:
+        check_workdir_file(workdir, name, marker={})
+    write_marker(workdir, "workdir", files=[])
+
+
+def check_workdir_file(workdir: Path, name: str, *, marker: dict | None = None) -> None:
+    """Raise :class:`NotOwned` if ``workdir/name`` exists but lfgraph's workdir marker does not
+    list it (a user's file where lfgraph would write, e.g. ``results.csv``)."""
+    path = Path(workdir) / name
+    if not os.path.lexists(path):
+        return
+    marker = read_marker(workdir) if marker is None else marker
+    listed = (marker or {}).get("files") or []
+    if path.is_symlink() or not path.is_file() or name not in listed:
+        raise NotOwned(path, f"not written by lfgraph (not in the workdir's {MARKER}); {HINT}")
+
+
+def record_workdir_file(workdir: Path, name: str) -> None:
+    """List ``name`` in the workdir marker as a file lfgraph wrote (call before writing it)."""
+    marker = read_marker(workdir) or {}
+    files = sorted(set(marker.get("files") or []) | {name})
+    if files != marker.get("files"):
+        write_marker(workdir, "workdir", files=files)
 
 
 def check_replaceable(path: Path, kind: str) -> None:

@@ -158,6 +158,10 @@ def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / RESULTS_CSV
+    from lfgraph.ownership import check_workdir_file, record_workdir_file
+
+    check_workdir_file(workdir, RESULTS_CSV)  # a user's results.csv is never overwritten
+    record_workdir_file(workdir, RESULTS_CSV)
     tmp = workdir / f".{RESULTS_CSV}.{os.getpid()}~"
     try:
         tmp.write_text(format_csv(rows), encoding="utf-8")

@@ -105,3 +105,16 @@ def test_a_non_empty_workdir_without_marker_needs_claim_workdir(toy_project, cap
     assert code == 0, text
     assert (work / "old-results.csv").read_text() == "a,b\n1,2\n" and (work / MARKER).exists()
     assert _run(toy_project, capsys)[0] == 0, "a marked workdir needs no flag"
+
+
+def test_a_users_results_csv_in_a_claimed_workdir_is_never_overwritten(toy_project, capsys):
+    work = toy_project / "work"
+    work.mkdir()
+    (work / "results.csv").write_text("my own table\n")
+    code, text = _run(toy_project, capsys, "--claim-workdir")
+    assert code == 2 and f"{work / 'results.csv'}: not written by lfgraph" in text, text
+    assert (work / "results.csv").read_text() == "my own table\n"
+    (work / "results.csv").unlink()
+    assert _run(toy_project, capsys, "--claim-workdir")[0] == 0
+    assert _run(toy_project, capsys)[0] == 0, "its own results.csv lfgraph rewrites"
+    assert (work / "results.csv").read_text().startswith("capture,")
