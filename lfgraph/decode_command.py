@@ -67,6 +67,8 @@ def add_parser(sub, *, formatter_class, epilog: str) -> None:
                    help="refocus at these α (pixels per view step; write --refocus=-0.5,0 when the first is negative), "
                         "at the recipe's sweep, or a range")
     p.add_argument("--gif", action="store_true", help="animated GIFs: refocus sweep and a circular walk over the views")
+    p.add_argument("--depth", action="store_true",
+                   help="a per-pixel α (depth) map: depth.zarr (alpha_map, confidence) and depth.files/alpha_map.png")
     p.add_argument("--rois", type=Path, default=None, metavar="FILE",
                    help="YAML/JSON {name: [y0, y1, x0, x1]}: search each ROI's α (results.csv)")
     p.add_argument("--reader", default=None, metavar="NAME", help="open every PATH with this reader (no guessing)")
@@ -299,7 +301,7 @@ def _decode(args) -> int:
     rois = load_rois(args.rois) if args.rois is not None else None
     captures = resolve_captures(args.paths, registry, reader=args.reader)
     options = RecipeOptions(views="" if args.views == "none" else args.views, refocus=refocus, gif=args.gif,
-                            rois=bool(rois))
+                            rois=bool(rois), extra={"depth": True} if args.depth else {})
     catalog, pipeline = build_documents(captures, registry, white=args.white, options=options, rois=rois)
     texts = {CATALOG_NAME: _dump(catalog, "lfgraph decode: the captures (a data catalog)"),
              PIPELINE_NAME: _dump(pipeline, f"lfgraph decode: run again with `lfgraph run {out / PIPELINE_NAME}`")}

@@ -40,14 +40,14 @@ def capture(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def decoded(capture):
-    """One decode through the CLI: views, refocus at each object's α and two others, GIFs, ROIs."""
+    """One decode through the CLI: views, refocus at each object's α and two others, GIFs, ROIs, depth map."""
     objects = capture["truth"]["objects"]
     alphas = [round(o["alpha"], 4) + 0.0 for o in objects.values()] + list(OTHER_ALPHAS)  # + 0.0: no "-0"
     rois = capture["root"] / "rois.yaml"
     rois.write_text("".join(f"{name}: {o['roi']}\n" for name, o in objects.items()))
     out = capture["root"] / "out"
     argv = ["decode", str(capture["lfr"]), "--white", str(capture["tar"]), "--out", str(out), "--gif",
-            "--refocus=" + ",".join(f"{a:g}" for a in alphas), "--rois", str(rois), "--no-progress"]
+            "--refocus=" + ",".join(f"{a:g}" for a in alphas), "--rois", str(rois), "--depth", "--no-progress"]
     code = main(argv)
     return {"code": code, "out": out, "alphas": alphas, "argv": argv}
 

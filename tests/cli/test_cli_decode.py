@@ -65,6 +65,17 @@ def test_refocused_at_each_objects_alpha_is_sharpest_there(decoded, capture):
         assert sharp[i] > 3 * max(others), (name, sharp)  # measured 6–14×
 
 
+def test_depth_map_of_each_object_matches_its_true_alpha(decoded, capture):
+    # --depth: the per-pixel α map; truth = the synthetic camera's α at each object's distance
+    depth = xr.open_zarr(decoded["out"] / "capture" / "depth.zarr")
+    alpha = depth["alpha_map"].values
+    for name, obj in capture["truth"]["objects"].items():
+        y0, y1, x0, x1 = obj["roi"]
+        inner = alpha[y0 + 6 : y1 - 6, x0 + 6 : x1 - 6]
+        assert abs(float(np.median(inner)) - obj["alpha"]) < 0.05, (name, float(np.median(inner)), obj["alpha"])
+    assert (decoded["out"] / "capture" / "depth.files" / "alpha_map.png").exists()
+
+
 def test_gifs_have_one_frame_per_alpha_and_per_walk_step(decoded):
     folder = decoded["out"] / "capture" / "gif.files"
     sweep = Image.open(folder / "refocus_sweep.gif")

@@ -10,6 +10,8 @@ The pipeline it builds (node names are what ``lfgraph decode`` reports and the Y
   :data:`SWEEP` for ``sweep``), with ``refocused`` (``export-png``) one PNG per α;
 * ``gif`` (``export-gif``): ``refocus_sweep.gif`` over the stack when it is a range (else over a
   ``sweep`` node at :data:`SWEEP`) and ``wiggle.gif`` over the views;
+* with ``depth`` (``--depth``): ``depth`` (``depth-map``): the per-pixel α map, over the stack
+  when it is a range, else over a ``depth_stack`` at :data:`DEPTH_ALPHA`;
 * with ROIs: ``search`` (``alpha-search``) → ``rois`` (``export-png``, the image refocused at each
   ROI's α) and ``plot`` (``plot-sharpness``).
 """
@@ -20,6 +22,8 @@ from lfgraph.recipes import Recipe, RecipeOptions
 
 #: α of ``--refocus sweep`` (and of the sweep GIF without ``--refocus``): −2 : 0.2 : 2, 21 frames.
 SWEEP = {"start": -2.0, "stop": 2.0, "step": 0.2}
+#: α grid of the depth map's focal stack when ``--refocus`` gives none: −2 : 0.1 : 2.
+DEPTH_ALPHA = {"start": -2.0, "stop": 2.0, "step": 0.1}
 
 
 class DecodeRecipe(Recipe):
@@ -52,6 +56,12 @@ class DecodeRecipe(Recipe):
                 sweep = "sweep"
                 stages["sweep"] = {"plugin": "focal-stack", "inputs": {"lf": lf}, "params": {"alpha": dict(SWEEP)}}
             stages["gif"] = {"plugin": "export-gif", "inputs": {"stack": sweep, "lf": lf}}
+        if options.extra.get("depth"):
+            over = "stack"
+            if not isinstance(refocus, dict) and refocus != "sweep":  # a depth map needs a range of α
+                over = "depth_stack"
+                stages[over] = {"plugin": "focal-stack", "inputs": {"lf": lf}, "params": {"alpha": dict(DEPTH_ALPHA)}}
+            stages["depth"] = {"plugin": "depth-map", "inputs": {"lf": lf, "stack": over}}
         if options.rois:
             stages["search"] = {"plugin": "alpha-search", "inputs": {"lf": lf}}
             stages["rois"] = {"plugin": "export-png", "inputs": {"images": "search"},
