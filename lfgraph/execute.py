@@ -230,9 +230,25 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
             n += 1
             key = f"{node}-{capture}-{n}"
         used.add(key)
-        delayed[(capture, node)] = dask.delayed(execute_node, pure=False)(
-            task, force, fail_fast, interrupt_file, *deps, dask_key_name=key)
+        delayed[(capture, node)] = dask.delayed(_execute_sealed, pure=False)(
+            _Sealed(task), force, fail_fast, interrupt_file, *deps, dask_key_name=key)
     return delayed
+
+
+class _Sealed:
+    """A task dask must not look inside: ``dask.delayed`` walks every argument (dataclass
+    fields, the capture's metadata …) for collections, which made building the graph of 1000
+    captures take tens of seconds; a sealed task is passed through as one opaque object."""
+
+    __slots__ = ("task",)
+
+    def __init__(self, task: NodeTask):
+        self.task = task
+
+
+def _execute_sealed(sealed: _Sealed, force: bool, fail_fast: bool, interrupt_file: str | None,
+                    *upstream: NodeResult) -> NodeResult:
+    return execute_node(sealed.task, force, fail_fast, interrupt_file, *upstream)
 
 
 SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
