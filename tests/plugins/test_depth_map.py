@@ -111,3 +111,22 @@ def test_mismatched_stack_and_short_grid_are_errors(tmp_path):
     lf_empty = lf_ds.isel(y=slice(0, 0))
     with pytest.raises(ValueError, match=r"capture 'scene': empty input"):
         DepthMap().run({"lf": lf_empty, "stack": stack_ds.isel(y=slice(0, 0))}, DepthMap.Params(), _ctx(tmp_path))
+
+
+def test_distance_map_from_a_depth_calibration(tmp_path):
+    import xarray as xr
+
+    lf_ds, stack_ds = _scene_inputs()
+    a, b, z0 = 2.0, 150.0, 18.8  # a depth-calibration store's α(z) = a − b/(z − z0), z in mm
+    cal = xr.Dataset({"model_params": ("param", [a, b, z0]), "model_cov": (("param", "param2"), np.zeros((3, 3))),
+                      "sigma_alpha": ((), 0.01)})
+    out = DepthMap().run({"lf": lf_ds, "stack": stack_ds, "depth_calibration": cal}, DepthMap.Params(), _ctx(tmp_path))
+    alpha, dist = out["alpha_map"].values, out["distance_mm"].values
+    np.testing.assert_allclose(dist, z0 + b / (a - alpha), rtol=1e-5)  # the inverse, written here
+    near, far = SCENE["objects"]
+    y0, y1, x0, x1 = near["rect"]
+    assert abs(np.median(dist[y0 + 6 : y1 - 6, x0 + 6 : x1 - 6]) - (z0 + b / (a - near["alpha"]))) < 1.0  # mm
+    assert out.attrs["depth_map"]["distance_model"]["b"] == b
+    with pytest.raises(ValueError, match=r"capture 'scene': input 'depth_calibration' is no depth-calibration store"):
+        DepthMap().run({"lf": lf_ds, "stack": stack_ds, "depth_calibration": xr.Dataset()}, DepthMap.Params(),
+                       _ctx(tmp_path))

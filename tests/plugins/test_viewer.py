@@ -215,3 +215,25 @@ def test_nan_depth_map_is_an_error(tmp_path):
     with pytest.raises(ValueError, match=r"the α map of input 'depth' \(the depth-map store of 'scene'\) holds 16 NaN"):
         VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(), ctx)
     assert not (tmp_path / "viewer.files" / "index.html").exists()
+
+
+def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
+    rng = np.random.default_rng(0)
+    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), rng.random((3, 40, 60, 3)).astype(np.float32))},
+                       coords={"alpha": [-0.5, 0.0, 0.5]})
+    a, b, z0 = 2.0, 150.0, 18.8  # α(z) = a − b/(z − z0), z in mm (a depth calibration's model)
+    amap = np.full((40, 60), -0.5, np.float32)
+    amap[:, 30:] = 0.5
+    depth = xr.Dataset({"alpha_map": (("y", "x"), amap)},
+                       attrs={"lfgraph:stage": "depth-map", "depth_map": {"distance_model": {"a": a, "b": b, "z0_mm": z0}}})
+    ctx = StageContext(capture="cal", node="viewer", artifact_dir=tmp_path / "viewer.files")
+    VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(), ctx)
+    page = _open(chromium, tmp_path / "viewer.files" / "index.html")
+    for x, alpha in ((10, -0.5), (50, 0.5)):
+        _click_scene_pixel(page, x, 20)
+        state = page.page.evaluate("() => lfgraphViewer.state")
+        assert state["alpha"] == pytest.approx(alpha, abs=1e-4)
+        z = z0 + b / (a - alpha)  # the inverse, written here
+        assert state["distance_mm"] == pytest.approx(z, abs=0.05)
+        assert f"≈ {z / 10:.1f} cm" in page.page.inner_text("#status")
+    assert page.problems() == []

@@ -45,7 +45,8 @@ class DepthMap(Stage):
     )
     Params = DepthMapParams
     inputs = ("lf", "stack")
-    outputs = {ALPHA_MAP_VAR: MAP_DIMS, CONFIDENCE_VAR: MAP_DIMS}
+    optional_inputs = ("depth_calibration",)  # a depth-calibration store: α(z) → distance_mm per pixel
+    outputs = {ALPHA_MAP_VAR: MAP_DIMS, CONFIDENCE_VAR: MAP_DIMS, DISTANCE_VAR: MAP_DIMS}
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.depth.colormap import write_depth_png  # kernels load when the stage runs
@@ -79,10 +80,23 @@ class DepthMap(Stage):
             "alpha_convention": "α = disparity in pixels per unit view offset (lfgraph.model); lower = nearer",
             "alpha_grid": [float(alphas[0]), float(alphas[-1]), float(alphas[1] - alphas[0])],
             "cues": ["occlusion-aware angular variance", "windowed Tenengrad of the focal stack"],
-            "distance_mm": "pending: needs a depth calibration α(z) (issue 8)",
         }
+        data = {ALPHA_MAP_VAR: (MAP_DIMS, alpha), CONFIDENCE_VAR: (MAP_DIMS, conf)}
+        cal = inputs.get("depth_calibration")
+        if cal is not None:  # the calibration plugin's α(z) model (its kernel loads here)
+            from lfgraph_plugins.calibration.depth import AlphaDistanceModel
+
+            if "model_params" not in cal:
+                raise ValueError(f"{where}: input 'depth_calibration' is no depth-calibration store "
+                                 f"(no 'model_params'; has {sorted(cal.data_vars)})")
+            a, b, z0 = (float(x) for x in cal["model_params"].values)
+            model = AlphaDistanceModel(a, b, z0, np.asarray(cal["model_cov"].values, float), float(cal["sigma_alpha"]))
+            data[DISTANCE_VAR] = (MAP_DIMS, model.distance(alpha).astype(np.float32))  # NaN beyond the asymptote
+            attrs["depth_map"]["distance_model"] = {"formula": "z_mm = z0 + b / (a - alpha)", "a": a, "b": b, "z0_mm": z0}
+        else:
+            attrs["depth_map"]["distance_mm"] = "not computed: give a depth-calibration store as input 'depth_calibration'"
         ds = xr.Dataset(
-            {ALPHA_MAP_VAR: (MAP_DIMS, alpha), CONFIDENCE_VAR: (MAP_DIMS, conf)},
+            data,
             coords={"y": lf_ds["y"].values, "x": lf_ds["x"].values},
             attrs=json_attr(attrs),
         )

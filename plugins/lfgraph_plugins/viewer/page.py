@@ -74,6 +74,7 @@ def write_viewer(
     centre: tuple[float, float] | None = None,
     title: str = "lfgraph scene",
     quality: int = 92,
+    distance_model: dict | None = None,
 ) -> Path:
     """Write the viewer into ``folder`` and return the path of ``index.html``.
 
@@ -96,6 +97,9 @@ def write_viewer(
     title : str
     quality : int
         JPEG quality of the images.
+    distance_model : dict, optional
+        ``{a, b, z0_mm}`` of a depth calibration α(z) = a − b/(z − z0): the page then shows the
+        distance of the α it refocuses on.
     """
     if not levels:
         raise ValueError("no depth images to show")
@@ -131,7 +135,8 @@ def write_viewer(
     scene = {"title": title, "width": width, "height": height, "levels": level_json, "objects": obj_json,
              "projection": projection, "focal_px": float(focal_px), "cx": float(cx), "cy": float(cy),
              "alpha_map": _alpha_map_json(np.asarray(alpha_map, np.float64)) if alpha_map is not None else None,
-             "start_level": int(np.argmin([abs(lv.alpha) for lv in levels]))}
+             "start_level": int(np.argmin([abs(lv.alpha) for lv in levels])),
+             "distance_model": ({k: float(distance_model[k]) for k in ("a", "b", "z0_mm")} if distance_model else None)}
     (folder / "scene.js").write_text("window.LFGRAPH_SCENE = " + json.dumps(scene) + ";\n", encoding="utf-8")
     static = resources.files("lfgraph_plugins.viewer") / "static"
     (folder / "viewer.js").write_text((static / "viewer.js").read_text(encoding="utf-8"), encoding="utf-8")

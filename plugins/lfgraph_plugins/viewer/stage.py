@@ -73,7 +73,8 @@ class VrViewer(Stage):
                 name = str(name)
                 alpha = float(search["alpha_refined"].values[i])
                 roi = [int(c) for c in search["roi_bounds"].values[i]]
-                dist = truth.get(name, {}).get("distance_mm")
+                dist = (float(search["distance_mm"].values[i]) if "distance_mm" in search  # calibrated α(z)
+                        else truth.get(name, {}).get("distance_mm"))
                 objects.append(SceneObject(name=name, roi=roi, alpha=alpha,
                                            distance_mm=float(dist) if dist is not None else None))
                 if "refocused" in search and search["refocused"].shape[1:3] == (ny, nx):
@@ -98,6 +99,7 @@ class VrViewer(Stage):
             bad = int((~np.isfinite(alpha_map) & ~gaps).sum())
             if bad:
                 raise ValueError(f"{where}: the α map of {dsource} holds {bad} NaN/inf pixels")
+        model = ((depth.attrs.get("depth_map") or {}).get("distance_model") if depth is not None else None)
         proj = images.attrs.get(PROJECTION_ATTR) or {}
         if proj:
             projection, focal, centre = proj["projection"], float(proj["focal_px"]), tuple(proj["centre"])
@@ -106,7 +108,7 @@ class VrViewer(Stage):
             projection, focal, centre = "pinhole", (nx / 2) / math.tan(math.radians(hfov) / 2), None
         page = write_viewer(ctx.artifact_dir, levels=levels, objects=objects, alpha_map=alpha_map, focal_px=focal,
                             projection=projection, centre=centre, title=params.title or ctx.capture,
-                            quality=params.quality)
+                            quality=params.quality, distance_model=model)
         return xr.Dataset({"level_alpha": (("level",), np.array(sorted(lv.alpha for lv in levels)))},
                           attrs=json_attr({"page": page.name, "objects": [o.name for o in objects],
                                            "projection": projection, "focal_px": focal}))

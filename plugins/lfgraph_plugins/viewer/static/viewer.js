@@ -39,7 +39,13 @@
     if (info) Object.assign(state, info); else Object.assign(state, { object: l.object || null, alpha: l.alpha, source: "level" });
     let text = state.object ? `${state.object}: \u03b1 ${fmt(state.alpha)}` : `\u03b1 ${fmt(state.alpha)}`;
     const obj = S.objects.find(o => o.name === state.object);
-    if (obj && obj.distance_mm != null) text += ` \u00b7 ${(obj.distance_mm / 10).toFixed(1)} cm`;
+    let dist = obj && obj.distance_mm != null ? obj.distance_mm : null;
+    if (dist == null && S.distance_model) {  // the depth calibration's α(z) = a − b/(z − z0), inverted
+      const m = S.distance_model, d = m.a - state.alpha;
+      if (d * Math.sign(m.b) > 0) dist = m.z0_mm + m.b / d;
+    }
+    state.distance_mm = dist;
+    if (dist != null) text += ` \u00b7 ${obj && obj.distance_mm != null ? "" : "\u2248 "}${(dist / 10).toFixed(1)} cm`;
     text += ` \u2014 showing ${l.label} (${state.level + 1}/${S.levels.length}; ${state.source})`;
     status.textContent = text;
     draw();
