@@ -9,6 +9,9 @@ each in a fresh subprocess (peak memory = ``ru_maxrss`` of that process, input i
   spectrum, scipy.fft workers=2) on R, G, B with no weight (LFToolbox appends ones, whose
   filtered value without padding is the DC gain, so 3 transforms);
 * ``fast+w``: the same with an explicit ones weight channel (4 transforms, as LFToolbox does);
+* ``rfftn``: the plain float32 filter with the same H — per channel
+  ``irfftn(rfftn(x, workers=-1) · H_half, workers=-1)`` ÷ H(0), clamped (what LFToolbox computes
+  for an unpadded light field without weights): the baseline the issue names;
 * ``baseline``: the straightforward implementation — H built on the full float64 grid, then
   ``real(numpy.fft.ifftn(numpy.fft.fftn(x)·H))`` in complex128 for ONE channel; its filtering
   time is extrapolated ×4 (R, G, B and the ones weight, as LFToolbox filters four channels).
@@ -45,7 +48,7 @@ CHILD = textwrap.dedent(
     mode, kind, shape, slopes, bw, ref_path = json.loads(sys.argv[1])
     shape = tuple(shape)
     size = shape[:4]
-    if mode.startswith("fast"):  # compile the Numba kernels outside the timing
+    if mode.startswith("fast") or mode == "rfftn":  # compile the Numba kernels outside the timing
         tiny = np.zeros((3, 3, 8, 9, 3), np.float32)
         filt4d_fft(tiny, ff.build_hyperfan((3, 3, 8, 9), 0, 1, 0.1), weight=tiny[..., 0] + 1)
         filt4d_fft(tiny, ff.build_plane((3, 3, 8, 9), 0, 0.1))
@@ -58,6 +61,23 @@ CHILD = textwrap.dedent(
         t1 = time.perf_counter()
         weight = np.ones(size, np.float32) if mode == "fast+w" else None
         out, wout = filt4d_fft(lf, h, weight=weight)
+        t2 = time.perf_counter()
+        if ref_path:
+            ref = np.load(ref_path)
+            res["max_abs_diff"] = float(np.abs(out[..., 0] - np.clip(ref, 0, 1)).max())
+    elif mode == "rfftn":  # the plain scipy.fft filter, float32, all cores, the same H
+        import scipy.fft as sfft
+
+        h = ff.build_plane(size, *slopes, bw) if kind == "planar" else ff.build_hyperfan(size, *slopes, bw)
+        half = h.half.astype(np.float32)
+        t1 = time.perf_counter()
+        out = np.empty(shape, np.float32)
+        dc = float(half[0, 0, 0, 0])  # the filtered ones weight of LFToolbox's normalisation
+        for c in range(shape[4]):
+            spec = sfft.rfftn(lf[..., c], workers=-1)
+            spec *= half
+            out[..., c] = np.clip(sfft.irfftn(spec, s=size, workers=-1) / dc, 0, 1)
+            del spec
         t2 = time.perf_counter()
         if ref_path:
             ref = np.load(ref_path)
@@ -121,8 +141,11 @@ def main(argv=None) -> None:
     print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores; other users' jobs slow the 2-thread code most)")
     for kind in args.filters.split(","):
         base = [_run("baseline", kind, shape, ref_path if i == 0 else "") for i in range(args.baseline_runs)]
-        fast = [_run("fast", kind, shape, ref_path if i == 0 else "") for i in range(args.runs)]
-        fastw = [_run("fast+w", kind, shape) for _ in range(args.runs)]
+        fast, fastw, plain = [], [], []
+        for i in range(args.runs):  # interleaved, run by run: the machine's load falls on all alike
+            fast.append(_run("fast", kind, shape, ref_path if i == 0 else ""))
+            plain.append(_run("rfftn", kind, shape, ref_path if i == 0 else ""))
+            fastw.append(_run("fast+w", kind, shape))
         med = lambda rs, k: statistics.median(r[k] for r in rs)  # noqa: E731
         b_build, b_chan = med(base, "build"), med(base, "filter")
         b_total = b_build + 4 * b_chan
@@ -137,7 +160,15 @@ def main(argv=None) -> None:
             print(f"  {label:22s}: build {med(rs, 'build'):.2f} s + filter {med(rs, 'filter'):.2f} s = {total:.2f} s "
                   f"[runs {times}]; ratio ×{b_total / total:.1f}; peak {med(rs, 'peak_mb'):.0f} MB; "
                   f"CPU {med(rs, 'cpu'):.2f} s (baseline ≈ {b_cpu:.1f} s, ×{b_cpu / med(rs, 'cpu'):.1f})")
-        print(f"  float32 vs complex128 (channel R, clamped): max |diff| = {fast[0]['max_abs_diff']:.2e}")
+        p_total = med(plain, "build") + med(plain, "filter")
+        f_total = med(fast, "build") + med(fast, "filter")
+        print(f"  plain scipy.fft.rfftn/irfftn float32 (workers=-1, same H, RGB): build {med(plain, 'build'):.2f} s + "
+              f"filter {med(plain, 'filter'):.2f} s = {p_total:.2f} s [runs "
+              + ", ".join(f"{r['build'] + r['filter']:.2f}" for r in plain)
+              + f"]; peak {med(plain, 'peak_mb'):.0f} MB → fast is ×{p_total / f_total:.2f} (filter alone "
+              f"×{med(plain, 'filter') / med(fast, 'filter'):.2f})")
+        print(f"  float32 vs complex128 (channel R, clamped): max |diff| = {fast[0]['max_abs_diff']:.2e} (fast), "
+              f"{plain[0]['max_abs_diff']:.2e} (plain rfftn)")
         if shape == SHAPE:
             print(f"  LFToolbox under Octave (measured earlier, build + filter): {LFTOOLBOX_OCTAVE_S[kind]:.0f} s "
                   f"→ ×{LFTOOLBOX_OCTAVE_S[kind] / (med(fast, 'build') + med(fast, 'filter')):.1f} vs fast")

@@ -1,6 +1,6 @@
 """Benchmark: the paper's 20-slice focal stack of a 13×13×434×625×3 float32 light field.
 
-    python benchmarks/bench_focal_stack.py [--runs 3] [--scipy-alphas 2]
+    python benchmarks/bench_focal_stack.py [--runs 3] [--scipy-alphas 2] [--no-loaded]
 
 Methods (timed interleaved, run by run, in one subprocess, as the machine is shared; then each
 run once more in its own subprocess for its ``ru_maxrss`` peak):
@@ -10,6 +10,12 @@ run once more in its own subprocess for its ``ru_maxrss`` peak):
   view, summed, slice by slice: the baseline of the speed ratio;
 * ``scipy``: the same loop with ``scipy.ndimage.shift`` (order=1, mode='nearest'). It is slow, so
   it is timed on ``--scipy-alphas`` slices only and its per-slice time is extrapolated to 20.
+
+Then the kernel and the cv2 loop once more with one busy loop ``python3 -c 'while True: pass'``
+beside them (the issue's loaded condition). Also printed: the memory-bandwidth bound — bytes
+the workload must move (the light field read once, the stack written once) ÷ the read bandwidth
+measured in the same process (``np.sum`` over the light field on as many threads) — and how far
+the kernel is from it.
 
 Printed: median wall time of ≥ 3 runs, per-slice time, the ratio against the cv2 loop, the
 largest difference of each stack from the cv2 and scipy results (scipy interpolates exactly in
@@ -118,6 +124,22 @@ def _warm_up(u, v) -> float:
     return time.perf_counter() - t0
 
 
+def read_bandwidth(array: np.ndarray, threads: int, *, repeats: int = 3) -> float:
+    """Bytes per second with which ``threads`` threads read ``array`` (``np.sum`` of equal row
+    blocks; NumPy releases the GIL), best of ``repeats``: the machine's memory read bandwidth."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    flat = array.reshape(-1)
+    parts = np.array_split(flat, threads)
+    best = np.inf
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for _ in range(repeats):
+            t = time.perf_counter()
+            list(pool.map(np.sum, parts))
+            best = min(best, time.perf_counter() - t)
+    return flat.nbytes / best
+
+
 def timing_worker(runs: int, n_scipy: int, out_dir: str) -> None:
     """Time all methods in one process, interleaved run by run (the machine is shared: load
     changes then hit every method alike); save each method's last stack to ``out_dir``."""
@@ -130,16 +152,19 @@ def timing_worker(runs: int, n_scipy: int, out_dir: str) -> None:
     warmup = _warm_up(u, v)
     lf = build_light_field()
     sets = {"kernel": _alphas(20), "cv2": _alphas(20), "scipy": _alphas(n_scipy)}
-    times = {m: [] for m in METHODS}
+    methods = {m: fn for m, fn in METHODS.items() if m != "scipy" or n_scipy > 0}
+    times = {m: [] for m in methods}
     stacks = {}
+    bandwidth = read_bandwidth(lf, numba.get_num_threads())
     for _ in range(runs):
-        for m, fn in METHODS.items():
+        for m, fn in methods.items():
             t = time.perf_counter()
             stacks[m] = fn(lf, sets[m], u, v)
             times[m].append(time.perf_counter() - t)
     for m, st in stacks.items():
         np.save(Path(out_dir) / f"{m}.npy", st)
     print(json.dumps({"times": times, "alphas": {m: a.tolist() for m, a in sets.items()}, "warmup": warmup,
+                      "bandwidth": bandwidth,
                       "lf_bytes": lf.nbytes, "numba_threads": numba.get_num_threads(),
                       "numba_layer": numba.threading_layer(), "cv2_threads": cv2.getNumThreads()}))
 
@@ -170,6 +195,7 @@ def main() -> None:
     ap.add_argument("--scipy-alphas", type=int, default=2, help="slices the slow scipy loop is timed on")
     ap.add_argument("--timing-worker", metavar="DIR", help=argparse.SUPPRESS)
     ap.add_argument("--memory-worker", choices=sorted(METHODS), help=argparse.SUPPRESS)
+    ap.add_argument("--no-loaded", action="store_true", help="skip the run with one busy loop beside it")
     args = ap.parse_args()
     if args.timing_worker:
         timing_worker(args.runs, args.scipy_alphas, args.timing_worker)
@@ -187,6 +213,24 @@ def main() -> None:
         print(f"peak memory of {m} (own process) …", flush=True)
         extra[m] = _run(["--memory-worker", m, "--scipy-alphas", str(args.scipy_alphas)])["extra_bytes"]
     report(rec, stacks, extra, runs)
+    if not args.no_loaded:
+        loaded(runs)
+
+
+def loaded(runs: int) -> None:
+    """The kernel against the cv2 loop again, with one busy loop ``python3 -c 'while True: pass'`` beside."""
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            print(f"\nwith one busy loop beside (pid {busy.pid}): kernel and cv2, {runs} interleaved runs …", flush=True)
+            rec = _run(["--timing-worker", tmp, "--runs", str(runs), "--scipy-alphas", "0"])
+    finally:
+        busy.kill()
+        busy.wait()
+    med = {m: float(np.median(t)) for m, t in rec["times"].items()}
+    print(f"loaded: kernel {med['kernel']:.3f} s, cv2 {med['cv2']:.3f} s — {med['cv2'] / med['kernel']:.2f}× "
+          f"(per run: kernel {', '.join(f'{t:.3f}' for t in rec['times']['kernel'])}; "
+          f"cv2 {', '.join(f'{t:.3f}' for t in rec['times']['cv2'])})")
 
 
 def report(rec: dict, stacks: dict, extra: dict, runs: int) -> None:
@@ -212,6 +256,13 @@ def report(rec: dict, stacks: dict, extra: dict, runs: int) -> None:
         print(f"{m:<8} {total:11.3f} {per_slice[m]:8.4f} {per_slice['cv2'] / per_slice[m]:6.2f}× "
               f"{d_cv2.max():11.2e} {d_sp.max():13.2e} {mb:7.0f} MiB {mb / lf_mb:4.2f}×{note}")
     print("per-run times (s): " + "; ".join(f"{m} " + ", ".join(f"{t:.3f}" for t in ts) for m, ts in rec["times"].items()))
+    need = rec["lf_bytes"] + stacks["kernel"].nbytes  # read the light field once, write the stack once
+    bound = need / rec["bandwidth"]
+    kernel = per_slice["kernel"] * len(alphas)
+    print(f"memory-bandwidth bound: {need / 2**20:.0f} MiB (light field read once + stack written) ÷ "
+          f"{rec['bandwidth'] / 1e9:.1f} GB/s measured read bandwidth ({rec['numba_threads']} threads) = "
+          f"{bound:.3f} s; the kernel takes {kernel / bound:.1f}× that (it is compute-bound: "
+          f"{len(alphas)} α × every view's 4 bilinear taps per output pixel)")
     print("max|Δ| scipy compares on the scipy slices only; peak extra = peak RSS − RSS after building the LF "
           "(one run per method in its own process, output included).")
 

@@ -12,7 +12,10 @@ Implementation. The bilinear shift is separable with replicated borders: the x-s
 depends only on ``v`` and the y-shift only on ``u``. For a view row ``u`` and a source image row
 ``r`` the kernel forms ``H[r] = Σ_v xshift_{α·v}(L[u, v, r])`` and adds it, with the two
 y-tap weights of ``α·u``, to the output rows whose taps fall on ``r``. Output rows are processed
-in tiles (one ``numba.prange`` task each); inside a tile the loop order is view row → source row
+in tiles, one task each, that a thread pool takes from a shared queue (numba ``nogil`` code:
+the threads run in parallel; a thread slowed by another process's load takes fewer tiles, where
+a static split would wait for it; and a serial kernel compiles several times faster than a
+``prange`` one); inside a tile the loop order is view row → source row
 → α, so the ``V`` source rows (``V·X·C`` floats, ~100 kB) are read from memory once per tile and
 reused from cache for every α. The only extra memory is the output and per-task row buffers.
 """
@@ -27,7 +30,7 @@ WEIGHT_EPS = 1e-6
 TILE_ROWS = 16
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, fastmath={"contract"})
 def _xshift_acc(row, acc, fx, w0, w1, nx, nc):
     """``acc += w0·row[x + fx] + w1·row[x + fx + 1]`` per column (flattened ``x·nc + c``), clamped.
 
@@ -56,7 +59,7 @@ def _xshift_acc(row, acc, fx, w0, w1, nx, nc):
             acc[x * nc + c] += right
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, fastmath={"contract"})
 def _row_weight(y, r, fy, wy0, wy1, ny):
     """Weight with which source row ``r`` enters output row ``y`` for a y-shift ``fy + wy1``."""
     y0 = min(max(y + fy, 0), ny - 1)
@@ -69,9 +72,10 @@ def _row_weight(y, r, fy, wy0, wy1, ny):
     return w
 
 
-@numba.njit(cache=True, parallel=True, fastmath={"contract"})
-def _shift_sum(lf, wt, fy, wy, fx, wx, tile, nc, out, wsum):
-    """Accumulate ``Σ shift(w·L)`` into ``out`` and ``Σ shift(w)`` into ``wsum``.
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
+def _shift_sum(lf, wt, fy, wy, fx, wx, tile, nc, out, wsum, t_first, t_stop):
+    """Accumulate ``Σ shift(w·L)`` into ``out`` and ``Σ shift(w)`` into ``wsum`` for the output-row
+    tiles ``t_first ≤ t < t_stop`` (tiles write disjoint rows: threads may run disjoint ranges).
 
     ``lf``: (U, V, Y, X·C) float32; ``wt``: (U, V, Y, X) float32 or a (0, 0, 0, 0) array for
     unit weights; ``fy``/``wy``: (A, U) integer part and fraction of α·u; ``fx``/``wx``: (A, V)
@@ -81,8 +85,7 @@ def _shift_sum(lf, wt, fy, wy, fx, wx, tile, nc, out, wsum):
     nx = nl // nc
     na = fy.shape[0]
     weighted = wt.shape[0] > 0
-    ntiles = (ny + tile - 1) // tile
-    for t in numba.prange(ntiles):
+    for t in range(t_first, t_stop):
         ya = t * tile
         yb = min(ny, ya + tile)
         h = np.empty(nl, np.float32)
@@ -135,12 +138,12 @@ def _shift_sum(lf, wt, fy, wy, fx, wx, tile, nc, out, wsum):
                                 wrow[x] += g * hw[x]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def _normalise(out, wsum, nc, eps):
     """``out /= wsum`` per pixel, 0 where ``wsum < eps``."""
     na, ny, nl = out.shape
     nx = nl // nc
-    for k in numba.prange(na * ny):
+    for k in range(na * ny):
         a = k // ny
         y = k % ny
         for x in range(nx):
@@ -150,21 +153,33 @@ def _normalise(out, wsum, nc, eps):
                 out[a, y, x * nc + c] *= inv
 
 
-@numba.njit(cache=True, parallel=True)
-def _count_nonfinite(flat):
-    n = 0
-    for i in numba.prange(flat.size):
-        if not np.isfinite(flat[i]):
-            n += 1
-    return n
-
-
 def count_nonfinite(array: np.ndarray) -> int:
-    """Return how many entries of a float array are NaN or infinite (no temporary copy)."""
+    """Return how many entries of a float array are NaN or infinite (temporaries of one slice
+    along the first axis at a time, no compiled kernel)."""
     array = np.asarray(array)
-    if not array.flags.c_contiguous:
-        array = np.ascontiguousarray(array)
-    return int(_count_nonfinite(array.reshape(-1)))
+    if array.ndim == 0 or array.dtype.kind not in "fc":
+        return 0 if array.dtype.kind not in "fc" else int(not np.isfinite(array))
+    rows = array.reshape(array.shape[0] if array.ndim > 1 else 1, -1)
+    return int(sum(int(np.count_nonzero(~np.isfinite(row))) for row in rows))
+
+
+def _threads() -> int:
+    """Worker threads for the tiles: numba's thread count (NUMBA_NUM_THREADS, default the cores)."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def _run_tiles(args: tuple, ny: int, tile: int) -> None:
+    """Run :func:`_shift_sum` over all tiles, one task per tile from a shared queue, so a thread
+    slowed by another process's load simply takes fewer tiles (no static split)."""
+    ntiles = (ny + tile - 1) // tile
+    workers = min(_threads(), ntiles)
+    if workers <= 1:
+        _shift_sum(*args, 0, ntiles)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="shift-sum") as pool:
+        list(pool.map(lambda t: _shift_sum(*args, t, t + 1), range(ntiles)))
 
 
 def _split(shift: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -242,12 +257,13 @@ def focal_stack(
     na = alphas.size
     out = np.zeros((na, ny, nx * nc), np.float32)
     if weight is None:
-        _shift_sum(lf4, wt, fy, wy, fx, wx, int(tile_rows), nc, out, np.zeros((na, 1, 1), np.float32))
+        _run_tiles((lf4, wt, fy, wy, fx, wx, int(tile_rows), nc, out, np.zeros((na, 1, 1), np.float32)),
+                   ny, int(tile_rows))
         out *= np.float32(1.0 / (nu * nv))
         wsum = np.full((na, ny, nx), np.float32(nu * nv))
     else:
         wsum = np.zeros((na, ny, nx), np.float32)
-        _shift_sum(lf4, wt, fy, wy, fx, wx, int(tile_rows), nc, out, wsum)
+        _run_tiles((lf4, wt, fy, wy, fx, wx, int(tile_rows), nc, out, wsum), ny, int(tile_rows))
         _normalise(out, wsum, nc, np.float32(WEIGHT_EPS))
     return out.reshape(na, ny, nx, nc), wsum
 

@@ -1,0 +1,86 @@
+"""Benchmark: the first ``lfgraph run pipelines/demo.yaml`` after a fresh install (target ≤ 30 s).
+
+    python benchmarks/bench_first_run.py [--runs 3]
+
+A fresh install has an empty numba cache, so the first run compiles every kernel it uses. Each
+run here starts ``lfgraph run`` in a fresh interpreter with a fresh workdir and
+``NUMBA_CACHE_DIR`` pointing at
+
+* ``cold``: a new, empty folder — what a user gets right after ``pip install`` (the JIT included);
+* ``warm``: the folder a cold run filled — every later run (kernels load from the on-disk cache).
+
+Runs alternate cold / warm so that a shared machine's load falls on both alike. Printed: the
+median wall times, the JIT's share (cold − warm) and the per-stage seconds of the median cold run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET = 30.0
+
+
+def run_demo(cache_dir: Path, workdir: Path) -> tuple[float, float, str]:
+    """Wall seconds, CPU seconds (user + system of the child) and stdout of one run."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "lfgraph", "run", "pipelines/demo.yaml", "--workdir", str(workdir),
+                           "--no-progress"], cwd=ROOT, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if done.returncode != 0:
+        raise SystemExit(f"lfgraph run failed ({done.returncode}):\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
+    return seconds, cpu, done.stdout
+
+
+def stage_seconds(summary: str) -> dict[str, float]:
+    """``node → seconds`` from the run's summary grid (one capture)."""
+    return {m[1]: float(m[2]) for m in re.finditer(r"^(\w+)\s+computed (\d+\.\d+)s", summary, re.M)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    args = ap.parse_args(argv)
+    cold, warm, outputs, cold_cpu, warm_cpu = [], [], [], [], []
+    with tempfile.TemporaryDirectory(prefix="lfgraph-first-run-") as tmp:
+        tmp = Path(tmp)
+        for k in range(args.runs):
+            cache = tmp / f"numba-cache-{k}"
+            cache.mkdir()
+            t, cpu, out = run_demo(cache, tmp / f"cold-{k}")
+            cold.append(t)
+            cold_cpu.append(cpu)
+            outputs.append(out)
+            t, cpu, _ = run_demo(cache, tmp / f"warm-{k}")
+            warm.append(t)
+            warm_cpu.append(cpu)
+    med_cold, med_warm = statistics.median(cold), statistics.median(warm)
+    print(f"lfgraph run pipelines/demo.yaml, fresh workdir each, median of {args.runs}:")
+    print(f"  cold (empty numba cache, as after pip install): {med_cold:6.1f} s  [{', '.join(f'{t:.1f}' for t in cold)}]")
+    print(f"  warm (numba cache filled by the cold run):      {med_warm:6.1f} s  [{', '.join(f'{t:.1f}' for t in warm)}]")
+    print(f"  JIT compilation ≈ cold − warm = {med_cold - med_warm:.1f} s wall")
+    cc, wc = statistics.median(cold_cpu), statistics.median(warm_cpu)
+    print(f"  CPU time (user + system, less sensitive to other jobs): cold {cc:.1f} s, warm {wc:.1f} s, "
+          f"JIT {cc - wc:.1f} s; on 2 idle cores the cold run needs ≥ {cc / 2:.1f} s wall")
+    print(f"  load average now {os.getloadavg()[0]:.1f} (2 cores)")
+    stages = stage_seconds(outputs[cold.index(med_cold)] if med_cold in cold else outputs[0])
+    print("  cold run per stage (s): " + ", ".join(f"{k} {v:.1f}" for k, v in stages.items()))
+    print(f"first run {med_cold:.1f} s — {'meets' if med_cold <= TARGET else 'MISSES'} the ≤ {TARGET:.0f} s target")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
