@@ -34,11 +34,17 @@ from lfgraph_plugins.readers.pattern import scan_view_grid  # noqa: E402
 
 FUZZ = settings(max_examples=120, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-COUNTS: dict[str, int] = {}  # inputs tried per category (printed with -s; quoted in the README)
+COUNTS: dict[str, dict[str, int]] = {}  # per category: inputs tried, read fine, clear errors (-s prints)
+_CURRENT: list[str] = [""]
 
 
 def _count(name: str) -> None:
-    COUNTS[name] = COUNTS.get(name, 0) + 1
+    COUNTS.setdefault(name, {"tried": 0, "read": 0, "clear error": 0})["tried"] += 1
+    _CURRENT[0] = name
+
+
+def _outcome(kind: str) -> None:
+    COUNTS[_CURRENT[0]][kind] += 1
 
 
 # --- Lytro LFR: well-formed container, valid SHA-1s, hostile metadata ------------------------
@@ -75,8 +81,12 @@ def _assert_reads_or_names(path: Path, read, error=InputError):
         read(path)
     except error as exc:
         assert str(path) in str(exc), f"error does not name the file: {exc}"
+        _outcome("clear error")
     except FileNotFoundError as exc:
         assert str(path) in str(exc)
+        _outcome("clear error")
+    else:
+        _outcome("read")
 
 
 @FUZZ
@@ -153,6 +163,9 @@ def test_hci_parameters_and_views(rows, cols, extra, views, garbage, raw_cfg):
             load_hci4d(folder)
         except InputError as exc:
             assert str(folder) in str(exc), exc
+            _outcome("clear error")
+        else:
+            _outcome("read")
 
 
 @FUZZ
@@ -169,6 +182,9 @@ def test_view_folder_names(names, views, index_base):
             scan_view_grid(folder, "v_{row}_{col}.png", views=views, index_base=index_base)
         except InputError as exc:
             assert str(folder) in str(exc), exc
+            _outcome("clear error")
+        else:
+            _outcome("read")
 
 
 # --- pipeline and catalog YAML ----------------------------------------------------------------
@@ -225,6 +241,9 @@ def test_pipeline_and_catalog_yaml(registry, which, data):
             for err in exc.errors:  # each names a file (the pipeline, the catalog or one it names)
                 assert err.file.startswith(str(folder)) and err.file.endswith(".yaml") or "catalog" in err.file, err
                 assert err.message
+            _outcome("clear error")
+        else:
+            _outcome("read")
 
 
 def test_fuzz_counts_are_reported(capsys):
