@@ -73,6 +73,15 @@ sources:
     description: The layered scene, another texture seed
     driver: synthetic-scene
     args: {seed: 3}
+  scene-blank-wall:
+    description: A textured poster and a blank (untextured) wall; no α can be found on the wall
+    driver: synthetic-scene
+    args:
+      seed: 0
+      views: 7
+      objects:
+        - {name: poster, alpha: 1.2, rect: [40, 140, 12, 80], texture: {kind: noise, scale: 6.0}}
+        - {name: blank-wall, alpha: 0.3, rect: [20, 110, 92, 150], texture: {kind: flat}}
 
   # --- real decoded light fields -----------------------------------------------------------
   hci-antinous:
