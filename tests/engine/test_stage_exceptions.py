@@ -64,7 +64,8 @@ def _temporaries(work: Path) -> list[str]:
                   if p.name != MARKER and not p.name.endswith(".lock"))
 
 
-def test_ctrl_c_finishes_running_nodes_prints_the_summary_and_exits_130(fault_project, tmp_path):
+@pytest.mark.parametrize("scheduler", ["synchronous", "processes"])
+def test_ctrl_c_finishes_running_nodes_prints_the_summary_and_exits_130(fault_project, tmp_path, scheduler):
     started, release = tmp_path / "started", tmp_path / "release"
     started.mkdir()
     stage = f"""\
@@ -74,26 +75,28 @@ step:
   params: {{started: '{started}', release: '{release}'}}
 """
     pipeline = _pipeline(fault_project, stage)
+    work = fault_project / "work"
     proc = subprocess.Popen([sys.executable, "-m", "lfgraph", "run", str(pipeline), "--no-progress",
-                             "--scheduler", "synchronous"],
+                             "--scheduler", scheduler, "--workers", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=fault_project)
     try:
         _wait_for(lambda: any(started.iterdir()) or proc.poll() is not None, "the first capture's stage")
         assert proc.poll() is None, proc.communicate()
         proc.send_signal(signal.SIGINT)
-        release.touch()  # the running stage finishes after the Ctrl-C
+        # the handler's interrupt file is the event: only then may the running stage(s) finish
+        _wait_for(lambda: any(work.glob(".lfgraph-interrupt~*")) or proc.poll() is not None, "the interrupt file")
+        release.touch()
         out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, (out, err)
     assert "interrupting: running nodes finish" in err
-    first = [p.stem for p in started.iterdir()]
-    assert len(first) == 1, first
+    first = sorted(p.stem for p in started.iterdir())
+    assert 1 <= len(first) <= (1 if scheduler == "synchronous" else 2), first
     assert "node(s) did not start; the ones that had started finished and were stored" in err
-    work = fault_project / "work"
-    assert (work / first[0] / "step.zarr" / "zarr.json").is_file(), "the running node was stored"
-    others = [c for c in ("cap-a", "cap-b", "cap-c") if c != first[0]]
-    assert all(not (work / c / "step.zarr").exists() for c in others)
+    for cap in first:
+        assert (work / cap / "step.zarr" / "zarr.json").is_file(), f"{cap}: the running node was stored"
+    assert all(not (work / c / "step.zarr").exists() for c in ("cap-a", "cap-b", "cap-c") if c not in first)
     assert _temporaries(work) == [], "no temporary or interrupt file is left"
     assert "computed" in out and "captures ok" in out  # the summary was printed
