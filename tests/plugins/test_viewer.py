@@ -237,3 +237,16 @@ def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
         assert state["distance_mm"] == pytest.approx(z, abs=0.05)
         assert f"≈ {z / 10:.1f} cm" in page.page.inner_text("#status")
     assert page.problems() == []
+
+
+def test_viewer_on_a_node_without_depth_images_fails_its_node_only(viewer_page, capsys):
+    root = viewer_page.parents[3]  # the module's pipeline folder: its stores are reused
+    (root / "bad.yaml").write_text(PIPELINE.replace("viewer: {plugin: vr-viewer, inputs: {images: stack,",
+                                                    "badview: {plugin: vr-viewer, inputs: {images: depth,"))
+    capsys.readouterr()
+    assert main(["run", str(root / "bad.yaml"), "--no-progress"]) == 1
+    out = capsys.readouterr()
+    text = out.out + out.err
+    assert "scene/badview" in text and "holds no depth images" in text and "depth-map store of 'scene'" in text, text
+    assert not (root / "work" / "scene" / "badview.zarr").exists()
+    assert not (root / "work" / "scene" / "badview.files" / "index.html").exists()
