@@ -3,14 +3,14 @@
     python benchmarks/bench_store_verify.py [--runs 5] [--shape 13 13 217 313 3]
 
 Writes one light field (float32, default 13×13×217×313×3 ≈ 138 MB, random so zstd cannot
-shrink it) as an lfgraph store (``write_store``: zstd + crc32c, one chunk per view) and as a
-``.npy`` file, then times (medians over the runs, files warm in the page cache):
+shrink it) as an lfgraph store (``write_store``: ``codec_encoding()``, ending in crc32c, one
+chunk per view), with the same codecs minus the checksum, and as a ``.npy`` file, then times (medians over the runs, files warm in the page cache):
 
 * ``numpy.load`` of the ``.npy`` (the baseline);
 * ``check_store(chunks=True)``: manifest + every chunk's CRC-32C in one pass (what a reuse
   decision and ``lfgraph inspect --verify`` cost);
-* ``open_zarr`` + ``.values`` of the same light field written with zstd alone (no checksum:
-  what a read cost before checksums);
+* ``open_zarr`` + ``.values`` of the copy without the checksum codec (what a read costs
+  without checksums);
 * ``open_input`` + ``.values``: what a stage pays for an input — the store checked
   (marker, manifest, metadata) and every chunk checksummed by its crc32c codec as it decodes.
 
@@ -54,14 +54,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench-verify-") as tmp:
         store = Path(tmp) / "cap" / "lf.zarr"
         write_store(make_light_field(data), store, provenance={})
-        from zarr.codecs import ZstdCodec
+        from lfgraph.store import chunk_plan, codec_encoding
 
-        from lfgraph.store import ZSTD_LEVEL, chunk_plan
-
-        plain = Path(tmp) / "plain.zarr"
+        plain = Path(tmp) / "plain.zarr"  # lfgraph's codecs without the final crc32c
         ds = make_light_field(data)
-        ds.to_zarr(plain, encoding={"lf": {"compressors": (ZstdCodec(level=ZSTD_LEVEL),), "chunks": chunk_plan(ds["lf"])}},
-                   zarr_format=3, consolidated=True)
+        encoding = codec_encoding()
+        encoding["compressors"] = tuple(encoding["compressors"])[:-1]
+        ds.to_zarr(plain, encoding={"lf": {**encoding, "chunks": chunk_plan(ds["lf"])}}, zarr_format=3,
+                   consolidated=True)
         npy = Path(tmp) / "lf.npy"
         np.save(npy, data)
         rows = {

@@ -401,6 +401,18 @@ def _cmd_catalog(args) -> int:
 
 
 def _cmd_inspect(args) -> int:
+    """A store's description, read under its read lock (a concurrent run cannot replace it meanwhile)."""
+    import contextlib
+
+    from lfgraph.locks import lock_path, reading
+
+    lock = reading([args.store]) if args.store.parent.is_dir() and os.access(args.store.parent, os.W_OK) \
+        and not lock_path(args.store).is_symlink() else contextlib.nullcontext()
+    with lock:
+        return _inspect(args)
+
+
+def _inspect(args) -> int:
     from lfgraph.integrity import StoreError, UnsafeStore, check_metadata, check_store, verify_chunks
     from lfgraph.store import read_attrs
 
