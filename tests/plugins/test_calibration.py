@@ -159,3 +159,40 @@ def test_real_f01_poses_agree_with_lftoolbox(tmp_path, monkeypatch):
     assert 20 < float(cmp["offset_mm"]) < 40  # the two models' camera centres differ along the axis
     cal = xr.open_zarr(tmp_path / "work" / "_groups" / "f01" / "calibration.zarr")
     assert float(cal["rms"]) < 0.5 and cal["reprojection_rms"].sizes["pose"] == 9
+
+
+def _f01_project(tmp_path, names, pattern="[22, 19]"):
+    data = shared_data(F01)
+    catalog = "sources:\n" + "".join(
+        f"  f01-{n}: {{driver: image-file, args: {{path: '{data / (n + '__Decoded_Thumb.png')}'}}}}\n" for n in names)
+    (tmp_path / "catalog.yaml").write_text(catalog)
+    (tmp_path / "pipeline.yaml").write_text(textwrap.dedent(f"""\
+        catalog: catalog.yaml
+        workdir: work
+        groups:
+          f01: {{glob: "f01-*", kind: checkerboard-poses}}
+        stages:
+          corners: {{plugin: checkerboard-corners, inputs: {{lf: source}}, params: {{pattern: {pattern}, square_mm: [4.0, 4.1]}}}}
+          calibration: {{plugin: camera-calibration, group: f01, inputs: {{corners: corners}}}}
+        """))
+    return tmp_path / "pipeline.yaml"
+
+
+def test_a_group_with_too_few_poses_is_a_located_config_error(tmp_path, capsys):
+    assert main(["validate", str(_f01_project(tmp_path, ["raw1", "raw2"]))]) == 2
+    err = capsys.readouterr().err
+    assert "pipeline.yaml:7:" in err
+    assert "stages.calibration.group: stage 'camera-calibration' needs at least 3 captures; group 'f01' has 2" in err
+
+
+def test_a_board_not_found_fails_its_capture_and_skips_the_calibration(tmp_path, capsys):
+    pipeline = _f01_project(tmp_path, ["raw1", "raw2", "raw3"])
+    noise = (np.random.default_rng(0).random((48, 64)) * 255).astype(np.uint8)
+    cv2.imwrite(str(tmp_path / "blank.png"), noise)  # raw2 replaced by an image without a board
+    (tmp_path / "catalog.yaml").write_text((tmp_path / "catalog.yaml").read_text().replace(
+        str(shared_data(F01) / "raw2__Decoded_Thumb.png"), str(tmp_path / "blank.png")))
+    assert main(["run", str(pipeline), "--no-progress"]) == 1
+    out = capsys.readouterr().out
+    assert ("FAILED f01-raw2/corners: BoardNotFound: capture f01-raw2: central view (u=0, v=0): no 22×19 inner-corner "
+            "checkerboard found in the 64×48 image") in out
+    assert not (tmp_path / "work" / "_groups" / "f01" / "calibration.zarr").exists()
