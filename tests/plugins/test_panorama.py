@@ -214,3 +214,18 @@ def test_wide_scene_in_the_viewer_and_a_vr_select_on_the_cylinder(chromium, tmp_
         assert abs(state["lastSelect"][0] - truth[0]) < 1 and abs(state["lastSelect"][1] - truth[1]) < 1, (j, state)
         assert state["object"] == f"dot{j}", state
     assert page.problems() == []
+
+
+def test_calibration_and_fov_stores_give_camera_and_yaw_step():
+    # the calibration plugin's stores: camera-calibration (camera_matrix) and pixel-size-fov (yaw_step_deg)
+    step = 36.67
+    calibration = xr.Dataset({"camera_matrix": (("row", "col"), K)})
+    fov = xr.Dataset({"yaw_step_deg": ((), step)})
+    inputs = {**_inputs([-step, 0.0, step]), "calibration": calibration, "fov": fov}
+    ctx = _ctx(3, {f"cap{i}": {} for i in range(3)})  # no metadata: K and the step come from the stores
+    out = WideScene().run(inputs, WideScene.Params(), ctx)
+    assert out.attrs["yaw_sources"] == ["stated", "stated"]
+    assert np.allclose(out["yaw_deg"].values, [-step, 0, step])
+    assert np.allclose(out.attrs["camera_matrix"], K)
+    with pytest.raises(ValueError, match=r"input 'calibration' has no 'camera_matrix'"):
+        WideScene().run({**inputs, "calibration": xr.Dataset()}, WideScene.Params(), ctx)

@@ -44,7 +44,7 @@ class WideScene(Stage):
                    "(blended seams, gaps kept), α maps and object ROIs carried over.")
     Params = WideSceneParams
     inputs = ("stack", "views")
-    optional_inputs = ("search", "depth")
+    optional_inputs = ("search", "depth", "calibration", "fov")  # calibration / fov: the calibration plugin's stores
     group_stage = True
     min_members = 2
     outputs = {STACK_VAR: STACK_DIMS, "coverage": ("y", "x"), "alpha_map": ("y", "x"), "yaw_deg": ("member",)}
@@ -66,14 +66,25 @@ class WideScene(Stage):
         grids = {m: tuple(np.round(stacks[m]["alpha"].values, 9)) for m in members}
         if len(set(grids.values())) != 1:
             raise ValueError(f"{where}: captures differ in their α grids: " + ", ".join(members))
-        ks = {m: _camera_matrix(views[m], stacks[m], ctx.member_metadata.get(m, {}), params, shapes[m]) for m in members}
+        calibration = inputs.get("calibration")
+        if calibration is not None:  # a camera-calibration store: one camera matrix for every capture
+            if "camera_matrix" not in calibration:
+                raise ValueError(f"{where}: input 'calibration' has no 'camera_matrix' (has {sorted(calibration.data_vars)})")
+            ks = {m: np.asarray(calibration["camera_matrix"].values, float) for m in members}
+        else:
+            ks = {m: _camera_matrix(views[m], stacks[m], ctx.member_metadata.get(m, {}), params, shapes[m])
+                  for m in members}
         ref = ks[members[0]]
         for m in members[1:]:
             if np.abs(ks[m] - ref).max() > K_TOLERANCE * ref[0, 0]:
                 raise ValueError(f"{where}: capture {m!r} has another camera than {members[0]!r} "
                                  f"(camera matrices {np.round(ks[m], 2).tolist()} vs {np.round(ref, 2).tolist()})")
         k = ref
-        stated = [_stated_yaw(ctx.member_metadata.get(m, {}), params, i, len(members)) for i, m in enumerate(members)]
+        step = params.yaw_step_deg
+        fov = inputs.get("fov")
+        if step is None and fov is not None and "yaw_step_deg" in fov:  # the FOV calibration's yaw step
+            step = float(fov["yaw_step_deg"].values)
+        stated = [_stated_yaw(ctx.member_metadata.get(m, {}), step, i, len(members)) for i, m in enumerate(members)]
         _, ny, nx, _ = shapes[members[0]]
         hfov = float(np.degrees(np.arctan((nx - 0.5 - k[0, 2]) / k[0, 0]) - np.arctan((-0.5 - k[0, 2]) / k[0, 0])))
         centres = {m: _central_view(views[m]) for m in members}
@@ -147,11 +158,12 @@ def _camera_matrix(views: xr.Dataset, stack: xr.Dataset, metadata, params: WideS
     return np.array([[params.focal_px, 0, (nx - 1) / 2], [0, params.focal_px, (ny - 1) / 2], [0, 0, 1.0]])
 
 
-def _stated_yaw(metadata, params: WideSceneParams, index: int, n: int) -> float | None:
+def _stated_yaw(metadata, step: float | None, index: int, n: int) -> float | None:
+    """The capture's ``metadata.yaw_deg``, else ``step`` × its place from the middle capture."""
     if metadata.get("yaw_deg") is not None:
         return float(metadata["yaw_deg"])
-    if params.yaw_step_deg is not None:
-        return (index - (n - 1) // 2) * params.yaw_step_deg
+    if step is not None:
+        return (index - (n - 1) // 2) * step
     return None
 
 
