@@ -154,7 +154,11 @@ def format_csv(rows: list[Mapping[str, Any]]) -> str:
 
 
 def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
-    """Write ``{workdir}/results.csv`` atomically (a temporary file renamed into place)."""
+    """Write ``{workdir}/results.csv`` atomically (a temporary file renamed into place).
+
+    A file whose content is already exactly this is left untouched (a rerun that reuses every
+    node rewrites nothing on disk).
+    """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / RESULTS_CSV
@@ -162,9 +166,15 @@ def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
 
     check_workdir_file(workdir, RESULTS_CSV)  # a user's results.csv is never overwritten
     record_workdir_file(workdir, RESULTS_CSV)
+    text = format_csv(rows)
+    try:
+        if path.is_file() and path.read_bytes() == text.encode("utf-8"):
+            return path
+    except OSError:
+        pass  # unreadable: rewrite it below
     tmp = workdir / f".{RESULTS_CSV}.{os.getpid()}~"
     try:
-        tmp.write_text(format_csv(rows), encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     finally:
         if tmp.exists():
