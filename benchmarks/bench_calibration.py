@@ -102,11 +102,37 @@ def sector_only_rms(work: Path, names: list[str]) -> float:
     return calibrate(boards, corners, size).rms
 
 
+def ideal_path(poses: list[dict], size) -> tuple[dict, float, float]:
+    """The same poses through the camera's ideal light field (3 × 3 views, no raw render or decode): fast."""
+    from lfgraph_plugins.calibration.corners import board_points, find_corners
+    from lfgraph_plugins.calibration.zhang import calibrate
+    from lfgraph_plugins.synthetic_camera.ideal import ground_truth, ideal_light_field
+    from lfgraph_plugins.synthetic_camera.optics import camera_for_lenslets
+    from lfgraph_plugins.synthetic_camera.params import CameraParams, DecodeGrid, SceneParams
+
+    base = CameraParams(distortion=(K1, K2), noise=False, decode=DecodeGrid(n_views=3))
+    cam = base if size == "full" else camera_for_lenslets(int(size[0]), int(size[1]), base)
+    boards, corners, truth = [], [], None
+    for name, src in catalog(poses, size)["sources"].items():
+        scene = SceneParams.model_validate(src["args"]["scene"])
+        truth = ground_truth(cam, scene)
+        c, _ = find_corners(ideal_light_field(cam, scene)[1, 1], (8, 6))
+        corners.append(c)
+        boards.append(board_points((8, 6), (src["metadata"]["board"]["square_mm"],) * 2))
+    cv = truth["central_view"]
+    cal = calibrate(boards, corners, tuple(cv["image_size"]))
+    k = cal.camera_matrix
+    est = {"fx": k[0, 0], "fy": k[1, 1], "cx": k[0, 2], "cy": k[1, 2], "k1": cal.k1, "k2": cal.k2}
+    return {n: (est[n], float(cv[n])) for n in est}, cal.rms, 0.0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--poses", type=int, default=12)
     ap.add_argument("--size", default="full", help="'full' or ROWS,COLS of lenslets")
+    ap.add_argument("--path", choices=("raw", "ideal"), default="raw",
+                    help="raw: render .LFR, decode, corners (the engine); ideal: the camera's ideal central view")
     args = ap.parse_args(argv)
     import xarray as xr
 
@@ -117,6 +143,15 @@ def main(argv=None) -> int:
     size = "full" if args.size == "full" else [int(v) for v in args.size.split(",")]
     width, height = (624, 433) if size == "full" else (int(size[1] / 0.866), size[0])
     poses = random_poses(args.seed, args.poses, width, height)
+    if args.path == "ideal":
+        start = time.perf_counter()
+        pairs, rms, _ = ideal_path(poses, size)
+        wall = time.perf_counter() - start
+        est = {n: e for n, (e, _) in pairs.items()}
+        tru = {n: t for n, (_, t) in pairs.items()}
+        err = {n: est[n] - tru[n] for n in est}
+        rel = {n: err[n] / tru[n] for n in est}
+        return report(args, est, tru, err, rel, rms, wall, None, None)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         (root / "catalog.yaml").write_text(json.dumps(catalog(poses, size)))
@@ -139,6 +174,10 @@ def main(argv=None) -> int:
         tru = {str(k): float(v) for k, v in zip(vs["parameter"].values, vs["truth"].values)}
         rms = float(vs["rms"])
         base = sector_only_rms(root / "work", [f"pose-{i:02d}" for i in range(1, args.poses + 1)])
+    return report(args, est, tru, err, rel, rms, wall, base, vs)
+
+
+def report(args, est, tru, err, rel, rms, wall, base, vs) -> int:
     checks = [("fx", abs(rel["fx"]) <= 0.01, f"{100 * rel['fx']:+.3f} %", "≤ 1 %"),
               ("fy", abs(rel["fy"]) <= 0.01, f"{100 * rel['fy']:+.3f} %", "≤ 1 %"),
               ("cx", abs(err["cx"]) <= 2, f"{err['cx']:+.2f} px", "≤ 2 px"),
@@ -146,13 +185,16 @@ def main(argv=None) -> int:
               ("k1", abs(rel["k1"]) <= 0.10, f"{100 * rel['k1']:+.1f} %", "≤ 10 %"),
               ("k2", True, f"{100 * rel['k2']:+.1f} %", "(no target)"),
               ("RMS", rms <= 0.3, f"{rms:.3f} px", "≤ 0.3 px")]
-    print(f"calibration of {args.poses} unseen poses (seed {args.seed}, size {args.size}), wall {wall:.0f} s")
+    print(f"calibration of {args.poses} unseen poses (seed {args.seed}, size {args.size}, path {args.path}), "
+          f"wall {wall:.0f} s")
     for name, ok, text, target in checks:
         extra = f" (estimate {est[name]:.4f}, truth {tru[name]:.4f})" if name in est else ""
         print(f"  {name:4s} {text:>12s}  target {target:10s} {'pass' if ok else 'FAIL'}{extra}")
-    print(f"  board centres within {float(vs['centre_error_mm'].max()):.2f} mm, tilts within "
-          f"{float(np.abs(vs['tilt_error_deg']).max()):.2f}°")
-    print(f"baseline (sector detector alone): RMS {base:.3f} px; ratio baseline / ours = {base / rms:.2f}")
+    if vs is not None:
+        print(f"  board centres within {float(vs['centre_error_mm'].max()):.2f} mm, tilts within "
+              f"{float(np.abs(vs['tilt_error_deg']).max()):.2f}°")
+    if base is not None:
+        print(f"baseline (sector detector alone): RMS {base:.3f} px; ratio baseline / ours = {base / rms:.2f}")
     return 0 if all(ok for _, ok, _, _ in checks) else 1
 
 
