@@ -8,6 +8,14 @@ import xarray as xr
 
 from lfgraph.cli import main
 from lfgraph.testing import shared_data
+from truth import measured_disparity, read_pfm_rows_top_down
+
+ROOT_CATALOG = Path(__file__).resolve().parents[1] / "data-catalog.yaml"
+# The demo scene as the catalog's synthetic-illum entry states it (camera defaults): lion, rhino
+# and bear at 0.20, 0.25 and 0.30 m; the camera focuses at 0.25 m. By the README's α convention
+# an object at the focus distance is sharp at α = 0 and a nearer one at α < 0.
+DEMO_DISTANCES = {"lion": 0.20, "rhino": 0.25, "bear": 0.30}
+FOCUS_DISTANCE = 0.25
 
 ROOT = Path(__file__).resolve().parents[1]
 PIPELINES = ROOT / "pipelines"
@@ -28,9 +36,8 @@ def test_demo_finds_each_objects_alpha_and_caches(tmp_path, capsys):
     code, out, err = run(PIPELINES / "demo.yaml", tmp_path, capsys)
     assert code == 0, out + err
     search = xr.open_zarr(tmp_path / "synthetic-illum" / "search.zarr")
-    errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
     assert list(search["roi"].values) == ["lion", "rhino", "bear"]
-    assert np.all(errors <= 0.1), errors
+    _check_against_the_scene(search, xr.open_zarr(tmp_path / "synthetic-illum" / "views.zarr"))
     for name in ("lion", "rhino", "bear"):
         assert f"synthetic-illum/search: {name}: alpha" in out and "ground truth" in out
     assert (tmp_path / "synthetic-illum" / "png.files" / "refocused_lion.png").stat().st_size > 1000
@@ -43,13 +50,38 @@ def test_demo_finds_each_objects_alpha_and_caches(tmp_path, capsys):
     assert code == 0 and "0 computed, 10 reused, 0 failed" in out
 
 
+def _check_against_the_scene(search, lf_ds, *, tol=0.1):
+    """α per object vs truth from outside the code: the scene's stated distances (order, and
+    α = 0 at the focus distance) and the parallax measured in the views by phase correlation."""
+    found = {str(r): float(search["alpha_refined"].sel(roi=r)) for r in search["roi"].values}
+    assert abs(found["rhino"]) <= tol, found  # at the focus distance
+    by_distance = sorted(DEMO_DISTANCES, key=DEMO_DISTANCES.get)
+    assert [found[n] for n in by_distance] == sorted(found[n] for n in by_distance), found  # nearer: lower α
+    assert found["lion"] < -tol and found["bear"] > tol, found
+    lf = np.asarray(lf_ds["lf"].values)
+    u, v = lf_ds["u"].values, lf_ds["v"].values
+    for name in DEMO_DISTANCES:
+        measured = measured_disparity(lf, u, v, search["roi_bounds"].sel(roi=name).values, margin=4)
+        print(f"{name}: α found {found[name]:+.3f}, parallax measured {measured:+.3f} px per view")
+        assert abs(found[name] - measured) <= tol, (name, found[name], measured)
+
+
+def _hci_truth(folder, names) -> np.ndarray:
+    """−(mean HCI disparity) over each catalog ROI, read from the ground-truth file itself."""
+    import yaml
+
+    rois = yaml.safe_load(ROOT_CATALOG.read_text())["sources"]["hci-antinous"]["metadata"]["rois"]
+    gt = read_pfm_rows_top_down(folder / "gt_disp_lowres.pfm")
+    return np.array([-gt[y0:y1, x0:x1].mean() for y0, y1, x0, x1 in (rois[str(n)] for n in names)])
+
+
 def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
-    shared_data("hci4d_antinous")
+    folder = shared_data("hci4d_antinous")
     code, out, err = run(PIPELINES / "hci-antinous.yaml", tmp_path, capsys)
     assert code == 0, out + err
     search = xr.open_zarr(tmp_path / "hci-antinous" / "search.zarr")
     assert search.sizes["roi"] >= 8
-    errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
+    errors = np.abs(search["alpha_refined"].values - _hci_truth(folder, search["roi"].values))
     print("antinous |alpha_refined - (-d_gt)| per ROI:", np.round(errors, 3))
     assert np.all(errors <= 0.1), errors
     report = tmp_path / "hci-antinous" / "report.files" / "report.html"
@@ -95,8 +127,9 @@ def test_scene_batch_on_a_local_cluster_matches_threads(tmp_path):
             for var in a.data_vars:
                 np.testing.assert_array_equal(a[var].values, b[var].values, err_msg=f"{cap}/{node}/{var}")
         search = xr.open_zarr(tmp_path / "threads" / cap / "search.zarr")
-        errors = np.abs(search["alpha_refined"].values - search["alpha_truth"].values)
-        assert np.all(errors <= 0.05), (cap, errors)
+        stated = {"near": 1.1, "far": -0.7}  # the objects' α as SMALL_SCENES gives them
+        errors = [abs(float(search["alpha_refined"].sel(roi=n)) - a) for n, a in stated.items()]
+        assert np.all(np.array(errors) <= 0.05), (cap, errors)
 
 
 def test_paper_tables_regenerate_on_synthetic_and_real_illum(tmp_path, capsys):
@@ -121,11 +154,10 @@ def test_paper_tables_regenerate_on_synthetic_and_real_illum(tmp_path, capsys):
     before, after = vig["mean_ratio_before"].values, vig["mean_ratio_after"].values
     corners = (np.array([0, 0, -1, -1]), np.array([0, -1, 0, -1]))
     print("EPINET corner views / centre, before:", before[corners].round(3), "after:", after[corners].round(3))
-    assert before[corners].min() < 0.97
-    assert np.all(np.abs(after[corners] - 1) <= 0.10)
+    assert before[corners].min() < 0.97  # the real set's corners are dim (after ≈ 1 is set by the gain)
     diff = xr.open_zarr(epi / "diff_vignetting.zarr")["diff_percent"]
     print("EPINET Diff % corrected vs uncorrected:\n", diff.to_pandas().round(2))
     assert np.all(diff.sel(metric=["tenengrad", "lov", "gradient"]).values > 0)
     # the synthetic capture's α per object survives every branch
-    search = xr.open_zarr(tmp_path / "synthetic-illum" / "search_corrected.zarr")
-    assert np.all(np.abs(search["alpha_refined"].values - search["alpha_truth"].values) <= 0.1)
+    _check_against_the_scene(xr.open_zarr(tmp_path / "synthetic-illum" / "search_corrected.zarr"),
+                             xr.open_zarr(tmp_path / "synthetic-illum" / "corrected.zarr"))

@@ -92,8 +92,11 @@ def test_catalog_scenes_with_the_shipped_scene_batch_search_are_within_0p05():
         src = CATALOG["sources"][name]
         assert src["driver"] == "synthetic-scene"
         out = _search(_scene(src.get("args", {}), name), params, name)
-        truth = out["alpha_truth"].values
-        assert np.all(np.isfinite(truth)) and out.sizes["roi"] >= 3
+        # the truth is the scene's own parameters (the α each object is rendered at, as the
+        # catalog args or the reader's stated defaults give it), not the store's alpha_truth
+        stated = {o.name: o.alpha for o in SyntheticScene.Params.model_validate(src.get("args", {})).objects}
+        assert out.sizes["roi"] >= 3 and set(out["roi"].values) == set(stated)
+        truth = np.array([stated[str(r)] for r in out["roi"].values])
         errors[name] = np.abs(out["alpha_refined"].values - truth)
     print("synthetic scenes |alpha_refined - truth|:", {k: np.round(v, 4).tolist() for k, v in errors.items()})
     assert all(np.all(e <= 0.05) for e in errors.values()), errors

@@ -21,6 +21,7 @@ from lfgraph_plugins.aberration.distortion import (
 )
 from lfgraph_plugins.aberration.stage import DistortionCorrection, VignettingCorrection
 from lfgraph_plugins.aberration.vignetting import view_means
+from lfgraph_plugins.synthetic_scene.stage import SyntheticScene
 
 SHAPE = (240, 320)
 K1, K2 = -0.15, 0.05
@@ -189,9 +190,57 @@ def test_dim_views_are_dehazed_and_gain_matched():
     assert out["dehazed"].values.sum() == 1 and bool(out["dehazed"].sel(u=-2, v=-2))
     assert out.attrs["vignetting"]["dehazed_views"] == [[-2.0, -2.0]]
     assert float(out["mean_ratio_before"].sel(u=-2, v=-2)) == pytest.approx(0.55, rel=1e-3)
-    np.testing.assert_allclose(out["mean_ratio_after"].values, 1.0, atol=1e-4)
+    # the truth is the undimmed view `base`: the corrected view is closer to it than the input
+    corrected = out["lf"].sel(u=-2, v=-2).values
+    assert _rel_error(corrected, base) <= 0.32 < _rel_error(0.55 * base, base)  # measured 0.28; 0.45 before
     untouched = out["lf"].sel(u=0, v=1).values
     np.testing.assert_array_equal(untouched, base)
+
+
+def _rel_error(a, truth, axes=None):
+    """RMS of (a − truth) over RMS of truth (per view when ``axes`` are the pixel axes)."""
+    return np.sqrt(((a - truth) ** 2).mean(axis=axes)) / np.sqrt((truth ** 2).mean(axis=axes))
+
+
+def cos4_falloff(n: int, rho: float) -> np.ndarray:
+    """``(n, n)`` gains cos⁴(atan(ρ·r)), r = distance of a view from the centre in view steps."""
+    off = np.arange(n) - (n - 1) / 2
+    return np.cos(np.arctan(rho * np.hypot(off[:, None], off[None, :]))) ** 4
+
+
+RHO = 0.15  # 7×7 views: the corners get cos⁴ = 0.51, the views next to the centre 0.96
+
+
+def _vignetted(truth):
+    g = cos4_falloff(truth.shape[0], RHO)
+    return truth * g[:, :, None, None, None].astype(np.float32)
+
+
+@pytest.mark.parametrize("dehaze, worst_after", [(False, 0.01), (True, 0.2)])
+def test_known_cos4_falloff_on_a_known_scene_is_undone(dehaze, worst_after):
+    """Measured: 40 of 49 views below the 0.9 threshold, relative RMS error vs the un-vignetted
+    views 0.32 median (0.49 worst) before; after: gain only 0.0017 median (0.0039 worst), every
+    view closer; with the dark-channel dehaze (the default) 0.178 median (0.181 worst): the
+    strongly dimmed views get closer, the ones dimmed by less than ≈ 18 % end further away."""
+    scene = SyntheticScene()
+    params = scene.Params.model_validate({"views": 7, "size": [64, 96], "seed": 4, "objects": [
+        {"name": "a", "alpha": 0.8, "rect": [8, 56, 6, 44]}, {"name": "b", "alpha": -0.5, "rect": [8, 56, 52, 90]}]})
+    truth = scene.run({}, params, ctx())["lf"].values
+    vig = _vignetted(truth)
+    stage = VignettingCorrection()
+    out = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None, dehaze=dehaze), ctx())
+    dim = cos4_falloff(7, RHO) < 0.9
+    np.testing.assert_array_equal(out["mean_ratio_before"].values < 0.9, dim)
+    before = _rel_error(vig, truth, axes=(2, 3, 4))
+    after = _rel_error(out["lf"].values, truth, axes=(2, 3, 4))
+    assert np.median(before[dim]) > 0.3
+    assert after[dim].max() <= worst_after, after[dim].max()
+    if dehaze:
+        assert np.median(after[dim]) < 0.6 * np.median(before[dim])
+        assert np.all(after[dim][before[dim] > 0.2] < before[dim][before[dim] > 0.2])
+    else:
+        assert np.all(after[dim] < before[dim])
+    np.testing.assert_array_equal(out["lf"].values[~dim], vig[~dim])  # views above the threshold: untouched
 
 
 def load_epinet():
@@ -212,28 +261,30 @@ def epinet():
     return load_epinet()
 
 
-def test_epinet_corner_views_within_10_percent_of_centre(epinet):
-    before = view_means(epinet) / view_means(epinet)[4, 4]
-    corners = [before[0, 0], before[0, 8], before[8, 0], before[8, 8]]
-    print("EPINET 9×9 corner/centre mean (linear) before:", np.round(corners, 4))
+def test_epinet_views_with_a_known_cos4_falloff_against_the_views_as_captured(epinet):
+    """The real 7×7 central views are the truth; a stated cos⁴ fall-off (ρ = 0.15) dims them.
+
+    Measured: relative RMS error vs the views as captured 0.32 median (0.49 worst) over the 40
+    dim views before; gain matching alone brings them to 0.016 median (0.035 worst). The default
+    dark-channel dehaze moves them *further* from the truth (0.39 median, 0.42 worst): the
+    paper's dehaze step does not restore a real view's content, it changes it.
+    """
+    print("EPINET 9×9 corner/centre mean (linear):",
+          np.round((view_means(epinet) / view_means(epinet)[4, 4])[[0, 0, 8, 8], [0, 8, 0, 8]], 4))
+    truth = epinet[1:8, 1:8]
+    vig = _vignetted(truth)
+    dim = cos4_falloff(7, RHO) < 0.9
     stage = VignettingCorrection()
-    out = stage.run({"lf": make_light_field(epinet)}, stage.Params(n_keep=3), ctx())  # 9×9 → 7×7
-    after = out["mean_ratio_after"].values
-    for iu, iv in ((0, 0), (0, -1), (-1, 0), (-1, -1)):
-        assert abs(after[iu, iv] - 1) <= 0.10
-    print("7×7 corners before:", np.round(out["mean_ratio_before"].values[[0, 0, -1, -1], [0, -1, 0, -1]], 4),
-          "after:", np.round(after[[0, 0, -1, -1], [0, -1, 0, -1]], 4), "dehazed:", int(out["dehazed"].sum()))
-    # The same real views with the 7×7 corners darkened to 60 % (a strong vignette): corrected too.
-    dark = epinet[1:8, 1:8].copy()
-    for iu, iv in ((0, 0), (0, 6), (6, 0), (6, 6)):
-        dark[iu, iv] *= 0.6
-    out = stage.run({"lf": make_light_field(dark)}, stage.Params(n_keep=None), ctx())
-    assert out["dehazed"].values.sum() == 4
-    assert set(map(tuple, out.attrs["vignetting"]["dehazed_views"])) == {(-3, -3), (-3, 3), (3, -3), (3, 3)}
-    after = out["mean_ratio_after"].values
-    for iu, iv in ((0, 0), (0, 6), (6, 0), (6, 6)):
-        assert abs(after[iu, iv] - 1) <= 0.10
-        assert abs(out["mean_ratio_before"].values[iu, iv] - 1) > 0.35
+    before = _rel_error(vig, truth, axes=(2, 3, 4))
+    gain_only = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None, dehaze=False), ctx())
+    after = _rel_error(gain_only["lf"].values, truth, axes=(2, 3, 4))
+    assert np.median(before[dim]) > 0.3 and np.all(after[dim] < before[dim]) and after[dim].max() <= 0.05
+    dehazed = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None), ctx())
+    assert int(dehazed["dehazed"].sum()) == int(dim.sum())
+    after_dehaze = _rel_error(dehazed["lf"].values, truth, axes=(2, 3, 4))
+    print(f"EPINET known fall-off: rel. error before {np.median(before[dim]):.3f}, gain only "
+          f"{np.median(after[dim]):.3f}, with dehaze {np.median(after_dehaze[dim]):.3f} (medians over dim views)")
+    assert np.median(after_dehaze[dim]) > np.median(after[dim])  # the stated finding: dehaze costs fidelity
 
 
 def test_distortion_weight_is_zero_where_the_source_leaves_the_image():

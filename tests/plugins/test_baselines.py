@@ -291,10 +291,11 @@ def test_planar_stage_focuses_each_synthetic_object_at_its_ground_truth_alpha():
     from lfgraph_plugins.synthetic_scene.stage import SyntheticScene, SyntheticSceneParams
 
     ctx = StageContext(capture="synth", node="source")
-    scene = SyntheticScene().run({}, SyntheticSceneParams(views=7, size=(160, 240)), ctx)
-    objects = scene.attrs["ground_truth"]["objects"]
-    names = sorted(objects)
-    alphas = [objects[n]["alpha"] for n in names]
+    params = SyntheticSceneParams(views=7, size=(160, 240))
+    scene = SyntheticScene().run({}, params, ctx)
+    stated = {o.name: o.alpha for o in params.objects}  # the α each object is rendered at (its params)
+    names = sorted(stated)
+    alphas = [stated[n] for n in names]
     images = [PlanarFilter().run({"lf": scene}, PlanarFilterParams(alpha=a, bw=0.06), ctx)["image"].values
               for a in alphas]
     for k, name in enumerate(names):

@@ -65,8 +65,10 @@ def test_default_scene_alpha_recovered_by_tenengrad_search(default_scene):
     ds = default_scene
     grey = padded_grey(ds)
     u, v = ds["u"].values, ds["v"].values
+    stated = {o.name: o.alpha for o in SyntheticScene.Params().objects}  # the scene's parameters
+    assert set(ds.attrs["rois"]) == set(stated)
     for name, roi in ds.attrs["rois"].items():
-        truth = ds.attrs["ground_truth"]["objects"][name]["alpha"]
+        truth = stated[name]
         found = tenengrad_search(grey, u, v, roi)
         assert abs(found - truth) <= 0.05, (name, found, truth)
 
