@@ -1,9 +1,11 @@
 """Helpers for tests: the one place that finds the shared real data sets.
 
 The data live in ``../shared/data`` beside the repository (CI always has them). Set
-``LFGRAPH_SHARED_DATA`` to point elsewhere. When the folder is absent, tests that need it are
-skipped with a reason that names the missing path, so the README's commands still pass on a
-fresh machine.
+``LFGRAPH_SHARED_DATA`` to point elsewhere. When a file or folder is absent, the test that
+needs it is skipped with a reason naming the missing path, so the README's commands still pass
+on a fresh machine — unless ``LFGRAPH_REQUIRE_SHARED_DATA=1`` (set by ``.ci/run``, where the
+data is always there): then a missing path is a failure naming it, so a renamed file can never
+turn real-data tests into silent skips.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import os
 from pathlib import Path
 
 SHARED_DATA_ENV = "LFGRAPH_SHARED_DATA"
+REQUIRE_ENV = "LFGRAPH_REQUIRE_SHARED_DATA"
 
 
 def shared_data_root() -> Path:
@@ -22,11 +25,20 @@ def shared_data_root() -> Path:
     return Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 
+def shared_data_required() -> bool:
+    """True when ``LFGRAPH_REQUIRE_SHARED_DATA`` is set to a true value (``1``, ``yes``, ``true``)."""
+    return os.environ.get(REQUIRE_ENV, "").strip().lower() in ("1", "yes", "true", "on")
+
+
 def shared_data(*parts: str) -> Path:
-    """Return ``shared/data/<parts>``; skip the calling test when it is absent."""
+    """Return ``shared/data/<parts>``; when it is absent, skip the calling test (fail it when
+    :func:`shared_data_required`), naming the missing path."""
     path = shared_data_root().joinpath(*parts)
     if not path.exists():
         import pytest
 
-        pytest.skip(f"shared data not found: {path} (set {SHARED_DATA_ENV} to its folder)")
+        message = f"shared data not found: {path} (set {SHARED_DATA_ENV} to its folder)"
+        if shared_data_required():
+            pytest.fail(f"{message}; {REQUIRE_ENV}=1 makes missing shared data a failure", pytrace=False)
+        pytest.skip(message)
     return path

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-pytest.importorskip("distributed")
+import distributed  # noqa: E402,F401 - a required dependency: imported plainly, never skipped
 
 CAPTURES = ("cap-a", "cap-b", "cap-c", "cap-d")
 NODES = ("source", "step", "mean")

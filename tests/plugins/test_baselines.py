@@ -274,7 +274,7 @@ def test_planar_hyperfan_and_shift_sum_focus_at_the_same_alpha():
 
 
 def test_planar_filter_and_lfgraph_focal_stack_agree_on_alpha():
-    shift_sum = pytest.importorskip("lfgraph_plugins.refocus.shift_sum")
+    from lfgraph_plugins.refocus import shift_sum
     alpha0 = 0.35
     lf, _ = _plane_scene(alpha0)
     offs = np.arange(9) - 4.0

@@ -462,7 +462,7 @@ def test_synthetic_lytro_capture_end_to_end(tmp_path):
     model written independently) → .LFR → lytro reader → lenslet-decode with the true grid:
     views match its ideal light field and the α search finds its ground-truth α per object
     (near object α < 0, far α > 0)."""
-    reader_mod = pytest.importorskip("lfgraph_plugins.synthetic_camera.reader")
+    from lfgraph_plugins.synthetic_camera import reader as reader_mod
     from lfgraph_plugins.decode.stage import LensletDecode
 
     reader = reader_mod.SyntheticLytro()

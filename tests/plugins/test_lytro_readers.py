@@ -154,7 +154,6 @@ def write_dng(path, mosaic, *, cfa=(1, 0, 2, 1), black=(60, 62, 64, 66), white=1
 
 @pytest.mark.parametrize("cfa, pattern", [((1, 0, 2, 1), "GRBG"), ((0, 1, 1, 2), "RGGB"), ((2, 1, 1, 0), "BGGR")])
 def test_rawpy_reader_on_a_dng(tmp_path, cfa, pattern):
-    pytest.importorskip("rawpy")
     mosaic = np.random.default_rng(3).integers(64, 1024, (32, 48), dtype=np.uint16)
     write_dng(tmp_path / "x.dng", mosaic, cfa=cfa)
     ds, files = run(RawpyReader, tmp_path, path="x.dng")
@@ -169,7 +168,6 @@ def test_rawpy_reader_on_a_dng(tmp_path, cfa, pattern):
 
 
 def test_rawpy_reader_errors(tmp_path):
-    pytest.importorskip("rawpy")
     (tmp_path / "junk.dng").write_bytes(b"II*\0junk")
     with pytest.raises(ValueError, match=r"junk\.dng: LibRaw cannot open it"):
         run(RawpyReader, tmp_path, path="junk.dng")

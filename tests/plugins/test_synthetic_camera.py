@@ -377,16 +377,17 @@ def test_reader_returns_raw_white_and_ground_truth(tmp_path):
 
 @pytest.mark.parametrize("grid_source", ["true", "estimated"])
 def test_lfgraph_decode_of_the_raw_reproduces_the_ideal_light_field(grid_source):
-    pipeline = pytest.importorskip("lfgraph_plugins.decode.pipeline")
+    from lfgraph_plugins.decode import dehex, pipeline, resample
+    from lfgraph_plugins.lenslet import estimate
+
     cam = small(41, 61)
     raw, white, _ = render_capture(cam, SceneParams())
     opt = optics(cam)
     grid = opt.grid
-    resample, dehex = (pytest.importorskip(f"lfgraph_plugins.decode.{m}") for m in ("resample", "dehex"))
     assert resample.view_steps(grid, n_views=15) == pytest.approx(opt.steps, rel=1e-12)  # same samples
     assert (grid.n_rows, dehex.output_width(grid.n_cols, x_scale=grid.pitch_x / grid.pitch_y)) == opt.decoded_shape
     if grid_source == "estimated":  # a decoder's own grid may start at another lenslet
-        grid = pytest.importorskip("lfgraph_plugins.lenslet.estimate").estimate_grid(white, kind="hex").model
+        grid = estimate.estimate_grid(white, kind="hex").model
     lf, _, _ = pipeline.decode_lenslet(raw, grid=grid, white=white, bayer="GRBG", black_level=BLACK,
                                        white_level=1023, n_views=15)
     ideal = ideal_light_field(cam, SceneParams(), grid=grid)
@@ -418,7 +419,8 @@ def test_ground_truth_on_another_grid_is_the_same_scene_shifted():
 
 
 def test_lfgraph_grid_estimation_finds_the_true_grid(white_cam):
-    estimate = pytest.importorskip("lfgraph_plugins.lenslet.estimate")
+    from lfgraph_plugins.lenslet import estimate
+
     cam, white = white_cam
     true = optics(cam).grid
     model = estimate.estimate_grid(white, kind="hex").model
