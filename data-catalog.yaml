@@ -128,7 +128,9 @@ sources:
     driver: view-folder
     args:
       path: "{{ CATALOG_DIR }}/../shared/data/lytro_F01_decoded_jaramillo_IMG_0001"
-      pattern: "IMG_0001_{frame:03d}_{row:02d}_{col:02d}.png"
+      # IMG_0001_NNN_AA_BB.png: AA is the view column (v), BB the view row (u) — the authors write
+      # LF(t,s) as _{s}_{t}; measured: stepping AA moves the image in x (lfgraph inspect --check)
+      pattern: "IMG_0001_{frame:03d}_{col:02d}_{row:02d}.png"
       views: [10, 10]
   hci2013-buddha:
     description: HCI 2013 'buddha', 9×9 views of 768×768

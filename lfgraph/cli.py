@@ -161,6 +161,9 @@ def _parser() -> argparse.ArgumentParser:
     ins.add_argument("--verify", action="store_true",
                      help="also check the manifest and every chunk's crc32c checksum; exit code 1 "
                           "naming the first corrupt chunk or file")
+    ins.add_argument("--check", action="store_true",
+                     help="for a light-field store: measure the parallax along u and v and check that "
+                          "u moves the image in y and v in x (exit code 1 when the views look swapped)")
     ins.set_defaults(func=_cmd_inspect)
 
     from lfgraph.decode_command import add_parser as add_decode_parser
@@ -459,6 +462,25 @@ def _inspect(args) -> int:
     for key, value in attrs.items():
         text = json.dumps(value, default=str) if not isinstance(value, str) else value
         print(f"  @{key}: {text if len(text) < 400 else text[:400] + ' …'}")
+    if getattr(args, "check", False):
+        return _check_views(ds, args.store)
+    return 0
+
+
+def _check_views(ds, store) -> int:
+    """``inspect --check``: the view orientation of a light-field store (lfgraph.orientation)."""
+    from lfgraph.orientation import check_orientation
+
+    try:
+        found = check_orientation(ds)
+    except ValueError as exc:
+        print(f"error: {store}: cannot check the view orientation: {exc}", file=sys.stderr)
+        return 1
+    print(f"orientation: {found.describe()}")
+    if found.verdict == "swapped":
+        print(f"warning: {store}: the views look transposed; for a view-folder source set `transpose: true` "
+              "in its catalog args (or swap {row} and {col} in its pattern)", file=sys.stderr)
+        return 1
     return 0
 
 

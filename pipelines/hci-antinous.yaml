@@ -5,6 +5,9 @@ catalog: ../data-catalog.yaml
 sources: [hci-antinous]
 workdir: ../work/hci-antinous
 stages:
+  orientation:        # warns when the views are loaded the wrong way round (u must move the image in y)
+    plugin: check-orientation
+    inputs: {lf: source}
   search:
     plugin: alpha-search
     inputs: {lf: source}

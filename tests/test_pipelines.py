@@ -82,6 +82,7 @@ def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
     search = xr.open_zarr(tmp_path / "hci-antinous" / "search.zarr")
     assert search.sizes["roi"] >= 8
     errors = np.abs(search["alpha_refined"].values - _hci_truth(folder, search["roi"].values))
+    assert "hci-antinous/orientation: capture 'hci-antinous': stepping u moves" in out and ": ok (" in out
     print("antinous |alpha_refined - (-d_gt)| per ROI:", np.round(errors, 3))
     assert np.all(errors <= 0.1), errors
     report = tmp_path / "hci-antinous" / "report.files" / "report.html"
