@@ -96,18 +96,20 @@ def _instrument() -> dict:
     times: dict[str, dict[str, float]] = {}
     state = {"node": None}
 
-    def add(col, dt):
-        times.setdefault(state["node"], {}).setdefault(col, 0.0)
-        times[state["node"]][col] += dt
+    def add(col, dt, cpu=None):
+        node = times.setdefault(state["node"], {})
+        node[col] = node.get(col, 0.0) + dt
+        if cpu is not None:
+            node[col + "_cpu"] = node.get(col + "_cpu", 0.0) + cpu
 
     loader = "open_input" if hasattr(ex, "open_input") else "_load_input"  # the engine before the checksums
     real_exec, real_load, real_write = ex.execute_node, getattr(ex, loader), ex.write_store
 
     def execute_node(task, *a, **k):
         state["node"] = task.node
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = real_exec(task, *a, **k)
-        add("total", time.perf_counter() - t)
+        add("total", time.perf_counter() - t, time.process_time() - c)
         return res
 
     def load_input(*a, **k):
@@ -150,7 +152,7 @@ def child(pipeline: str, out: str) -> None:
     """One timed run (in a fresh process): every node but the source recomputed."""
     import resource
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     times = _instrument()
     from lfgraph.compile import compile_pipeline
     from lfgraph.execute import run_plan
@@ -164,6 +166,7 @@ def child(pipeline: str, out: str) -> None:
     if bad:
         raise SystemExit(f"pipeline failed: {bad[0].node}: {bad[0].error}")
     doc = {"times": times, "wall": wall, "wall_with_imports": time.perf_counter() - t0,
+           "cpu_with_imports": time.process_time() - c0, "load": os.getloadavg()[0],
            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
            "status": {r.node: r.status for r in results}}
     Path(out).write_text(json.dumps(doc))
@@ -200,6 +203,12 @@ def table(runs: list[dict], label: str) -> None:
     rss = max(r["rss_mb"] for r in runs)
     print(f"pipeline wall {wall:.1f} s ({whole:.1f} s with imports and plugin loading); "
           f"paper {PAPER_SECONDS:.0f} s → {PAPER_SECONDS / whole:.1f}× faster; peak RSS {rss:.0f} MB")
+    cpu = [r["cpu_with_imports"] for r in runs if "cpu_with_imports" in r]
+    if cpu:
+        node_cpu = "; ".join(f"{n} {med([r['times'].get(n, {}).get('total_cpu', 0.0) for r in runs]):.1f}"
+                             for n in NODES)
+        print(f"process CPU {med(cpu):.1f} s (per node: {node_cpu}); load average during the runs "
+              f"{med([r['load'] for r in runs]):.1f}")
 
 
 def _peak_mb() -> float:
@@ -246,6 +255,9 @@ def batch(root: Path, n: int, workers: int, extra: str) -> None:
 def main() -> None:
     if len(sys.argv) == 4 and sys.argv[1] == "--child":
         child(sys.argv[2], sys.argv[3])
+        return
+    if len(sys.argv) > 2 and sys.argv[1] == "--table":  # tables of saved child results: --table LABEL a.json …
+        table([json.loads(Path(f).read_text()) for f in sys.argv[3:]], sys.argv[2])
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
