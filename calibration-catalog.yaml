@@ -210,7 +210,7 @@ sources:
            camera: {focal_preset: 9.40mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.4, centre_m: [0.0, 0.0],
                    rotation_deg: [0, 0, 0], texture: {kind: checkerboard, feature_m: 0.0205, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 20.5}, fov_board: true}
+    metadata: {rendered: true, calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 20.5}, fov_board: true}
   fov-940-2:
     description: f_M 9.40mm board at 32 cm, tilt [25, -12, 4]°, 16.5 mm squares
     driver: synthetic-lytro
@@ -218,7 +218,7 @@ sources:
            camera: {focal_preset: 9.40mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.32, centre_m: [0.0212, 0.0069],
                    rotation_deg: [25, -12, 4], texture: {kind: checkerboard, feature_m: 0.0165, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 16.5}}
+    metadata: {rendered: true, calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 16.5}}
   fov-940-3:
     description: f_M 9.40mm board at 46 cm, tilt [-14, 26, -5]°, 23.5 mm squares
     driver: synthetic-lytro
@@ -226,7 +226,7 @@ sources:
            camera: {focal_preset: 9.40mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.46, centre_m: [-0.0307, -0.01],
                    rotation_deg: [-14, 26, -5], texture: {kind: checkerboard, feature_m: 0.0235, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 23.5}}
+    metadata: {rendered: true, calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 23.5}}
   fov-940-4:
     description: f_M 9.40mm board at 55 cm, tilt [22, 20, 8]°, 28.5 mm squares
     driver: synthetic-lytro
@@ -234,7 +234,7 @@ sources:
            camera: {focal_preset: 9.40mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.55, centre_m: [0.0184, -0.0191],
                    rotation_deg: [22, 20, 8], texture: {kind: checkerboard, feature_m: 0.0285, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 28.5}}
+    metadata: {rendered: true, calibration_set: fov-940, board: {pattern: [8, 6], square_mm: 28.5}}
   fov-1880-1:
     description: f_M 18.80mm board at 40 cm, tilt [0, 0, 0]°, 10 mm squares
     driver: synthetic-lytro
@@ -242,7 +242,7 @@ sources:
            camera: {focal_preset: 18.80mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.4, centre_m: [0.0, 0.0],
                    rotation_deg: [0, 0, 0], texture: {kind: checkerboard, feature_m: 0.01, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 10.0}, fov_board: true}
+    metadata: {rendered: true, calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 10.0}, fov_board: true}
   fov-1880-2:
     description: f_M 18.80mm board at 32 cm, tilt [25, -12, 4]°, 8 mm squares
     driver: synthetic-lytro
@@ -250,7 +250,7 @@ sources:
            camera: {focal_preset: 18.80mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.32, centre_m: [0.0103, 0.0033],
                    rotation_deg: [25, -12, 4], texture: {kind: checkerboard, feature_m: 0.008, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 8.0}}
+    metadata: {rendered: true, calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 8.0}}
   fov-1880-3:
     description: f_M 18.80mm board at 46 cm, tilt [-14, 26, -5]°, 11.5 mm squares
     driver: synthetic-lytro
@@ -258,7 +258,7 @@ sources:
            camera: {focal_preset: 18.80mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.46, centre_m: [-0.015, -0.0049],
                    rotation_deg: [-14, 26, -5], texture: {kind: checkerboard, feature_m: 0.0115, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 11.5}}
+    metadata: {rendered: true, calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 11.5}}
   fov-1880-4:
     description: f_M 18.80mm board at 55 cm, tilt [22, 20, 8]°, 14 mm squares
     driver: synthetic-lytro
@@ -266,7 +266,7 @@ sources:
            camera: {focal_preset: 18.80mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.55, centre_m: [0.0091, -0.0094],
                    rotation_deg: [22, 20, 8], texture: {kind: checkerboard, feature_m: 0.014, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 14.0}}
+    metadata: {rendered: true, calibration_set: fov-1880, board: {pattern: [8, 6], square_mm: 14.0}}
   fov-2821-1:
     description: f_M 28.21mm board at 40 cm, tilt [0, 0, 0]°, 6.5 mm squares
     driver: synthetic-lytro
@@ -274,7 +274,7 @@ sources:
            camera: {focal_preset: 28.21mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.4, centre_m: [0.0, 0.0],
                    rotation_deg: [0, 0, 0], texture: {kind: checkerboard, feature_m: 0.0065, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 6.5}, fov_board: true}
+    metadata: {rendered: true, calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 6.5}, fov_board: true}
   fov-2821-2:
     description: f_M 28.21mm board at 32 cm, tilt [25, -12, 4]°, 5 mm squares
     driver: synthetic-lytro
@@ -282,7 +282,7 @@ sources:
            camera: {focal_preset: 28.21mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.32, centre_m: [0.0066, 0.0022],
                    rotation_deg: [25, -12, 4], texture: {kind: checkerboard, feature_m: 0.005, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 5.0}}
+    metadata: {rendered: true, calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 5.0}}
   fov-2821-3:
     description: f_M 28.21mm board at 46 cm, tilt [-14, 26, -5]°, 7.5 mm squares
     driver: synthetic-lytro
@@ -290,7 +290,7 @@ sources:
            camera: {focal_preset: 28.21mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.46, centre_m: [-0.0098, -0.0032],
                    rotation_deg: [-14, 26, -5], texture: {kind: checkerboard, feature_m: 0.0075, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 7.5}}
+    metadata: {rendered: true, calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 7.5}}
   fov-2821-4:
     description: f_M 28.21mm board at 55 cm, tilt [22, 20, 8]°, 9 mm squares
     driver: synthetic-lytro
@@ -298,7 +298,7 @@ sources:
            camera: {focal_preset: 28.21mm, distortion: [-0.1, 0.05], supersample: 1},
            scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.55, centre_m: [0.0059, -0.0062],
                    rotation_deg: [22, 20, 8], texture: {kind: checkerboard, feature_m: 0.009, contrast: 0.9}}]}}
-    metadata: {calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 9.0}}
+    metadata: {rendered: true, calibration_set: fov-2821, board: {pattern: [8, 6], square_mm: 9.0}}
 
   # --- depth sweep (pipelines/depth-calibration.yaml): f_M 18.80 mm, focus 25 cm; a checkerboard target, a
   # text label and a black/white step edge side by side on one plane at 20, 21, …, 40 cm (200 × 280-lenslet crop).
@@ -311,7 +311,7 @@ sources:
              {name: board, distance_m: 0.2, centre_m: [-0.01169, 0.0], texture: {kind: checkerboard, feature_m: 0.00238, contrast: 0.9}},
              {name: label, distance_m: 0.2, centre_m: [0.01536, -0.00801], size_m: [0.01836, 0.01202], texture: {kind: text, seed: 20}},
              {name: edge, distance_m: 0.2, centre_m: [0.01536, 0.00868], size_m: [0.01836, 0.00935], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 200}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 200}
   sweep-21cm:
     description: Depth sweep at 21 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -320,7 +320,7 @@ sources:
              {name: board, distance_m: 0.21, centre_m: [-0.01233, 0.0], texture: {kind: checkerboard, feature_m: 0.00252, contrast: 0.9}},
              {name: label, distance_m: 0.21, centre_m: [0.01621, -0.00846], size_m: [0.01938, 0.01268], texture: {kind: text, seed: 21}},
              {name: edge, distance_m: 0.21, centre_m: [0.01621, 0.00916], size_m: [0.01938, 0.00986], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 210}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 210}
   sweep-22cm:
     description: Depth sweep at 22 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -329,7 +329,7 @@ sources:
              {name: board, distance_m: 0.22, centre_m: [-0.01298, 0.0], texture: {kind: checkerboard, feature_m: 0.00265, contrast: 0.9}},
              {name: label, distance_m: 0.22, centre_m: [0.01705, -0.0089], size_m: [0.02039, 0.01335], texture: {kind: text, seed: 22}},
              {name: edge, distance_m: 0.22, centre_m: [0.01705, 0.00964], size_m: [0.02039, 0.01038], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 220}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 220}
   sweep-23cm:
     description: Depth sweep at 23 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -338,7 +338,7 @@ sources:
              {name: board, distance_m: 0.23, centre_m: [-0.01362, 0.0], texture: {kind: checkerboard, feature_m: 0.00278, contrast: 0.9}},
              {name: label, distance_m: 0.23, centre_m: [0.0179, -0.00934], size_m: [0.0214, 0.01401], texture: {kind: text, seed: 23}},
              {name: edge, distance_m: 0.23, centre_m: [0.0179, 0.01012], size_m: [0.0214, 0.0109], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 230}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 230}
   sweep-24cm:
     description: Depth sweep at 24 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -347,7 +347,7 @@ sources:
              {name: board, distance_m: 0.24, centre_m: [-0.01427, 0.0], texture: {kind: checkerboard, feature_m: 0.00291, contrast: 0.9}},
              {name: label, distance_m: 0.24, centre_m: [0.01875, -0.00978], size_m: [0.02242, 0.01467], texture: {kind: text, seed: 24}},
              {name: edge, distance_m: 0.24, centre_m: [0.01875, 0.0106], size_m: [0.02242, 0.01141], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 240}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 240}
   sweep-25cm:
     description: Depth sweep at 25 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -356,7 +356,7 @@ sources:
              {name: board, distance_m: 0.25, centre_m: [-0.01491, 0.0], texture: {kind: checkerboard, feature_m: 0.00304, contrast: 0.9}},
              {name: label, distance_m: 0.25, centre_m: [0.0196, -0.01022], size_m: [0.02343, 0.01534], texture: {kind: text, seed: 25}},
              {name: edge, distance_m: 0.25, centre_m: [0.0196, 0.01108], size_m: [0.02343, 0.01193], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 250}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 250}
   sweep-26cm:
     description: Depth sweep at 26 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -365,7 +365,7 @@ sources:
              {name: board, distance_m: 0.26, centre_m: [-0.01556, 0.0], texture: {kind: checkerboard, feature_m: 0.00317, contrast: 0.9}},
              {name: label, distance_m: 0.26, centre_m: [0.02044, -0.01067], size_m: [0.02444, 0.016], texture: {kind: text, seed: 26}},
              {name: edge, distance_m: 0.26, centre_m: [0.02044, 0.01156], size_m: [0.02444, 0.01244], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 260}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 260}
   sweep-27cm:
     description: Depth sweep at 27 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -374,7 +374,7 @@ sources:
              {name: board, distance_m: 0.27, centre_m: [-0.0162, 0.0], texture: {kind: checkerboard, feature_m: 0.00331, contrast: 0.9}},
              {name: label, distance_m: 0.27, centre_m: [0.02129, -0.01111], size_m: [0.02546, 0.01666], texture: {kind: text, seed: 27}},
              {name: edge, distance_m: 0.27, centre_m: [0.02129, 0.01203], size_m: [0.02546, 0.01296], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 270}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 270}
   sweep-28cm:
     description: Depth sweep at 28 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -383,7 +383,7 @@ sources:
              {name: board, distance_m: 0.28, centre_m: [-0.01684, 0.0], texture: {kind: checkerboard, feature_m: 0.00344, contrast: 0.9}},
              {name: label, distance_m: 0.28, centre_m: [0.02214, -0.01155], size_m: [0.02647, 0.01733], texture: {kind: text, seed: 28}},
              {name: edge, distance_m: 0.28, centre_m: [0.02214, 0.01251], size_m: [0.02647, 0.01348], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 280}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 280}
   sweep-29cm:
     description: Depth sweep at 29 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -392,7 +392,7 @@ sources:
              {name: board, distance_m: 0.29, centre_m: [-0.01749, 0.0], texture: {kind: checkerboard, feature_m: 0.00357, contrast: 0.9}},
              {name: label, distance_m: 0.29, centre_m: [0.02299, -0.01199], size_m: [0.02748, 0.01799], texture: {kind: text, seed: 29}},
              {name: edge, distance_m: 0.29, centre_m: [0.02299, 0.01299], size_m: [0.02748, 0.01399], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 290}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 290}
   sweep-30cm:
     description: Depth sweep at 30 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -401,7 +401,7 @@ sources:
              {name: board, distance_m: 0.3, centre_m: [-0.01813, 0.0], texture: {kind: checkerboard, feature_m: 0.0037, contrast: 0.9}},
              {name: label, distance_m: 0.3, centre_m: [0.02383, -0.01244], size_m: [0.0285, 0.01865], texture: {kind: text, seed: 30}},
              {name: edge, distance_m: 0.3, centre_m: [0.02383, 0.01347], size_m: [0.0285, 0.01451], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 300}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 300}
   sweep-31cm:
     description: Depth sweep at 31 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -410,7 +410,7 @@ sources:
              {name: board, distance_m: 0.31, centre_m: [-0.01878, 0.0], texture: {kind: checkerboard, feature_m: 0.00383, contrast: 0.9}},
              {name: label, distance_m: 0.31, centre_m: [0.02468, -0.01288], size_m: [0.02951, 0.01932], texture: {kind: text, seed: 31}},
              {name: edge, distance_m: 0.31, centre_m: [0.02468, 0.01395], size_m: [0.02951, 0.01502], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 310}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 310}
   sweep-32cm:
     description: Depth sweep at 32 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -419,7 +419,7 @@ sources:
              {name: board, distance_m: 0.32, centre_m: [-0.01942, 0.0], texture: {kind: checkerboard, feature_m: 0.00396, contrast: 0.9}},
              {name: label, distance_m: 0.32, centre_m: [0.02553, -0.01332], size_m: [0.03052, 0.01998], texture: {kind: text, seed: 32}},
              {name: edge, distance_m: 0.32, centre_m: [0.02553, 0.01443], size_m: [0.03052, 0.01554], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 320}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 320}
   sweep-33cm:
     description: Depth sweep at 33 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -428,7 +428,7 @@ sources:
              {name: board, distance_m: 0.33, centre_m: [-0.02007, 0.0], texture: {kind: checkerboard, feature_m: 0.0041, contrast: 0.9}},
              {name: label, distance_m: 0.33, centre_m: [0.02638, -0.01376], size_m: [0.03154, 0.02064], texture: {kind: text, seed: 33}},
              {name: edge, distance_m: 0.33, centre_m: [0.02638, 0.01491], size_m: [0.03154, 0.01606], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 330}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 330}
   sweep-34cm:
     description: Depth sweep at 34 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -437,7 +437,7 @@ sources:
              {name: board, distance_m: 0.34, centre_m: [-0.02071, 0.0], texture: {kind: checkerboard, feature_m: 0.00423, contrast: 0.9}},
              {name: label, distance_m: 0.34, centre_m: [0.02722, -0.0142], size_m: [0.03255, 0.02131], texture: {kind: text, seed: 34}},
              {name: edge, distance_m: 0.34, centre_m: [0.02722, 0.01539], size_m: [0.03255, 0.01657], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 340}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 340}
   sweep-35cm:
     description: Depth sweep at 35 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -446,7 +446,7 @@ sources:
              {name: board, distance_m: 0.35, centre_m: [-0.02136, 0.0], texture: {kind: checkerboard, feature_m: 0.00436, contrast: 0.9}},
              {name: label, distance_m: 0.35, centre_m: [0.02807, -0.01465], size_m: [0.03356, 0.02197], texture: {kind: text, seed: 35}},
              {name: edge, distance_m: 0.35, centre_m: [0.02807, 0.01587], size_m: [0.03356, 0.01709], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 350}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 350}
   sweep-36cm:
     description: Depth sweep at 36 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -455,7 +455,7 @@ sources:
              {name: board, distance_m: 0.36, centre_m: [-0.022, 0.0], texture: {kind: checkerboard, feature_m: 0.00449, contrast: 0.9}},
              {name: label, distance_m: 0.36, centre_m: [0.02892, -0.01509], size_m: [0.03458, 0.02263], texture: {kind: text, seed: 36}},
              {name: edge, distance_m: 0.36, centre_m: [0.02892, 0.01635], size_m: [0.03458, 0.0176], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 360}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 360}
   sweep-37cm:
     description: Depth sweep at 37 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -464,7 +464,7 @@ sources:
              {name: board, distance_m: 0.37, centre_m: [-0.02265, 0.0], texture: {kind: checkerboard, feature_m: 0.00462, contrast: 0.9}},
              {name: label, distance_m: 0.37, centre_m: [0.02977, -0.01553], size_m: [0.03559, 0.0233], texture: {kind: text, seed: 37}},
              {name: edge, distance_m: 0.37, centre_m: [0.02977, 0.01683], size_m: [0.03559, 0.01812], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 370}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 370}
   sweep-38cm:
     description: Depth sweep at 38 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -473,7 +473,7 @@ sources:
              {name: board, distance_m: 0.38, centre_m: [-0.02329, 0.0], texture: {kind: checkerboard, feature_m: 0.00475, contrast: 0.9}},
              {name: label, distance_m: 0.38, centre_m: [0.03061, -0.01597], size_m: [0.0366, 0.02396], texture: {kind: text, seed: 38}},
              {name: edge, distance_m: 0.38, centre_m: [0.03061, 0.0173], size_m: [0.0366, 0.01864], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 380}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 380}
   sweep-39cm:
     description: Depth sweep at 39 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -482,7 +482,7 @@ sources:
              {name: board, distance_m: 0.39, centre_m: [-0.02394, 0.0], texture: {kind: checkerboard, feature_m: 0.00489, contrast: 0.9}},
              {name: label, distance_m: 0.39, centre_m: [0.03146, -0.01642], size_m: [0.03762, 0.02462], texture: {kind: text, seed: 39}},
              {name: edge, distance_m: 0.39, centre_m: [0.03146, 0.01778], size_m: [0.03762, 0.01915], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 390}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 390}
   sweep-40cm:
     description: Depth sweep at 40 cm — board, text label and step edge on one plane
     driver: synthetic-lytro
@@ -491,53 +491,65 @@ sources:
              {name: board, distance_m: 0.4, centre_m: [-0.02458, 0.0], texture: {kind: checkerboard, feature_m: 0.00502, contrast: 0.9}},
              {name: label, distance_m: 0.4, centre_m: [0.03231, -0.01686], size_m: [0.03863, 0.02529], texture: {kind: text, seed: 40}},
              {name: edge, distance_m: 0.4, centre_m: [0.03231, 0.01826], size_m: [0.03863, 0.01967], texture: {kind: edge, contrast: 0.9}}]}}
-    metadata: {calibration_set: depth-sweep, distance_mm: 400}
+    metadata: {rendered: true, calibration_set: depth-sweep, distance_mm: 400}
   target-215mm:
     description: Unseen text target at 215 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 501,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.215, centre_m: [0.00181, 0.0009], size_m: [0.02892, 0.01988], texture: {kind: text, seed: 41}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 215}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 215}
   target-243mm:
     description: Unseen text target at 243 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 502,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.243, centre_m: [0.00207, 0.00103], size_m: [0.03305, 0.02272], texture: {kind: noise, seed: 42}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 243}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 243}
   target-268mm:
     description: Unseen text target at 268 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 503,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.268, centre_m: [0.0023, 0.00115], size_m: [0.03673, 0.02525], texture: {kind: text, seed: 43}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 268}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 268}
   target-292mm:
     description: Unseen text target at 292 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 504,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.292, centre_m: [0.00252, 0.00126], size_m: [0.04027, 0.02769], texture: {kind: noise, seed: 44}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 292}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 292}
   target-316mm:
     description: Unseen text target at 316 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 505,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.316, centre_m: [0.00274, 0.00137], size_m: [0.04381, 0.03012], texture: {kind: text, seed: 45}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 316}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 316}
   target-344mm:
     description: Unseen text target at 344 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 506,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.344, centre_m: [0.003, 0.0015], size_m: [0.04794, 0.03296], texture: {kind: noise, seed: 46}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 344}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 344}
   target-379mm:
     description: Unseen text target at 379 mm (distance from α via the depth calibration)
     driver: synthetic-lytro
     args: {size: [200, 280], true_grid: true, ideal_lf: false, seed: 507,
            scene: {background: {distance_m: 1.2}, objects: [
              {name: target, distance_m: 0.379, centre_m: [0.00332, 0.00166], size_m: [0.0531, 0.0365], texture: {kind: text, seed: 47}}]}}
-    metadata: {calibration_set: unseen-targets, distance_mm: 379}
+    metadata: {rendered: true, calibration_set: unseen-targets, distance_mm: 379}
+
+  # --- real planar target: Jeon et al.'s checker_15cm Lytro light field (7 × 7 views of 328 × 328; academic use) -------
+  jeon-checker-15cm:
+    description: Real Lytro checkerboard light field, roughly fronto-parallel, folder name says 15 cm (Jeon et al. 2015)
+    driver: view-folder
+    args: {path: "{{ CATALOG_DIR }}/../shared/data/calib_lytro_checker_15cm_jeon2015", pattern: "view_{row}_{col}.png",
+           views: [7, 7], index_base: 1}
+    metadata:
+      planar_target: true
+      rois: {r00: [20, 100, 20, 100], r01: [20, 100, 124, 204], r02: [20, 100, 228, 308],
+             r10: [124, 204, 20, 100], r11: [124, 204, 124, 204], r12: [124, 204, 228, 308],
+             r20: [228, 308, 20, 100], r21: [228, 308, 124, 204], r22: [228, 308, 228, 308]}

@@ -2,20 +2,28 @@
 #   the synthetic 20–40 cm sweep (1 cm steps, f_M 18.80 mm): α per distance by the Tenengrad maximum → the fitted
 #   α(z), refocusing intervals on the 0.21 grid, step-edge width and text sharpness per depth; unseen targets get
 #   distance_mm from their α;
+#   the real Jeon checker_15cm board as a planar target: α over a 3 × 3 grid of ROIs (a plane should give one α;
+#   the spread is the camera's depth distortion, uncorrected — there are no lens coefficients for that camera);
 #   the three-f_M FOV table: per Illum zoom, four board poses → corners → calibration → pixel size at 40 cm →
 #   FOV (diagonal as the paper, horizontal, vertical) → yaw_step_deg for the wide VR scene.
 #   lfgraph run pipelines/depth-calibration.yaml
 catalog: ../calibration-catalog.yaml
 workdir: ../work/depth-calibration
 groups:
+  rendered: {metadata: rendered}                    # the synthetic captures (raw .LFR to decode)
   sweep: {metadata: {calibration_set: depth-sweep}, kind: depth-sweep}
   unseen: {metadata: {calibration_set: unseen-targets}}
   fov: {glob: "fov-*", kind: checkerboard-poses}
+  jeon: {metadata: planar_target}
   fov-940: {metadata: {calibration_set: fov-940}, kind: checkerboard-poses}
   fov-1880: {metadata: {calibration_set: fov-1880}, kind: checkerboard-poses}
   fov-2821: {metadata: {calibration_set: fov-2821}, kind: checkerboard-poses}
 stages:
-  decode: {plugin: lenslet-decode, inputs: {raw: source}}
+  decode: {plugin: lenslet-decode, members_of: rendered, inputs: {raw: source}}
+  jeon-search:
+    plugin: alpha-search
+    members_of: jeon
+    inputs: {lf: source}                       # ROIs r00 … r22: the catalog's 3 × 3 grid on the board
   search:
     plugin: alpha-search
     members_of: sweep

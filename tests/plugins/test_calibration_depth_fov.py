@@ -120,3 +120,22 @@ def test_key_parameters_show_where_table2_disagrees_with_eq20():
     assert not rows["D_M"]["agrees"]
     assert rows["D_M"]["with_D_m_0.020_mm"] == pytest.approx(8.20, abs=0.01)
     assert rows["f_m"]["from_table2_inputs_mm"] == pytest.approx(0.40)
+
+
+def test_real_jeon_board_gives_nearly_one_alpha_over_a_3x3_grid():
+    """A (roughly fronto-parallel) plane: one α up to the camera's depth distortion (uncorrected)."""
+    from lfgraph.model import view_offsets
+    from lfgraph.testing import shared_data
+    from lfgraph_plugins.alpha_search.search import search_alpha
+    from lfgraph_plugins.readers.images import read_views
+
+    folder = shared_data("calib_lytro_checker_15cm_jeon2015")
+    views = read_views([folder / f"view_{r}_{c}.png" for r in range(1, 8) for c in range(1, 8)]).reshape(7, 7, 328, 328, -1)
+    rois = {f"r{i}{j}": [y - 40, y + 40, x - 40, x + 40] for i, y in enumerate((60, 164, 268))
+            for j, x in enumerate((60, 164, 268))}
+    res = search_alpha(views, u=view_offsets(7), v=view_offsets(7), rois=rois,
+                       alphas=np.round(np.arange(-2, 2 + 1e-9, 0.21), 10))
+    alpha = np.asarray(res.alpha_refined)
+    assert np.isfinite(alpha).all() and -0.6 < alpha.mean() < -0.3
+    spread = alpha.max() - alpha.min()
+    assert 0.005 < spread < 0.1  # one plane, a few hundredths of depth distortion across it
