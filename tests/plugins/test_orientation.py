@@ -95,3 +95,39 @@ def test_inspect_check_on_stores(tmp_path, capsys):
     assert main(["inspect", str(bad), "--check"]) == 1
     out = capsys.readouterr()
     assert ": swapped (u moves the image in x" in out.out and "transpose: true" in out.err
+
+
+# flowers in front of the foliage (central view of IMG_0001); [y0, y1, x0, x1]
+F01_ROIS = {"flower": [100, 150, 110, 200], "upper_flower": [35, 80, 70, 150],
+            "foliage": [170, 240, 20, 100], "foliage_top": [5, 50, 170, 250]}
+
+
+def test_f01_alpha_search_puts_the_flowers_before_the_foliage_with_the_fixed_entry():
+    """README's α convention with the HCI sign: the nearer object is sharp at the lower α.
+
+    Measured with the fixed entry: flowers 0.621, 0.623 < foliage 0.654, 0.691 (the parallax by
+    phase correlation, tests/truth.py: 0.609, 0.613 < 0.631, 0.642). With the old pattern the
+    upper flower comes out at −0.57: views loaded transposed give a meaningless α.
+    """
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from truth import measured_disparity
+
+    from lfgraph_plugins.alpha_search.stage import AlphaSearch
+
+    folder = shared_data("lytro_F01_decoded_jaramillo_IMG_0001")
+    stage = AlphaSearch()
+    params = stage.Params.model_validate({"rois": F01_ROIS, "alpha": {"start": -2, "stop": 2, "step": 0.1}})
+    found = {}
+    for name, pattern in (("fixed", CATALOG["f01-jaramillo-0001"]["args"]["pattern"]), ("old", F01_OLD_PATTERN)):
+        ds = _views(folder, pattern)
+        out = stage.run({"lf": ds}, params, StageContext(capture="f01", node="search"))
+        found[name] = {n: float(out["alpha_refined"].sel(roi=n)) for n in F01_ROIS}
+    fixed = found["fixed"]
+    assert max(fixed["flower"], fixed["upper_flower"]) < min(fixed["foliage"], fixed["foliage_top"]), fixed
+    lf = _views(folder, CATALOG["f01-jaramillo-0001"]["args"]["pattern"])
+    for name, roi in F01_ROIS.items():
+        measured = measured_disparity(lf["lf"].values, lf["u"].values, lf["v"].values, roi)
+        assert abs(fixed[name] - measured) <= 0.07, (name, fixed[name], measured)
+    assert abs(found["old"]["upper_flower"] - fixed["upper_flower"]) > 0.5, found
