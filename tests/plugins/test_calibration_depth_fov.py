@@ -139,3 +139,39 @@ def test_real_jeon_board_gives_nearly_one_alpha_over_a_3x3_grid():
     assert np.isfinite(alpha).all() and -0.6 < alpha.mean() < -0.3
     spread = alpha.max() - alpha.min()
     assert 0.005 < spread < 0.1  # one plane, a few hundredths of depth distortion across it
+
+
+def _search(alpha, *, edge_width):
+    """An alpha-search store of one capture: ROIs board and edge (a step of the given width in the refocused image)."""
+    grid = np.round(np.arange(-2, 2 + 1e-9, 0.21), 10)
+    x = np.arange(40)
+    step = np.clip((x - 20) / edge_width + 0.5, 0, 1)
+    img = np.broadcast_to(step, (20, 40))[..., None] * np.ones(3)
+    return xr.Dataset({"alpha_refined": ("roi", [alpha, alpha]), "alpha_truth": ("roi", [alpha, alpha]),
+                       "sharpness": (("roi", "alpha"), np.exp(-((grid[None] - alpha) ** 2)) * np.ones((2, 1))),
+                       "refocused": (("roi", "y", "x", "channel"), np.stack([img, img])),
+                       "roi_bounds": (("roi", "bound"), [[0, 20, 0, 40], [0, 20, 0, 40]])},
+                      coords={"roi": ["board", "edge"], "alpha": grid})
+
+
+def test_depth_calibration_stage_feeds_distance_mm_to_per_roi_results():
+    from lfgraph_plugins.calibration.depth_stage import DepthCalibration, DepthCalibrationParams, distance_of_alpha
+
+    opt = optics(CameraParams())
+    z = list(range(200, 401, 20))
+    members = {f"sweep-{d}": _search(float(np.mean(opt.alpha(d / 1000))), edge_width=2 + d / 100) for d in z}
+    ctx = StageContext(capture="_groups/sweep", node="depth-cal", group="sweep", members=tuple(members),
+                       member_metadata={n: {"distance_mm": d} for n, d in zip(members, z)})
+    out = DepthCalibration().run({"search": members}, DepthCalibrationParams(edge_roi="edge"), ctx)
+    np.testing.assert_allclose(out["distance_from_alpha_mm"].values, z, atol=0.05)
+    assert int(out["depth_images"]) == len(out["interval"]) and int(out["paper_depth_images"]) == 6
+    widths = out["edge_width_px"].values
+    np.testing.assert_allclose(widths, 0.8 * (2 + np.array(z) / 100), rtol=0.05)  # 10–90 % of a linear ramp
+    d = distance_of_alpha(out, np.array([float(np.mean(opt.alpha(0.275)))]))
+    assert d["distance_mm"][0] == pytest.approx(275.0, abs=0.1)
+    assert d["interval_from_mm"][0] <= 275.0 <= d["interval_to_mm"][0]
+    one = {"sweep-300": members["sweep-300"]}
+    with pytest.raises(Exception, match=r"1 distinct distance\(s\) \(sweep-300\)"):
+        DepthCalibration().run({"search": one}, DepthCalibrationParams(),
+                               StageContext(capture="_groups/s", node="d", group="s", members=("sweep-300",),
+                                            member_metadata={"sweep-300": {"distance_mm": 300}}))
