@@ -39,7 +39,7 @@ LFTOOLBOX_OCTAVE_S = {"planar": 41.0, "hyperfan": 52.0}
 
 CHILD = textwrap.dedent(
     """
-    import json, resource, sys, time
+    import json, os, resource, sys, time
     import numpy as np
     from lfgraph_plugins.baselines import freq_filters as ff
     from lfgraph_plugins.baselines.freq_grid import normalized_freq_axis
@@ -62,9 +62,11 @@ CHILD = textwrap.dedent(
         weight = np.ones(size, np.float32) if mode == "fast+w" else None
         out, wout = filt4d_fft(lf, h, weight=weight)
         t2 = time.perf_counter()
-        if ref_path:
+        if ref_path and os.path.exists(ref_path):
             ref = np.load(ref_path)
             res["max_abs_diff"] = float(np.abs(out[..., 0] - np.clip(ref, 0, 1)).max())
+        elif ref_path:  # no complex128 reference this run: the plain rfftn filter's output is it
+            np.save(ref_path, out[..., 0])
     elif mode == "rfftn":  # the plain scipy.fft filter, float32, all cores, the same H
         import scipy.fft as sfft
 
@@ -79,7 +81,7 @@ CHILD = textwrap.dedent(
             out[..., c] = np.clip(sfft.irfftn(spec, s=size, workers=-1) / dc, 0, 1)
             del spec
         t2 = time.perf_counter()
-        if ref_path:
+        if ref_path and os.path.exists(ref_path):
             ref = np.load(ref_path)
             res["max_abs_diff"] = float(np.abs(out[..., 0] - np.clip(ref, 0, 1)).max())
     else:  # the straightforward float64 / complex128 implementation
@@ -140,39 +142,43 @@ def main(argv=None) -> None:
     print(f"light field {shape} float32, BW {BW}, Gaussian, no padding; medians of runs; peak = ru_maxrss")
     print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores; other users' jobs slow the 2-thread code most)")
     for kind in args.filters.split(","):
+        if os.path.exists(ref_path):
+            os.remove(ref_path)
         base = [_run("baseline", kind, shape, ref_path if i == 0 else "") for i in range(args.baseline_runs)]
         fast, fastw, plain = [], [], []
         for i in range(args.runs):  # interleaved, run by run: the machine's load falls on all alike
-            fast.append(_run("fast", kind, shape, ref_path if i == 0 else ""))
             plain.append(_run("rfftn", kind, shape, ref_path if i == 0 else ""))
+            fast.append(_run("fast", kind, shape, ref_path if i == 0 else ""))
             fastw.append(_run("fast+w", kind, shape))
         med = lambda rs, k: statistics.median(r[k] for r in rs)  # noqa: E731
-        b_build, b_chan = med(base, "build"), med(base, "filter")
-        b_total = b_build + 4 * b_chan
-        b_cpu_chan = med(base, "cpu") - b_build  # single-threaded: build CPU ≈ build wall time
-        b_cpu = b_build + 4 * b_cpu_chan
         print(f"\n{kind} (slopes {SLOPES[kind]}), {len(base)} baseline / {len(fast)} fast runs")
-        print(f"  baseline complex128: build {b_build:.2f} s, filter {b_chan:.2f} s per channel "
-              f"(one channel timed, ×4 extrapolated) → {b_total:.2f} s total; peak {med(base, 'peak_mb'):.0f} MB (1 channel)")
-        for label, rs in (("fast (RGB, no weight)", fast), ("fast + ones weight", fastw)):
-            total = med(rs, "build") + med(rs, "filter")
-            times = ", ".join(f"{r['build'] + r['filter']:.2f}" for r in rs)
-            print(f"  {label:22s}: build {med(rs, 'build'):.2f} s + filter {med(rs, 'filter'):.2f} s = {total:.2f} s "
-                  f"[runs {times}]; ratio ×{b_total / total:.1f}; peak {med(rs, 'peak_mb'):.0f} MB; "
-                  f"CPU {med(rs, 'cpu'):.2f} s (baseline ≈ {b_cpu:.1f} s, ×{b_cpu / med(rs, 'cpu'):.1f})")
         p_total = med(plain, "build") + med(plain, "filter")
         f_total = med(fast, "build") + med(fast, "filter")
         print(f"  plain scipy.fft.rfftn/irfftn float32 (workers=-1, same H, RGB): build {med(plain, 'build'):.2f} s + "
               f"filter {med(plain, 'filter'):.2f} s = {p_total:.2f} s [runs "
               + ", ".join(f"{r['build'] + r['filter']:.2f}" for r in plain)
-              + f"]; peak {med(plain, 'peak_mb'):.0f} MB → fast is ×{p_total / f_total:.2f} (filter alone "
-              f"×{med(plain, 'filter') / med(fast, 'filter'):.2f})")
-        print(f"  float32 vs complex128 (channel R, clamped): max |diff| = {fast[0]['max_abs_diff']:.2e} (fast), "
-              f"{plain[0]['max_abs_diff']:.2e} (plain rfftn)")
+              + f"]; peak {med(plain, 'peak_mb'):.0f} MB; CPU {med(plain, 'cpu'):.2f} s")
+        print(f"  fast vs plain rfftn: wall ×{p_total / f_total:.2f} (filter alone ×{med(plain, 'filter') / med(fast, 'filter'):.2f}), "
+              f"CPU ×{med(plain, 'cpu') / med(fast, 'cpu'):.2f}")
         if shape == SHAPE:
             print(f"  LFToolbox under Octave (measured earlier, build + filter): {LFTOOLBOX_OCTAVE_S[kind]:.0f} s "
-                  f"→ ×{LFTOOLBOX_OCTAVE_S[kind] / (med(fast, 'build') + med(fast, 'filter')):.1f} vs fast")
-
+                  f"→ ×{LFTOOLBOX_OCTAVE_S[kind] / f_total:.1f} vs fast (wall), "
+                  f"×{LFTOOLBOX_OCTAVE_S[kind] / p_total:.1f} vs plain rfftn")
+        for label, rs in (("fast (RGB, no weight)", fast), ("fast + ones weight", fastw)):
+            times = ", ".join(f"{r['build'] + r['filter']:.2f}" for r in rs)
+            print(f"  {label:22s}: build {med(rs, 'build'):.2f} s + filter {med(rs, 'filter'):.2f} s = "
+                  f"{med(rs, 'build') + med(rs, 'filter'):.2f} s [runs {times}]; peak {med(rs, 'peak_mb'):.0f} MB; "
+                  f"CPU {med(rs, 'cpu'):.2f} s")
+        if "max_abs_diff" in fast[0]:
+            print(f"  max |fast − {'complex128' if base else 'plain rfftn'}| (channel R, clamped): {fast[0]['max_abs_diff']:.2e}")
+        if not base:
+            continue
+        b_build, b_chan = med(base, "build"), med(base, "filter")
+        b_total = b_build + 4 * b_chan
+        b_cpu = b_build + 4 * (med(base, "cpu") - b_build)  # single-threaded: build CPU ≈ build wall time
+        print(f"  baseline complex128 numpy.fft: build {b_build:.2f} s, filter {b_chan:.2f} s per channel "
+              f"(one channel timed, ×4 extrapolated) → {b_total:.2f} s total; peak {med(base, 'peak_mb'):.0f} MB "
+              f"(1 channel); fast ×{b_total / f_total:.1f} (wall), CPU ≈ {b_cpu:.1f} s")
 
 if __name__ == "__main__":
     main()
