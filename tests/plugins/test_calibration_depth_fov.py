@@ -175,3 +175,14 @@ def test_depth_calibration_stage_feeds_distance_mm_to_per_roi_results():
         DepthCalibration().run({"search": one}, DepthCalibrationParams(),
                                StageContext(capture="_groups/s", node="d", group="s", members=("sweep-300",),
                                             member_metadata={"sweep-300": {"distance_mm": 300}}))
+
+
+def test_refocus_rois_carries_the_searchs_distance():
+    from lfgraph_plugins.refocus.rois import RefocusRois
+
+    lf = make_light_field(np.random.default_rng(1).random((3, 3, 12, 14, 1)))
+    search = xr.Dataset({"alpha_refined": ("roi", [0.1]), "distance_mm": ("roi", [312.5]),
+                         "distance_std_mm": ("roi", [0.4])}, coords={"roi": ["target"]},
+                        attrs={"rois": {"target": [0, 12, 0, 14]}})
+    out = RefocusRois().run({"lf": lf, "search": search}, RefocusRois.Params(), StageContext(capture="c", node="r"))
+    assert float(out["distance_mm"].sel(roi="target")) == 312.5 and "distance_std_mm" in out

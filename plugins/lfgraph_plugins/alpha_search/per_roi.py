@@ -35,12 +35,18 @@ def _status(search: xr.Dataset, i: int) -> str:
     return "alpha_refined is NaN"
 
 
+#: Per-ROI metric distances an alpha-search writes when it has a depth calibration.
+DISTANCE_VARS = ("distance_mm", "distance_std_mm", "interval_from_mm", "interval_to_mm")
+
+
 def per_roi_images(lf: xr.Dataset, search: xr.Dataset, images, alphas, *, attrs: dict) -> xr.Dataset:
     """A ``refocused(roi, y, x, channel)`` + ``alpha(roi)`` dataset on ``lf``'s pixel grid, with
-    the search's ROIs in attrs (what ``biqa`` and ``fr-iqa`` read)."""
+    the search's ROIs in attrs (what ``biqa`` and ``fr-iqa`` read); a search given a depth
+    calibration passes on its per-ROI ``distance_mm`` (and std, interval)."""
+    metric = {k: (("roi",), search[k].values) for k in DISTANCE_VARS if k in search}
     return xr.Dataset(
         {"refocused": (("roi",) + IMAGE_DIMS, np.asarray(np.stack(images), np.float32)),
-         "alpha": (("roi",), np.asarray(alphas, np.float64))},
+         "alpha": (("roi",), np.asarray(alphas, np.float64)), **metric},
         coords={"roi": search["roi"].values, "y": lf["y"].values, "x": lf["x"].values,
                 "channel": lf["channel"].values},
         attrs={"rois": json_attr(search.attrs.get("rois", {})), **json_attr(attrs)})
