@@ -196,3 +196,25 @@ def test_a_board_not_found_fails_its_capture_and_skips_the_calibration(tmp_path,
     assert ("FAILED f01-raw2/corners: BoardNotFound: capture f01-raw2: central view (u=0, v=0): no 22×19 inner-corner "
             "checkerboard found in the 64×48 image") in out
     assert not (tmp_path / "work" / "_groups" / "f01" / "calibration.zarr").exists()
+
+
+def test_the_shipped_pipelines_hand_each_stage_the_metadata_it_reads():
+    """Corners read the board geometry, the FOV stage its fov_board flag (stages declare their metadata keys)."""
+    import warnings
+    from pathlib import Path
+
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.plugins import load_plugins
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        registry = load_plugins().registry
+    root = Path(__file__).resolve().parents[2] / "pipelines"
+    plan = compile_pipeline(root / "calibration.yaml", registry)
+    assert plan.tasks[("calib-pose-01", "corners")].context.metadata["board"] == {"pattern": [8, 6], "square_mm": 4.0}
+    assert plan.tasks[("_groups/f01", "f01-vs-lftoolbox")].context.member_metadata["f01-raw10"]["lftoolbox_pose"] == "raw10"
+    plan = compile_pipeline(root / "depth-calibration.yaml", registry)
+    fov = plan.tasks[("_groups/fov-1880", "fov-1880")].context.member_metadata
+    assert [m for m, md in fov.items() if md.get("fov_board")] == ["fov-1880-1"]
+    depth = plan.tasks[("_groups/sweep", "depth-cal")].context.member_metadata
+    assert depth["sweep-27cm"]["distance_mm"] == 270

@@ -37,6 +37,7 @@ class DepthCalibration(Stage):
                    "slope and text sharpness per depth.")
     Params = DepthCalibrationParams
     inputs = ("search",)
+    metadata_keys = None  # the distance key is a parameter (distance_key)
     group_stage = True
     group_kinds = (SWEEP_KIND,)
     min_members = 2

@@ -34,6 +34,7 @@ class PixelSizeFov(Stage):
                    "yaw_step_deg for the wide scene; the board's distance from the group's calibration.")
     Params = FovParams
     inputs = ("corners", "calibration")
+    metadata_keys = ("fov_board",)
     group_stage = True
     group_kinds = (POSES_KIND,)
     outputs = {"fov_deg": ("kind",), "pixel_size_mm": ("axis",), "yaw_step_deg": ()}

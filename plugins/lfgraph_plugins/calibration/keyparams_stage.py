@@ -31,6 +31,7 @@ class KeyParameters(Stage):
                    "disagree (eq. 20 gives D_M ≈ 82 mm from Table 2's D_m = 0.20 mm, not 8.20 mm).")
     Params = KeyParams
     inputs = ("calibration",)
+    metadata_keys = ()
     group_stage = True
     group_kinds = (POSES_KIND,)
 

@@ -48,7 +48,7 @@ def _pair(value) -> tuple[float, float]:
 class CheckerboardCorners(Stage):
     id = "checkerboard-corners"
     version = "1"
-    metadata_keys = ()
+    metadata_keys = ("board",)  # pattern / square size when the params leave them null
     description = ("Sub-pixel inner corners of a checkerboard in the central sub-aperture view (§3.1): corners(corner, "
                    "xy) px and their board coordinates board_mm(corner, xyz); a clear error naming the capture when "
                    "the board is not found.")
@@ -223,6 +223,7 @@ class CalibrationVsTruth(Stage):
     version = "1"
     description = ("A calibration against the synthetic camera's closed-form truth (attrs ground_truth.central_view and "
                    "each pose's board): errors of fx, fy, cx, cy, k1, k2 and per pose of the board centre and tilt.")
+    metadata_keys = ()
     inputs = ("calibration", "truth")
     group_stage = True
     group_kinds = (POSES_KIND,)
