@@ -52,3 +52,9 @@ stages:
     group: f01
     inputs: {calibration: f01-calibration}
     params: {calinfo: "../shared/data/calib_lytro_F01_checkerboard_jaramillo/CalInfo.json"}
+  report:                             # Tables 1 (calibration), 2 (key parameters), 3 (R at nine points), the truth, F01
+    plugin: html-report
+    members_of: table3
+    inputs: {table1_calibration: calibration, truth: vs-truth, table2_key_parameters: key-parameters,
+             table3_distortion: undistort, f01_calibration: f01-calibration, f01_vs_lftoolbox: f01-vs-lftoolbox}
+    params: {title: "Camera calibration (paper §3.1–3.2, Tables 1–3)"}
