@@ -41,7 +41,7 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 21.6 % / MSE×100 34.8; plain depth from focus 43.8 % / 182
+    # measured on this crop: ours 22.0 % / MSE×100 38.0 (colour cost; luma: 21.6 % / 34.8); plain DFF 43.8 % / 182
     assert ours_bad < 25.0, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1

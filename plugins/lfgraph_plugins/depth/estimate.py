@@ -3,7 +3,8 @@
 Two cues, combined per pixel and α into one cost volume, then regularised:
 
 1. **Angular consistency** (:mod:`.cost_volume`): the occlusion-aware variance of the views
-   along the line of disparity α — the light field's own cue, sharp on texture and at edges.
+   along the line of disparity α, summed over the colour channels — the light field's own
+   cue, sharp on texture and at edges.
 2. **Defocus** (:mod:`.focus`): the focal stack's windowed Tenengrad (the paper's sharpness
    measure, eq. 12) — depth from focus, robust where views are noisy but blurred at edges.
 
@@ -72,8 +73,9 @@ def estimate_alpha_map(
         if not np.isfinite(arr).all():
             raise ValueError(f"{name} holds NaN/inf values")
     s = settings
-    gray_lf = luma(lf)[..., None]
-    corr = angular_cost_volume(gray_lf, u=u, v=v, alphas=alphas)
+    # colour, not luma: two surfaces of equal luma but different hue no longer match
+    # (BadPix0.07 on HCI antinous 15.4 % with luma → 15.0 % with RGB; see README)
+    corr = angular_cost_volume(lf, u=u, v=v, alphas=alphas)
     if s.cost_window > 1:
         for i in range(corr.shape[0]):
             corr[i] = cv2.boxFilter(corr[i], -1, (s.cost_window, s.cost_window), borderType=cv2.BORDER_REPLICATE)
