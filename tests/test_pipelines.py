@@ -1,5 +1,6 @@
 """The shipped pipelines, run end to end through the CLI into temporary workdirs."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -148,7 +149,17 @@ def test_paper_tables_regenerate_on_synthetic_and_real_illum(tmp_path, capsys):
         assert "Timings and store sizes" in page and "Diff % T (diff_corrected)" in page and "PSNR (fr_planar)" in page
         for table in ("Table 3 analogue", "Table 4/7 analogue", "Table 8 analogue", "Table 10 analogue"):
             assert table in page, table
-        assert "<td>44.22</td>" in page and "<td>0.71</td>" in page  # the paper's own figures beside ours
+        # the paper's own figures beside ours: Table 3 at each measurement point (point 1: 0.71 %);
+        # Table 8 per object, matched by name (planar, lion: 44.22 dB / 0.997), "—" for an object
+        # the paper does not have (EPINET's ROIs)
+        assert "<tr><td>1</td>" in page and "<td>0.71</td></tr>" in page
+        planar = page[page.index("Table 8 analogue — FR-IQA of the planar"):]
+        planar = planar[:planar.index("</table>")]
+        if cap == "synthetic-illum":
+            assert re.search(r"<tr><td>lion</td><td>[\d.]+</td><td>44.22</td><td>[\d.]+</td><td>0.997</td></tr>", planar), planar
+        else:
+            assert re.search(r"<tr><td>head</td><td>[\d.]+</td><td>—</td><td>[\d.]+</td><td>—</td></tr>", planar), planar
+            assert "44.22" not in planar
     # the vignetting figures on the real Illum views (Table 4 analogue)
     epi = tmp_path / "epinet-illum-2067"
     vig = xr.open_zarr(epi / "corrected_vignetting.zarr")
