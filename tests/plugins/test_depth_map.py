@@ -41,8 +41,8 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 22.0 % / MSE×100 38.0 (colour cost; luma: 21.6 % / 34.8); plain DFF 43.8 % / 182
-    assert ours_bad < 25.0, (ours_bad, ours_mse)
+    # measured on this crop: ours 21.5 % / MSE×100 31.6 (8 half sets, RGB); plain DFF 43.8 % / 182
+    assert ours_bad < 24.0, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
     # confidence means something: the confident half of the pixels is more accurate
@@ -130,3 +130,20 @@ def test_distance_map_from_a_depth_calibration(tmp_path):
     with pytest.raises(ValueError, match=r"capture 'scene': input 'depth_calibration' is no depth-calibration store"):
         DepthMap().run({"lf": lf_ds, "stack": stack_ds, "depth_calibration": xr.Dataset()}, DepthMap.Params(),
                        _ctx(tmp_path))
+
+
+@pytest.mark.parametrize("directions", [4, 8])
+def test_half_sets_hold_the_views_on_each_side_of_their_line(directions):
+    from lfgraph_plugins.depth.cost_volume import half_sets
+
+    u = v = np.arange(-4.0, 5.0)
+    group, halves = half_sets(u, v, directions=directions)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    # truth written independently: half h keeps the views at angle within ±90° of 360°·h/directions
+    for h in range(directions):
+        deg = 360.0 * h / directions
+        nx, ny = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        expected = vv * nx + uu * ny >= -1e-9
+        members = halves[h][group] > 0
+        assert np.array_equal(members, expected), (h, deg)
+        assert members.sum() == 45  # a closed half of the 9×9 views: 36 strictly inside + 9 on the line

@@ -8,9 +8,10 @@ photo-consistency cue of multi-view stereo, which a light field offers beyond de
 
 Occlusions: at a depth edge part of the views see the occluder. Following the occlusion-aware
 costs of Wang et al. (ICCV 2015) and the half-patch split used by many light-field depth
-methods, the variance is computed separately over four half sets of views — left (``v ≤ 0``),
-right (``v ≥ 0``), top (``u ≤ 0``) and bottom (``u ≥ 0``) — and the smallest is kept: at an
-occlusion edge at least one half set sees only the occluded surface.
+methods, the variance is computed separately over half sets of views — by default eight, the
+views on one side of a line through the centre view at 0°, 45°, …, 315° (left, right, top,
+bottom and the four diagonal halves; :func:`half_sets`) — and the smallest is kept: at an
+occlusion edge of any orientation one half set sees (nearly) only the occluded surface.
 
 The cost is summed over colour channels. The kernel is one ``numba.prange`` loop over
 ``(α, row)`` tasks; each view row needs one y-interpolation and one x-interpolation with
@@ -45,23 +46,11 @@ def _sample_row(r0, r1, ix, wx, wy, out):
 
 
 @numba.njit(cache=True, parallel=True, fastmath=True)
-def _cost_volume(lf, u, v, alphas, out):
+def _cost_volume(lf, u, v, alphas, group, halves, out):
     nu, nv, nc, ny, nx = lf.shape
     na = alphas.shape[0]
-    # views grouped by (sign u, sign v) ∈ {−, 0, +}²; a half set is a union of groups
-    group = np.empty((nu, nv), np.int64)
-    for i in range(nu):
-        for j in range(nv):
-            group[i, j] = (int(np.sign(u[i])) + 1) * 3 + int(np.sign(v[j])) + 1
-    # halves: left v<=0 (cols 0,1), right v>=0 (cols 1,2), top u<=0 (rows 0,1), bottom u>=0 (rows 1,2)
-    halves = np.zeros((4, 9), np.float32)
-    for g in range(9):
-        gu, gv = g // 3, g % 3
-        halves[0, g] = gv <= 1
-        halves[1, g] = gv >= 1
-        halves[2, g] = gu <= 1
-        halves[3, g] = gu >= 1
-    gcount = np.zeros(9, np.float32)
+    nh, ng = halves.shape
+    gcount = np.zeros(ng, np.float32)
     for i in range(nu):
         for j in range(nv):
             gcount[group[i, j]] += 1.0
@@ -69,8 +58,8 @@ def _cost_volume(lf, u, v, alphas, out):
         ia = task // ny
         y = task % ny
         a = alphas[ia]
-        s1 = np.zeros((9, nc, nx), np.float32)
-        s2 = np.zeros((9, nc, nx), np.float32)
+        s1 = np.zeros((ng, nc, nx), np.float32)
+        s2 = np.zeros((ng, nc, nx), np.float32)
         samp = np.empty(nx, np.float32)
         for i in range(nu):
             sy = y + a * u[i]
@@ -92,9 +81,9 @@ def _cost_volume(lf, u, v, alphas, out):
                         a1[x] += val
                         a2[x] += val * val
         best = np.full(nx, np.inf, np.float32)
-        for h in range(4):
+        for h in range(nh):
             n = np.float32(0.0)
-            for g in range(9):
+            for g in range(ng):
                 n += halves[h, g] * gcount[g]
             if n < 2:
                 continue
@@ -102,7 +91,7 @@ def _cost_volume(lf, u, v, alphas, out):
             for c in range(nc):
                 t1 = np.zeros(nx, np.float32)
                 t2 = np.zeros(nx, np.float32)
-                for g in range(9):
+                for g in range(ng):
                     if halves[h, g] > 0 and gcount[g] > 0:
                         t1 += s1[g, c]
                         t2 += s2[g, c]
@@ -114,7 +103,26 @@ def _cost_volume(lf, u, v, alphas, out):
         out[ia, y] = best
 
 
-def angular_cost_volume(lf: np.ndarray, *, u: np.ndarray, v: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+def half_sets(u: np.ndarray, v: np.ndarray, *, directions: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(group, halves)``: each view's group and which groups make up each half set.
+
+    Half set ``h`` holds the views ``(u, v)`` with ``n_h · (u, v) ≥ 0`` for the unit normal
+    ``n_h`` at angle ``2π h / directions`` (4: left / right / top / bottom; 8 adds the diagonal
+    halves). Views with the same signs of all ``n_h · (u, v)`` share a group, so the kernel
+    sums each view once per group, not once per half.
+    """
+    uu, vv = np.meshgrid(np.asarray(u, float), np.asarray(v, float), indexing="ij")
+    ang = 2 * np.pi * np.arange(directions) / directions
+    dots = np.cos(ang)[:, None, None] * vv + np.sin(ang)[:, None, None] * uu  # (h, u, v)
+    signs = np.sign(np.round(dots, 9)).astype(np.int64)
+    keys, group = np.unique(signs.reshape(directions, -1).T, axis=0, return_inverse=True)
+    halves = (keys.T >= 0).astype(np.float32)  # (h, group): the group lies in the closed half plane
+    return group.reshape(uu.shape).astype(np.int64), halves
+
+
+def angular_cost_volume(
+    lf: np.ndarray, *, u: np.ndarray, v: np.ndarray, alphas: np.ndarray, directions: int = 8
+) -> np.ndarray:
     """Return the occlusion-aware angular-variance cost ``(alpha, y, x)`` of a light field.
 
     Parameters
@@ -125,11 +133,13 @@ def angular_cost_volume(lf: np.ndarray, *, u: np.ndarray, v: np.ndarray, alphas:
         View offsets (the light field's ``u`` / ``v`` coordinates).
     alphas : numpy.ndarray, keyword-only
         The α values to test.
+    directions : int, keyword-only
+        Number of half sets of views (see :func:`half_sets`), 4 or 8.
 
     Returns
     -------
     numpy.ndarray
-        float32 ``(len(alphas), y, x)``: per pixel the smallest, over the four half sets of
+        float32 ``(len(alphas), y, x)``: per pixel the smallest, over the half sets of
         views, of the variance of the views' samples along the line of disparity α, summed over
         channels. Low cost = photo-consistent.
     """
@@ -139,5 +149,6 @@ def angular_cost_volume(lf: np.ndarray, *, u: np.ndarray, v: np.ndarray, alphas:
     planar = np.ascontiguousarray(lf.transpose(0, 1, 4, 2, 3))  # (u, v, channel, y, x)
     alphas = np.asarray(alphas, dtype=np.float32)
     out = np.empty((alphas.size, lf.shape[2], lf.shape[3]), np.float32)
-    _cost_volume(planar, np.asarray(u, np.float32), np.asarray(v, np.float32), alphas, out)
+    group, halves = half_sets(u, v, directions=directions)
+    _cost_volume(planar, np.asarray(u, np.float32), np.asarray(v, np.float32), alphas, group, halves, out)
     return out
