@@ -40,6 +40,7 @@ from zarr.codecs import BloscCodec, Crc32cCodec
 
 from lfgraph.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, UnsafeStore,
                                check_metadata, check_store, read_marker, store_manifest)
+from lfgraph.chunkread import fast_variables
 from lfgraph.locks import try_writing, writing
 from lfgraph.ownership import check_replaceable, finish_files_folder, write_marker
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT, ATTR_STORE_BYTES
@@ -138,12 +139,21 @@ def open_input(path: Path) -> xr.Dataset:
     """Open an upstream store for a stage: checked (marker, manifest, metadata allow-list),
     numpy-backed, its size in the attrs.
 
-    Every chunk the stage reads is verified as it is decoded, by the ``crc32c`` codec that
-    ends every array's pipeline (one checksum per chunk, no second pass over the bytes);
-    :func:`locate_corruption` turns that codec's error into one naming store and chunk.
+    Every chunk the stage reads is read once and verified once: arrays of lfgraph's own codec
+    pipeline through :class:`lfgraph.chunkread.VerifiedChunks` (CRC-32C checked, then
+    Blosc-decoded into the output; a mismatch raises :class:`CorruptStore` naming store and
+    chunk), any other by zarr's ``crc32c`` codec as it decodes (:func:`locate_corruption` turns
+    that codec's error into one naming store and chunk).
     """
     ds = open_store(path, chunks=None)
-    ds.attrs[ATTR_STORE_BYTES] = store_bytes(path)
+    # the manifest's sizes and metadata checksums were just checked against the files: no
+    # second walk of the store for its arrays' metadata or its size
+    manifest = (read_marker(path) or {}).get("files") or {}
+    arrays = {rel[: -len("/zarr.json")]: json.loads((Path(path) / rel).read_text())
+              for rel in manifest if rel.endswith("/zarr.json")}
+    ds = fast_variables(ds, Path(path), {name: meta for name, meta in arrays.items()
+                                         if isinstance(meta, dict) and meta.get("node_type") == "array"})
+    ds.attrs[ATTR_STORE_BYTES] = sum(entry[0] for entry in manifest.values()) + (Path(path) / MARKER).stat().st_size
     return ds
 
 

@@ -1,0 +1,139 @@
+"""Reading a stage's input chunks in one verified pass: each chunk file read once, its CRC-32C
+checked, Blosc-decoded straight into the output array.
+
+zarr's own read path (asyncio event loop, a thread per chunk, buffer copies between codecs)
+costs several times ``numpy.load`` of the same bytes (``benchmarks/bench_store_verify.py``).
+For the one pipeline lfgraph writes (:func:`lfgraph.store.codec_encoding`: little-endian
+``bytes`` → ``blosc`` → ``crc32c``, regular chunk grid, ``/``-separated chunk keys),
+:func:`fast_variables` swaps each lazily opened array's backend for :class:`VerifiedChunks`,
+which stays lazy (a stage reading one view reads one chunk) and verifies each chunk it reads
+exactly once, raising :class:`lfgraph.integrity.CorruptStore` naming store, array and chunk.
+Any other layout keeps zarr's path (its ``crc32c`` codec verifies as it decodes).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+from typing import Any
+
+import google_crc32c
+import numpy as np
+import xarray as xr
+from numcodecs import blosc
+from xarray.backends import BackendArray
+from xarray.core import indexing
+
+from lfgraph.integrity import CorruptStore
+
+#: encoding keys whose CF decoding this reader does not reproduce (their variables keep zarr's path).
+_CF_KEYS = ("scale_factor", "add_offset", "units", "calendar", "missing_value")
+
+
+class VerifiedChunks(BackendArray):
+    """A lazily indexed zarr v3 array of lfgraph's codec pipeline, read chunk by chunk, each
+    chunk's trailing CRC-32C checked before it is Blosc-decoded."""
+
+    def __init__(self, store: Path, name: str, meta: dict, *, dtype: np.dtype):
+        self.store, self.name = Path(store), name
+        self.shape = tuple(int(n) for n in meta["shape"])
+        self.dtype = np.dtype(dtype)
+        self.chunk_shape = tuple(int(n) for n in meta["chunk_grid"]["configuration"]["chunk_shape"])
+        self.fill_value = _fill_value(meta.get("fill_value"), self.dtype)
+
+    def __getitem__(self, key: indexing.ExplicitIndexer) -> np.ndarray:
+        return indexing.explicit_indexing_adapter(key, self.shape, indexing.IndexingSupport.BASIC,
+                                                  self._read)
+
+    def _read(self, key: tuple) -> np.ndarray:
+        ranges, squeeze = [], []
+        for axis, (k, n) in enumerate(zip(key, self.shape)):
+            if isinstance(k, (int, np.integer)):
+                k = slice(int(k), int(k) + 1)
+                squeeze.append(axis)
+            start, stop, step = k.indices(n)
+            ranges.append((start, max(stop, start), step))
+        out = np.empty(tuple(len(range(*r)) for r in ranges), dtype=self.dtype)
+        if out.size:
+            self._fill(out, ranges)
+        return out.reshape(tuple(s for a, s in enumerate(out.shape) if a not in squeeze))
+
+    def _fill(self, out: np.ndarray, ranges: list[tuple[int, int, int]]) -> None:
+        per_axis = []
+        for (start, stop, step), c in zip(ranges, self.chunk_shape):
+            last = start + (len(range(start, stop, step)) - 1) * step
+            per_axis.append(range(start // c, last // c + 1))
+        for index in itertools.product(*per_axis):
+            src, dst = [], []
+            for (start, stop, step), c, i in zip(ranges, self.chunk_shape, index):
+                lo, hi = i * c, (i + 1) * c  # this chunk's span along the axis
+                first = start if start >= lo else start + math.ceil((lo - start) / step) * step
+                end = min(stop, hi)
+                if first >= end:
+                    break
+                src.append(slice(first - lo, end - lo, step))
+                dst.append(slice((first - start) // step, (first - start) // step + len(range(first, end, step))))
+            else:
+                self._chunk_into(index, out, tuple(src), tuple(dst))
+
+    def _chunk_into(self, index: tuple[int, ...], out: np.ndarray, src: tuple, dst: tuple) -> None:
+        key = "/".join(["c", *map(str, index)])
+        try:
+            data = (self.store / self.name / key).read_bytes()
+        except FileNotFoundError:  # never written (all fill value); the manifest vouches for it
+            out[dst] = self.fill_value
+            return
+        view = memoryview(data)
+        if len(data) < 4 or google_crc32c.value(view[:-4]) != int.from_bytes(data[-4:], "little"):
+            raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: checksum mismatch; "
+                                           "the chunk is corrupt")
+        whole = all(s == slice(0, c, 1) for s, c in zip(src, self.chunk_shape))
+        target = out[dst]
+        if whole and target.flags.c_contiguous:
+            blosc.decompress(view[:-4], target)  # straight into the output, no copy
+            return
+        chunk = np.empty(self.chunk_shape, dtype=self.dtype)
+        blosc.decompress(view[:-4], chunk)
+        out[dst] = chunk[src]
+
+
+def fast_variables(ds: xr.Dataset, store: Path, arrays: dict[str, dict]) -> xr.Dataset:
+    """``ds`` (opened lazily from ``store``) with every non-index variable whose array uses
+    lfgraph's own pipeline read through :class:`VerifiedChunks`; ``arrays`` is the checked
+    metadata (:func:`lfgraph.integrity.check_metadata`)."""
+    swaps = {}
+    for name, var in ds.variables.items():
+        meta = arrays.get(str(name))
+        if name in ds.indexes or meta is None or not _plain_pipeline(meta, var):
+            continue
+        data = indexing.LazilyIndexedArray(VerifiedChunks(store, str(name), meta, dtype=var.dtype))
+        swaps[name] = xr.Variable(var.dims, data, var.attrs, var.encoding)
+    return ds.assign(swaps) if swaps else ds
+
+
+def _plain_pipeline(meta: dict, var: xr.Variable) -> bool:
+    codecs = [c if isinstance(c, dict) else {"name": c} for c in meta.get("codecs") or []]
+    names = [c.get("name") for c in codecs]
+    if names != ["bytes", "blosc", "crc32c"]:
+        return False
+    endian = (codecs[0].get("configuration") or {}).get("endian", "little")
+    grid = meta.get("chunk_grid") or {}
+    keys = meta.get("chunk_key_encoding") or {}
+    if endian != "little" or grid.get("name") != "regular" or keys.get("name") != "default" \
+            or (keys.get("configuration") or {}).get("separator", "/") != "/":
+        return False
+    try:
+        raw = np.dtype(str(meta.get("data_type")))
+    except TypeError:
+        return False
+    if var.dtype.kind not in "biufc" or raw != var.dtype or any(k in var.encoding or k in var.attrs for k in _CF_KEYS):
+        return False
+    fill = var.encoding.get("_FillValue")
+    return fill is None or (var.dtype.kind in "fc" and bool(np.isnan(fill)))
+
+
+def _fill_value(value: Any, dtype: np.dtype) -> Any:
+    if isinstance(value, str):
+        return {"NaN": np.nan, "Infinity": np.inf, "-Infinity": -np.inf}.get(value, 0)
+    return 0 if value is None else value

@@ -1,0 +1,50 @@
+"""The one-pass input reader returns exactly what was written, stays lazy, and names a bad chunk.
+
+Truth: arrays written by the test (independent of the reader), and a bit flipped by the test.
+"""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.chunkread import VerifiedChunks
+from lfgraph.integrity import CorruptStore
+from lfgraph.store import open_input, write_store
+
+
+def _write(tmp_path):
+    rng = np.random.default_rng(3)
+    lf = rng.random((3, 4, 5, 7, 3)).astype(np.float32)
+    lf[0, 1, 2] = np.nan
+    counts = rng.integers(-9, 9, 11).astype(np.int16)
+    ds = xr.Dataset({"lf": (("u", "v", "y", "x", "channel"), lf), "counts": (("k",), counts),
+                     "big": (("r", "s"), rng.random((9, 10)))})
+    path = tmp_path / "cap" / "node.zarr"
+    write_store(ds, path, provenance={})
+    return path, lf, counts, ds["big"].values
+
+
+def test_every_variable_reads_back_bit_exact_through_the_one_pass_reader(tmp_path):
+    path, lf, counts, big = _write(tmp_path)
+    ds = open_input(path)
+    assert isinstance(ds["lf"].variable._data.array, VerifiedChunks)
+    np.testing.assert_array_equal(ds["lf"].values, lf)  # NaN included
+    assert ds["counts"].dtype == np.int16
+    np.testing.assert_array_equal(ds["counts"].values, counts)
+    np.testing.assert_array_equal(ds["big"].values, big)
+    np.testing.assert_array_equal(ds["lf"].isel(u=1, v=slice(1, 4, 2), x=slice(None, None, -2)).values,
+                                  lf[1, 1:4:2, :, ::-2])
+    np.testing.assert_array_equal(ds["lf"][2, 3, 1:4, 6].values, lf[2, 3, 1:4, 6])
+    np.testing.assert_array_equal(ds["big"].isel(r=[0, 5, 2]).values, big[[0, 5, 2]])
+
+
+def test_a_corrupt_chunk_fails_only_the_read_that_touches_it_naming_store_and_chunk(tmp_path):
+    path, lf, _, _ = _write(tmp_path)
+    chunk = path / "lf" / "c" / "2" / "1" / "0" / "0" / "0"
+    data = bytearray(chunk.read_bytes())
+    data[len(data) // 2] ^= 0x04
+    chunk.write_bytes(bytes(data))
+    ds = open_input(path)
+    np.testing.assert_array_equal(ds["lf"].isel(u=0).values, lf[0])  # lazy: other views still read
+    with pytest.raises(CorruptStore, match=rf"{path}: array 'lf' chunk c/2/1/0/0/0: checksum mismatch"):
+        ds["lf"].values
