@@ -12,7 +12,8 @@ chunk per view), with the same codecs minus the checksum, and as a ``.npy`` file
 * ``open_zarr`` + ``.values`` of the copy without the checksum codec (what a read costs
   without checksums);
 * ``open_input`` + ``.values``: what a stage pays for an input — the store checked
-  (marker, manifest, metadata) and every chunk checksummed by its crc32c codec as it decodes.
+  (marker, manifest, metadata), then every chunk read once, its CRC-32C checked and
+  Blosc-decoded into the output (``lfgraph.chunkread``).
 
 Prints each median and its ratio to ``numpy.load``. The speed issue's target is the last
 ratio ≤ 2.
