@@ -41,7 +41,7 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 21.5 % / MSE×100 31.6 (8 half sets, RGB); plain DFF 43.8 % / 182
+    # measured on this crop: ours 21.0 % / MSE×100 31.5 (8 half sets, RGB, 5-point parabola); plain DFF 43.8 % / 182
     assert ours_bad < 24.0, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
@@ -147,3 +147,21 @@ def test_half_sets_hold_the_views_on_each_side_of_their_line(directions):
         members = halves[h][group] > 0
         assert np.array_equal(members, expected), (h, deg)
         assert members.sum() == 45  # a closed half of the 9×9 views: 36 strictly inside + 9 on the line
+
+
+def test_five_point_parabola_finds_the_vertex_of_a_sampled_quadratic():
+    from lfgraph_plugins.depth.focus import subsample_extremum
+
+    alphas = np.round(np.arange(-1.0, 1.05, 0.1), 6)
+    truth = np.array([[-0.437, 0.0], [0.262, 0.883]])  # 0.883: next to the grid end (3-point fit)
+    # a quadratic cost: both fits are exact; noise on it: 5 points average it out better
+    vol = 4.0 * (alphas[:, None, None] - truth[None]) ** 2 + 1.0
+    assert np.abs(subsample_extremum(vol, alphas, minimum=True, points=5) - truth).max() < 1e-5
+    rng = np.random.default_rng(0)
+    truth_n = rng.uniform(-0.5, 0.5, (64, 64))
+    noisy = 4.0 * (alphas[:, None, None] - truth_n[None]) ** 2 + rng.normal(0, 0.004, (alphas.size, 64, 64))
+    err3 = np.abs(subsample_extremum(noisy, alphas, minimum=True) - truth_n).mean()
+    err5 = np.abs(subsample_extremum(noisy, alphas, minimum=True, points=5) - truth_n).mean()
+    assert err5 < 0.8 * err3, (err5, err3)
+    with pytest.raises(ValueError, match="points must be 3 or 5"):
+        subsample_extremum(vol, alphas, minimum=True, points=4)

@@ -12,7 +12,7 @@ Each cost is normalised per pixel (the variance by its mean over α, the focus m
 ``1 − F/max F``) so that neither cue's contrast dominates, and they are added with weight
 ``focus_weight`` on the defocus term. Semi-global aggregation (:mod:`.aggregate`) spreads
 reliable matches into weakly textured regions; the α of minimal aggregated cost is refined
-below the grid step by a parabola; a joint weighted median (:mod:`.regularise`) removes
+below the grid step by a least-squares parabola through 5 costs; a joint weighted median (:mod:`.regularise`) removes
 isolated outliers while keeping depth edges on image edges.
 
 Confidence: ``1 − min/mean`` of the combined (unaggregated) cost curve — how distinct the best
@@ -89,6 +89,6 @@ def estimate_alpha_map(
     centre = lf[lf.shape[0] // 2, lf.shape[1] // 2]
     aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge)
     del cost
-    alpha = subsample_extremum(aggregated, alphas, minimum=True)
+    alpha = subsample_extremum(aggregated, alphas, minimum=True, points=5)
     alpha = weighted_median(alpha, confidence=confidence, guide=centre, radius=s.median_radius, sigma=s.median_sigma)
     return alpha, confidence

@@ -46,8 +46,12 @@ def focus_volume(stack: np.ndarray, *, window: int = 7) -> np.ndarray:
     return out
 
 
-def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool) -> np.ndarray:
+def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool, points: int = 3) -> np.ndarray:
     """Per pixel the α of the volume's arg-extremum refined by a parabola through 3 samples.
+
+    With ``points=5`` the parabola is the least-squares fit to the 5 samples around the
+    extremum (3 where it lies next to the end of the grid): less biased towards the grid than
+    the 3-point interpolation on smooth, aggregated cost curves.
 
     Parameters
     ----------
@@ -57,6 +61,8 @@ def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool)
         The α grid, ascending in equal steps.
     minimum : bool, keyword-only
         Find the minimum (a cost) rather than the maximum (a focus measure).
+    points : int, keyword-only
+        3 (interpolating parabola) or 5 (least-squares parabola).
 
     Returns
     -------
@@ -78,6 +84,17 @@ def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool)
     cp = np.take_along_axis(vol, (mid + 1)[None], 0)[0]
     den = cm - 2 * c0 + cp
     off = np.where(den > 0, 0.5 * (cm - cp) / np.where(den > 0, den, 1), 0.0)
+    if points == 5 and na >= 5:
+        # least squares over offsets −2…2 in the orthogonal basis {1, k, k² − 2}: vertex −b / 2c
+        mid5 = np.clip(idx, 2, na - 3)
+        k = np.arange(-2, 3)
+        ck = [np.take_along_axis(vol, (mid5 + j)[None], 0)[0] for j in k]
+        b = sum(j * c for j, c in zip(k, ck)) / 10.0
+        c2 = sum((j * j - 2) * c for j, c in zip(k, ck)) / 14.0
+        off5 = np.where(c2 > 0, -b / (2 * np.where(c2 > 0, c2, 1)), 0.0)
+        off = np.where(idx == mid5, off5, off)
+    elif points != 3:
+        raise ValueError(f"points must be 3 or 5, got {points}")
     off = np.where(idx == mid, np.clip(off, -0.5, 0.5), 0.0)
     return (alphas[idx] + off * step[0]).astype(np.float32)
 
