@@ -6,6 +6,7 @@
 #   the spread is the camera's depth distortion, uncorrected — there are no lens coefficients for that camera);
 #   the three-f_M FOV table: per Illum zoom, four board poses → corners → calibration → pixel size at 40 cm →
 #   FOV (diagonal as the paper, horizontal, vertical) → yaw_step_deg for the wide VR scene.
+#   Figs. 11–13 as PNGs (plot-depth-cal) and one HTML page with the sweep's tables and those figures (report).
 #   lfgraph run pipelines/depth-calibration.yaml
 catalog: ../calibration-catalog.yaml
 workdir: ../work/depth-calibration
@@ -18,6 +19,7 @@ groups:
   fov-940: {metadata: {calibration_set: fov-940}, kind: checkerboard-poses}
   fov-1880: {metadata: {calibration_set: fov-1880}, kind: checkerboard-poses}
   fov-2821: {metadata: {calibration_set: fov-2821}, kind: checkerboard-poses}
+  report: {sources: [sweep-30cm]}                    # the capture whose page carries the sweep's report
 stages:
   decode: {plugin: lenslet-decode, members_of: rendered, inputs: {raw: source}}
   jeon-search:
@@ -33,6 +35,10 @@ stages:
     group: sweep
     inputs: {search: search}
     params: {roi: board, edge_roi: edge, text_roi: label}
+  plot-depth-cal:                             # Figs. 11a, 11b, 12, 13 → _groups/sweep/plot-depth-cal.files/*.png
+    plugin: plot-depth-calibration
+    group: sweep
+    inputs: {depth_calibration: depth-cal}
   search-unseen:
     plugin: alpha-search
     members_of: unseen
@@ -56,3 +62,8 @@ stages:
     group: fov-2821
     inputs: {corners: corners, calibration: calibration-2821}
     params: {frame_size: [624, 433]}
+  report:                                     # the depth-calibration tables and Figs. 11–13 (paper §3.3)
+    plugin: html-report
+    members_of: report
+    inputs: {depth_calibration: depth-cal, figures: plot-depth-cal}
+    params: {title: "Depth calibration (paper §3.3, Figs. 11–13)"}

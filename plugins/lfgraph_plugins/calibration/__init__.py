@@ -6,6 +6,7 @@ from lfgraph import hookimpl
 
 @hookimpl
 def lfgraph_register_stages(register):
+    from lfgraph_plugins.calibration.depth_plots_stage import PlotDepthCalibration
     from lfgraph_plugins.calibration.depth_stage import DepthCalibration
     from lfgraph_plugins.calibration.fov_stage import PixelSizeFov
     from lfgraph_plugins.calibration.keyparams_stage import KeyParameters
@@ -18,4 +19,5 @@ def lfgraph_register_stages(register):
     register(CalibrationVsTruth)
     register(PixelSizeFov)
     register(DepthCalibration)
+    register(PlotDepthCalibration)
     register(KeyParameters)
