@@ -45,6 +45,33 @@ def _lock(store: Path) -> tuple[str, ReadWriteLock]:
     return str(path), ReadWriteLock(str(path), is_singleton=False)
 
 
+def _acquire(acquire: Callable[..., object], on_wait: Callable[[], None] | None) -> bool:
+    """Take a lock with ``acquire`` (``acquire_read``/``acquire_write``); return whether it was waited for.
+
+    ``on_wait`` is called once, before waiting, when the lock is held elsewhere.
+    """
+    try:
+        acquire(blocking=False)
+        return False
+    except Timeout:
+        if on_wait is not None:
+            on_wait()
+        acquire()
+        return True
+
+
+@contextlib.contextmanager
+def _holding(key: str, lock: ReadWriteLock, mode: str) -> Iterator[None]:
+    """Record ``lock`` as held by this thread in ``mode`` for the block, then release and close it."""
+    _held()[key] = mode
+    try:
+        yield
+    finally:
+        del _held()[key]
+        lock.release()
+        lock.close()
+
+
 @contextlib.contextmanager
 def writing(store: Path, *, on_wait: Callable[[], None] | None = None) -> Iterator[bool]:
     """Hold ``store``'s write lock for the block; yield whether another holder had to be waited for.
@@ -61,21 +88,9 @@ def writing(store: Path, *, on_wait: Callable[[], None] | None = None) -> Iterat
         yield False
         return
     key, lock = _lock(store)
-    waited = False
-    try:
-        lock.acquire_write(blocking=False)
-    except Timeout:
-        waited = True
-        if on_wait is not None:
-            on_wait()
-        lock.acquire_write()
-    _held()[key] = "write"
-    try:
+    waited = _acquire(lock.acquire_write, on_wait)
+    with _holding(key, lock, "write"):
         yield waited
-    finally:
-        del _held()[key]
-        lock.release()
-        lock.close()
 
 
 @contextlib.contextmanager
@@ -92,13 +107,8 @@ def try_writing(store: Path) -> Iterator[bool]:
         lock.close()
         yield False
         return
-    _held()[key] = "write"
-    try:
+    with _holding(key, lock, "write"):
         yield True
-    finally:
-        del _held()[key]
-        lock.release()
-        lock.close()
 
 
 @contextlib.contextmanager
@@ -120,16 +130,6 @@ def _reading(store: Path, on_wait: Callable[[], None] | None) -> Iterator[None]:
         yield
         return
     key, lock = _lock(store)
-    try:
-        lock.acquire_read(blocking=False)
-    except Timeout:
-        if on_wait is not None:
-            on_wait()
-        lock.acquire_read()
-    _held()[key] = "read"
-    try:
+    _acquire(lock.acquire_read, on_wait)
+    with _holding(key, lock, "read"):
         yield
-    finally:
-        del _held()[key]
-        lock.release()
-        lock.close()
