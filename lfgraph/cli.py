@@ -307,13 +307,16 @@ def _print_results(plan, results) -> None:
     from lfgraph.execute import COMPUTED, REUSED
     from lfgraph.store import open_store
 
-    ok = {(r.capture, r.node) for r in results if r.status in (COMPUTED, REUSED)}
+    ok = {(r.capture, r.node): r for r in results if r.status in (COMPUTED, REUSED)}
     lines = []
     rows = list(dict.fromkeys(c for c, _ in plan.tasks))  # captures, then the groups
     for capture in rows:
         for node in plan.node_order:
             task = plan.tasks.get((capture, node))
             if task is None or (capture, node) not in ok:
+                continue
+            if not task.persist:  # no store: its lines came with the result
+                lines += [f"{capture}/{node}: {t}" for t in ok[(capture, node)].lines]
                 continue
             try:
                 text = task.stage.summarize(open_store(task.store), task.context)

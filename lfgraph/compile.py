@@ -6,6 +6,7 @@ did-you-mean for unknown plugins, stages, inputs, params and sources.
 
 from __future__ import annotations
 
+import dataclasses
 import graphlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,22 @@ class NodeTask:
     error: str = ""  # a problem found while planning (e.g. a reader's files are unreadable)
     upstream: tuple[tuple[str, str], ...] = ()  # the (capture, node) task keys this task waits for
     code: dict = field(default_factory=dict)  # lfgraph.codeid.code_identity of the stage (provenance)
+    #: ``False`` (pipeline ``persist: false``): the output is passed on in memory, never stored
+    persist: bool = True
+    #: the not-persisted nodes this one reads, by their (never written) store path
+    transient: dict[str, "NodeTask"] = field(default_factory=dict)
+    #: for a node that is not persisted: the stored nodes reading it, directly or through other
+    #: not-persisted nodes (it is computed only when one of them is not up to date)
+    consumers: tuple["StoredNode", ...] = ()
+
+
+@dataclass(frozen=True)
+class StoredNode:
+    """What deciding whether a stored node is up to date needs."""
+
+    store: Path
+    fingerprint: str
+    artifact_dir: Path
 
 
 @dataclass
@@ -112,6 +129,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     _check_per_source_names(spec, doc, catalog, errors)
     _check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
+    _check_persist(spec, doc, errors)
     if errors:
         raise ConfigErrors(errors)
 
@@ -128,7 +146,41 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         for capture in layout.scope[node]:
             _plan_capture_node(plan, capture, node, readers[capture], stages, spec, metadata[capture],
                                catalog_file.parent)
+    _link_consumers(plan)
     return plan
+
+
+def _check_persist(spec: PipelineSpec, doc: PositionedYaml, errors: list[ConfigError]) -> None:
+    """``persist: false`` only where another node reads the output (else it would be lost)."""
+    consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
+    for name, stage_spec in spec.stages.items():
+        if not stage_spec.persist and name not in consumed:
+            errors.append(doc.error(("stages", name, "persist"),
+                                    f"no node reads {name!r}: a node that is not persisted must be an input of "
+                                    f"another node (its output would be lost); remove 'persist: false'"))
+
+
+def _link_consumers(plan: Plan) -> None:
+    """Give every not-persisted task the stored tasks that read it (through not-persisted ones too)."""
+    readers: dict[tuple[str, str], list[tuple[str, str]]] = {}
+    for key, task in plan.tasks.items():
+        for up in task.upstream:
+            readers.setdefault(up, []).append(key)
+
+    def stored(key, seen):
+        out = []
+        for reader in readers.get(key, []):
+            if reader in seen:
+                continue
+            seen.add(reader)
+            task = plan.tasks[reader]
+            out += stored(reader, seen) if not task.persist else [
+                StoredNode(task.store, task.fingerprint, task.context.artifact_dir)]
+        return out
+
+    for key, task in plan.tasks.items():
+        if not task.persist:
+            plan.tasks[key] = dataclasses.replace(task, consumers=tuple(stored(key, set())))
 
 
 def _union(members: dict[str, list[str]]) -> list[str]:
@@ -310,10 +362,12 @@ def _check_metadata_values(selected, catalog, cat_doc, errors) -> None:
 def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec, metadata: dict,
                        catalog_dir: Path) -> None:
     """One per-capture task; an input fed by a group node reads that group's store."""
+    persist = True
     if node == SOURCE_NODE:
         stage, params = reader
         inputs: dict[str, str] = {}
     else:
+        persist = spec.stages[node].persist
         stage, default, overrides = stages[node]
         params = overrides.get(capture, default)
         inputs = dict(spec.stages[node].inputs)
@@ -325,7 +379,7 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
     _add_task(plan, (capture, node), stage, params, inputs, ctx,
               input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
               input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
-              upstream=tuple(dict.fromkeys(upstream.values())), metadata=metadata)
+              upstream=tuple(dict.fromkeys(upstream.values())), metadata=metadata, persist=persist)
 
 
 def _upstream_key(plan: Plan, capture: str, node: str) -> tuple[str, str]:
@@ -357,12 +411,13 @@ def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, di
                        catalog_dir=catalog_dir, cache_dir=plan.workdir / CACHE_DIR, group=group,
                        members=tuple(members), member_metadata=member_metadata)
     _add_task(plan, (key, node), stage, params, inputs, ctx, input_fps=input_fps, input_stores=input_stores,
-              upstream=tuple(dict.fromkeys(upstream)), metadata={"members": member_metadata})
+              upstream=tuple(dict.fromkeys(upstream)), metadata={"members": member_metadata},
+              persist=spec.stages[node].persist)
 
 
 def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, inputs: dict[str, str],
               ctx: StageContext, *, input_fps: dict[str, str], input_stores: dict, upstream: tuple,
-              metadata: dict) -> None:
+              metadata: dict, persist: bool = True) -> None:
     try:
         files, error = stage.source_files(params, ctx), ""
     except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
@@ -385,5 +440,6 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, in
     except (FingerprintError, OSError) as exc:
         fp, error = "", error or f"{type(exc).__name__}: {exc}"
     capture, node = key
+    transient = {str(plan.tasks[up].store): plan.tasks[up] for up in upstream if not plan.tasks[up].persist}
     plan.tasks[key] = NodeTask(capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
-                               input_stores, ctx, error, upstream, code)
+                               input_stores, ctx, error, upstream, code, persist=persist, transient=transient)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Iterator
 
 import dask
+import numpy as np
 import xarray as xr
 
 from lfgraph import progress
@@ -56,6 +57,24 @@ class NodeResult:
     error: str = ""
     detail: str = ""
     retries: int = 0  # times dask.distributed restarted it because its worker died
+    #: a node that is not persisted has no store to read its figures from later: its
+    #: :meth:`~lfgraph.Stage.table` (or why it failed, a ``str``) and summary lines travel here
+    table: dict | str | None = None
+    lines: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class InMemory:
+    """What the task of a node that is not persisted (``persist: false``) hands to its
+    dependents: its :class:`NodeResult` and, when it was computed, its output dataset (in
+    memory, keyed by the store path it is never written to)."""
+
+    result: NodeResult
+    store: str
+    data: xr.Dataset | None = None
+
+    def __sizeof__(self) -> int:  # dask's memory accounting (sizeof falls back to this)
+        return 1000 + (int(self.data.nbytes) if self.data is not None else 0)
 
 
 class NodeFailed(RuntimeError):
@@ -78,7 +97,7 @@ def _worker_name() -> str:
 
 
 def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: str | None,
-                 *upstream: NodeResult) -> NodeResult:
+                 *upstream: NodeResult | InMemory) -> NodeResult | InMemory:
     """Compute (or reuse) one node's store; never raises unless ``fail_fast``.
 
     Everything happens under the node's write lock (:mod:`lfgraph.locks`): a second run on the
@@ -91,7 +110,16 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     :func:`lfgraph.store.replacing_folder`, so a failure leaves the previous side files (and,
     by :func:`lfgraph.store.write_store`, the previous store) as they were; paths lfgraph did
     not write fail the node (:class:`lfgraph.ownership.NotOwned`) untouched.
+
+    A node that is not persisted (``task.persist`` false) returns an :class:`InMemory` instead
+    (see :func:`_execute_in_memory`); its dependents receive that, and read its output from it
+    rather than from a store.
     """
+    memory = {u.store: u.data for u in upstream if isinstance(u, InMemory)}
+    upstream = tuple(u.result if isinstance(u, InMemory) else u for u in upstream)
+    if not task.persist:
+        out = _execute_in_memory(task, force, fail_fast, interrupt_file, memory, *upstream)
+        return out if isinstance(out, InMemory) else InMemory(out, str(task.store))
     start = time.perf_counter()
     worker = _worker_name()
     if interrupt_file is not None and os.path.exists(interrupt_file):
@@ -121,21 +149,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
             note = note if since is None else again
             check_replaceable(task.store, "store")
             check_replaceable(task.context.artifact_dir, "files")
-            with reading(_input_paths(task)), replacing_folder(task.context.artifact_dir):
-                inputs = {name: ({m: open_input(p) for m, p in path.items()} if isinstance(path, dict)
-                                 else open_input(path)) for name, path in task.input_stores.items()}
-                try:  # every chunk read is checksummed by its codec; a mismatch is named
-                    with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
-                        out = task.stage.run(inputs, task.params, task.context)
-                    if not isinstance(out, xr.Dataset):
-                        raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
-                    seconds = time.perf_counter() - start
-                    write_store(out, task.store, provenance=_provenance(task, seconds))
-                except ValueError as exc:
-                    corrupt = locate_corruption(exc, _input_paths(task))
-                    if corrupt is None:
-                        raise
-                    raise corrupt from exc
+            with _computing(task, memory, force) as out:
+                write_store(out, task.store, provenance=_provenance(task, time.perf_counter() - start))
     except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
         if _HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
             raise  # the user's second Ctrl-C (synchronous scheduler): stop the run
@@ -146,6 +161,125 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
                           message, traceback.format_exc())
     detail = note if note and note.startswith(CORRUPT_NOTE) else ""
     return NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker, detail=detail)
+
+
+@contextlib.contextmanager
+def _computing(task: NodeTask, memory: dict, force) -> Iterator[xr.Dataset]:
+    """Run the node's stage on its inputs and yield its output, under read locks on the stored
+    inputs and with its side-file folder under :func:`lfgraph.store.replacing_folder`.
+
+    An input of a node that is not persisted comes from ``memory`` (store path → dataset), or
+    — when that node ran but was not needed then (its readers were up to date; a concurrent
+    run changed one since) — is computed here.
+    """
+    stored = _stored_inputs(task)
+    with reading(stored), replacing_folder(task.context.artifact_dir):
+        def get(path):
+            key = str(path)
+            if key in task.transient:
+                data = memory.get(key)
+                if data is None:  # not computed upstream: do it now
+                    data = _in_memory_output(task.transient[key], {}, force)
+                return _handed_on(data)
+            return open_input(path)
+
+        inputs = {name: ({m: get(p) for m, p in path.items()} if isinstance(path, dict) else get(path))
+                  for name, path in task.input_stores.items()}
+        try:  # every chunk read is checksummed by its codec; a mismatch is named
+            with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
+                out = task.stage.run(inputs, task.params, task.context)
+            if not isinstance(out, xr.Dataset):
+                raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
+            yield out
+        except ValueError as exc:
+            corrupt = locate_corruption(exc, stored)
+            if corrupt is None:
+                raise
+            raise corrupt from exc
+
+
+def _in_memory_output(task: NodeTask, memory: dict, force) -> xr.Dataset:
+    """Compute a not-persisted node's output, loaded (nothing left to read from its inputs'
+    stores once their read locks are released), with the provenance attrs a store would give."""
+    start = time.perf_counter()
+    with _computing(task, memory, force) as out:
+        out = out.load()
+    attrs = {k: v for k, v in out.attrs.items() if not k.startswith("lfgraph:")}
+    out.attrs = {**attrs, **_provenance(task, time.perf_counter() - start)}
+    return out
+
+
+def _handed_on(ds: xr.Dataset) -> xr.Dataset:
+    """A view of an in-memory output for one reader: its arrays are read-only, so a stage that
+    would modify its input in place (and so another reader's) fails instead."""
+    ds = ds.copy(deep=False)
+    for name, var in ds.variables.items():
+        if name in ds.indexes or not isinstance(var.data, np.ndarray):
+            continue
+        view = var.data.view()
+        view.flags.writeable = False
+        var.data = view
+    return ds
+
+
+def _execute_in_memory(task: NodeTask, force, fail_fast: bool, interrupt_file: str | None, memory: dict,
+                       *upstream: NodeResult) -> NodeResult | InMemory:
+    """A node that is not persisted: computed only when a stored node reading it is not up to
+    date (or with ``force``), its output handed on in memory; never stored."""
+    start = time.perf_counter()
+    worker = _worker_name()
+    if interrupt_file is not None and os.path.exists(interrupt_file):
+        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, INTERRUPTED)
+    bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
+    if bad:
+        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, skipped_reason(task, bad))
+    if task.error:
+        if fail_fast:
+            raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
+        return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
+    try:
+        since = _forced_since(force)
+        if since is None and all(_up_to_date(c.store, c.fingerprint, c.artifact_dir) is None
+                                 for c in task.consumers):
+            return NodeResult(task.capture, task.node, REUSED, time.perf_counter() - start, worker,
+                              detail=NOT_NEEDED)
+        check_replaceable(task.context.artifact_dir, "files")
+        out = _in_memory_output(task, memory, force)
+        table, lines = _figures(task, out)
+    except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
+        if _HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
+            raise
+        message = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        if fail_fast:
+            raise NodeFailed(f"{task.capture}/{task.node}: {message}") from exc
+        return NodeResult(task.capture, task.node, FAILED, time.perf_counter() - start, worker,
+                          message, traceback.format_exc())
+    result = NodeResult(task.capture, task.node, COMPUTED, time.perf_counter() - start, worker,
+                        table=table, lines=lines)
+    return InMemory(result, str(task.store), out)
+
+
+#: ``detail`` of a node that is not persisted and was not computed: every stored node reading it
+#: was up to date (it counts as reused).
+NOT_NEEDED = "not persisted; not computed: the nodes reading it are up to date"
+
+
+def _figures(task: NodeTask, ds: xr.Dataset) -> tuple[dict | str, tuple[str, ...]]:
+    """The stage's table and summary lines of an output that will not be stored."""
+    try:
+        table = task.stage.table(ds, task.context) or {}
+    except Exception as exc:  # noqa: BLE001 - a table must never fail the node
+        table = f"{task.node} table failed: {type(exc).__name__}: {exc}"
+    try:
+        lines = tuple(task.stage.summarize(ds, task.context) or ())
+    except Exception as exc:  # noqa: BLE001
+        lines = (f"(summary failed: {exc})",)
+    return table, lines
+
+
+def _stored_inputs(task: NodeTask) -> list:
+    """The input stores a node reads from disk (not those of nodes that are not persisted)."""
+    return [p for p in _input_paths(task) if str(p) not in task.transient]
 
 
 def skipped_reason(task: NodeTask, bad: list[NodeResult]) -> str:
@@ -178,12 +312,18 @@ def _forced_since(force: bool | float) -> float | None:
 def _reusable(task: NodeTask, *, since: float | None = None) -> str | None:
     """``None`` when the node's store can be reused (complete, same fingerprint, written after
     ``since`` if given, every chunk's checksum verified, no side-file write pending); else why not."""
-    if not is_complete(task.store, task.fingerprint) or artifacts_pending(task.context.artifact_dir):
+    return _up_to_date(task.store, task.fingerprint, task.context.artifact_dir, since=since)
+
+
+def _up_to_date(store, fingerprint: str, artifact_dir, *, since: float | None = None) -> str | None:
+    """``None`` when the store is complete with this fingerprint (written after ``since`` if
+    given), every chunk's checksum verified and no side-file write pending; else why not."""
+    if not is_complete(store, fingerprint) or artifacts_pending(artifact_dir):
         return "not complete"
-    if since is not None and written_at(task.store) < since:
+    if since is not None and written_at(store) < since:
         return "forced"
     try:
-        check_store(task.store, chunks=True)
+        check_store(store, chunks=True)
     except StoreError as exc:
         return CORRUPT_NOTE + str(exc)
     return None
@@ -203,36 +343,65 @@ def _provenance(task: NodeTask, seconds: float) -> dict:
         ATTR_CODE: dict(task.code),
         ATTR_PARAMS: canonical_json(task.params.model_dump(mode="json")),
         ATTR_FINGERPRINT: task.fingerprint,
-        ATTR_INPUTS: {name: {"node": node, "store": _store_text(task.input_stores[name])}
+        ATTR_INPUTS: {name: {"node": node, "store": _store_text(task.input_stores[name], task.transient)}
                       for name, node in task.inputs.items()},
         ATTR_CAPTURE: task.capture,
         ATTR_SECONDS: round(seconds, 4),
     }
 
 
-def _store_text(store) -> str | dict[str, str]:
-    return {m: str(p) for m, p in store.items()} if isinstance(store, dict) else str(store)
+def _store_text(store, transient=()) -> str | dict[str, str] | None:
+    """An input's store path for the provenance; ``None`` for a node that is not persisted."""
+    if isinstance(store, dict):
+        return {m: _store_text(p, transient) for m, p in store.items()}
+    return None if str(store) in transient else str(store)
 
 
 def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = False,
-                interrupt_file: str | None = None) -> dict:
+                interrupt_file: str | None = None, work_keys: dict | None = None) -> dict:
     """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph.
 
     Task keys read ``node-capture``; names that would collide (``a-b`` × ``c`` and ``a`` ×
-    ``b-c``) get a numeric suffix, so no task ever replaces another in the graph.
+    ``b-c``) get a numeric suffix, so no task ever replaces another in the graph. A node that
+    is not persisted is two tasks: ``node-capture-data`` computes its :class:`InMemory`, which
+    its dependents take, and ``node-capture`` (the one returned) picks out its small
+    :class:`NodeResult` — so collecting the results never moves a dataset to the client, and
+    dask frees the dataset once its dependents have run. ``work_keys`` (if given) is filled
+    with ``{dask key of the task doing the node's work: (capture, node)}``.
     """
     delayed: dict = {}
+    feeds: dict = {}  # what dependents take: the InMemory task of a node that is not persisted
     used: set[str] = set()
-    for (capture, node), task in plan.tasks.items():  # dependency order: upstream tasks come first
-        deps = [delayed[k] for k in task.upstream]
-        key, n = f"{node}-{capture}", 1
+
+    def unique(base: str) -> str:
+        key, n = base, 1
         while key in used:
             n += 1
-            key = f"{node}-{capture}-{n}"
+            key = f"{base}-{n}"
         used.add(key)
-        delayed[(capture, node)] = dask.delayed(_execute_sealed, pure=False)(
-            _Sealed(task), force, fail_fast, interrupt_file, *deps, dask_key_name=key)
+        return key
+
+    for (capture, node), task in plan.tasks.items():  # dependency order: upstream tasks come first
+        deps = [feeds[k] for k in task.upstream]
+        key = unique(f"{node}-{capture}")
+        sealed = _Sealed(task)
+        if task.persist:
+            delayed[(capture, node)] = feeds[(capture, node)] = dask.delayed(_execute_sealed, pure=False)(
+                sealed, force, fail_fast, interrupt_file, *deps, dask_key_name=key)
+            work = key
+        else:
+            work = unique(f"{key}-data")
+            feeds[(capture, node)] = dask.delayed(_execute_sealed, pure=False)(
+                sealed, force, fail_fast, interrupt_file, *deps, dask_key_name=work)
+            delayed[(capture, node)] = dask.delayed(_result_of, pure=False)(feeds[(capture, node)],
+                                                                             dask_key_name=key)
+        if work_keys is not None:
+            work_keys[work] = (capture, node)
     return delayed
+
+
+def _result_of(value) -> NodeResult:
+    return value.result if isinstance(value, InMemory) else value
 
 
 class _Sealed:
@@ -247,7 +416,7 @@ class _Sealed:
 
 
 def _execute_sealed(sealed: _Sealed, force: bool, fail_fast: bool, interrupt_file: str | None,
-                    *upstream: NodeResult) -> NodeResult:
+                    *upstream: NodeResult | InMemory) -> NodeResult | InMemory:
     return execute_node(sealed.task, force, fail_fast, interrupt_file, *upstream)
 
 
@@ -302,8 +471,9 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     check_plan_paths(plan.tasks.values())
     with _interruptible(plan.workdir) as interrupt_file:
         # --force: recompute every store not written since this run started (by a concurrent run)
+        work_keys: dict = {}
         graph = build_graph(plan, force=time.time() if force else False, fail_fast=fail_fast,
-                            interrupt_file=interrupt_file)
+                            interrupt_file=interrupt_file, work_keys=work_keys)
         keys = list(graph)
         with _scheduler(scheduler, workers, dashboard=dashboard) as (client, local):
             if client is None and performance_report is not None:
@@ -321,7 +491,7 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
                         report = dask_report(filename=os.fspath(performance_report))
                     with report:
                         return _run_distributed(plan, client, graph, keys, bar=bar, fail_fast=fail_fast)
-                with _local_progress(bar, {graph[k].key: k for k in keys}):
+                with _local_progress(bar, work_keys):
                     values = dask.compute(*[graph[k] for k in keys], **local)
         return list(values)
 
@@ -456,6 +626,7 @@ def _local_progress(bar, names: dict) -> Iterator[None]:
 
     def posttask(key, result, dsk, state, worker_id):
         if key in names:
+            result = _result_of(result)
             ok = isinstance(result, NodeResult)
             bar.finish(names[key], result.status if ok else "done", result.seconds if ok else None)
 

@@ -174,7 +174,8 @@ def check_plan_paths(tasks) -> None:
     """
     problems = []
     for task in tasks:
-        for path, kind in ((task.store, "store"), (task.context.artifact_dir, "files")):
+        paths = [(task.store, "store")] if getattr(task, "persist", True) else []  # never written: not checked
+        for path, kind in paths + [(task.context.artifact_dir, "files")]:
             try:
                 check_replaceable(path, kind)
             except NotOwned as exc:

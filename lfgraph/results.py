@@ -102,11 +102,16 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
             if result is None or result.status not in (COMPUTED, REUSED):
                 continue
             task = plan.tasks[(capture, node)]
-            try:
-                table = task.stage.table(open_unchunked(task.store), task.context)
-            except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
-                problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
-                continue
+            if not task.persist:  # no store: the figures came with the result (none if not computed)
+                if isinstance(result.table, str):
+                    problems.append(result.table)
+                table = result.table if isinstance(result.table, dict) else {}
+            else:
+                try:
+                    table = task.stage.table(open_unchunked(task.store), task.context)
+                except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
+                    problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
+                    continue
             for roi, cols in (table or {}).items():
                 per_roi.setdefault(str(roi), {}).update({f"{node}.{k}": v for k, v in cols.items()})
         if problems:
@@ -204,7 +209,7 @@ def summary_dict(plan, results, *, wall: float, rows: list[Mapping[str, Any]] | 
         entry = captures.setdefault(r.capture, {"status": "ok", "nodes": {}})
         task = plan.tasks.get((r.capture, r.node))
         entry["nodes"][r.node] = {"status": r.status, "seconds": round(r.seconds, 4), "error": r.error or None,
-                                  "store": str(task.store) if task else None}
+                                  "store": str(task.store) if task and task.persist else None}
         if r.status in ("failed", "skipped"):
             entry["status"] = "failed"
     return {

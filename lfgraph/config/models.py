@@ -7,7 +7,7 @@ import types
 from pathlib import Path
 from typing import Annotated, Any, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, field_validator
 
 from lfgraph.config.errors import ConfigError
 from lfgraph.config.yamlpos import KeyPath, PositionedYaml
@@ -36,6 +36,8 @@ class StageSpec(_Strict):
         default_factory=dict, description="source name → params that override `params` for that capture")
     group: str | None = Field(None, description="run once over this group of captures (a group stage)")
     members_of: str | None = Field(None, description="run only for the members of this group")
+    persist: StrictBool = Field(
+        True, description="false: the output is passed on in memory to the nodes that read it, never written")
 
     _empty = field_validator("inputs", "params", "per_source", mode="before")(_empty_is_default)
 
