@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfgraph.model import make_light_field
+from lfgraph.model import STACK_VAR, make_light_field
 from lfgraph.stage import StageContext
 from lfgraph.testing import shared_data
 from lfgraph_plugins.depth.estimate import estimate_alpha_map
@@ -41,8 +41,9 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 21.0 % / MSE×100 31.5 (8 half sets, RGB, 5-point parabola); plain DFF 43.8 % / 182
-    assert ours_bad < 24.0, (ours_bad, ours_mse)
+    # measured on this crop: ours 12.8 % / MSE×100 32.8 (gradient cost; with the RGB cost 21.0 % / 31.5);
+    # plain DFF 43.8 % / 182
+    assert ours_bad < 15.0, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
     # confidence means something: the confident half of the pixels is more accurate
@@ -165,3 +166,26 @@ def test_five_point_parabola_finds_the_vertex_of_a_sampled_quadratic():
     assert err5 < 0.8 * err3, (err5, err3)
     with pytest.raises(ValueError, match="points must be 3 or 5"):
         subsample_extremum(vol, alphas, minimum=True, points=4)
+
+
+def test_view_gradients_of_a_colour_ramp_are_its_luma_slopes():
+    from lfgraph_plugins.depth.cost_volume import view_gradients
+
+    yy, xx = np.mgrid[0:12, 0:16].astype(np.float32)
+    # R, G, B ramps with their own slopes; Rec. 601 luma slope written here: 0.299·a + 0.587·b + 0.114·c
+    img = np.stack([0.02 * xx, 0.01 * xx + 0.03 * yy, -0.04 * yy], axis=-1)
+    lf = np.broadcast_to(img, (2, 3) + img.shape).copy()
+    g = view_gradients(lf)
+    assert g.shape == (2, 3, 12, 16, 2)
+    inner = g[:, :, 1:-1, 1:-1]
+    np.testing.assert_allclose(inner[..., 0], 0.299 * 0.02 + 0.587 * 0.01, atol=1e-6)  # ∂/∂x
+    np.testing.assert_allclose(inner[..., 1], 0.587 * 0.03 - 0.114 * 0.04, atol=1e-6)  # ∂/∂y
+
+
+def test_unknown_data_cost_is_an_error():
+    from lfgraph_plugins.depth.settings import DepthSettings
+
+    lf_ds, stack_ds = _scene_inputs()
+    with pytest.raises(ValueError, match=r"data_cost must be one of \('gradient', 'colour'\), got 'census'"):
+        estimate_alpha_map(lf_ds["lf"].values, stack_ds[STACK_VAR].values, alphas=stack_ds["alpha"].values,
+                           u=lf_ds["u"].values, v=lf_ds["v"].values, settings=DepthSettings(data_cost="census"))

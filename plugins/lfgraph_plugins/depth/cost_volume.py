@@ -13,15 +13,22 @@ views on one side of a line through the centre view at 0°, 45°, …, 315° (le
 bottom and the four diagonal halves; :func:`half_sets`) — and the smallest is kept: at an
 occlusion edge of any orientation one half set sees (nearly) only the occluded surface.
 
-The cost is summed over colour channels. The kernel is one ``numba.prange`` loop over
+The cost is summed over the channels of what it is given. :func:`view_gradients` turns the views
+into the two Sobel derivatives of their luma, the data the stage matches by default: a gradient
+cost ignores what varies slowly across the image — shading, and the glossy floor's smooth
+reflection — and weighs texture, so its minimum over α is sharper than the colour variance's
+(HCI antinous BadPix0.07 14.3 → 6.7 %, README). The kernel is one ``numba.prange`` loop over
 ``(α, row)`` tasks; each view row needs one y-interpolation and one x-interpolation with
 weights that are constant per view and α.
 """
 
 from __future__ import annotations
 
+import cv2
 import numba
 import numpy as np
+
+from lfgraph_plugins.depth.focus import luma
 
 
 @numba.njit(cache=True, inline="always", fastmath=True)
@@ -101,6 +108,31 @@ def _cost_volume(lf, u, v, alphas, group, halves, out):
             for x in range(nx):
                 best[x] = min(best[x], var[x])
         out[ia, y] = best
+
+
+def view_gradients(lf: np.ndarray) -> np.ndarray:
+    """Return the horizontal and vertical Sobel derivatives of every view's luma.
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        ``(u, v, y, x, channel)`` light field (1 or 3 channels).
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 ``(u, v, y, x, 2)``: ``∂/∂x`` and ``∂/∂y`` per pixel (3×3 Sobel / 8, replicated borders).
+    """
+    lf = np.asarray(lf, dtype=np.float32)
+    if lf.ndim != 5:
+        raise ValueError(f"light field must be (u, v, y, x, channel), got shape {lf.shape}")
+    out = np.empty(lf.shape[:4] + (2,), np.float32)
+    for i in range(lf.shape[0]):
+        for j in range(lf.shape[1]):
+            g = luma(lf[i, j])
+            out[i, j, ..., 0] = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3, scale=0.125, borderType=cv2.BORDER_REPLICATE)
+            out[i, j, ..., 1] = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3, scale=0.125, borderType=cv2.BORDER_REPLICATE)
+    return out
 
 
 def half_sets(u: np.ndarray, v: np.ndarray, *, directions: int = 8) -> tuple[np.ndarray, np.ndarray]:

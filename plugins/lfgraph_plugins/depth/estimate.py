@@ -3,8 +3,8 @@
 Two cues, combined per pixel and α into one cost volume, then regularised:
 
 1. **Angular consistency** (:mod:`.cost_volume`): the occlusion-aware variance of the views
-   along the line of disparity α, summed over the colour channels — the light field's own
-   cue, sharp on texture and at edges.
+   along the line of disparity α, of the views' luma gradients (``data_cost="gradient"``, the
+   default; ``"colour"`` matches RGB) — the light field's own cue, sharp on texture and at edges.
 2. **Defocus** (:mod:`.focus`): the focal stack's windowed Tenengrad (the paper's sharpness
    measure, eq. 12) — depth from focus, robust where views are noisy but blurred at edges.
 
@@ -25,10 +25,10 @@ import cv2
 import numpy as np
 
 from lfgraph_plugins.depth.aggregate import semi_global
-from lfgraph_plugins.depth.cost_volume import angular_cost_volume
+from lfgraph_plugins.depth.cost_volume import angular_cost_volume, view_gradients
 from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
 from lfgraph_plugins.depth.regularise import weighted_median
-from lfgraph_plugins.depth.settings import DepthSettings
+from lfgraph_plugins.depth.settings import DATA_COSTS, DepthSettings
 
 
 def estimate_alpha_map(
@@ -73,9 +73,13 @@ def estimate_alpha_map(
         if not np.isfinite(arr).all():
             raise ValueError(f"{name} holds NaN/inf values")
     s = settings
-    # colour, not luma: two surfaces of equal luma but different hue no longer match
-    # (BadPix0.07 on HCI antinous 15.4 % with luma → 15.0 % with RGB; see README)
-    corr = angular_cost_volume(lf, u=u, v=v, alphas=alphas)
+    if s.data_cost not in DATA_COSTS:
+        raise ValueError(f"data_cost must be one of {DATA_COSTS}, got {s.data_cost!r}")
+    # the views' luma gradients, not their colour: shading and smooth reflections do not match
+    # (BadPix0.07 on HCI antinous 14.3 % with RGB → 6.7 % with gradients; see README)
+    matched = view_gradients(lf) if s.data_cost == "gradient" else lf
+    corr = angular_cost_volume(matched, u=u, v=v, alphas=alphas)
+    del matched
     if s.cost_window > 1:
         for i in range(corr.shape[0]):
             corr[i] = cv2.boxFilter(corr[i], -1, (s.cost_window, s.cost_window), borderType=cv2.BORDER_REPLICATE)

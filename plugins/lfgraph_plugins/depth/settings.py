@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
+
+DATA_COSTS = ("gradient", "colour")
 
 
 @dataclass(frozen=True)
 class DepthSettings:
     """Tuning of :func:`estimate_alpha_map` (defaults measured on HCI antinous, see README)."""
 
+    data_cost: Literal["gradient", "colour"] = "gradient"
     focus_weight: float = 0.3
     focus_window: int = 7
     cost_window: int = 3

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 import xarray as xr
@@ -21,6 +21,9 @@ _D = DepthSettings()
 
 
 class DepthMapParams(Params):
+    data_cost: Literal["gradient", "colour"] = Field(
+        default=_D.data_cost, description="what the angular-variance cost matches: the views' luma gradients or their RGB"
+    )
     focus_weight: Annotated[float, Field(ge=0)] = Field(
         default=_D.focus_weight, description="weight of the defocus (Tenengrad) cost beside the angular-variance cost"
     )
@@ -39,7 +42,7 @@ class DepthMap(Stage):
     version = "1"
     metadata_keys = ()
     description = (
-        "Per pixel the α of best focus: occlusion-aware angular variance of the views plus the "
+        "Per pixel the α of best focus: occlusion-aware angular variance of the views' luma gradients plus the "
         "focal stack's windowed Tenengrad, semi-global aggregation, sub-step parabola, joint "
         "weighted median; alpha_map, confidence and a colour-mapped PNG."
     )
@@ -62,6 +65,7 @@ class DepthMap(Stage):
         if 0 in lf.shape or 0 in stack.shape:
             raise ValueError(f"{where}: empty input (light field {lf.shape}, focal stack {stack.shape})")
         settings = DepthSettings(
+            data_cost=params.data_cost,
             focus_weight=params.focus_weight,
             focus_window=params.focus_window,
             cost_window=params.cost_window,
@@ -79,7 +83,7 @@ class DepthMap(Stage):
         attrs["depth_map"] = {
             "alpha_convention": "α = disparity in pixels per unit view offset (lfgraph.model); lower = nearer",
             "alpha_grid": [float(alphas[0]), float(alphas[-1]), float(alphas[1] - alphas[0])],
-            "cues": ["occlusion-aware angular variance", "windowed Tenengrad of the focal stack"],
+            "cues": [f"occlusion-aware angular variance ({params.data_cost})", "windowed Tenengrad of the focal stack"],
         }
         data = {ALPHA_MAP_VAR: (MAP_DIMS, alpha), CONFIDENCE_VAR: (MAP_DIMS, conf)}
         cal = inputs.get("depth_calibration")
