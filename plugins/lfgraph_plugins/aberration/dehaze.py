@@ -45,7 +45,10 @@ def dark_channel(image: np.ndarray, *, patch: int = 15) -> np.ndarray:
     """
     if patch < 1 or patch % 2 == 0:
         raise ValueError(f"the dark-channel patch must be an odd number ≥ 1, got {patch}")
-    low = np.ascontiguousarray(_planes(image).min(axis=2))
+    planes = _planes(image)
+    low = planes[..., 0].copy()
+    for k in range(1, planes.shape[2]):  # min over channels: np.minimum per plane, far faster than min(axis=2)
+        np.minimum(low, planes[..., k], out=low)
     return cv2.erode(low, np.ones((patch, patch), np.uint8))  # the outside of the image is ignored
 
 
@@ -69,10 +72,23 @@ def atmospheric_light(image: np.ndarray, dark: np.ndarray, *, top_fraction: floa
 def box_mean(image: np.ndarray, radius: int) -> np.ndarray:
     """Mean over the ``(2r+1)²`` window clipped to the image (He's O(1) box filter normalised by count)."""
     image = np.asarray(image, dtype=np.float64)
-    k = (2 * radius + 1, 2 * radius + 1)
-    s = cv2.boxFilter(image, -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
-    n = cv2.boxFilter(np.ones(image.shape[:2], np.float64), -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
-    return s / (n if image.ndim == 2 else n[..., None])
+    n = _window_counts(image.shape[:2], radius)
+    s = cv2.boxFilter(image, -1, (2 * radius + 1, 2 * radius + 1), normalize=False, borderType=cv2.BORDER_CONSTANT)
+    s /= n if image.ndim == 2 else n[..., None]
+    return s
+
+
+def _window_counts(shape: tuple[int, int], radius: int) -> np.ndarray:
+    """How many pixels of a ``(ny, nx)`` image each clipped ``(2r+1)²`` window holds (float64).
+
+    The outer product of the 1-D counts ``min(i + r, n − 1) − max(i − r, 0) + 1``: the same
+    integers the box filter of a ones image gives, exactly.
+    """
+    def counts(n):
+        i = np.arange(n)
+        return (np.minimum(i + radius, n - 1) - np.maximum(i - radius, 0) + 1).astype(np.float64)
+
+    return np.multiply.outer(counts(shape[0]), counts(shape[1]))
 
 
 def guided_filter(guide: np.ndarray, src: np.ndarray, *, radius: int, eps: float) -> np.ndarray:
@@ -150,7 +166,10 @@ def dehaze(
     t_coarse = 1.0 - omega * dark_channel(planes / a_safe.astype(np.float32), patch=patch).astype(np.float64)
     t = guided_filter(planes.mean(axis=2), t_coarse, radius=radius, eps=eps)
     t = np.clip(t, t0, 1.0)
-    j = (planes.astype(np.float64) - a) / t[..., None] + a
-    j = np.clip(j, 0.0, max(1.0, float(planes.max())))
+    j = planes.astype(np.float64)  # (I − A) / t + A in place, the same operations in the same order
+    j -= a
+    j /= t[..., None]
+    j += a
+    np.clip(j, 0.0, max(1.0, float(planes.max())), out=j)
     j = j.astype(np.float32)
     return (j[..., 0] if np.ndim(image) == 2 else j), t.astype(np.float32), a

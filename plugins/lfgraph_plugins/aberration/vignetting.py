@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from lfgraph.model import centre_index_of_offsets
@@ -28,8 +29,47 @@ LUMA = np.array([0.299, 0.587, 0.114])
 
 def view_means(lf: np.ndarray) -> np.ndarray:
     """Mean luma (Rec. 601; mono: the channel) of every view of a ``(u, v, y, x, channel)`` array."""
-    means = lf.mean(axis=(2, 3), dtype=np.float64)  # (u, v, channel)
+    return _luma_of_means(lf.mean(axis=(2, 3), dtype=np.float64))  # means: (u, v, channel)
+
+
+@numba.njit(cache=True, parallel=True)
+def _copy_with_sums(lf, out):
+    """``out[...] = lf`` view by view (one view per ``prange`` task) and each view's per-channel sum (float64)."""
+    nu, nv, ny, nx, nc = lf.shape
+    sums = np.zeros((nu, nv, nc))
+    for k in numba.prange(nu * nv):
+        i, j = k // nv, k % nv
+        acc = np.zeros(nc)
+        for y in range(ny):
+            for x in range(nx):
+                for c in range(nc):
+                    val = lf[i, j, y, x, c]
+                    out[i, j, y, x, c] = val
+                    acc[c] += val
+        sums[i, j] = acc
+    return sums
+
+
+def _luma_of_means(means: np.ndarray) -> np.ndarray:
+    """Rec. 601 luma (mono: the channel mean) of ``(…, channel)`` per-channel means."""
     return means @ LUMA if means.shape[-1] == 3 else means.mean(axis=-1)
+
+
+def copy_with_view_means(lf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A C-contiguous float32 copy of a ``(u, v, y, x, channel)`` light field and every view's mean
+    luma (as :func:`view_means`, summed in float64 in the same pass as the copy).
+
+    ``lf`` may be a strided view (e.g. the kept block of a larger light field): only the kept
+    samples are read, once.
+    """
+    lf = np.asarray(lf)
+    if lf.dtype != np.float32:
+        lf = lf.astype(np.float32)
+    out = np.empty(lf.shape, np.float32)
+    if lf.size == 0:
+        return out, np.full(lf.shape[:2], np.nan)
+    sums = _copy_with_sums(lf, out)
+    return out, _luma_of_means(sums / (lf.shape[2] * lf.shape[3]))
 
 
 def border_keep(coords: np.ndarray, n_keep: float, *, dim: str) -> np.ndarray:
@@ -67,7 +107,7 @@ def correct_dim_views(
     Parameters
     ----------
     lf : numpy.ndarray
-        ``(u, v, y, x, channel)`` float32 views (linear).
+        ``(u, v, y, x, channel)`` float32 views (linear); may be a strided view, it is not modified.
     u, v : numpy.ndarray
         View offsets.
     threshold : float, keyword-only
@@ -89,16 +129,16 @@ def correct_dim_views(
     if not 0 < threshold <= 1:
         raise ValueError(f"the dim-view threshold must be in (0, 1], got {threshold}")
     centre = (centre_index_of_offsets(u), centre_index_of_offsets(v))  # lfgraph.model's one rule
-    before = view_means(lf)
+    out, before = copy_with_view_means(lf)  # one pass: the output copy and the means
     centre_mean = float(before[centre])
     if centre_mean <= 0:
         raise ValueError(f"the centre view {centre} is black (mean {centre_mean:g}): no brightness reference")
     ratio_before = before / centre_mean
     dim = ratio_before < threshold
-    out = lf.copy()
     gains = np.ones(dim.shape)
+    after = before.copy()  # an untouched view keeps its mean
     for iu, iv in np.argwhere(dim):
-        view = lf[iu, iv]
+        view = out[iu, iv]
         if use_dehaze:
             view, _, _ = dehaze(view, **(dehaze_args or {}))
         if gain:
@@ -106,7 +146,8 @@ def correct_dim_views(
             gains[iu, iv] = centre_mean / m if m > 0 else 1.0
             view = view * np.float32(gains[iu, iv])
         out[iu, iv] = view
-    ratio_after = view_means(out) / centre_mean
+        after[iu, iv] = view_means(out[iu, iv][None, None])[0, 0]
+    ratio_after = after / centre_mean
     return {
         "lf": out,
         "dim": dim,

@@ -45,7 +45,9 @@ def select_views(
         keep = (coords >= lo - 1e-9) & (coords <= hi + 1e-9)
         if not keep.any():
             raise ValueError(f"no view has {lo} ≤ {dim} ≤ {hi} (the light field has {dim} = {coords.min():g} … {coords.max():g})")
-        out = out.isel({dim: np.flatnonzero(keep)})
+        idx = np.flatnonzero(keep)
+        contiguous = idx[-1] - idx[0] + 1 == idx.size  # a slice keeps numpy data a view (no copy)
+        out = out.isel({dim: slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx})
         offsets = view_offsets(out.sizes[dim])
         if not np.allclose(out[dim].values, offsets):
             out = out.assign_coords({dim: offsets})
