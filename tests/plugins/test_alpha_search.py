@@ -13,7 +13,8 @@ from lfgraph import StageContext
 from lfgraph.model import make_light_field, view_offsets
 from lfgraph.params import PAPER_ALPHA, AlphaRange, check_roi
 from lfgraph.testing import shared_data
-from lfgraph_plugins.alpha_search.search import parabola_peak, roi_sharpness, search_alpha
+from lfgraph_plugins.alpha_search.search import nonfinite_and_peak, parabola_peak, roi_sharpness, search_alpha
+from lfgraph_plugins.alpha_search.spline import POLE, _window_coefficients
 from lfgraph_plugins.alpha_search.stage import AlphaSearch
 from lfgraph_plugins.quality.metrics import tenengrad
 from lfgraph_plugins.refocus.shift_sum import focal_stack
@@ -64,6 +65,38 @@ def test_spline_refocus_handles_weights_and_image_borders():
     weight[:, :, 30:] = 0.2
     res = search_alpha(lf, u=off, v=off, rois={"corner": [0, 24, 20, 44]}, alphas=GRID, weight=weight)
     assert abs(res.alpha_refined[0] - 0.9) < 0.03
+
+
+def test_compiled_spline_prefilter_matches_scipy_on_an_edge_replicated_window():
+    """The compiled coefficients of a window (edge rows / columns repeated where it leaves the
+    image, weighted or not) against scipy.ndimage.spline_filter(order=3, mode="mirror") of the
+    same window built with numpy indexing (measured max |Δ| 2e-15)."""
+    rng = np.random.default_rng(3)
+    grey = rng.random((2, 3, 30, 25)).astype(np.float32)
+    weight = rng.random((2, 3, 30, 25)).astype(np.float32)
+    rows, cols = np.clip(np.arange(-4, 34), 0, 29), np.clip(np.arange(-6, 20), 0, 24)
+    g = grey[:, :, rows][:, :, :, cols].astype(np.float64)
+    w = weight[:, :, rows][:, :, :, cols].astype(np.float64)
+
+    def scipy_coef(images):
+        return np.stack([np.stack([ndi.spline_filter(im, order=3, mode="mirror") for im in row]) for row in images])
+
+    num, den = _window_coefficients(grey, weight, rows, cols, POLE)
+    np.testing.assert_allclose(num, scipy_coef(g * w), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(den, scipy_coef(w), rtol=0, atol=1e-13)
+    plain, none = _window_coefficients(grey, np.zeros((0, 0, 0, 0), np.float32), rows, cols, POLE)
+    np.testing.assert_allclose(plain, scipy_coef(g), rtol=0, atol=1e-13)
+    assert none.size == 0
+
+
+def test_nonfinite_count_and_peak_against_numpy():
+    rng = np.random.default_rng(4)
+    lf = rng.normal(size=(3, 2, 7, 5, 3)).astype(np.float32)
+    lf[1, 0, 3, 2, 1] = -9.5  # the peak magnitude is negative
+    assert nonfinite_and_peak(lf) == (0, 9.5)
+    lf[0, 1, 0, 0, 0], lf[2, 1, 6, 4, 2], lf[2, 0, 1, 1, 0] = np.nan, np.inf, -np.inf
+    assert nonfinite_and_peak(lf) == (3, 9.5)
+    assert nonfinite_and_peak(np.zeros((0, 3, 4, 4, 1), np.float32)) == (0, 0.0)
 
 
 def test_window_refocus_equals_full_image_refocus():

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from lfgraph import progress
@@ -30,7 +31,7 @@ from lfgraph_plugins.alpha_search.ambiguity import OK, curve_status
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
 from lfgraph_plugins.alpha_search.window import sample_reach, window_for
 from lfgraph_plugins.quality.metrics import tenengrad
-from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack
+from lfgraph_plugins.refocus.shift_sum import focal_stack
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,44 @@ class AlphaSearchResult:
     alpha_refined: np.ndarray
     status: tuple[str, ...] = ()
     reason: tuple[str, ...] = ()
+
+
+@numba.njit(cache=True, parallel=True)
+def _nonfinite_and_peak(flat):
+    """Per row of a 2-D array: how many entries are NaN / inf, and the largest finite ``|value|``."""
+    n = flat.shape[0]
+    bad = np.zeros(n, np.int64)
+    peak = np.zeros(n)
+    for i in numba.prange(n):
+        count, top = 0, 0.0
+        for x in flat[i]:
+            if np.isfinite(x):
+                a = abs(x)
+                if a > top:
+                    top = a
+            else:
+                count += 1
+        bad[i], peak[i] = count, top
+    return bad, peak
+
+
+def nonfinite_and_peak(lf: np.ndarray) -> tuple[int, float]:
+    """How many samples of ``lf`` are NaN / inf and the largest ``|sample|`` (one compiled pass).
+
+    Parameters
+    ----------
+    lf : numpy.ndarray
+        A C-contiguous float array of any shape.
+
+    Returns
+    -------
+    (int, float)
+        The count and the peak magnitude (over the finite samples; 0 for an empty array).
+    """
+    if lf.size == 0:
+        return 0, 0.0
+    bad, peak = _nonfinite_and_peak(lf.reshape(lf.shape[0] * (lf.shape[1] if lf.ndim > 2 else 1), -1))
+    return int(bad.sum()), float(peak.max())
 
 
 def grid_step(alphas) -> float | None:
@@ -196,7 +235,7 @@ def search_alpha(
     lf = np.ascontiguousarray(lf, dtype=np.float32)
     if lf.ndim != 5:
         raise ValueError(f"light field must be 5-D (u, v, y, x, channel), got shape {lf.shape}")
-    bad = count_nonfinite(lf)
+    bad, peak = nonfinite_and_peak(lf)
     if bad:
         raise ValueError(f"the light field holds {bad} NaN/inf samples; Tenengrad of a refocused ROI would be NaN")
     if not rois:
@@ -223,7 +262,7 @@ def search_alpha(
     best = np.empty(len(names))
     refined = np.empty(len(names))
     lo, hi = float(alphas.min()), float(alphas.max())
-    floor = (1e-6 * float(np.max(np.abs(lf)) if lf.size else 0.0)) ** 2  # Tenengrad ∝ intensity²
+    floor = (1e-6 * peak) ** 2  # Tenengrad ∝ intensity²
     if step is None:  # a single α: the interval searched is the refinement's own
         lo, hi = lo - refine_halfwidth, hi + refine_halfwidth
     status, reason = [], []

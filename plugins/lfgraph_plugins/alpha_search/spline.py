@@ -42,25 +42,32 @@ def _bspline3(t):
 def _spline_shift_sum(coef, fy, ty, fx, tx, y0, x0, ny, nx):
     """``Σ_{u,v}`` of spline coefficients ``coef[u, v]`` sampled at ``(y0 + y + fy + ty, x0 + x + fx + tx)``.
 
-    Separable: x-interpolate each view row and sum over ``v``, then y-interpolate per ``u``.
+    Separable: per ``u``, x-interpolate only the ``ny + 3`` rows the y-taps read, summed over
+    ``v`` row by row (one output row stays in cache), then y-interpolate.
     """
-    nu, nv, hy, hx = coef.shape
+    nu, nv = coef.shape[:2]
     out = np.zeros((ny, nx))
-    h = np.empty((hy, nx))
+    h = np.empty((ny + 3, nx))
+    bx = np.empty((nv, 4))
+    for v in range(nv):
+        bx[v, 0], bx[v, 1], bx[v, 2], bx[v, 3] = _bspline3(tx[v])
     for u in range(nu):
-        h[:] = 0.0
-        for v in range(nv):
-            b0, b1, b2, b3 = _bspline3(tx[v])
-            for r in range(hy):
+        r0 = y0 + fy[u] - 1
+        for i in range(ny + 3):
+            hr = h[i]
+            hr[:] = 0.0
+            for v in range(nv):
+                b0, b1, b2, b3 = bx[v, 0], bx[v, 1], bx[v, 2], bx[v, 3]
+                s = x0 + fx[v] - 1
+                row = coef[u, v, r0 + i, s:s + nx + 3]
                 for x in range(nx):
-                    s = x0 + x + fx[v] - 1
-                    h[r, x] += (b0 * coef[u, v, r, s] + b1 * coef[u, v, r, s + 1]
-                                + b2 * coef[u, v, r, s + 2] + b3 * coef[u, v, r, s + 3])
+                    hr[x] += b0 * row[x] + b1 * row[x + 1] + b2 * row[x + 2] + b3 * row[x + 3]
         b0, b1, b2, b3 = _bspline3(ty[u])
         for y in range(ny):
-            r = y0 + y + fy[u] - 1
+            h0, h1, h2, h3 = h[y], h[y + 1], h[y + 2], h[y + 3]
+            o = out[y]
             for x in range(nx):
-                out[y, x] += b0 * h[r, x] + b1 * h[r + 1, x] + b2 * h[r + 2, x] + b3 * h[r + 3, x]
+                o[x] += b0 * h0[x] + b1 * h1[x] + b2 * h2[x] + b3 * h3[x]
     return out
 
 
@@ -86,8 +93,77 @@ def _spline_stack(num, den, fy, ty, fx, tx, pad, ny, nx, eps):
     return out
 
 
+#: The pole of the cubic B-spline prefilter, √3 − 2.
+POLE = math.sqrt(3.0) - 2.0
+
+
+@numba.njit(cache=True)
+def _prefilter_line(c, z):
+    """Cubic B-spline coefficients of the samples ``c`` in place, mirror boundary.
+
+    The recursive filter of ``scipy.ndimage.spline_filter1d(order=3, mode="mirror")``
+    (Unser 1999; scipy's ``ni_splines.c``): gain, causal pass from the mirror-symmetric
+    initial value, anticausal pass.
+    """
+    n = c.shape[0]
+    if n == 1:
+        return
+    lam = (1.0 - z) * (1.0 - 1.0 / z)
+    for i in range(n):
+        c[i] *= lam
+    z_n_1 = z ** (n - 1)
+    z_i = z
+    c0 = c[0] + z_n_1 * c[n - 1]
+    for i in range(1, n - 1):
+        c0 += z_i * (c[i] + z_n_1 * c[n - 1 - i])
+        z_i *= z
+    c[0] = c0 / (1.0 - z_n_1 * z_n_1)
+    for i in range(1, n):
+        c[i] += z * c[i - 1]
+    c[n - 1] = (z * c[n - 2] + c[n - 1]) * z / (z * z - 1.0)
+    for i in range(n - 2, -1, -1):
+        c[i] = z * (c[i + 1] - c[i])
+
+
+@numba.njit(cache=True, parallel=True)
+def _window_coefficients(grey, weight, rows, cols, z):
+    """Spline coefficients of ``grey[u, v][rows][:, cols]`` (``weight`` empty) or of
+    ``grey·weight`` and ``weight`` there, one view per ``prange`` task: ``(num, den)`` float64.
+
+    ``rows`` / ``cols`` index the window (edge indices repeated where it leaves the image). The
+    filter runs along y, then x, as ``scipy.ndimage.spline_filter``.
+    """
+    nu, nv = grey.shape[:2]
+    hy, hx = rows.size, cols.size
+    weighted = weight.shape[0] > 0
+    num = np.empty((nu, nv, hy, hx))
+    den = np.empty((nu, nv, hy, hx) if weighted else (0, 0, 0, 0))
+    for k in numba.prange(nu * nv):
+        i, j = k // nv, k % nv
+        col = np.empty(hy)
+        for planes in range(2 if weighted else 1):
+            out = num if planes == 0 else den
+            for r in range(hy):
+                for c in range(hx):
+                    if not weighted:
+                        out[i, j, r, c] = grey[i, j, rows[r], cols[c]]
+                    elif planes == 0:
+                        out[i, j, r, c] = np.float64(grey[i, j, rows[r], cols[c]]) * np.float64(weight[i, j, rows[r], cols[c]])
+                    else:
+                        out[i, j, r, c] = weight[i, j, rows[r], cols[c]]
+            for c in range(hx):
+                for r in range(hy):
+                    col[r] = out[i, j, r, c]
+                _prefilter_line(col, z)
+                for r in range(hy):
+                    out[i, j, r, c] = col[r]
+            for r in range(hy):
+                _prefilter_line(out[i, j, r], z)
+    return num, den
+
+
 def _coefficients(images: np.ndarray) -> np.ndarray:
-    """Cubic B-spline coefficients of each ``(u, v)`` image (float64)."""
+    """Cubic B-spline coefficients of each ``(u, v)`` image (float64; the reference of the compiled filter)."""
     coef = np.empty(images.shape, np.float64)
     for i in range(images.shape[0]):
         for j in range(images.shape[1]):
@@ -123,18 +199,13 @@ def spline_roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     # Window = ROI ± pad; the part outside the image replicates the edge (the model's border).
     rows = np.clip(np.arange(ys.start - pad, ys.stop + pad), 0, ny_img - 1)
     cols = np.clip(np.arange(xs.start - pad, xs.stop + pad), 0, nx_img - 1)
-    win = lf[:, :, rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
-    grey = np.stack([np.stack([to_grey(view) for view in row]) for row in win])
-    grey = grey[:, :, rows - rows[0]][:, :, :, cols - cols[0]]
-    if weight is None:
-        num, den = _coefficients(grey), None
-    else:
-        w = weight[:, :, rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
-        w = w[:, :, rows - rows[0]][:, :, :, cols - cols[0]].astype(np.float64)
-        num, den = _coefficients(grey * w), _coefficients(w)
+    win = (slice(None), slice(None), slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    grey = np.stack([np.stack([to_grey(view) for view in row]) for row in lf[win]])
+    w = np.zeros((0, 0, 0, 0), np.float32) if weight is None else np.ascontiguousarray(weight[win], np.float32)
+    num, den = _window_coefficients(grey, w, rows - rows[0], cols - cols[0], POLE)
     ny, nx = ys.stop - ys.start, xs.stop - xs.start
     sy, sx = alphas[:, None] * u[None, :], alphas[:, None] * v[None, :]
     fy, fx = np.floor(sy), np.floor(sx)
-    images = _spline_stack(num, np.zeros((0, 0, 0, 0)) if den is None else den, fy.astype(np.int64), sy - fy,
-                           fx.astype(np.int64), sx - fx, pad, ny, nx, WEIGHT_EPS)
+    images = _spline_stack(num, den, fy.astype(np.int64), sy - fy, fx.astype(np.int64), sx - fx, pad, ny, nx,
+                           WEIGHT_EPS)
     return np.array([tenengrad(image.astype(np.float32)) for image in images])
