@@ -41,9 +41,9 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 12.8 % / MSE×100 32.8 (gradient cost; with the RGB cost 21.0 % / 31.5);
+    # measured on this crop: ours 9.4 % / MSE×100 26.6 (gradient cost, 1×1 / 3×3 windows; RGB cost 19.9 % / 25.1);
     # plain DFF 43.8 % / 182
-    assert ours_bad < 15.0, (ours_bad, ours_mse)
+    assert ours_bad < 11.5, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
     # confidence means something: the confident half of the pixels is more accurate

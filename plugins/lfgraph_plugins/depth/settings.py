@@ -14,8 +14,8 @@ class DepthSettings:
 
     data_cost: Literal["gradient", "colour"] = "gradient"
     focus_weight: float = 0.3
-    focus_window: int = 7
-    cost_window: int = 3
+    focus_window: int = 3
+    cost_window: int = 1
     p1: float = 0.15
     p2: float = 1.5
     edge: float = 0.05
