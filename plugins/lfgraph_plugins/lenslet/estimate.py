@@ -165,8 +165,11 @@ def _estimate(grey: np.ndarray, *, kind: str | None, approx_pitch: float | None)
     # spreads the spots into the gaps and costs precision
     work = smooth if has_mosaic(grey) else grey
     envelope = smooth_large(smooth, 1.5 * pitch)
-    floor = float(0.02 * np.percentile(np.abs(envelope), 99)) + 1e-12
-    flat = work / np.maximum(envelope, floor)
+    # the envelope varies over 1.5 pitches: every 4th row and column give its percentile (a
+    # full-frame percentile sorts 41 M values for a floor that only clamps the dark corners)
+    floor = float(0.02 * np.percentile(np.abs(envelope[::4, ::4]), 99)) + 1e-12
+    flat = np.maximum(envelope, np.float32(floor), out=envelope)  # in place: no more full-size temporaries
+    flat = np.divide(work, flat, out=flat)
     cand, _ = spots.find_candidates(flat, smooth, pitch=pitch, sigma=sigma)
     if len(cand) < MIN_LENSLETS:
         raise ValueError(f"no lenslet grid could be found: only {len(cand)} lenslet spots detected")

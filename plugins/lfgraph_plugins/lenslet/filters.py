@@ -23,8 +23,9 @@ def as_grey(image: np.ndarray, *, what: str = "image") -> np.ndarray:
         raise ValueError(f"{what}: expected a (row, col) image, got shape {np.shape(image)}")
     if min(a.shape) < 16:
         raise ValueError(f"{what}: image {a.shape[0]}×{a.shape[1]} is too small to hold a lenslet grid")
+    finite = np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_  # nothing to check
     a = np.array(a, dtype=np.float32)
-    if not np.all(np.isfinite(a)):
+    if not finite and not np.all(np.isfinite(a)):
         raise ValueError(f"{what}: image holds non-finite values (NaN or inf)")
     return a
 

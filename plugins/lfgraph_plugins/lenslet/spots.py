@@ -13,6 +13,8 @@ stays symmetric.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
 
@@ -48,8 +50,8 @@ def find_candidates(
     (numpy.ndarray, numpy.ndarray)
         ``(n, 2)`` integer ``(y, x)`` peak positions and their flattened contrast.
     """
-    s = gaussian(flat, sigma)
-    s_raw = gaussian(raw, sigma)
+    with ThreadPoolExecutor(max_workers=2) as pool:  # OpenCV releases the GIL: both blurs at once
+        s, s_raw = pool.map(lambda img: gaussian(img, sigma), (flat, raw))
     size = max(3, int(0.6 * pitch) | 1)
     big = max(5, int(1.2 * pitch) | 1)
     ys, xs = _local_maxima(s, size // 2)
@@ -146,15 +148,14 @@ def refine_centres(
         ``(n, 2)`` refined ``(y, x)`` centres (float64) and an ``(n,)`` boolean validity mask.
     """
     init = np.asarray(init, dtype=np.float64).reshape(-1, 2)
+    image = np.ascontiguousarray(image, dtype=np.float32)
     h, w = image.shape
     half = max(1, int(np.ceil(radius)) + 2)
     gy, gx = np.mgrid[-half : half + 1, -half : half + 1]
     disc = gy * gy + gx * gx <= (radius + 1.5) ** 2  # the window never reaches further
     dy, dx = gy[disc].astype(np.int64), gx[disc].astype(np.int64)
-    image = np.pad(np.asarray(image, dtype=np.float32), half, mode="edge")
-    c = init + half
-    good = _refine_kernel(image, c, dy, dx, half, h, w, float(radius), int(max_iter), float(tol))
-    c -= half
+    c = init.copy()
+    good = _refine_kernel(image, c, dy, dx, float(radius), int(max_iter), float(tol))
     room = _border_room(c, h, w)
     ok = good & (room >= min_radius) & (np.hypot(*(c - init).T) <= max_shift)
     return c, ok
@@ -165,16 +166,21 @@ def _border_room(c: np.ndarray, h: int, w: int) -> np.ndarray:
     return np.minimum.reduce([c[:, 0], h - 1 - c[:, 0], c[:, 1], w - 1 - c[:, 1]])
 
 
-@numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _refine_kernel(image, c, dy, dx, half, h, w, radius, max_iter, tol):
-    """Iterate every spot of ``c`` (padded coordinates, updated in place); returns its validity.
+@numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def _refine_kernel(image, c, dy, dx, radius, max_iter, tol):
+    """Iterate every spot of ``c`` (updated in place); returns its validity.
 
     One spot per ``prange`` task: background = the least value inside the first window; then
     the coverage-tapered, background-subtracted centroid step, extrapolated by the contraction
     ratio of successive steps (κ in (0.2, 0.9): gain 1 / (1 − κ), capped at half a radius).
+    The background's window takes the nearest edge pixel's value outside the image (edge
+    replication); the centroid's never leaves the image (its radius shrinks to the room left).
+    The centroid sums run row by row over the pixels of the tapered disc, vectorised (sums
+    reassociated: centres agree with a sequential sum to ≈ 1e-10 px).
     """
     n = c.shape[0]
     m = dy.shape[0]
+    h, w = image.shape
     good = np.ones(n, np.bool_)
     r2 = radius * radius
     for s in numba.prange(n):
@@ -182,31 +188,42 @@ def _refine_kernel(image, c, dy, dx, half, h, w, radius, max_iter, tol):
         background = np.float32(np.inf)
         for k in range(m):
             if dy[k] * dy[k] + dx[k] * dx[k] <= r2:
-                background = min(background, image[by + dy[k], bx + dx[k]])
+                yy = min(max(by + dy[k], 0), h - 1)
+                xx = min(max(bx + dx[k], 0), w - 1)
+                background = min(background, image[yy, xx])
         prev = 0.0
         done = False
         for _ in range(max_iter):
             cy, cx = c[s, 0], c[s, 1]
-            by = min(max(np.int64(np.rint(cy)), half), h + half - 1)
-            bx = min(max(np.int64(np.rint(cx)), half), w + half - 1)
-            room = min(min(cy - half, h - 1 - (cy - half)), min(cx - half, w - 1 - (cx - half)))
+            room = min(min(cy, h - 1 - cy), min(cx, w - 1 - cx))
             rad = min(radius, max(room, 0.0))
             mass = 0.0
             sy = 0.0
             sx = 0.0
-            reach2 = (rad + 0.5) * (rad + 0.5)
-            for k in range(m):
-                yy, xx = by + dy[k], bx + dx[k]
-                ry, rx = yy - cy, xx - cx
-                d2 = ry * ry + rx * rx
-                if d2 >= reach2:  # outside the tapered disc: weight 0
+            reach = rad + 0.5
+            reach2 = reach * reach
+            # the pixels with coverage > 0, row by row (never outside the image: rad ≤ room)
+            y_lo, y_hi = max(np.int64(np.ceil(cy - reach)), 0), min(np.int64(np.floor(cy + reach)), h - 1)
+            for yy in range(y_lo, y_hi + 1):
+                ry = yy - cy
+                rem = reach2 - ry * ry
+                if rem <= 0.0:
                     continue
-                taper = min(max(rad + 0.5 - np.sqrt(d2), 0.0), 1.0)
-                v = np.float64(image[yy, xx] - background)  # float32 difference, as numpy did
-                wgt = taper * max(v, 0.0)
-                mass += wgt
-                sy += wgt * ry
-                sx += wgt * rx
+                half_w = np.sqrt(rem)
+                x_lo, x_hi = max(np.int64(np.ceil(cx - half_w)), 0), min(np.int64(np.floor(cx + half_w)), w - 1)
+                ry2 = ry * ry
+                row_mass = 0.0
+                row_sx = 0.0
+                for xx in range(x_lo, x_hi + 1):  # branch-free: vectorised
+                    rx = xx - cx
+                    taper = min(max(reach - np.sqrt(ry2 + rx * rx), 0.0), 1.0)
+                    v = np.float64(image[yy, xx] - background)  # float32 difference, as numpy did
+                    wgt = taper * max(v, 0.0)
+                    row_mass += wgt
+                    row_sx += wgt * rx
+                mass += row_mass
+                sy += row_mass * ry
+                sx += row_sx
             step_y = sy / mass
             step_x = sx / mass
             if not (mass > 0) or not np.isfinite(step_y) or not np.isfinite(step_x):
