@@ -67,9 +67,11 @@ class LensletDecode(Stage):
             return raw_ds.assign_attrs({"decode": {"passed_through": "input was already a light field"}})
         if RAW_VAR not in raw_ds:
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
-        grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"), cache_dir=ctx.cache_dir)
+        # each array is read (and its chunks verified) once: a lazily opened store re-reads on every access
         raw = np.asarray(raw_ds[RAW_VAR].values)
         white = np.asarray(raw_ds[WHITE_VAR].values) if WHITE_VAR in raw_ds else None
+        grid, grid_source = resolve_grid(raw_ds, inputs.get("grid"), cache_dir=ctx.cache_dir,
+                                         loaded={RAW_VAR: raw, WHITE_VAR: white})
         dark = np.asarray(raw_ds[DARK_VAR].values) if DARK_VAR in raw_ds else None
         bayer = params.bayer if params.bayer is not None else raw_ds.attrs.get(ATTR_RAW_BAYER, "mono")
         black = params.black_level if params.black_level is not None else raw_ds.attrs.get(ATTR_RAW_BLACK, 0.0)
@@ -137,11 +139,12 @@ def resolve_n_views(n_views: int | None, hint: Any) -> tuple[int, str]:
 
 
 def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
-                 cache_dir: Path | None = None) -> tuple[GridModel, str]:
+                 cache_dir: Path | None = None, loaded: Mapping[str, Any] | None = None) -> tuple[GridModel, str]:
     """The lenslet grid: the ``grid`` input's ``lenslet_grid`` attrs, else the raw's, else an
     estimate from the white (or raw) image using the raw's ``lenslet_hint`` — through the
     white-image grid database in ``cache_dir`` (:mod:`lfgraph_plugins.lenslet.grid_cache`):
-    estimated once per white image.
+    estimated once per white image. ``loaded`` maps variable names to arrays the caller has
+    already read from ``raw_ds`` (so a lazily opened store is not read a second time).
 
     Returns
     -------
@@ -164,7 +167,9 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
 
     hint = dict(raw_ds.attrs.get(ATTR_LENSLET_HINT) or {})
     name = WHITE_VAR if WHITE_VAR in raw_ds else RAW_VAR
-    est, reused = cached_estimate(np.asarray(raw_ds[name].values), cache_dir=cache_dir, kind=hint.get("kind"),
+    image = (loaded or {}).get(name)
+    image = np.asarray(raw_ds[name].values) if image is None else image
+    est, reused = cached_estimate(image, cache_dir=cache_dir, kind=hint.get("kind"),
                                   approx_pitch=hint.get("pitch"), what=f"input 'raw' variable {name!r}")
     return est.model, f"{'grid cache' if reused else 'estimated'} from {name!r}"
 
