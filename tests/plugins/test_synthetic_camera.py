@@ -375,6 +375,62 @@ def test_reader_returns_raw_white_and_ground_truth(tmp_path):
         reader.Params.model_validate({"size": [10, 14], "colour": 1})
 
 
+def test_source_stage_moves_the_progress_display_once_per_band(tmp_path):
+    import io
+    import re
+
+    from lfgraph import progress
+    from lfgraph.plugins import load_plugins
+    from lfgraph.stage import StageContext
+    from lfgraph_plugins.synthetic_camera.ideal import IDEAL_BAND_ROWS
+    from lfgraph_plugins.synthetic_camera.render import RENDER_BAND_ROWS
+
+    reader = load_plugins().registry.reader("synthetic-lytro")
+    params = reader.Params.model_validate({"size": [12, 16], "camera": {"noise": False}})
+    out = io.StringIO()
+    with progress.Progress(1, out=out, terminal=False, interval=0.0):
+        with progress.task("cap", "source"):
+            ds = reader().run({}, params, StageContext(capture="cap", node="source", artifact_dir=tmp_path))
+    steps = [(int(d), int(t)) for d, t in re.findall(r"^lfgraph: source cap: \d+% band (\d+)/(\d+)$", out.getvalue(), re.M)]
+    # one step per band of sensor rows of the raw, then per band of the ideal light field's view rows
+    nu, nv, ny = np.load(tmp_path / "ideal_lf.npy", mmap_mode="r").shape[:3]
+    total = math.ceil(ds["raw"].shape[0] / RENDER_BAND_ROWS) + math.ceil(nu * nv * ny / IDEAL_BAND_ROWS)
+    assert total >= 10 and steps == [(k, total) for k in range(1, total + 1)], out.getvalue()
+
+
+def test_render_does_not_depend_on_the_bands_or_threads(monkeypatch):
+    from lfgraph_plugins.synthetic_camera import ideal, render
+
+    cam = small(14, 18, noise=True)
+    scene = SceneParams(objects=[PlaneObject(name="a", distance_m=0.22, size_m=(0.01, 0.008),
+                                             rotation_deg=(0.0, 20.0, 0.0))])  # posed: the general kernels
+    a = render_capture(cam, SceneParams(), seed=5)
+    ga = ideal_light_field(cam, scene)
+    monkeypatch.setattr(render, "RENDER_BAND_ROWS", 5)
+    monkeypatch.setattr(ideal, "IDEAL_BAND_ROWS", 7)
+    for threads in (1, 2):
+        b = render_capture(cam.model_copy(update={"threads": threads}), SceneParams(), seed=5)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+        assert np.array_equal(ga, ideal_light_field(cam.model_copy(update={"threads": threads}), scene))
+
+
+def test_a_failing_band_stops_the_render_with_its_error():
+    from lfgraph_plugins.synthetic_camera.bands import run_bands
+
+    ran = []
+
+    def kernel(start, stop):
+        if start == 20:
+            raise ValueError(f"band [{start}, {stop}) failed")
+        ran.append(start)
+
+    with pytest.raises(ValueError, match=r"band \[20, 30\) failed"):
+        run_bands(kernel, 1000, band=10, threads=2)
+    assert len(ran) < 99  # the bands after it were dropped
+    with pytest.raises(ValueError, match="band must be ≥ 1"):
+        run_bands(kernel, 10, band=0, threads=1)
+
+
 @pytest.mark.parametrize("grid_source", ["true", "estimated"])
 def test_lfgraph_decode_of_the_raw_reproduces_the_ideal_light_field(grid_source):
     from lfgraph_plugins.decode import dehex, pipeline, resample

@@ -26,10 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lfgraph_plugins.synthetic_camera.ideal import ideal_light_field, ideal_weight
+from lfgraph_plugins.synthetic_camera.bands import ProgressFn
+from lfgraph_plugins.synthetic_camera.ideal import ideal_bands, ideal_light_field, ideal_weight
 from lfgraph_plugins.synthetic_camera.optics import optics
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
-from lfgraph_plugins.synthetic_camera.render import render_capture
+from lfgraph_plugins.synthetic_camera.render import render_bands, render_capture
 from lfgraph_plugins.synthetic_camera.scene import resolve_scene
 
 LFR_NAME = "capture.LFR"
@@ -82,7 +83,7 @@ def white_metadata(camera: CameraParams) -> dict:
 
 
 def write_synthetic_capture(folder: str | Path, camera: CameraParams, scene: SceneParams, *, seed: int = 0,
-                            ideal_lf: bool = True) -> dict[str, Path]:
+                            ideal_lf: bool = True, progress: ProgressFn | None = None) -> dict[str, Path]:
     """Render a capture and write it (see the module docstring for the layout).
 
     Parameters
@@ -95,6 +96,9 @@ def write_synthetic_capture(folder: str | Path, camera: CameraParams, scene: Sce
         Noise seed.
     ideal_lf : bool, keyword-only
         Also write ``ideal_lf.npy`` and ``ideal_weight.npy`` (memory-mapped while written).
+    progress : callable, keyword-only, optional
+        ``progress(done, total)`` after each band the render and the ideal light field are
+        computed in (one count over both).
 
     Returns
     -------
@@ -109,7 +113,10 @@ def write_synthetic_capture(folder: str | Path, camera: CameraParams, scene: Sce
     folder.mkdir(parents=True, exist_ok=True)
     opt = optics(camera)
     planes = resolve_scene(camera, scene, opt)
-    raw, white, truth = render_capture(camera, scene, seed=seed, planes=planes)
+    n_render = render_bands(camera)
+    total = n_render + (ideal_bands(camera) if ideal_lf else 0)
+    report = None if progress is None else (lambda done, _: progress(done, total))
+    raw, white, truth = render_capture(camera, scene, seed=seed, planes=planes, progress=report)
     md, private = capture_metadata(camera)
     paths = {"lfr": folder / LFR_NAME, "white_images": folder / WHITE_DIR}
     write_lfr(paths["lfr"], metadata=md, raw=raw, private_metadata=private)
@@ -121,7 +128,7 @@ def write_synthetic_capture(folder: str | Path, camera: CameraParams, scene: Sce
         shape = (n, n, *opt.decoded_shape)
         paths["ideal_lf"], paths["ideal_weight"] = folder / "ideal_lf.npy", folder / "ideal_weight.npy"
         lf = np.lib.format.open_memmap(paths["ideal_lf"], mode="w+", dtype=np.float32, shape=shape + (3,))
-        ideal_light_field(camera, scene, out=lf, planes=planes)
+        ideal_light_field(camera, scene, out=lf, planes=planes, progress=progress, done=n_render, total=total)
         lf.flush()
         del lf
         np.save(paths["ideal_weight"], ideal_weight(camera))

@@ -20,11 +20,14 @@ import numpy as np
 
 from lfgraph.model import view_offsets
 from lfgraph_plugins.lenslet.grid_model import GridModel
+from lfgraph_plugins.synthetic_camera.bands import ProgressFn, band_ranges, kernel_threads, run_bands
 from lfgraph_plugins.synthetic_camera.optics import Optics, optics
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
 from lfgraph_plugins.synthetic_camera.scene import Plane, pack_scene, resolve_scene
 
 ROI_MARGIN = 2
+#: Image rows (of all views, one view after another) per ideal-light-field task / progress step.
+IDEAL_BAND_ROWS = 64
 ALPHA_FORMULA = ("alpha(z) = kappa(z) * view_step / spacing, kappa(z) = B_z / (g * (P_z - B_z * P_s / B_s)), "
                  "P_z = 1 - z/f, B_z = (L_M * P_z + z) / L_m; telecentric (stop in the front focal plane): "
                  "kappa(z) = (L_M - f*z/(z - f)) / L_m")
@@ -51,7 +54,8 @@ def _decoded_centres(opt: Optics) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarray | None = None,
-                      planes: list[Plane] | None = None, grid: GridModel | None = None) -> np.ndarray:
+                      planes: list[Plane] | None = None, grid: GridModel | None = None,
+                      progress: ProgressFn | None = None, done: int = 0, total: int | None = None) -> np.ndarray:
     """Return the ideal decoded light field of a capture.
 
     Parameters
@@ -65,6 +69,10 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
         Already resolved planes (saves rebuilding the textures).
     grid : GridModel, keyword-only, optional
         Lay the decoded pixels on this grid instead of the camera's (see :func:`for_grid`).
+    progress : callable, keyword-only, optional
+        ``progress(done, total)`` after each band of :data:`IDEAL_BAND_ROWS` image rows (the
+        views' rows one after another; see :func:`ideal_bands`); ``done`` / ``total`` as in
+        :func:`.bands.run_bands` (a count shared with the render).
 
     Returns
     -------
@@ -81,7 +89,7 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
         out = np.empty(shape, np.float32)
     elif out.shape != shape or out.dtype != np.float32:
         raise ValueError(f"out must be float32 of shape {shape}, got {out.dtype} {out.shape}")
-    from lfgraph_plugins.synthetic_camera.kernels import ideal_views
+    from lfgraph_plugins.synthetic_camera import kernels
 
     my, mx = _decoded_centres(opt)
     g = opt.g
@@ -91,12 +99,23 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
     d = np.array([opt.view_offset_raw(offs[i], offs[j]) for i, j in ij]).reshape(-1, 2) * opt.pix
     scene = pack_scene(planes, optics(camera))
     if len(scene.p):
-        ideal_views(*scene, cx, cy, np.ascontiguousarray(d[:, 1]), np.ascontiguousarray(d[:, 0]),
-                    np.ascontiguousarray(mx * (1 - g)), np.ascontiguousarray(my * (1 - g)),
-                    ij[:, 0].copy(), ij[:, 1].copy(), out)
+        ideal_views = kernels.ideal_views_general if kernels.is_general(scene.lens) else kernels.ideal_views
+        args = (*scene, cx, cy, np.ascontiguousarray(d[:, 1]), np.ascontiguousarray(d[:, 0]),
+                np.ascontiguousarray(mx * (1 - g)), np.ascontiguousarray(my * (1 - g)),
+                ij[:, 0].copy(), ij[:, 1].copy())
+        run_bands(lambda t0, t1: ideal_views(*args, t0, t1, out), len(ij) * ny, band=IDEAL_BAND_ROWS,
+                  threads=kernel_threads(camera.threads), progress=progress, done=done, total=total)
     else:
         out[...] = 0
+        if progress is not None:
+            progress(done + ideal_bands(camera), total if total is not None else done + ideal_bands(camera))
     return out
+
+
+def ideal_bands(camera: CameraParams) -> int:
+    """How many bands (progress steps) :func:`ideal_light_field` renders in."""
+    n = camera.decode.n_views
+    return len(band_ranges(n * n * optics(camera).decoded_shape[0], IDEAL_BAND_ROWS))
 
 
 def ideal_weight(camera: CameraParams, *, grid: GridModel | None = None) -> np.ndarray:

@@ -3,12 +3,20 @@
 One implementation of each step, used by the full-sensor render (:mod:`.render`) and by the
 ideal light field (:mod:`.ideal`, through :func:`.scene.shade`):
 
-* :func:`ray_hit` — the nearest plane a ray (lenslet centre ``c``, offset ``δ``, metres)
-  meets and where (scene metres); :func:`texture_sample` — bilinear texture lookup;
-* :func:`shade_rays` — radiance of many rays (``prange`` over rays);
-* :func:`render_rows` — per sensor pixel: its ``n_s × n_s`` sub-samples, the nearest
+* :func:`ray_hit_planar` / :func:`ray_hit_general` — the nearest plane a ray (lenslet centre
+  ``c``, offset ``δ``, metres) meets and where (scene metres); :func:`texture_sample` —
+  bilinear texture lookup;
+* :func:`shade_rays` — radiance of many rays;
+* :func:`render_band` — per sensor pixel: its ``n_s × n_s`` sub-samples, the nearest
   micro-image centre, the stop test, the ``cos⁴θ`` weight and the radiance of the ray, summed
-  into the white-image and scene irradiance (``prange`` over sensor rows; no temporaries).
+  into the white-image and scene irradiance (a band of sensor rows; no frame-sized temporaries).
+
+The kernels are serial ``nogil`` functions of a range of rows: the callers run bands of rows on
+a thread pool (:mod:`.bands`), which reports progress per band and compiles several times
+faster than ``prange`` loops (no parfor pipeline). Each kernel that traces rays comes in a
+planar variant and a ``_general`` one (posed planes, lens distortion), built from one inline
+body that takes the ``ray_hit_*`` function; the caller picks by :func:`is_general`, so a
+fronto-parallel scene — the demo's — never compiles the general path.
 
 The arithmetic is that of the earlier numpy formulation, operation for operation, in the same
 precision (float32 geometry; float64 bilinear weights; sub-sample sums in numpy's order:
@@ -18,7 +26,7 @@ so when extending: every constant is a float32 argument (a bare ``1.0`` would pr
 expression to float64), and no ``fastmath`` (it would fuse multiply-adds).
 
 Extending the camera (object poses, lens distortion, camera yaw) means extending
-:func:`ray_hit` (plane intersection) or :func:`subsample_ray` (the ray of a sensor point): the
+:func:`ray_hit_general` (plane intersection) or :func:`subsample_ray` (the ray of a sensor point): the
 render and the ideal light field both go through them.
 
 The scene is packed by :func:`.scene.pack_scene` into flat arrays: per plane ``(P_Z, B_Z)``,
@@ -57,17 +65,19 @@ def texture_sample(tex_data, off, h, w, x0, y0, texel, xw, yw, ch):
 
 
 @numba.njit(inline="always", **_JIT)
-def ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
+def ray_hit_planar(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
     """``(k, xw, yw)``: the nearest plane the ray meets, and where (texture coordinates); ``k = −1`` if none.
 
-    The ray through lenslet centre ``c`` with offset ``δ`` meets the plane at distance ``Z`` at
-    scene ``B_Z·δ − P_Z·c`` (see :mod:`.optics`); planes are ordered nearest first; planes
-    with ``skip[k]`` set are ignored (they cannot be hit by these rays). ``lens[0] == 0`` (no
-    posed plane, no distortion) is that float32 formulation, bit for bit; otherwise
-    :func:`ray_hit_general`.
+    For scenes of fronto-parallel planes seen without lens distortion (``lens[0] == 0``; the
+    arguments ``posed … lens`` are unused). The ray through lenslet centre ``c`` with offset
+    ``δ`` meets the plane at distance ``Z`` at scene ``B_Z·δ − P_Z·c`` (see :mod:`.optics`);
+    planes are ordered nearest first; planes with ``skip[k]`` set are ignored (they cannot be
+    hit by these rays). Float32, bit for bit the original formulation. Otherwise
+    :func:`ray_hit_general` (same arguments); each kernel comes in both variants and the caller
+    picks one for the scene (:func:`is_general`), so a scene compiles and runs only the code it
+    needs — one ``if`` between the two inside the loop would slow the planar rays ≈ 5× (the
+    general branch's array arguments keep their reference counting in the hot loop).
     """
-    if lens[0] != 0:
-        return ray_hit_general(has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
     for k in range(p.shape[0]):
         if skip[k]:
             continue
@@ -80,8 +90,13 @@ def ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
     return -1, np.float32(0), np.float32(0)
 
 
+def is_general(lens) -> bool:
+    """Whether a packed scene needs :func:`ray_hit_general` (posed planes or lens distortion)."""
+    return bool(lens[0] != 0)
+
+
 @numba.njit(inline="always", **_JIT)
-def ray_hit_general(has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
+def ray_hit_general(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip):
     """The nearest hit (float64) with posed planes and the main lens' radial distortion.
 
     The object-space ray is ``X(Z) = X0 + Z·S`` (lens frame), ``X0 = (L_M/L_m)·δ − c``,
@@ -141,25 +156,24 @@ def ray_hit_general(has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, ski
 
 
 @numba.njit(inline="always", **_JIT)
-def shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+def shade_one(hit, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
               posed, pose, zmin, lens, cx, cy, dx, dy, ch, skip):
-    """Radiance (float64) of one ray in channel ``ch``; 0 when it meets no plane."""
-    k, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
+    """Radiance (float64) of one ray in channel ``ch``; 0 when it meets no plane (``hit``: a ``ray_hit_*``)."""
+    k, xw, yw = hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx, cy, dx, dy, skip)
     if k < 0:
         return 0.0
     return texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k], tex_texel[k],
                           xw, yw, ch)
 
 
-@numba.njit(parallel=True, **_JIT)
-def shade_rays(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-               posed, pose, zmin, lens, cx, cy, dx, dy, channel, out):
-    """Radiance of rays into ``out``: ``(n,)`` for a channel per ray, ``(n, 3)`` RGB when ``channel`` is empty."""
+@numba.njit(inline="always", **_JIT)
+def _shade_rays(hit, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                posed, pose, zmin, lens, cx, cy, dx, dy, channel, out):
     n = cx.shape[0]
     rgb = channel.shape[0] == 0
     skip = np.zeros(p.shape[0], np.bool_)
-    for i in numba.prange(n):
-        k, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[i], cy[i], dx[i], dy[i], skip)
+    for i in range(n):
+        k, xw, yw = hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[i], cy[i], dx[i], dy[i], skip)
         if k < 0:
             if rgb:
                 for c in range(3):
@@ -174,6 +188,25 @@ def shade_rays(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_
         else:
             out[i, 0] = texture_sample(tex_data, tex_off[k], tex_h[k], tex_w[k], tex_x0[k], tex_y0[k],
                                        tex_texel[k], xw, yw, channel[i])
+
+
+@numba.njit(**_JIT)
+def shade_rays(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+               posed, pose, zmin, lens, cx, cy, dx, dy, channel, out):
+    """Radiance of rays into ``out``: ``(n,)`` for a channel per ray, ``(n, 3)`` RGB when ``channel`` is empty.
+
+    Planar scenes (:func:`ray_hit_planar`); :func:`shade_rays_general` otherwise.
+    """
+    _shade_rays(ray_hit_planar, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                posed, pose, zmin, lens, cx, cy, dx, dy, channel, out)
+
+
+@numba.njit(**_JIT)
+def shade_rays_general(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                       posed, pose, zmin, lens, cx, cy, dx, dy, channel, out):
+    """:func:`shade_rays` with :func:`ray_hit_general`."""
+    _shade_rays(ray_hit_general, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                posed, pose, zmin, lens, cx, cy, dx, dy, channel, out)
 
 
 @numba.njit(inline="always", **_JIT)
@@ -265,28 +298,22 @@ def _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv):
                 dyv[k, col] = dy
 
 
-@numba.njit(parallel=True, **_JIT)
-def render_rows(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
-                p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                posed, pose, zmin, lens, e_scene, e_white):
-    """Irradiance of sensor rows ``r0 … r0 + n_rows − 1`` into ``e_scene`` / ``e_white`` (float32).
-
-    ``sub`` are the sub-sample offsets, ``chan_sites`` the ``(2, 2)`` Bayer colour index,
-    ``skip[i, k]`` marks the planes row ``i``'s band cannot see (skipped, as the numpy version
-    did). ``shade_scene`` False fills ``e_white`` only.
-    """
+@numba.njit(inline="always", **_JIT)
+def _render_band(hit, r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
+                 p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                 posed, pose, zmin, lens, e_scene, e_white):
     n_s = sub.shape[0]
     n = n_s * n_s
     norm = np.float32(1.0 / n)
-    for i in numba.prange(n_rows):
+    wv = np.empty((n, width), np.float32)
+    cxv = np.empty((n, width), np.float32)
+    cyv = np.empty((n, width), np.float32)
+    dxv = np.empty((n, width), np.float32)
+    dyv = np.empty((n, width), np.float32)
+    vals = np.empty(n, np.float32)
+    for i in range(n_rows):
         row = r0 + i
-        wv = np.empty((n, width), np.float32)
-        cxv = np.empty((n, width), np.float32)
-        cyv = np.empty((n, width), np.float32)
-        dxv = np.empty((n, width), np.float32)
-        dyv = np.empty((n, width), np.float32)
         _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv)
-        vals = np.empty(n, np.float32)
         for col in range(width):
             for k in range(n):
                 vals[k] = wv[k, col]
@@ -299,26 +326,51 @@ def render_rows(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
                 wgt = wv[k, col]
                 rad = np.float32(0)
                 if wgt > 0:
-                    rad = np.float32(shade_one(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0,
+                    rad = np.float32(shade_one(hit, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0,
                                                tex_texel, tex_data, posed, pose, zmin, lens, cxv[k, col],
                                                cyv[k, col], dxv[k, col], dyv[k, col], ch, skip[i]))
                 vals[k] = rad * wgt
             e_scene[i, col] = numpy_order_sum(vals, n) * norm
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
+def render_band(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
+                p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                posed, pose, zmin, lens, e_scene, e_white):
+    """Irradiance of sensor rows ``r0 … r0 + n_rows − 1`` into ``e_scene`` / ``e_white`` (float32).
+
+    ``sub`` are the sub-sample offsets, ``chan_sites`` the ``(2, 2)`` Bayer colour index,
+    ``skip[i, k]`` marks the planes row ``i``'s band cannot see (skipped, as the numpy version
+    did). ``shade_scene`` False fills ``e_white`` only. Planar scenes; :func:`render_band_general`
+    otherwise. Serial (``nogil``): the caller runs bands of rows on a thread pool
+    (:func:`.render.render_irradiance`).
+    """
+    _render_band(ray_hit_planar, r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene, p, b, has_rect, rect,
+                 tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data, posed, pose, zmin, lens, e_scene, e_white)
+
+
+@numba.njit(**_JIT)
+def render_band_general(r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene,
+                        p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                        posed, pose, zmin, lens, e_scene, e_white):
+    """:func:`render_band` with :func:`ray_hit_general`."""
+    _render_band(ray_hit_general, r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene, p, b, has_rect, rect,
+                 tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data, posed, pose, zmin, lens, e_scene, e_white)
+
+
+@numba.njit(**_JIT)
 def exposure_levels(irradiance, exposure, resp, chan_sites, row0, out):
     """``out = float64(irradiance · exposure · resp[colour])`` (float32 products, as numpy did)."""
-    for i in numba.prange(irradiance.shape[0]):
+    for i in range(irradiance.shape[0]):
         r = (row0 + i) % 2
         for j in range(irradiance.shape[1]):
             out[i, j] = np.float64(irradiance[i, j] * exposure * resp[chan_sites[r, j % 2]])
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
 def digital_numbers(level, scale, black, span, top, out):
     """``out = uint16(clip(rint(black + span · level / scale), 0, top))`` (float64)."""
-    for i in numba.prange(level.shape[0]):
+    for i in range(level.shape[0]):
         for j in range(level.shape[1]):
             v = level[i, j]
             if scale != 1.0:
@@ -327,11 +379,11 @@ def digital_numbers(level, scale, black, span, top, out):
             out[i, j] = np.uint16(min(max(dn, 0.0), top))
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
 def stop_weight(ddx_pix, ddy_pix, mx_tail, my_tail, lm2, out):
     """``out[k] = 1 / (1 + (dx² + dy²) / lm2)²`` with ``dx = ddx_pix[k] + mx_tail`` (float64, then float32)."""
     ny, nx = mx_tail.shape
-    for k in numba.prange(ddx_pix.shape[0]):
+    for k in range(ddx_pix.shape[0]):
         for y in range(ny):
             for x in range(nx):
                 dx = ddx_pix[k] + mx_tail[y, x]
@@ -340,26 +392,44 @@ def stop_weight(ddx_pix, ddy_pix, mx_tail, my_tail, lm2, out):
                 out[k, y, x] = np.float32(1.0 / (q * q))
 
 
-@numba.njit(parallel=True, **_JIT)
-def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, out):
-    """RGB radiance of views ``(view_i[k], view_j[k])`` into ``out[i, j, y, x, :]``.
-
-    The ray of decoded pixel ``(y, x)`` in view ``k`` has lenslet centre ``(cx, cy)[y, x]``
-    (float32) and offset ``δ = float32(ddx_pix[k] + mx_tail[y, x])`` (likewise ``y``).
-    """
+@numba.njit(inline="always", **_JIT)
+def _ideal_views(hit, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
     ny, nx = cx.shape
     skip = np.zeros(p.shape[0], np.bool_)
-    for t in numba.prange(view_i.shape[0] * ny):
+    for t in range(t0, t1):
         k, y = t // ny, t % ny
         i, j = view_i[k], view_j[k]
         for x in range(nx):
             dx = np.float32(ddx_pix[k] + mx_tail[y, x])
             dy = np.float32(ddy_pix[k] + my_tail[y, x])
-            h, xw, yw = ray_hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[y, x], cy[y, x], dx, dy, skip)
+            h, xw, yw = hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[y, x], cy[y, x], dx, dy, skip)
             for c in range(3):
                 if h < 0:
                     out[i, j, y, x, c] = 0
                 else:
                     out[i, j, y, x, c] = texture_sample(tex_data, tex_off[h], tex_h[h], tex_w[h], tex_x0[h],
                                                         tex_y0[h], tex_texel[h], xw, yw, c)
+
+
+@numba.njit(**_JIT)
+def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
+    """RGB radiance of views ``(view_i[k], view_j[k])`` into ``out[i, j, y, x, :]``, image rows ``t0 … t1 − 1``.
+
+    Row ``t`` is row ``t % ny`` of view ``t // ny``. The ray of decoded pixel ``(y, x)`` in view
+    ``k`` has lenslet centre ``(cx, cy)[y, x]`` (float32) and offset
+    ``δ = float32(ddx_pix[k] + mx_tail[y, x])`` (likewise ``y``). Serial (``nogil``): the caller
+    runs bands of rows on a thread pool (:func:`.ideal.ideal_light_field`). Planar scenes;
+    :func:`ideal_views_general` otherwise.
+    """
+    _ideal_views(ray_hit_planar, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out)
+
+
+@numba.njit(**_JIT)
+def ideal_views_general(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                        posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
+    """:func:`ideal_views` with :func:`ray_hit_general`."""
+    _ideal_views(ray_hit_general, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
+                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out)

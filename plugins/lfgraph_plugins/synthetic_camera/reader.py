@@ -48,12 +48,14 @@ class SyntheticLytro(Reader):
     outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS}
 
     def run(self, inputs, params, ctx):
+        from lfgraph import progress
         from lfgraph_plugins.lytro.capture import load_lfr
         from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture  # SciPy loads at run
 
         camera = resolve_camera(params)
         paths = write_synthetic_capture(ctx.artifact_dir, camera, params.scene, seed=params.seed,
-                                        ideal_lf=params.ideal_lf)
+                                        ideal_lf=params.ideal_lf,
+                                        progress=lambda done, total: progress.report(done, total, what="band"))
         ds = load_lfr(paths["lfr"], white_images=paths["white_images"])
         truth = json.loads(paths["ground_truth"].read_text(encoding="utf-8"))
         ds.attrs[ATTR_GROUND_TRUTH] = json_attr({k: v for k, v in truth.items() if k != "files"})

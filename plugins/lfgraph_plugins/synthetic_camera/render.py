@@ -16,9 +16,10 @@ enabled, rounded and clipped to the 10-bit range. The white image is the same ca
 uniform white diffuser (``E`` = the vignetting alone). Noise is drawn per sensor row from
 ``default_rng([seed, stream, row])``, so any ``rows`` subset of a frame is identical to the
 same rows of the whole frame. The integration runs in the compiled :mod:`.kernels` on
-``threads`` threads (one sensor row per task, no frame-sized temporaries; a full frame peaks at
-≈ 1.2 GB RSS with its ideal light field) and is bit-identical to the numpy formulation it
-replaced; ``band_rows`` only groups rows for culling the objects a band cannot see. Each
+``threads`` threads (bands of :data:`RENDER_BAND_ROWS` sensor rows from a shared queue, one
+progress step each; no frame-sized temporaries; a full frame peaks at ≈ 1.2 GB RSS with its
+ideal light field) and is bit-identical to the numpy formulation it replaced; ``band_rows``
+only groups rows for culling the objects a band cannot see. Each
 pixel sees only through its nearest lenslet: where micro-images overlap (f/2 with the 40.6 µm
 MLA–sensor distance: radius 7.25 px against the 7.14 px half pitch) the neighbour's light is
 dropped, as a hexagonal lenslet aperture would.
@@ -29,6 +30,7 @@ from __future__ import annotations
 import math
 import numpy as np
 
+from lfgraph_plugins.synthetic_camera.bands import ProgressFn, band_ranges, kernel_threads, run_bands
 from lfgraph_plugins.synthetic_camera.optics import Optics, optics
 from lfgraph_plugins.synthetic_camera.params import CameraParams, SceneParams
 from lfgraph_plugins.synthetic_camera.scene import Plane, pack_scene, resolve_scene
@@ -37,6 +39,9 @@ from lfgraph_plugins.synthetic_camera.scene import Plane, pack_scene, resolve_sc
 BAYER_SITES = {"GRBG": ((1, 0), (2, 1))}
 _CAPTURE, _WHITE = 0, 1
 _DIGITAL_ROWS = 256  # rows converted per block (bounds the float64 temporaries)
+#: Sensor rows per render task (and progress step): small enough to balance 2 threads and move
+#: the progress bar, large enough that the per-call overhead (≈ 10 µs) is negligible.
+RENDER_BAND_ROWS = 16
 
 
 def bayer_channels(shape: tuple[int, int], pattern: str = "GRBG", *, row0: int = 0) -> np.ndarray:
@@ -48,7 +53,8 @@ def bayer_channels(shape: tuple[int, int], pattern: str = "GRBG", *, row0: int =
 
 
 def render_capture(camera: CameraParams, scene: SceneParams, *, rows: tuple[int, int] | None = None,
-                   seed: int = 0, planes: list[Plane] | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+                   seed: int = 0, planes: list[Plane] | None = None,
+                   progress: ProgressFn | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """Render a raw capture of ``scene`` and the matching white image.
 
     Parameters
@@ -64,6 +70,8 @@ def render_capture(camera: CameraParams, scene: SceneParams, *, rows: tuple[int,
         Noise seed.
     planes : list of Plane, keyword-only, optional
         ``scene`` already resolved by :func:`~.scene.resolve_scene` (saves rebuilding textures).
+    progress : callable, keyword-only, optional
+        ``progress(done, total)`` per band of :data:`RENDER_BAND_ROWS` sensor rows rendered.
 
     Returns
     -------
@@ -75,7 +83,7 @@ def render_capture(camera: CameraParams, scene: SceneParams, *, rows: tuple[int,
     from lfgraph_plugins.synthetic_camera.ideal import ground_truth
 
     planes = resolve_scene(camera, scene, optics(camera)) if planes is None else planes
-    e_scene, e_white = render_irradiance(camera, planes, rows=rows)
+    e_scene, e_white = render_irradiance(camera, planes, rows=rows, progress=progress)
     r0 = 0 if rows is None else int(rows[0])
     raw = to_digital(camera, e_scene, exposure=camera.exposure, noise=camera.noise, seed=seed,
                      stream=_CAPTURE, row0=r0)
@@ -84,17 +92,24 @@ def render_capture(camera: CameraParams, scene: SceneParams, *, rows: tuple[int,
     return raw, white, ground_truth(camera, scene, planes=planes)
 
 
+def render_bands(camera: CameraParams, *, rows: tuple[int, int] | None = None) -> int:
+    """How many bands (progress steps) :func:`render_irradiance` renders ``rows`` in."""
+    r0, r1 = (0, camera.height) if rows is None else (int(rows[0]), int(rows[1]))
+    return len(band_ranges(max(r1 - r0, 0), RENDER_BAND_ROWS))
+
+
 def render_irradiance(camera: CameraParams, planes: list[Plane] | None, *,
-                      rows: tuple[int, int] | None = None) -> tuple[np.ndarray | None, np.ndarray]:
+                      rows: tuple[int, int] | None = None, progress: ProgressFn | None = None,
+                      done: int = 0, total: int | None = None) -> tuple[np.ndarray | None, np.ndarray]:
     """Pixel irradiance of the scene (in each pixel's Bayer colour) and of the white diffuser.
 
     ``planes`` ``None`` renders the white image only (the first result is then ``None``).
     Returns float32 ``(rows, cols)`` arrays (1 = a white surface at a micro-image centre).
-    Runs the compiled :func:`.kernels.render_rows` on ``camera.threads`` threads.
+    Runs the compiled :func:`.kernels.render_band` on bands of :data:`RENDER_BAND_ROWS` rows,
+    ``camera.threads`` at a time (:func:`.bands.run_bands`), calling ``progress(done, total)``
+    after each band (``done`` / ``total`` as there: a count shared with other steps).
     """
-    import numba
-
-    from lfgraph_plugins.synthetic_camera.kernels import render_rows
+    from lfgraph_plugins.synthetic_camera import kernels
 
     opt = optics(camera)
     r0, r1 = (0, camera.height) if rows is None else (int(rows[0]), int(rows[1]))
@@ -106,14 +121,17 @@ def render_irradiance(camera: CameraParams, planes: list[Plane] | None, *,
     n_s = camera.supersample
     sub = ((np.arange(n_s) + 0.5) / n_s - 0.5).astype(np.float32)
     sites = np.asarray(BAYER_SITES[camera.bayer], np.int64)
-    before = numba.get_num_threads()
-    numba.set_num_threads(max(1, min(camera.threads, numba.config.NUMBA_NUM_THREADS)))
-    try:
-        render_rows(r0, r1 - r0, camera.width, sub, geometry_vector(opt), sites,
-                    _skip_mask(planes or [], r0, r1, camera.band_rows), planes is not None, *scene,
-                    e_scene, e_white)
-    finally:
-        numba.set_num_threads(before)
+    geo = geometry_vector(opt)
+    skip = _skip_mask(planes or [], r0, r1, camera.band_rows)
+    shade_scene = planes is not None
+    render_band = kernels.render_band_general if kernels.is_general(scene.lens) else kernels.render_band
+
+    def band(start: int, stop: int) -> None:
+        render_band(r0 + start, stop - start, camera.width, sub, geo, sites, skip[start:stop], shade_scene, *scene,
+                    e_scene[start:stop] if shade_scene else e_scene, e_white[start:stop])
+
+    run_bands(band, r1 - r0, band=RENDER_BAND_ROWS, threads=kernel_threads(camera.threads), progress=progress, done=done,
+              total=total)
     return (e_scene if planes is not None else None), e_white
 
 

@@ -254,9 +254,9 @@ def shade(planes: list[Plane] | PackedScene, cx: np.ndarray, cy: np.ndarray, dx:
     -------
     numpy.ndarray
         ``(n,)`` or ``(n, 3)`` float32; 0 where a ray meets no plane (the nearest plane whose
-        rectangle holds the ray's hit point is what it sees; see :func:`.kernels.ray_hit`).
+        rectangle holds the ray's hit point is what it sees; see :func:`.kernels.ray_hit_planar`).
     """
-    from lfgraph_plugins.synthetic_camera.kernels import shade_rays
+    from lfgraph_plugins.synthetic_camera import kernels
 
     scene = planes if isinstance(planes, PackedScene) else pack_scene(planes, opt)
     f32 = lambda a: np.ascontiguousarray(a, np.float32)  # noqa: E731
@@ -269,5 +269,6 @@ def shade(planes: list[Plane] | PackedScene, cx: np.ndarray, cy: np.ndarray, dx:
         out = np.zeros((n, 1), np.float32)
         chan = np.ascontiguousarray(channel, np.int64)
     if len(scene.p):
-        shade_rays(*scene, cx, cy, dx, dy, chan, out)
+        kernel = kernels.shade_rays_general if kernels.is_general(scene.lens) else kernels.shade_rays
+        kernel(*scene, cx, cy, dx, dy, chan, out)
     return out if channel is None else out[:, 0]
