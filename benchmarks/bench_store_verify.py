@@ -15,8 +15,10 @@ chunk per view), with the same codecs minus the checksum, and as a ``.npy`` file
   (marker, manifest, metadata), then every chunk read once, its CRC-32C checked and
   Blosc-decoded into the output (``lfgraph.chunkread``).
 
-Prints each median and its ratio to ``numpy.load``. The speed issue's target is the last
-ratio ≤ 2.
+The rows are interleaved (each round times every row once, in turn), so a change of the
+machine's load hits all of them alike. Prints each median, its ratio to ``numpy.load`` and the
+median of the per-round ratios, with the process CPU time per call. The speed issue's target is
+the last row's ratio ≤ 2.
 """
 
 from __future__ import annotations
@@ -31,18 +33,22 @@ import numpy as np
 import xarray as xr
 
 
-def _median(fn, runs: int) -> float:
-    times = []
+def _interleaved(rows: dict, runs: int) -> tuple[dict, dict]:
+    """Per row, the wall and process-CPU seconds of each round (every row once per round)."""
+    wall = {name: [] for name in rows}
+    cpu = {name: [] for name in rows}
     for _ in range(runs):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for name, fn in rows.items():
+            start, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[name].append(time.perf_counter() - start)
+            cpu[name].append(time.process_time() - c0)
+    return wall, cpu
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--runs", type=int, default=7)
     parser.add_argument("--shape", type=int, nargs=5, default=[13, 13, 217, 313, 3])
     args = parser.parse_args()
 
@@ -73,11 +79,18 @@ def main() -> None:
         }
         for fn in rows.values():  # warm the page cache and imports
             fn()
-        medians = {name: _median(fn, args.runs) for name, fn in rows.items()}
-    base = medians["numpy.load (baseline)"]
-    print(f"light field {tuple(args.shape)} float32, {data.nbytes / 1e6:.0f} MB; medians of {args.runs} runs")
-    for name, seconds in medians.items():
-        print(f"  {name:32s} {seconds * 1000:8.1f} ms   {seconds / base:5.2f}× numpy.load")
+        wall, cpu = _interleaved(rows, args.runs)
+    import os
+
+    base_name = "numpy.load (baseline)"
+    base = statistics.median(wall[base_name])
+    print(f"light field {tuple(args.shape)} float32, {data.nbytes / 1e6:.0f} MB; medians of {args.runs} "
+          f"interleaved rounds; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    for name in rows:
+        seconds = statistics.median(wall[name])
+        per_round = statistics.median(w / b for w, b in zip(wall[name], wall[base_name]))
+        print(f"  {name:32s} {seconds * 1000:8.1f} ms   {seconds / base:5.2f}× numpy.load "
+              f"(per round {per_round:4.2f}×)   CPU {statistics.median(cpu[name]) * 1000:6.1f} ms")
 
 
 if __name__ == "__main__":

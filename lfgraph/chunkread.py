@@ -9,16 +9,25 @@ For the one pipeline lfgraph writes (:func:`lfgraph.store.codec_encoding`: littl
 which stays lazy (a stage reading one view reads one chunk) and verifies each chunk it reads
 exactly once, raising :class:`lfgraph.integrity.CorruptStore` naming store, array and chunk.
 Any other layout keeps zarr's path (its ``crc32c`` codec verifies as it decodes).
+
+The chunks of one read are read, checked and decoded by a small thread pool (one thread per
+core: file reads, the hardware CRC-32C of the ``crc32c`` package and Blosc decoding all release
+the GIL), each thread into a compressed-bytes buffer of its own that is reused from chunk to
+chunk (no fresh allocation — and page faults — per chunk), each whole chunk decoded straight into
+its place in the output.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import google_crc32c
+import crc32c
 import numpy as np
 import xarray as xr
 from numcodecs import blosc
@@ -64,6 +73,7 @@ class VerifiedChunks(BackendArray):
         for (start, stop, step), c in zip(ranges, self.chunk_shape):
             last = start + (len(range(start, stop, step)) - 1) * step
             per_axis.append(range(start // c, last // c + 1))
+        jobs = []
         for index in itertools.product(*per_axis):
             src, dst = [], []
             for (start, stop, step), c, i in zip(ranges, self.chunk_shape, index):
@@ -75,17 +85,22 @@ class VerifiedChunks(BackendArray):
                 src.append(slice(first - lo, end - lo, step))
                 dst.append(slice((first - start) // step, (first - start) // step + len(range(first, end, step))))
             else:
-                self._chunk_into(index, out, tuple(src), tuple(dst))
+                jobs.append((index, tuple(src), tuple(dst)))
+        if len(jobs) < 2 or _THREADS < 2:
+            for job in jobs:
+                self._chunk_into(out, *job)
+            return
+        # every job writes its own part of `out`; the first error (a corrupt chunk) is raised
+        for future in [_pool().submit(self._chunk_into, out, *job) for job in jobs]:
+            future.result()
 
-    def _chunk_into(self, index: tuple[int, ...], out: np.ndarray, src: tuple, dst: tuple) -> None:
+    def _chunk_into(self, out: np.ndarray, index: tuple[int, ...], src: tuple, dst: tuple) -> None:
         key = "/".join(["c", *map(str, index)])
-        try:
-            data = (self.store / self.name / key).read_bytes()
-        except FileNotFoundError:  # never written (all fill value); the manifest vouches for it
+        view = _read_chunk(self.store / self.name / key)
+        if view is None:  # never written (all fill value); the manifest vouches for it
             out[dst] = self.fill_value
             return
-        view = memoryview(data)
-        if len(data) < 4 or google_crc32c.value(view[:-4]) != int.from_bytes(data[-4:], "little"):
+        if len(view) < 4 or crc32c.crc32c(view[:-4]) != int.from_bytes(view[-4:], "little"):
             raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: checksum mismatch; "
                                            "the chunk is corrupt")
         whole = all(s == slice(0, c, 1) for s, c in zip(src, self.chunk_shape))
@@ -96,6 +111,48 @@ class VerifiedChunks(BackendArray):
         chunk = np.empty(self.chunk_shape, dtype=self.dtype)
         blosc.decompress(view[:-4], chunk)
         out[dst] = chunk[src]
+
+
+#: Threads reading one array's chunks (one per core).
+_THREADS = max(1, min(8, os.cpu_count() or 1))
+#: A thread keeps its buffer for the next chunk up to this size (bigger chunks get their own).
+_KEEP_BUFFER = 64 << 20
+_local = threading.local()
+_pool_lock = threading.Lock()
+_executor: ThreadPoolExecutor | None = None
+_executor_pid = 0
+
+
+def _pool() -> ThreadPoolExecutor:
+    """The reader threads (made on first use, anew in a forked child)."""
+    global _executor, _executor_pid
+    with _pool_lock:
+        if _executor is None or _executor_pid != os.getpid():
+            _executor = ThreadPoolExecutor(_THREADS, thread_name_prefix="lfgraph-chunkread")
+            _executor_pid = os.getpid()
+        return _executor
+
+
+def _read_chunk(path: Path) -> memoryview | None:
+    """The bytes of one chunk file in this thread's reused buffer (``None``: no such file)."""
+    try:
+        with open(path, "rb", buffering=0) as f:
+            size = os.fstat(f.fileno()).st_size
+            buf = getattr(_local, "buf", None)
+            if buf is None or len(buf) < size:
+                buf = bytearray(size)
+                if size <= _KEEP_BUFFER:
+                    _local.buf = buf
+            view = memoryview(buf)[:size]
+            got = 0
+            while got < size:  # a regular file reads whole; loop in case it is short
+                n = f.readinto(view[got:])
+                if not n:
+                    break
+                got += n
+            return view[:got]
+    except FileNotFoundError:
+        return None
 
 
 def fast_variables(ds: xr.Dataset, store: Path, arrays: dict[str, dict]) -> xr.Dataset:

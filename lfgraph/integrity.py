@@ -23,7 +23,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-import google_crc32c
+import crc32c as _crc32c
 
 #: The marker file lfgraph writes in each workdir, store and side-file folder it owns.
 MARKER = ".lfgraph-owner.json"
@@ -64,7 +64,7 @@ class CorruptStore(StoreError):
 
 def crc32c(data: bytes | memoryview) -> int:
     """CRC-32C of ``data`` (the checksum zarr's ``crc32c`` codec appends, little-endian)."""
-    return int(google_crc32c.value(data))
+    return int(_crc32c.crc32c(data))
 
 
 def read_marker(folder: Path) -> dict[str, Any] | None:
@@ -79,15 +79,22 @@ def read_marker(folder: Path) -> dict[str, Any] | None:
 
 
 def list_files(folder: Path) -> dict[str, int]:
-    """``{relative path: size}`` of every file below ``folder`` except the marker (symlinks too)."""
+    """``{relative path: size}`` of every file below ``folder`` except the marker (symlinks too,
+    not followed): one ``scandir`` per folder, one ``lstat`` per file."""
     out: dict[str, int] = {}
-    folder = Path(folder)
-    for root, dirs, files in os.walk(folder):
-        for name in files + [d for d in dirs if os.path.islink(os.path.join(root, d))]:
-            full = os.path.join(root, name)
-            rel = os.path.relpath(full, folder).replace(os.sep, "/")
-            if rel != MARKER:
-                out[rel] = os.lstat(full).st_size
+    pending = [(os.fspath(folder), "")]
+    while pending:
+        root, prefix = pending.pop()
+        try:
+            entries = list(os.scandir(root))
+        except OSError:  # like os.walk: a folder that cannot be listed lists nothing
+            continue
+        for entry in entries:
+            rel = prefix + entry.name
+            if entry.is_dir(follow_symlinks=False):
+                pending.append((entry.path, rel + "/"))
+            elif rel != MARKER:
+                out[rel] = entry.stat(follow_symlinks=False).st_size
     return out
 
 
@@ -102,11 +109,12 @@ def _is_metadata(rel: str) -> bool:
     return rel.rsplit("/", 1)[-1] == "zarr.json"
 
 
-def check_metadata(path: Path) -> dict[str, dict]:
+def check_metadata(path: Path, files: dict[str, int] | None = None) -> dict[str, dict]:
     """``{array name: zarr v3 array metadata}`` of a store, read as JSON, refused if unsafe.
 
     Every ``zarr.json`` below ``path`` and the consolidated metadata of the root are checked;
-    zarr v2 metadata is looked at only to name what it asks for.
+    zarr v2 metadata is looked at only to name what it asks for. ``files`` (the store's
+    :func:`list_files`, when the caller has it) saves walking the store again.
 
     Raises
     ------
@@ -117,7 +125,7 @@ def check_metadata(path: Path) -> dict[str, dict]:
         Metadata that is not readable JSON.
     """
     path = Path(path)
-    v2 = [f for f in _walk_named(path, V2_METADATA)]
+    v2 = list(_walk_named(path, V2_METADATA, files))
     if v2:
         for f in v2:
             _check_v2(path, f)
@@ -127,7 +135,7 @@ def check_metadata(path: Path) -> dict[str, dict]:
     if root.get("zarr_format") != 3 or root.get("node_type") != "group":
         raise UnsafeStore(path, "not a zarr v3 group (zarr.json has no zarr_format 3 group)")
     arrays: dict[str, dict] = {}
-    for f in _walk_named(path, ("zarr.json",)):
+    for f in _walk_named(path, ("zarr.json",), files):
         if f == path / "zarr.json":
             continue
         meta = _load_json(path, f)
@@ -187,7 +195,7 @@ def check_store(path: Path, *, chunks: bool = False) -> dict[str, Any]:
             raise CorruptStore(path, f"{rel}: size {on_disk[rel]} bytes, the manifest says {entry!r}")
         if entry[1] is not None and crc32c((path / rel).read_bytes()) != entry[1]:
             raise CorruptStore(path, f"{rel}: metadata changed since lfgraph wrote it (checksum mismatch)")
-    arrays = check_metadata(path)
+    arrays = check_metadata(path, on_disk)
     for name, meta in arrays.items():
         codecs = meta.get("codecs") or []
         if not codecs or codecs[-1].get("name") != CHECKSUM_CODEC:
@@ -226,7 +234,12 @@ def _owning_array(rel: str, arrays: dict[str, dict]) -> str | None:
     return None
 
 
-def _walk_named(path: Path, names: tuple[str, ...]):
+def _walk_named(path: Path, names: tuple[str, ...], listed: dict[str, int] | None = None):
+    if listed is not None:
+        for rel in sorted(listed):
+            if rel.rsplit("/", 1)[-1] in names:
+                yield path / rel
+        return
     for root, _, files in os.walk(path):
         for name in files:
             if name in names:

@@ -48,3 +48,43 @@ def test_a_corrupt_chunk_fails_only_the_read_that_touches_it_naming_store_and_ch
     np.testing.assert_array_equal(ds["lf"].isel(u=0).values, lf[0])  # lazy: other views still read
     with pytest.raises(CorruptStore, match=rf"{path}: array 'lf' chunk c/2/1/0/0/0: checksum mismatch"):
         ds["lf"].values
+
+
+def test_many_readers_at_once_each_get_their_own_values(tmp_path):
+    """Chunks are read by a thread pool into per-thread buffers: concurrent reads of different
+    views (as dask's threads do) must not see each other's bytes."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    path, lf, _, _ = _write(tmp_path)
+    ds = open_input(path)
+    wanted = [(u, v) for u in range(3) for v in range(4)] * 3
+    with ThreadPoolExecutor(6) as pool:
+        got = list(pool.map(lambda uv: ds["lf"].isel(u=uv[0], v=slice(uv[1], None)).values, wanted))
+    for (u, v), values in zip(wanted, got):
+        np.testing.assert_array_equal(values, lf[u, v:])
+
+
+def test_the_store_listing_is_every_file_with_its_size(tmp_path):
+    """list_files (one scandir per folder) against os.walk + lstat: files, nested folders, a
+    symlink to a folder (listed, not followed), the root marker left out."""
+    import os
+
+    from lfgraph.integrity import MARKER, list_files
+
+    root = tmp_path / "s"
+    (root / "a" / "b").mkdir(parents=True)
+    (root / "a" / "b" / "c").write_bytes(b"12345")
+    (root / "x.json").write_text("{}")
+    (root / MARKER).write_text("{}")
+    (root / "a" / MARKER).write_text("{} ")  # not the root marker: listed
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "big").write_bytes(b"0" * 100)
+    os.symlink(tmp_path / "elsewhere", root / "a" / "link")
+    expected = {}
+    for folder, dirs, files in os.walk(root):
+        for name in files + [d for d in dirs if os.path.islink(os.path.join(folder, d))]:
+            rel = os.path.relpath(os.path.join(folder, name), root).replace(os.sep, "/")
+            if rel != MARKER:
+                expected[rel] = os.lstat(os.path.join(folder, name)).st_size
+    assert list_files(root) == expected
+    assert set(expected) == {"a/b/c", "x.json", f"a/{MARKER}", "a/link"}
