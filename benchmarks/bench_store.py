@@ -12,6 +12,12 @@ what a stage does; the checksum is verified by the codec on every chunk). Baseli
 the same run: ``numpy.save`` / ``numpy.load`` of the same bytes. Prints median write / read
 seconds, MB on disk and the read time / ``numpy.load`` ratio. zarr's chunk-level concurrency is
 its default (``async.concurrency``); Blosc runs on all cores.
+
+``--lfgraph`` times instead what a stage pays: ``lfgraph.store.write_store`` and
+``open_input(...).values`` (manifest, checksums, the one-pass reader) for the two layouts
+lfgraph can write a light field in — Blosc LZ4 + shuffle, and uncompressed (``bytes → crc32c``,
+what ``codec_encoding`` gives large float arrays) — interleaved with ``numpy.save`` /
+``numpy.load`` of the same bytes, with process CPU seconds.
 """
 
 from __future__ import annotations
@@ -73,7 +79,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--lfgraph", action="store_true", help="lfgraph's write_store / open_input, both layouts")
     args = ap.parse_args()
+    if args.lfgraph:
+        lfgraph_layouts(5 if args.quick else 13, args.runs)
+        return
     n = 5 if args.quick else 13
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (figures under load are noisy)")
     lf = light_field(n)
@@ -107,6 +117,56 @@ def main() -> None:
     finally:
         shutil.rmtree(root, ignore_errors=True)
     print(f"zarr {zarr.__version__}; async.concurrency {zarr.config.get('async.concurrency')}")
+
+
+def lfgraph_layouts(n: int, runs: int) -> None:
+    import lfgraph.store as store
+    from lfgraph.model import make_light_field
+    from lfgraph.store import open_input, write_store
+
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (figures under load are noisy)")
+    lf = light_field(n)
+    ds = make_light_field(lf)
+    root = Path(tempfile.mkdtemp(prefix="bench-store-"))
+    layouts = {"Blosc LZ4 5 shuffle": 1 << 62, "uncompressed (bytes → crc32c)": 0}  # RAW_FLOAT_BYTES
+    saved = store.RAW_FLOAT_BYTES
+    try:
+        npy = root / "lf.npy"
+        rows = {"numpy.save / load": (lambda: np.save(npy, lf), lambda: np.load(npy))}
+        for name, threshold in layouts.items():
+            path = root / name.split()[0] / "lf.zarr"
+
+            def write(path=path, threshold=threshold):
+                store.RAW_FLOAT_BYTES = threshold
+                write_store(ds, path, provenance={})
+
+            rows[name] = (write, lambda path=path: open_input(path)["lf"].values)
+        times = {name: {"write": [], "read": [], "write_cpu": [], "read_cpu": []} for name in rows}
+        for what in ("write", "read"):  # all writes, then (dirty pages flushed) all reads
+            if what == "read":
+                os.sync()
+                for _, read in rows.values():  # every file read once: all in the page cache alike
+                    read()
+            for _ in range(runs):  # interleaved: every layout once per round
+                for name, fns in rows.items():
+                    t, c = time.perf_counter(), time.process_time()
+                    fns[0 if what == "write" else 1]()
+                    times[name][what].append(time.perf_counter() - t)
+                    times[name][what + "_cpu"].append(time.process_time() - c)
+        for name, threshold in layouts.items():
+            assert np.array_equal(open_input(root / name.split()[0] / "lf.zarr")["lf"].values, lf)
+        med = {name: {k: statistics.median(v) for k, v in t.items()} for name, t in times.items()}
+        base = med["numpy.save / load"]
+        print(f"light field {lf.shape} float32, {lf.nbytes / 1e6:.0f} MB; medians of {runs} interleaved rounds")
+        print(f"{'layout':<32}{'write s':>9}{'CPU':>7}{'read s':>8}{'CPU':>7}{'MB':>7}{'read/np.load':>14}{'CPU ratio':>11}")
+        for name, m in med.items():
+            path = npy if name.startswith("numpy") else root / name.split()[0] / "lf.zarr"
+            mb = npy.stat().st_size / 1e6 if name.startswith("numpy") else size_mb(path)
+            print(f"{name:<32}{m['write']:9.2f}{m['write_cpu']:7.2f}{m['read']:8.2f}{m['read_cpu']:7.2f}{mb:7.0f}"
+                  f"{m['read'] / base['read']:14.2f}{m['read_cpu'] / base['read_cpu']:11.2f}")
+    finally:
+        store.RAW_FLOAT_BYTES = saved
+        shutil.rmtree(root, ignore_errors=True)
 
 
 if __name__ == "__main__":

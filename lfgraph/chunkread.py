@@ -46,6 +46,8 @@ class VerifiedChunks(BackendArray):
 
     def __init__(self, store: Path, name: str, meta: dict, *, dtype: np.dtype):
         self.store, self.name = Path(store), name
+        #: ``bytes → crc32c`` without compression: a chunk file is the chunk's bytes, then the CRC
+        self.raw = _codec_names(meta) == RAW
         self.shape = tuple(int(n) for n in meta["shape"])
         self.dtype = np.dtype(dtype)
         self.chunk_shape = tuple(int(n) for n in meta["chunk_grid"]["configuration"]["chunk_shape"])
@@ -96,6 +98,10 @@ class VerifiedChunks(BackendArray):
 
     def _chunk_into(self, out: np.ndarray, index: tuple[int, ...], src: tuple, dst: tuple) -> None:
         key = "/".join(["c", *map(str, index)])
+        whole = all(s == slice(0, c, 1) for s, c in zip(src, self.chunk_shape))
+        if self.raw and whole and out[dst].flags.c_contiguous:
+            self._raw_into(out[dst], key)
+            return
         view = _read_chunk(self.store / self.name / key)
         if view is None:  # never written (all fill value); the manifest vouches for it
             out[dst] = self.fill_value
@@ -103,7 +109,12 @@ class VerifiedChunks(BackendArray):
         if len(view) < 4 or crc32c.crc32c(view[:-4]) != int.from_bytes(view[-4:], "little"):
             raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: checksum mismatch; "
                                            "the chunk is corrupt")
-        whole = all(s == slice(0, c, 1) for s, c in zip(src, self.chunk_shape))
+        if self.raw:
+            if len(view) != 4 + math.prod(self.chunk_shape) * self.dtype.itemsize:
+                raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: {len(view)} bytes, not "
+                                               "one chunk and its checksum")
+            out[dst] = np.frombuffer(view[:-4], dtype=self.dtype).reshape(self.chunk_shape)[src]
+            return
         target = out[dst]
         if whole and target.flags.c_contiguous:
             blosc.decompress(view[:-4], target)  # straight into the output, no copy
@@ -111,6 +122,32 @@ class VerifiedChunks(BackendArray):
         chunk = np.empty(self.chunk_shape, dtype=self.dtype)
         blosc.decompress(view[:-4], chunk)
         out[dst] = chunk[src]
+
+    def _raw_into(self, target: np.ndarray, key: str) -> None:
+        """An uncompressed chunk read straight into its place in the output (one copy, from the
+        page cache), then its checksum computed there and compared with the file's last 4 bytes."""
+        path = self.store / self.name / key
+        dest = memoryview(target.reshape(-1).view(np.uint8))
+        try:
+            f = open(path, "rb", buffering=0)
+        except FileNotFoundError:  # never written (all fill value); the manifest vouches for it
+            target[...] = self.fill_value
+            return
+        with f:
+            size = os.fstat(f.fileno()).st_size
+            if size != len(dest) + 4:
+                raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: {size} bytes, not one "
+                                               "chunk and its checksum")
+            got = 0
+            while got < len(dest):
+                n = f.readinto(dest[got:])
+                if not n:
+                    break
+                got += n
+            stored = f.read(4)
+        if got != len(dest) or len(stored) != 4 or crc32c.crc32c(dest) != int.from_bytes(stored, "little"):
+            raise CorruptStore(self.store, f"array {self.name!r} chunk {key}: checksum mismatch; "
+                                           "the chunk is corrupt")
 
 
 #: Threads reading one array's chunks (one per core).
@@ -169,10 +206,18 @@ def fast_variables(ds: xr.Dataset, store: Path, arrays: dict[str, dict]) -> xr.D
     return ds.assign(swaps) if swaps else ds
 
 
+#: The two codec pipelines lfgraph writes (:func:`lfgraph.store.codec_encoding`).
+BLOSC_CRC = ["bytes", "blosc", "crc32c"]
+RAW = ["bytes", "crc32c"]
+
+
+def _codec_names(meta: dict) -> list:
+    return [c.get("name") if isinstance(c, dict) else c for c in meta.get("codecs") or []]
+
+
 def _plain_pipeline(meta: dict, var: xr.Variable) -> bool:
     codecs = [c if isinstance(c, dict) else {"name": c} for c in meta.get("codecs") or []]
-    names = [c.get("name") for c in codecs]
-    if names != ["bytes", "blosc", "crc32c"]:
+    if _codec_names(meta) not in (BLOSC_CRC, RAW):
         return False
     endian = (codecs[0].get("configuration") or {}).get("endian", "little")
     grid = meta.get("chunk_grid") or {}

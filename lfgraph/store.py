@@ -67,12 +67,24 @@ def _quiet() -> Iterator[None]:
 BLOSC = {"cname": "lz4", "clevel": 5, "shuffle": "shuffle"}
 
 
-def codec_encoding() -> dict[str, Any]:
-    """The one codec pipeline of every array lfgraph writes (tune compression here).
+#: Floating-point arrays of at least this many bytes (light fields, images, focal stacks) are
+#: stored without compression; see :func:`codec_encoding`.
+RAW_FLOAT_BYTES = 1 << 20
+
+
+def codec_encoding(var: xr.Variable | xr.DataArray | None = None) -> dict[str, Any]:
+    """The codec pipeline of an array lfgraph writes (tune compression here).
 
     Returns xarray/zarr v3 encoding keys. The last compressor must stay ``crc32c``: it appends
-    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies.
+    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies. Large
+    floating-point arrays (``var`` of a float dtype and at least :data:`RAW_FLOAT_BYTES`) get
+    ``bytes → crc32c`` alone: Blosc LZ4 + shuffle shrinks a decoded light field to only ≈ 0.77
+    of its size (its noise fills the mantissas) and made reading it 2.4× ``numpy.load``,
+    where the uncompressed chunk is read straight into the output (``benchmarks/bench_store.py``);
+    every other array (raw sensor counts, masks, small tables) gets Blosc LZ4 + shuffle.
     """
+    if var is not None and var.dtype.kind in "fc" and var.dtype.itemsize * var.size >= RAW_FLOAT_BYTES:
+        return {"compressors": (Crc32cCodec(),)}
     return {"compressors": (BloscCodec(**BLOSC), Crc32cCodec())}
 
 
@@ -213,7 +225,7 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
                 ds[name].encoding = {}
                 if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
                     ds[name] = ds[name].astype(object)
-            encoding = {name: codec_encoding() for name in ds.variables}
+            encoding = {name: codec_encoding(ds[name].variable) for name in ds.variables}
             for name in ds.data_vars:
                 if ds[name].ndim:
                     encoding[name]["chunks"] = chunk_plan(ds[name])

@@ -12,6 +12,23 @@ from lfgraph.integrity import CorruptStore
 from lfgraph.store import open_input, write_store
 
 
+@pytest.fixture(params=["blosc", "raw"])
+def layout(request, monkeypatch):
+    """Both codec pipelines lfgraph writes: small floats get Blosc; with the threshold at 0 every
+    float array is stored uncompressed (``bytes → crc32c``), as large light fields are."""
+    import lfgraph.store
+
+    if request.param == "raw":
+        monkeypatch.setattr(lfgraph.store, "RAW_FLOAT_BYTES", 0)
+    return request.param
+
+
+def _codecs(path, name):
+    import json
+
+    return [c["name"] for c in json.loads((path / name / "zarr.json").read_text())["codecs"]]
+
+
 def _write(tmp_path):
     rng = np.random.default_rng(3)
     lf = rng.random((3, 4, 5, 7, 3)).astype(np.float32)
@@ -24,8 +41,10 @@ def _write(tmp_path):
     return path, lf, counts, ds["big"].values
 
 
-def test_every_variable_reads_back_bit_exact_through_the_one_pass_reader(tmp_path):
+def test_every_variable_reads_back_bit_exact_through_the_one_pass_reader(tmp_path, layout):
     path, lf, counts, big = _write(tmp_path)
+    assert _codecs(path, "lf") == (["bytes", "crc32c"] if layout == "raw" else ["bytes", "blosc", "crc32c"])
+    assert _codecs(path, "counts") == ["bytes", "blosc", "crc32c"]  # integers: always Blosc
     ds = open_input(path)
     assert isinstance(ds["lf"].variable._data.array, VerifiedChunks)
     np.testing.assert_array_equal(ds["lf"].values, lf)  # NaN included
@@ -38,7 +57,7 @@ def test_every_variable_reads_back_bit_exact_through_the_one_pass_reader(tmp_pat
     np.testing.assert_array_equal(ds["big"].isel(r=[0, 5, 2]).values, big[[0, 5, 2]])
 
 
-def test_a_corrupt_chunk_fails_only_the_read_that_touches_it_naming_store_and_chunk(tmp_path):
+def test_a_corrupt_chunk_fails_only_the_read_that_touches_it_naming_store_and_chunk(tmp_path, layout):
     path, lf, _, _ = _write(tmp_path)
     chunk = path / "lf" / "c" / "2" / "1" / "0" / "0" / "0"
     data = bytearray(chunk.read_bytes())
@@ -48,9 +67,11 @@ def test_a_corrupt_chunk_fails_only_the_read_that_touches_it_naming_store_and_ch
     np.testing.assert_array_equal(ds["lf"].isel(u=0).values, lf[0])  # lazy: other views still read
     with pytest.raises(CorruptStore, match=rf"{path}: array 'lf' chunk c/2/1/0/0/0: checksum mismatch"):
         ds["lf"].values
+    with pytest.raises(CorruptStore, match=rf"{path}: array 'lf' chunk c/2/1/0/0/0: checksum mismatch"):
+        ds["lf"].isel(u=2, v=1, x=slice(1, 3)).values  # a part of the chunk: the whole is checked
 
 
-def test_many_readers_at_once_each_get_their_own_values(tmp_path):
+def test_many_readers_at_once_each_get_their_own_values(tmp_path, layout):
     """Chunks are read by a thread pool into per-thread buffers: concurrent reads of different
     views (as dask's threads do) must not see each other's bytes."""
     from concurrent.futures import ThreadPoolExecutor
