@@ -211,30 +211,47 @@ def distortion_maps(model: RadialDistortion, shape: tuple[int, int]) -> tuple[np
     return src[..., 0], src[..., 1]
 
 
-def remap(image: np.ndarray, map_y: np.ndarray, map_x: np.ndarray, *, interpolation: str = "lanczos") -> np.ndarray:
+def remap(image: np.ndarray, map_y: np.ndarray, map_x: np.ndarray, *, interpolation: str = "lanczos",
+          out: np.ndarray | None = None) -> np.ndarray:
     """Sample ``image`` (``(y, x)`` or ``(y, x, channel)``) at ``(map_y, map_x)``, borders replicated.
 
     ``interpolation`` is ``"linear"``, ``"cubic"`` (``cv2.INTER_CUBIC``, Keys a = −0.75),
     ``"lanczos"`` (``cv2.INTER_LANCZOS4``) — OpenCV quantises sub-pixel positions to 1/32 px —
-    or ``"spline"``: scipy's exact-position cubic B-spline (slower, no quantisation).
+    or ``"spline"``: scipy's exact-position cubic B-spline (slower, no quantisation). ``out``
+    (C-contiguous float32 of the image's shape), when given, receives the result.
     """
     image = np.asarray(image, dtype=np.float32)
     if interpolation == "spline":
         planes = image[..., None] if image.ndim == 2 else image
         coords = np.stack([map_y, map_x])
-        out = np.stack(
+        res = np.stack(
             [ndimage.map_coordinates(planes[..., k], coords, order=3, mode="nearest") for k in range(planes.shape[2])],
             axis=-1,
         ).astype(np.float32)
-        return out[..., 0] if image.ndim == 2 else out
+        res = res[..., 0] if image.ndim == 2 else res
+        if out is None:
+            return res
+        out[...] = res
+        return out
     if interpolation not in INTERPOLATIONS:
         raise ValueError(f"unknown interpolation {interpolation!r} (choose from {sorted(INTERPOLATIONS) + ['spline']})")
     mx, my = map_x.astype(np.float32, copy=False), map_y.astype(np.float32, copy=False)
     flag = INTERPOLATIONS[interpolation]
     if image.ndim == 3 and image.shape[2] > 4:
-        return np.stack([remap(image[..., k], map_y, map_x, interpolation=interpolation) for k in range(image.shape[2])], -1)
-    out = cv2.remap(np.ascontiguousarray(image), mx, my, flag, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(image.shape)
+        if out is None:
+            out = np.empty(image.shape, np.float32)
+        for k in range(image.shape[2]):
+            out[..., k] = remap(image[..., k], map_y, map_x, interpolation=interpolation)
+        return out
+    src = np.ascontiguousarray(image)
+    if out is None or (image.ndim == 3 and image.shape[2] == 1):
+        res = cv2.remap(src, mx, my, flag, borderMode=cv2.BORDER_REPLICATE).reshape(image.shape)
+        if out is None:
+            return res
+        out[...] = res
+        return out
+    cv2.remap(src, mx, my, flag, dst=out, borderMode=cv2.BORDER_REPLICATE)  # written in place, no copy
+    return out
 
 
 def undistort_views(
@@ -266,14 +283,16 @@ def undistort_views(
     out = np.empty(lf.shape, dtype=np.float32)
     for iu in range(nu):
         for iv in range(nv):
-            out[iu, iv] = remap(lf[iu, iv], map_y, map_x, interpolation=interpolation)
+            remap(lf[iu, iv], map_y, map_x, interpolation=interpolation, out=out[iu, iv])
     out_w = None
     if weight is not None:
         inside = ((map_y >= -0.5) & (map_y <= ny - 0.5) & (map_x >= -0.5) & (map_x <= nx - 0.5)).astype(np.float32)
         out_w = np.empty(weight.shape, dtype=np.float32)
         for iu in range(nu):
             for iv in range(nv):
-                out_w[iu, iv] = np.clip(remap(weight[iu, iv], map_y, map_x, interpolation="linear"), 0, 1) * inside
+                w = remap(weight[iu, iv], map_y, map_x, interpolation="linear", out=out_w[iu, iv])
+                np.clip(w, 0, 1, out=w)
+                w *= inside
     return out, out_w
 
 
