@@ -30,7 +30,7 @@ from lfgraph.params import check_roi
 from lfgraph_plugins.alpha_search.ambiguity import OK, curve_status
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
 from lfgraph_plugins.alpha_search.window import sample_reach, window_for
-from lfgraph_plugins.quality.metrics import tenengrad
+from lfgraph_plugins.quality.metrics import tenengrad, to_grey
 from lfgraph_plugins.refocus.shift_sum import focal_stack
 
 
@@ -116,7 +116,9 @@ def grid_step(alphas) -> float | None:
 
 
 def roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
-    """Tenengrad of a ROI of the image refocused at each α, refocusing only a window.
+    """Tenengrad of a ROI of the image refocused at each α, refocusing only a window (of the luma:
+    refocus and the Rec. 601 luma are both linear, so this equals Tenengrad of the refocused
+    colour image up to float32 rounding, at a third of the work).
 
     Parameters
     ----------
@@ -139,7 +141,10 @@ def roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     alphas, u, v, reach = sample_reach(alphas, u=u, v=v)
     wy, wx = window_for(roi, lf.shape[2:4], reach=reach)
     sub_w = None if weight is None else weight[:, :, wy, wx]
-    stack, _ = focal_stack(lf[:, :, wy, wx], alphas=alphas, u=u, v=v, weight=sub_w)
+    win = lf[:, :, wy, wx]
+    if win.ndim == 5 and win.shape[4] > 1:  # refocus the luma only: Tenengrad takes the luma, both are linear
+        win = np.stack([np.stack([to_grey(view) for view in row]) for row in win])[..., None]
+    stack, _ = focal_stack(win, alphas=alphas, u=u, v=v, weight=sub_w)
     ry = slice(roi[0].start - wy.start, roi[0].stop - wy.start)
     rx = slice(roi[1].start - wx.start, roi[1].stop - wx.start)
     return np.array([tenengrad(img[ry, rx]) for img in stack], dtype=np.float64)
