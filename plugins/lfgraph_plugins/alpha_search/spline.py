@@ -19,7 +19,6 @@ import math
 
 import numba
 import numpy as np
-import scipy.ndimage as ndi
 
 from lfgraph_plugins.alpha_search.window import sample_reach
 from lfgraph_plugins.quality.metrics import tenengrad, to_grey
@@ -98,31 +97,36 @@ POLE = math.sqrt(3.0) - 2.0
 
 
 @numba.njit(cache=True)
-def _prefilter_line(c, z):
-    """Cubic B-spline coefficients of the samples ``c`` in place, mirror boundary.
+def _prefilter_columns(a, z):
+    """Cubic B-spline coefficients of every column of a 2-D float64 array, in place, mirror boundary.
 
-    The recursive filter of ``scipy.ndimage.spline_filter1d(order=3, mode="mirror")``
-    (Unser 1999; scipy's ``ni_splines.c``): gain, causal pass from the mirror-symmetric
-    initial value, anticausal pass.
+    The recursive filter of ``scipy.ndimage.spline_filter1d(order=3, mode="mirror")`` along
+    axis 0 (Unser 1999; scipy's ``ni_splines.c``): gain, causal pass from the mirror-symmetric
+    initial value, anticausal pass — each step a whole row at once, so it vectorises.
     """
-    n = c.shape[0]
+    n, m = a.shape
     if n == 1:
         return
-    lam = (1.0 - z) * (1.0 - 1.0 / z)
-    for i in range(n):
-        c[i] *= lam
+    a *= (1.0 - z) * (1.0 - 1.0 / z)
     z_n_1 = z ** (n - 1)
+    c0 = a[0] + z_n_1 * a[n - 1]
     z_i = z
-    c0 = c[0] + z_n_1 * c[n - 1]
     for i in range(1, n - 1):
-        c0 += z_i * (c[i] + z_n_1 * c[n - 1 - i])
+        for j in range(m):
+            c0[j] += z_i * (a[i, j] + z_n_1 * a[n - 1 - i, j])
         z_i *= z
-    c[0] = c0 / (1.0 - z_n_1 * z_n_1)
+    d = 1.0 - z_n_1 * z_n_1
+    for j in range(m):
+        a[0, j] = c0[j] / d
     for i in range(1, n):
-        c[i] += z * c[i - 1]
-    c[n - 1] = (z * c[n - 2] + c[n - 1]) * z / (z * z - 1.0)
+        for j in range(m):
+            a[i, j] += z * a[i - 1, j]
+    q = z / (z * z - 1.0)
+    for j in range(m):
+        a[n - 1, j] = (z * a[n - 2, j] + a[n - 1, j]) * q
     for i in range(n - 2, -1, -1):
-        c[i] = z * (c[i + 1] - c[i])
+        for j in range(m):
+            a[i, j] = z * (a[i + 1, j] - a[i, j])
 
 
 @numba.njit(cache=True, parallel=True)
@@ -131,7 +135,7 @@ def _window_coefficients(grey, weight, rows, cols, z):
     ``grey·weight`` and ``weight`` there, one view per ``prange`` task: ``(num, den)`` float64.
 
     ``rows`` / ``cols`` index the window (edge indices repeated where it leaves the image). The
-    filter runs along y, then x, as ``scipy.ndimage.spline_filter``.
+    filter runs along y, then x (on the transpose), as ``scipy.ndimage.spline_filter``.
     """
     nu, nv = grey.shape[:2]
     hy, hx = rows.size, cols.size
@@ -140,35 +144,22 @@ def _window_coefficients(grey, weight, rows, cols, z):
     den = np.empty((nu, nv, hy, hx) if weighted else (0, 0, 0, 0))
     for k in numba.prange(nu * nv):
         i, j = k // nv, k % nv
-        col = np.empty(hy)
-        for planes in range(2 if weighted else 1):
-            out = num if planes == 0 else den
+        t = np.empty((hx, hy))
+        for plane in range(2 if weighted else 1):
+            out = num[i, j] if plane == 0 else den[i, j]
             for r in range(hy):
                 for c in range(hx):
                     if not weighted:
-                        out[i, j, r, c] = grey[i, j, rows[r], cols[c]]
-                    elif planes == 0:
-                        out[i, j, r, c] = np.float64(grey[i, j, rows[r], cols[c]]) * np.float64(weight[i, j, rows[r], cols[c]])
+                        out[r, c] = grey[i, j, rows[r], cols[c]]
+                    elif plane == 0:
+                        out[r, c] = np.float64(grey[i, j, rows[r], cols[c]]) * np.float64(weight[i, j, rows[r], cols[c]])
                     else:
-                        out[i, j, r, c] = weight[i, j, rows[r], cols[c]]
-            for c in range(hx):
-                for r in range(hy):
-                    col[r] = out[i, j, r, c]
-                _prefilter_line(col, z)
-                for r in range(hy):
-                    out[i, j, r, c] = col[r]
-            for r in range(hy):
-                _prefilter_line(out[i, j, r], z)
+                        out[r, c] = weight[i, j, rows[r], cols[c]]
+            _prefilter_columns(out, z)
+            t[:] = out.T
+            _prefilter_columns(t, z)
+            out[:] = t.T
     return num, den
-
-
-def _coefficients(images: np.ndarray) -> np.ndarray:
-    """Cubic B-spline coefficients of each ``(u, v)`` image (float64; the reference of the compiled filter)."""
-    coef = np.empty(images.shape, np.float64)
-    for i in range(images.shape[0]):
-        for j in range(images.shape[1]):
-            coef[i, j] = ndi.spline_filter(images[i, j].astype(np.float64), order=3, mode="mirror")
-    return coef
 
 
 def spline_roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
