@@ -83,7 +83,9 @@ def _spline_stack(num, den, fy, ty, fx, tx, pad, ny, nx, eps):
     for k in numba.prange(na):
         image = _spline_shift_sum(num, fy[k], ty[k], fx[k], tx[k], pad, pad, ny, nx)
         if den.shape[0] == 0:
-            out[k] = image / n_views
+            for y in range(ny):  # a loop, not ``out[k] = image / n_views``: an array expression
+                for x in range(nx):  # assigned to a slice costs ≈ 4 s CPU of compilation
+                    out[k, y, x] = image[y, x] / n_views
         else:
             wsum = _spline_shift_sum(den, fy[k], ty[k], fx[k], tx[k], pad, pad, ny, nx)
             for y in range(ny):
