@@ -17,6 +17,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
 
@@ -137,7 +139,8 @@ def correct_dim_views(
     dim = ratio_before < threshold
     gains = np.ones(dim.shape)
     after = before.copy()  # an untouched view keeps its mean
-    for iu, iv in np.argwhere(dim):
+
+    def correct(iu: int, iv: int) -> None:  # one dim view; each call writes only its own entries
         view = out[iu, iv]
         if use_dehaze:
             view, _, _ = dehaze(view, **(dehaze_args or {}))
@@ -147,6 +150,15 @@ def correct_dim_views(
             view = view * np.float32(gains[iu, iv])
         out[iu, iv] = view
         after[iu, iv] = view_means(out[iu, iv][None, None])[0, 0]
+
+    views = [tuple(int(i) for i in ij) for ij in np.argwhere(dim)]
+    workers = min(len(views), max(1, int(numba.config.NUMBA_NUM_THREADS)))
+    if workers > 1:  # OpenCV and numpy release the GIL: the dim views are corrected side by side
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(lambda ij: correct(*ij), views))
+    else:
+        for ij in views:
+            correct(*ij)
     ratio_after = after / centre_mean
     return {
         "lf": out,
