@@ -3,6 +3,7 @@
     python benchmarks/bench_capture.py                   # one capture, 3 timed runs per mode (≈ 4 min on 2 cores)
     python benchmarks/bench_capture.py --runs 1          # one timed run per mode
     python benchmarks/bench_capture.py --batch 8 --workers 2   # also 8 captures on a 2-worker LocalCluster
+    python benchmarks/bench_capture.py --persist-all     # every node stored (before `persist: false`)
 
 The pipeline is ``source (synthetic-lytro, 7728×5368) → lenslet-decode → vignetting-correction
 → distortion-correction → alpha-search → biqa`` (the nodes of ``pipelines/full-capture.yaml``,
@@ -39,6 +40,8 @@ import time
 from pathlib import Path
 
 PAPER_SECONDS = 148.0
+#: What pipelines/full-capture.yaml says of its decode and vignetting nodes.
+IN_MEMORY = "\n    persist: false"
 NODES = ("decode", "vignetting", "corrected", "search", "biqa")
 #: Kernel functions per stage (module, attribute): their time is the node's "kernel" column.
 KERNELS = (
@@ -54,7 +57,7 @@ KERNELS = (
 
 def pipeline_text(catalog: Path, workdir: Path, sources: list[str], extra: str = "") -> str:
     """The benchmark pipeline (``extra`` is appended to the intermediate nodes, e.g. a persist option)."""
-    return textwrap.dedent(f"""\
+    text = textwrap.dedent(f"""\
         catalog: {catalog}
         sources: [{", ".join(sources)}]
         workdir: {workdir}
@@ -62,11 +65,11 @@ def pipeline_text(catalog: Path, workdir: Path, sources: list[str], extra: str =
           decode:
             plugin: lenslet-decode
             inputs: {{raw: source}}
-            params: {{contact_sheet: false}}{extra}
+            params: {{contact_sheet: false}}@EXTRA@
           vignetting:
             plugin: vignetting-correction
             inputs: {{lf: decode}}
-            params: {{drop_border: 1, threshold: 0.97}}{extra}
+            params: {{drop_border: 1, threshold: 0.97}}@EXTRA@
           corrected:
             plugin: distortion-correction
             inputs: {{lf: vignetting}}
@@ -78,6 +81,7 @@ def pipeline_text(catalog: Path, workdir: Path, sources: list[str], extra: str =
             plugin: biqa
             inputs: {{images: search}}
         """)
+    return text.replace("@EXTRA@", extra)
 
 
 def catalog_text(n: int) -> str:
@@ -245,11 +249,21 @@ def batch(root: Path, n: int, workers: int, extra: str) -> None:
         wall = time.perf_counter() - t
         rss = client.run(_peak_mb)
     bad = [r for r in results if r.status != "computed" and r.node != "source"]
-    estimated = sum(xr.open_zarr(work / c / "decode.zarr").attrs["decode"]["grid_source"].startswith("estimated")
-                    for c in captures if (work / c / "decode.zarr").exists())
+    estimated = sum(_grid_estimated(r, work) for r in results if r.node == "decode")
     print(f"batch: {n} captures on {workers} workers in {wall:.1f} s → {60 * n / wall:.1f} captures/min; "
           f"peak RSS per worker {', '.join(f'{v:.0f}' for v in rss.values())} MB; "
           f"grid estimated {estimated}× for {n} decodes; failed nodes {len(bad)}")
+
+
+def _grid_estimated(result, work: Path) -> bool:
+    """Whether this decode estimated its grid (not read from the grid database): from its summary
+    line when it was not stored (``persist: false``), else from its store."""
+    import xarray as xr
+
+    store = work / result.capture / "decode.zarr"
+    if store.exists():
+        return xr.open_zarr(store).attrs["decode"]["grid_source"].startswith("estimated")
+    return any("grid: estimated" in line for line in result.lines)
 
 
 def main() -> None:
@@ -265,10 +279,13 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=0, help="also a batch of N captures sharing one white image")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--keep", help="work folder to keep (default a temporary one)")
-    ap.add_argument("--extra", default="", help="text appended to the decode and vignetting nodes, e.g. "
-                                                "'\\n    persist: false'")
+    ap.add_argument("--persist-all", action="store_true",
+                    help="store every node (default: decode and vignetting `persist: false`, as in "
+                         "pipelines/full-capture.yaml)")
+    ap.add_argument("--extra", default=None, help="text appended to the decode and vignetting nodes instead")
     args = ap.parse_args()
-    extra = args.extra.replace("\\n", "\n")
+    extra = "" if args.persist_all else IN_MEMORY if args.extra is None else args.extra.replace("\\n", "\n")
+    print("decode and vignetting " + ("stored" if not extra else f"with{extra.strip()!r}"))
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (figures under load are noisy)")
     root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench-capture-"))
     root.mkdir(parents=True, exist_ok=True)
