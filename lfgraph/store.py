@@ -231,9 +231,11 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
                     encoding[name]["chunks"] = chunk_plan(ds[name])
             # engine attrs of the inputs never leak into an output: provenance is written afresh
             ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
+            ds, raw = _raw_placeholders(ds, encoding)
             with _quiet():
-                ds.to_zarr(str(tmp), mode="a", encoding=encoding, consolidated=False, compute=True,
-                           zarr_format=3)
+                ds.to_zarr(str(tmp), mode="a", encoding=encoding, consolidated=False, compute=not raw,
+                           zarr_format=3)  # without compute, the placeholders' data is not written
+                _write_raw(tmp, raw)
                 group = zarr.open_group(str(tmp), mode="r+")
                 group.attrs.update({**provenance, ATTR_COMPLETE: True})
                 zarr.consolidate_metadata(str(tmp))
@@ -244,6 +246,36 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
         except BaseException:
             _remove(tmp)
             raise
+
+
+def _raw_placeholders(ds: xr.Dataset, encoding: dict) -> tuple[xr.Dataset, dict[str, np.ndarray]]:
+    """Swap every uncompressed (``bytes → crc32c``) data variable for a dask placeholder, so
+    ``to_zarr(compute=False)`` writes its metadata only; returns the values to write."""
+    raw = {}
+    for name in list(ds.data_vars):
+        var = ds[name].variable
+        if not var.ndim or len(encoding[name]["compressors"]) != 1 or var.dtype.kind not in "fc":
+            continue
+        import dask.array as da
+
+        values = np.asarray(var.values)
+        raw[name] = values
+        # a dask placeholder with no data (dask.array.from_array would copy the values)
+        placeholder = da.empty(values.shape, dtype=values.dtype, chunks=encoding[name]["chunks"])
+        ds[name] = xr.Variable(var.dims, placeholder, var.attrs)
+    return ds, raw
+
+
+def _write_raw(store: Path, raw: dict[str, np.ndarray]) -> None:
+    """The chunks of the uncompressed arrays (:mod:`lfgraph.chunkwrite`); one whose metadata is
+    not that layout after all is written by zarr."""
+    from lfgraph.chunkwrite import raw_layout, write_raw_chunks
+
+    for name, values in raw.items():
+        if raw_layout(json.loads((store / name / "zarr.json").read_text())):
+            write_raw_chunks(store, name, values)
+        else:
+            zarr.open_array(str(store / name), mode="r+", zarr_format=3)[...] = values
 
 
 def replace_path(new: Path, path: Path) -> None:

@@ -109,3 +109,34 @@ def test_the_store_listing_is_every_file_with_its_size(tmp_path):
                 expected[rel] = os.lstat(os.path.join(folder, name)).st_size
     assert list_files(root) == expected
     assert set(expected) == {"a/b/c", "x.json", f"a/{MARKER}", "a/link"}
+
+
+def test_chunks_lfgraph_writes_itself_are_what_zarr_reads(tmp_path, layout):
+    """Uncompressed arrays are written chunk by chunk by lfgraph.chunkwrite: zarr's own reader
+    (its crc32c codec checking each chunk) must read the very values, NaN and edge included."""
+    path, lf, counts, big = _write(tmp_path)
+    plain = xr.open_zarr(path, chunks=None, consolidated=True)
+    np.testing.assert_array_equal(plain["lf"].values, lf)
+    np.testing.assert_array_equal(plain["big"].values, big)
+    np.testing.assert_array_equal(plain["counts"].values, counts)
+    assert sorted(p.name for p in (path / "lf" / "c" / "2").iterdir()) == ["0", "1", "2", "3"]
+
+
+def test_the_chunk_writer_pads_an_edge_chunk_as_zarr_does(tmp_path):
+    import zarr
+    from zarr.codecs import Crc32cCodec
+
+    from lfgraph.chunkwrite import write_raw_chunks
+
+    values = np.arange(5 * 7, dtype=np.float32).reshape(5, 7)
+    ours = zarr.create_array(str(tmp_path / "ours"), shape=(5, 7), chunks=(2, 3), dtype="float32",
+                             compressors=(Crc32cCodec(),), fill_value=np.nan, zarr_format=3)
+    write_raw_chunks(tmp_path, "ours", values)
+    np.testing.assert_array_equal(ours[...], values)
+    theirs = zarr.create_array(str(tmp_path / "theirs"), shape=(5, 7), chunks=(2, 3), dtype="float32",
+                               compressors=(Crc32cCodec(),), fill_value=np.nan, zarr_format=3)
+    theirs[...] = values
+    for f in sorted((tmp_path / "theirs" / "c").rglob("*")):
+        if f.is_file():
+            mine = tmp_path / "ours" / f.relative_to(tmp_path / "theirs")
+            assert mine.read_bytes() == f.read_bytes(), f  # byte for byte what zarr writes
