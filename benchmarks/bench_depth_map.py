@@ -163,6 +163,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"BadPix0.07 of dff / depth-map: ×{ratio:.2f}; MSE×100 ratio ×{results['dff']['mse100'] / results['depth-map']['mse100']:.2f}")
     floor = scores(ours, gt, rows=slice(0, 440 - BORDER))
     print(f"depth-map without the glossy floor (rows ≥ 440): BadPix0.07 {floor['badpix007']:.2f} %, MSE×100 {floor['mse100']:.2f}")
+    err = np.abs(ours - gt)[BORDER:-BORDER, BORDER:-BORDER]
+    c = conf[BORDER:-BORDER, BORDER:-BORDER]
+    high = c >= np.median(c)
+    print(f"confidence: BadPix0.07 in the more confident half {(err[high] > 0.07).mean() * 100:.2f} %, "
+          f"in the other half {(err[~high] > 0.07).mean() * 100:.2f} %")
     load = os.getloadavg()[0]
     print(f"depth-map CPU time (all threads) median {np.median(cpu):.2f} s = {np.median(cpu) / 2:.2f} s per core of 2 "
           f"(wall on 2 idle cores ≈ that); load average during the run {load:.1f}")

@@ -46,10 +46,13 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     assert ours_bad < 11.5, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
-    # confidence means something: the confident half of the pixels is more accurate
-    err = np.abs(alpha - gt)
-    high = conf >= np.median(conf)
-    assert np.median(err[high]) < np.median(err[~high])
+    # confidence means something: the confident half of the pixels is far more accurate
+    # (measured: median error 0.0095 vs 0.0205, bad share 2.1 % vs 16.8 %)
+    err = np.abs(alpha - gt)[15:-15, 15:-15]
+    c = conf[15:-15, 15:-15]
+    high = c >= np.median(c)
+    assert np.median(err[high]) < 0.7 * np.median(err[~high]), (np.median(err[high]), np.median(err[~high]))
+    assert (err[high] > 0.07).mean() < 0.3 * (err[~high] > 0.07).mean()
 
 
 SCENE = {
@@ -189,3 +192,18 @@ def test_unknown_data_cost_is_an_error():
     with pytest.raises(ValueError, match=r"data_cost must be one of \('gradient', 'colour'\), got 'census'"):
         estimate_alpha_map(lf_ds["lf"].values, stack_ds[STACK_VAR].values, alphas=stack_ds["alpha"].values,
                            u=lf_ds["u"].values, v=lf_ds["v"].values, settings=DepthSettings(data_cost="census"))
+
+
+def test_peak_ratio_confidence_against_hand_computed_curves():
+    from lfgraph_plugins.depth.confidence import peak_ratio_confidence
+
+    curves = np.array([
+        [5.0, 4.0, 1.0, 2.0, 3.0, 4.0, 2.0, 6.0],  # min 1 at 2; rivals beyond ±2 steps: {2 (at 6), 4, 6} → 1 − 1/2
+        [3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0],  # flat → 0
+        [0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 8.0],  # zero cost at the minimum → 1
+        [4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 0.5, 0.2],  # min 0.2 at 7; its neighbour 0.5 (1 step) is no rival → 1 − 0.2/4
+    ])
+    vol = curves.T[:, :, None]  # (alpha, y=4, x=1)
+    np.testing.assert_allclose(peak_ratio_confidence(vol, exclude=2)[:, 0], [0.5, 0.0, 1.0, 0.95], atol=1e-6)
+    with pytest.raises(ValueError, match="more than 3 α"):
+        peak_ratio_confidence(vol[:3], exclude=2)
