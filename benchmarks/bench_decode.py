@@ -21,8 +21,10 @@ Methods, each run in its own subprocess (so ``ru_maxrss`` is that run's peak):
   one ``cv2.warpAffine`` of the whole RGB image onto the integer-spaced grid, fancy-index
   slicing of ``17×17`` patches trimmed to ``15×15``, and numpy 1-D interpolation for de-hexing.
 
-Printed: per-step medians, total median, peak RSS, the speed ratio baseline / lfgraph, and the
-agreement of the two light fields on the inner views.
+Printed: per-step medians, total median, peak RSS, process CPU time and the load average (the
+machine may be shared: CPU seconds are the steadier figure), the speed ratio baseline / lfgraph,
+and the agreement of the two light fields on the inner views. ``--before DIR`` adds the
+``lfgraph`` decode of another checkout, interleaved (ratio this tree / before).
 """
 
 from __future__ import annotations
@@ -41,7 +43,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "plugins"))
+#: The checkout whose decode is timed (``--before`` runs the ``lfgraph`` method with another one too).
+TREE = Path(os.environ.get("LFGRAPH_BENCH_TREE", ROOT))
+sys.path[:0] = [str(TREE / "plugins"), str(TREE)]
 
 WIDTH, HEIGHT = 7728, 5368
 PITCH = 20e-6 / 1.4e-6
@@ -184,11 +188,11 @@ def baseline_decode(raw, white, grid):
 def run_one(method: str, folder: Path, result: Path) -> None:
     from lfgraph_plugins.decode import decode_lenslet
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     raw, white = read_capture(folder)
     t_read = time.perf_counter() - t0
     grid = illum_grid()
-    t0 = time.perf_counter()
+    t0, c1 = time.perf_counter(), time.process_time()
     if method == "lfgraph":
         lf, weight, info = decode_lenslet(raw, grid=grid, white=white, bayer="GRBG", black_level=BLACK, white_level=WHITE,
                                           n_views=N_VIEWS)
@@ -196,10 +200,12 @@ def run_one(method: str, folder: Path, result: Path) -> None:
     else:
         lf, steps = baseline_decode(raw, white, grid)
     t_decode = time.perf_counter() - t0
+    cpu_decode, cpu_total = time.process_time() - c1, time.process_time() - c0
     c = N_VIEWS // 2
     sample = {f"{u},{v}": lf[u, v, 200:232, 300:332].tolist() for u, v in ((c, c), (c - 4, c + 3))}
     result.write_text(json.dumps({
         "read": t_read, "steps": steps, "decode": t_decode, "total": t_read + t_decode, "shape": list(lf.shape),
+        "cpu_decode": cpu_decode, "cpu_total": cpu_total, "load": os.getloadavg()[0],
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, "sample": sample,
     }))
 
@@ -210,6 +216,8 @@ def main(argv=None) -> int:
     ap.add_argument("--method", choices=("lfgraph", "baseline"), help=argparse.SUPPRESS)
     ap.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--result", type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--before", type=Path, help="a checkout of another commit: its decode is timed as method "
+                    "'before', interleaved (e.g. `git worktree add /tmp/before 076a819`)")
     args = ap.parse_args(argv)
     if args.method:
         run_one(args.method, args.folder, args.result)
@@ -220,12 +228,15 @@ def main(argv=None) -> int:
         build_capture(folder)
         print(f"built the synthetic {WIDTH}×{HEIGHT} capture in {time.perf_counter() - t0:.1f} s "
               f"({(folder / 'capture.LFR').stat().st_size / 1e6:.1f} MB LFR container)")
-        results: dict[str, list[dict]] = {"lfgraph": [], "baseline": []}
+        results: dict[str, list[dict]] = {"lfgraph": [], "baseline": []} | ({"before": []} if args.before else {})
         for i in range(args.runs):
             for method in results:
                 out = folder / f"{method}_{i}.json"
-                subprocess.run([sys.executable, __file__, "--method", method, "--folder", str(folder), "--result", str(out)],
-                               check=True, env={**os.environ, "PYTHONPATH": str(ROOT / "plugins")})
+                tree = args.before.resolve() if method == "before" else ROOT
+                env = {**os.environ, "LFGRAPH_BENCH_TREE": str(tree)}
+                env.pop("PYTHONPATH", None)
+                subprocess.run([sys.executable, __file__, "--method", "lfgraph" if method == "before" else method,
+                                "--folder", str(folder), "--result", str(out)], check=True, env=env)
                 results[method].append(json.loads(out.read_text()))
     med = {m: float(np.median([r["total"] for r in rs])) for m, rs in results.items()}
     for method, rs in results.items():
@@ -236,8 +247,16 @@ def main(argv=None) -> int:
         runs = ", ".join(f"{r['total']:.2f}" for r in rs)
         print(f"  {'total':<12} {med[method]:7.2f} s   (runs: {runs})")
         print(f"  peak RSS     {max(r['peak_rss_gb'] for r in rs):7.2f} GB")
+        print(f"  process CPU  {np.median([r['cpu_total'] for r in rs]):7.2f} s (decode alone "
+              f"{np.median([r['cpu_decode'] for r in rs]):.2f} s, wall {np.median([r['decode'] for r in rs]):.2f} s); "
+              f"load average {np.median([r['load'] for r in rs]):.1f}")
     print("\n(lfgraph: slicing is fused into 'resample'; 'normalise'+'devignette' = the radiometric correction)")
     print(f"\nspeed ratio baseline / lfgraph: {med['baseline'] / med['lfgraph']:.2f}×")
+    if "before" in med:
+        cpu = {m: float(np.median([r["cpu_total"] for r in results[m]])) for m in ("lfgraph", "before")}
+        same = results["lfgraph"][0]["sample"] == results["before"][0]["sample"]
+        print(f"this tree / before: wall {med['lfgraph'] / med['before']:.2f}, CPU {cpu['lfgraph'] / cpu['before']:.2f}; "
+              f"sampled patches identical: {same}")
     a, b = results["lfgraph"][0]["sample"], results["baseline"][0]["sample"]
     for key in a:
         diff = np.abs(np.asarray(a[key]) - np.asarray(b[key]))

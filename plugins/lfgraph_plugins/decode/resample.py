@@ -82,6 +82,11 @@ def _rows(grid: GridModel, rows: tuple[int, int] | None) -> tuple[int, int]:
     return r0, r1
 
 
+def _band_centres(grid: GridModel, r0: int, r1: int) -> np.ndarray:
+    """float32 ``grid.centres()[r0:r1]``, computed for those rows only (same arithmetic)."""
+    return grid.centre_at(np.arange(r0, r1)[:, None], np.arange(grid.n_cols)[None, :]).astype(np.float32)
+
+
 def lenslet_maps(
     grid: GridModel,
     *,
@@ -93,7 +98,7 @@ def lenslet_maps(
     two ``((r1 − r0)·P, n_cols·P)`` arrays with axes ``(r, i, c, j)`` (module docstring)."""
     r0, r1 = _rows(grid, rows)
     p = int(n_views)
-    centres = grid.centres()[r0:r1].astype(np.float32)  # (nb, n_cols, 2) as (y, x)
+    centres = _band_centres(grid, r0, r1)  # (nb, n_cols, 2) as (y, x)
     dx_i, dy_i, dx_j, dy_j = _offsets(grid, p, steps)
     nb, nc = centres.shape[:2]
     maps = []
@@ -117,7 +122,7 @@ def view_maps(
     view ``k`` = cell ``views[k] = (i, j)`` of every lenslet of ``rows``."""
     r0, r1 = _rows(grid, rows)
     views = np.asarray(views, dtype=np.int64).reshape(-1, 2)
-    centres = grid.centres()[r0:r1].astype(np.float32)
+    centres = _band_centres(grid, r0, r1)
     dx_i, dy_i, dx_j, dy_j = _offsets(grid, int(n_views), steps)
     i, j = views[:, 0], views[:, 1]
     mx = centres[None, :, :, 1] + (dx_i[i] + dx_j[j])[:, None, None]
