@@ -17,7 +17,7 @@ The cost is summed over the channels of what it is given. :func:`view_gradients`
 into the two Sobel derivatives of their luma, the data the stage matches by default: a gradient
 cost ignores what varies slowly across the image — shading, and the glossy floor's smooth
 reflection — and weighs texture, so its minimum over α is sharper than the colour variance's
-(HCI antinous BadPix0.07 14.3 → 6.7 %, README). The kernel is one ``numba.prange`` loop over
+(HCI antinous BadPix0.07 14.3 → 6.7 % with the same windows, README). The kernel is one ``numba.prange`` loop over
 ``(α, row)`` tasks; each view row needs one y-interpolation and one x-interpolation with
 weights that are constant per view and α.
 """

@@ -10,7 +10,10 @@ DATA_COSTS = ("gradient", "colour")
 
 @dataclass(frozen=True)
 class DepthSettings:
-    """Tuning of :func:`estimate_alpha_map` (defaults measured on HCI antinous, see README)."""
+    """Tuning of :func:`estimate_alpha_map`.
+
+    Defaults measured on HCI antinous and checked on HCI 2013 buddha (see README).
+    """
 
     data_cost: Literal["gradient", "colour"] = "gradient"
     focus_weight: float = 0.3
