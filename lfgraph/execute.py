@@ -116,7 +116,10 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     rather than from a store.
     """
     memory = {u.store: u.data for u in upstream if isinstance(u, InMemory)}
-    upstream = tuple(u.result if isinstance(u, InMemory) else u for u in upstream)
+    held = {(u.result.capture, u.result.node) for u in upstream if isinstance(u, InMemory)}
+    # an in-memory upstream also arrives as its result (see build_graph): count it once
+    upstream = tuple(u.result if isinstance(u, InMemory) else u for u in upstream
+                     if isinstance(u, InMemory) or (u.capture, u.node) not in held)
     if not task.persist:
         out = _execute_in_memory(task, force, fail_fast, interrupt_file, memory, *upstream)
         return out if isinstance(out, InMemory) else InMemory(out, str(task.store))
@@ -365,8 +368,9 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
     ``b-c``) get a numeric suffix, so no task ever replaces another in the graph. A node that
     is not persisted is two tasks: ``node-capture-data`` computes its :class:`InMemory`, which
     its dependents take, and ``node-capture`` (the one returned) picks out its small
-    :class:`NodeResult` — so collecting the results never moves a dataset to the client, and
-    dask frees the dataset once its dependents have run. ``work_keys`` (if given) is filled
+    :class:`NodeResult` — so collecting the results never moves a dataset to the client. The
+    dependents take the result task as well, which orders it before them: dask then frees the
+    dataset once its dependents have run (else the result task, a leaf, may run last). ``work_keys`` (if given) is filled
     with ``{dask key of the task doing the node's work: (capture, node)}``.
     """
     delayed: dict = {}
@@ -382,7 +386,9 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
         return key
 
     for (capture, node), task in plan.tasks.items():  # dependency order: upstream tasks come first
-        deps = [feeds[k] for k in task.upstream]
+        # an in-memory upstream's result task too: so it runs before this one, and the dataset,
+        # which both hold, is freed as soon as its readers are done (not when the run ends)
+        deps = [feeds[k] for k in task.upstream] + [delayed[k] for k in task.upstream if feeds[k] is not delayed[k]]
         key = unique(f"{node}-{capture}")
         sealed = _Sealed(task)
         if task.persist:

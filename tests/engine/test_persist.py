@@ -213,3 +213,67 @@ def test_persist_false_on_a_node_nobody_reads_is_refused(project, capsys, toy_pl
     assert main(["validate", str(pipeline)]) == 2
     err = capsys.readouterr().err
     assert "pipeline.yaml:19:5 stages.total.persist: no node reads 'total'" in err, err
+
+
+ALIVE = '''
+import gc
+import weakref
+
+import numpy as np
+import xarray as xr
+from lfgraph import Stage, hookimpl
+
+OUTPUTS = []  # weak references to what Make returned
+
+
+class Make(Stage):
+    id = "toy-make"
+    version = "1"
+    description = "a dataset, watched by a weak reference"
+    inputs = ("lf",)
+
+    def run(self, inputs, params, ctx):
+        ds = xr.Dataset({"lf": inputs["lf"]["lf"] * np.float32(1)})
+        OUTPUTS.append(weakref.ref(ds))
+        return ds
+
+
+class Alive(Stage):
+    id = "toy-alive"
+    version = "1"
+    description = "how many of Make's outputs are still in memory"
+    inputs = ("x",)
+
+    def run(self, inputs, params, ctx):
+        gc.collect()
+        return xr.Dataset({"alive": ("k", np.array([sum(r() is not None for r in OUTPUTS)], dtype=np.int32))})
+
+
+@hookimpl
+def lfgraph_register_stages(register):
+    register(Make)
+    register(Alive)
+'''
+
+
+@pytest.mark.parametrize("scheduler", ["synchronous", "threads"])
+def test_an_in_memory_output_is_freed_once_its_readers_have_run(tmp_path, toy_plugin, install_plugin, scheduler):
+    """made (in memory) → scaled (stored) → probe: while probe runs, nothing reads `made` any
+    more, so its dataset must be gone — not held until the run ends."""
+    install_plugin("aliveplug", {"alive": "aliveplug"}, {"aliveplug": ALIVE})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        registry = load_plugins().registry
+    (tmp_path / "catalog.yaml").write_text("sources:\n  cap-a: {driver: toy-ramp, args: {seed: 1}}\n")
+    (tmp_path / "pipeline.yaml").write_text(
+        "catalog: catalog.yaml\nworkdir: work\nstages:\n"
+        "  made: {plugin: toy-make, inputs: {lf: source}, persist: false}\n"
+        "  scaled: {plugin: toy-scale, inputs: {lf: made}}\n"
+        "  probe: {plugin: toy-alive, inputs: {x: scaled}}\n")
+    import aliveplug
+
+    aliveplug.OUTPUTS.clear()  # the module outlives one parametrised run
+    results = run_plan(compile_pipeline(tmp_path / "pipeline.yaml", registry), scheduler=scheduler, progress=False)
+    assert set(statuses(results).values()) == {COMPUTED}
+    assert len(aliveplug.OUTPUTS) == 1
+    assert xr.open_zarr(tmp_path / "work" / "cap-a" / "probe.zarr")["alive"].values.tolist() == [0]
