@@ -1,14 +1,16 @@
 """Benchmark: LFToolbox planar / hyperfan baselines on a 13×13×434×625×3 float32 light field.
 
-    python benchmarks/bench_baselines.py [--runs 3] [--baseline-runs 3] [--small]
+    python benchmarks/bench_baselines.py [--runs 3] [--baseline-runs 3] [--small] [--busy]
 
 For each filter (planar slope −0.3, hyperfan −0.3 → 1.0, BW 0.04, Gaussian, no padding) it times,
 each in a fresh subprocess (peak memory = ``ru_maxrss`` of that process, input included):
 
 * ``fast``: :func:`build_plane` / :func:`build_hyperfan` + :func:`filt4d_fft` (float32, half
-  spectrum, scipy.fft workers=2) on R, G, B with no weight (LFToolbox appends ones, whose
-  filtered value without padding is the DC gain, so 3 transforms);
-* ``fast+w``: the same with an explicit ones weight channel (4 transforms, as LFToolbox does);
+  spectrum, pieces of the transform on a thread pool, one thread per core) on R, G, B with no
+  weight (LFToolbox appends ones, whose filtered value without padding is the DC gain, so 3
+  transforms);
+* ``fast+w``: the same with an explicit weight channel that is not constant (ones with one
+  sample at 0.5: 4 transforms, as LFToolbox does; a constant weight would take the DC shortcut);
 * ``rfftn``: the plain float32 filter with the same H — per channel
   ``irfftn(rfftn(x, workers=-1) · H_half, workers=-1)`` ÷ H(0), clamped (what LFToolbox computes
   for an unpadded light field without weights): the baseline the issue names;
@@ -17,7 +19,8 @@ each in a fresh subprocess (peak memory = ``ru_maxrss`` of that process, input i
   time is extrapolated ×4 (R, G, B and the ones weight, as LFToolbox filters four channels).
 
 Medians over the runs, ratio baseline / fast, and the float32 accuracy (max |fast − complex128|
-on the channel both computed). LFToolbox itself under Octave 7.3 on this machine: 41 s planar,
+on the channel both computed). ``--busy`` runs one busy loop (``python3 -c 'while True: pass'``)
+beside the whole benchmark, as the issue asks. LFToolbox itself under Octave 7.3 on this machine: 41 s planar,
 52 s hyperfan (build + filter, 4.7 GB peak; shared/design/lftoolbox-baselines.md).
 """
 
@@ -59,7 +62,10 @@ CHILD = textwrap.dedent(
     if mode.startswith("fast"):
         h = ff.build_plane(size, *slopes, bw) if kind == "planar" else ff.build_hyperfan(size, *slopes, bw)
         t1 = time.perf_counter()
-        weight = np.ones(size, np.float32) if mode == "fast+w" else None
+        weight = None
+        if mode == "fast+w":
+            weight = np.ones(size, np.float32)
+            weight[0, 0, 0, 0] = 0.5  # not constant: the weight is transformed too
         out, wout = filt4d_fft(lf, h, weight=weight)
         t2 = time.perf_counter()
         if ref_path and os.path.exists(ref_path):
@@ -136,11 +142,22 @@ def main(argv=None) -> None:
     ap.add_argument("--baseline-runs", type=int, default=3, help="runs of the complex128 baseline (one channel each)")
     ap.add_argument("--small", action="store_true", help=f"quick check on {SMALL} instead of {SHAPE}")
     ap.add_argument("--filters", default="planar,hyperfan")
+    ap.add_argument("--busy", action="store_true", help="run one busy loop beside the benchmark")
     args = ap.parse_args(argv)
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if args.busy else None
+    try:
+        _bench(args)
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+
+
+def _bench(args) -> None:
     shape = SMALL if args.small else SHAPE
     ref_path = "/tmp/bench_baselines_ref.npy"
     print(f"light field {shape} float32, BW {BW}, Gaussian, no padding; medians of runs; peak = ru_maxrss")
-    print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores; other users' jobs slow the 2-thread code most)")
+    print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores){'; one busy loop beside' if args.busy else ''}")
     for kind in args.filters.split(","):
         if os.path.exists(ref_path):
             os.remove(ref_path)
@@ -164,7 +181,7 @@ def main(argv=None) -> None:
             print(f"  LFToolbox under Octave (measured earlier, build + filter): {LFTOOLBOX_OCTAVE_S[kind]:.0f} s "
                   f"→ ×{LFTOOLBOX_OCTAVE_S[kind] / f_total:.1f} vs fast (wall), "
                   f"×{LFTOOLBOX_OCTAVE_S[kind] / p_total:.1f} vs plain rfftn")
-        for label, rs in (("fast (RGB, no weight)", fast), ("fast + ones weight", fastw)):
+        for label, rs in (("fast (RGB, no weight)", fast), ("fast + a weight", fastw)):
             times = ", ".join(f"{r['build'] + r['filter']:.2f}" for r in rs)
             print(f"  {label:22s}: build {med(rs, 'build'):.2f} s + filter {med(rs, 'filter'):.2f} s = "
                   f"{med(rs, 'build') + med(rs, 'filter'):.2f} s [runs {times}]; peak {med(rs, 'peak_mb'):.0f} MB; "

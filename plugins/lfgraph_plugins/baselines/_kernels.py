@@ -1,7 +1,9 @@
 """Numba kernels of the baselines: filter evaluation on the half spectrum and the FFT glue.
 
-All loops run in parallel over the two angular dimensions and write float32 (or the caller's
-dtype) outputs in place, so no 4-D temporary is ever materialised.
+The filter builders run in parallel over the two angular dimensions; the FFT glue kernels are
+serial ``nogil`` loops that :mod:`.filt4d` runs on its own thread pool, one piece of the
+transform each. All write float32 (or the caller's dtype) outputs in place, so no 4-D
+temporary is ever materialised.
 """
 
 from __future__ import annotations
@@ -97,76 +99,61 @@ def rolloff_constants(dtype, *, gauss_c: float, bw: float, order: float) -> np.n
     return np.array([1, 2, 4, np.inf, gauss_c, bw, 2 * order, 1 / math.sqrt(2)], dtype=dtype)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def multiply_inplace(x, h):
-    """``x *= h`` for a complex spectrum and a real filter of the same 4-D shape."""
+    """``x *= h`` for a complex spectrum and a real filter of the same 4-D shape (``h`` any strides)."""
     nt, ns, nv, nu = x.shape
-    for ij in numba.prange(nt * ns):
-        i = ij // ns
-        j = ij % ns
-        for k in range(nv):
-            for l in range(nu):
-                x[i, j, k, l] *= h[i, j, k, l]
+    for i in range(nt):
+        for j in range(ns):
+            for k in range(nv):
+                for l in range(nu):
+                    x[i, j, k, l] *= h[i, j, k, l]
 
 
-@numba.njit(cache=True, parallel=True)
-def premultiply(lf, w, out):
-    """``out[..., c] = lf[..., c] · w`` for every channel (one contiguous pass)."""
-    nt, ns, nv, nu, nc = lf.shape
-    for ij in numba.prange(nt * ns):
-        i = ij // ns
-        j = ij % ns
-        for k in range(nv):
-            for l in range(nu):
-                wv = w[i, j, k, l]
-                for c in range(nc):
-                    out[i, j, k, l, c] = lf[i, j, k, l, c] * wv
+@numba.njit(cache=True, nogil=True)
+def store_view(y, wf, normalize, min_weight, clamp, out, c):
+    """Crop a filtered view into channel ``c`` of ``out``, dividing by the filtered weight.
 
-
-@numba.njit(cache=True, parallel=True)
-def store_channel(y, wf_t, normalize, min_weight, clamp, out_t, c):
-    """Crop a filtered view row into channel ``c``, dividing by the filtered weight.
-
-    ``out_t[s, v, u, c] = y[s, v, u] / wf_t[s, v, u]`` (0 where ``wf_t ≤ min_weight``) when
-    ``normalize``, else ``y``; then clamped to [0, 1] when ``clamp``. Single precision, as
-    LFToolbox.
+    ``out[v, u, c] = y[v, u] / wf[v, u]`` (0 where ``wf ≤ min_weight``) when ``normalize``, else
+    ``y[v, u]``, for the ``(v, u)`` of ``out`` (``y`` may be larger: the padded filter size); then
+    clamped to [0, 1] when ``clamp``. Single precision, as LFToolbox.
     """
-    ns, nv, nu = out_t.shape[0], out_t.shape[1], out_t.shape[2]
+    nv, nu = out.shape[0], out.shape[1]
     zero = np.float32(0.0)
-    one = np.float32(1.0)
     lo = np.float32(-np.inf)
     hi = np.float32(np.inf)
     if clamp:
-        lo, hi = zero, one
+        lo, hi = zero, np.float32(1.0)
     minw = np.float32(min_weight)
-    for jk in numba.prange(ns * nv):
-        j = jk // nv
-        k = jk % nv
-        if normalize:
-            for l in range(nu):
-                wv = wf_t[j, k, l]
-                val = y[j, k, l] / wv if wv > minw else zero
-                out_t[j, k, l, c] = min(max(val, lo), hi)
-        else:
-            for l in range(nu):
-                out_t[j, k, l, c] = min(max(y[j, k, l], lo), hi)
+    for k in range(nv):
+        for l in range(nu):
+            val = y[k, l]
+            if normalize:
+                wv = wf[k, l]
+                val = val / wv if wv > minw else zero
+            out[k, l, c] = min(max(val, lo), hi)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def finish_weight(wf, normalize, min_weight, clamp):
-    """Zero the filtered weight where ``≤ min_weight`` (when normalising), then clamp, in place."""
-    nt, ns, nv, nu = wf.shape
-    for ij in numba.prange(nt * ns):
-        i = ij // ns
-        j = ij % ns
-        for k in range(nv):
-            for l in range(nu):
-                val = wf[i, j, k, l]
-                if normalize and val <= min_weight:
-                    val = 0.0
-                if clamp:
-                    val = min(max(val, 0.0), 1.0)
-                wf[i, j, k, l] = val
+    """Zero the (flat) filtered weight where ``≤ min_weight`` (when normalising), then clamp, in place."""
+    minw = np.float32(min_weight)
+    for i in range(wf.shape[0]):
+        val = wf[i]
+        if normalize and val <= minw:
+            val = np.float32(0.0)
+        if clamp:
+            val = min(max(val, np.float32(0.0)), np.float32(1.0))
+        wf[i] = val
+
+
+@numba.njit(cache=True, nogil=True)
+def all_equal(x, value):
+    """Whether every entry of the flat array ``x`` equals ``value``."""
+    for i in range(x.shape[0]):
+        if x[i] != value:
+            return False
+    return True
 
 
 def count_nonfinite(arr: np.ndarray) -> int:

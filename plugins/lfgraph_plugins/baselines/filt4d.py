@@ -6,16 +6,26 @@ to the filter size and filtered as ``real(ifftn(fftn(x)·H))``, then cropped; co
 by the filtered weight; where that weight is ``≤ MinWeight`` (10·eps(single)) all channels are
 0; everything is clamped to [0, 1] (DoClamp); the filtered weight is returned too.
 
-How it is fast (float32 throughout, ``scipy.fft`` with ``workers``): the input is real and the
-response symmetric, so only the half spectrum ``u ≥ 0`` is transformed and stored; one channel
-is transformed at a time in view-row slabs that fit the cache (rfft over x, fft over y and v,
-then one pass over u), which also skips the FFTs of padded zero rows in the forward transform
-and of cropped rows in the inverse; the response is multiplied in place by a parallel Numba
-loop. A missing weight with no padding needs no transform at all: the filtered ones are the
-constant ``H[0, 0, 0, 0]`` (the DC gain), exactly.
+How it is fast (float32 / complex64 throughout, ``scipy.fft``'s pocketfft): the input is real
+and the response symmetric, so only the half spectrum ``u ≥ 0`` is transformed and stored.
+The 4-D transform is split into independent pieces that ``workers`` threads take from a shared
+queue (pocketfft and the Numba kernels release the GIL): per channel (1) the 2-D real FFT of
+each view ``(v, u)`` — zero-padded views are never transformed, and a view is premultiplied by
+its weight on the fly; (2) per band of ``v`` frequency rows the 2-D FFT over the views
+``(t, s)``, the multiplication by ``H`` and the inverse, in one task; (3) the inverse 2-D real
+FFT of each kept view, divided by the filtered weight, clamped and written into the output by a
+Numba kernel. Each piece fits the cache, there are two barriers per channel instead of one per
+FFT axis, and a thread slowed by another process simply takes fewer pieces: a plain
+``rfftn(x, workers=2)`` splits every axis pass statically in two, so one busy process on one
+core holds the whole transform to that core's pace. A weight that is missing or constant
+needs no transform when nothing is padded: the filtered constant ``c`` is ``c·H[0, 0, 0, 0]``
+(the DC gain), exactly.
 """
 
 from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.fft as sfft
@@ -60,7 +70,7 @@ def filt4d_fft(
     normalize: bool = True,
     min_weight: float = MIN_WEIGHT,
     clamp: bool = True,
-    workers: int = 2,
+    workers: int = -1,
     check_finite: bool = True,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Filter a light field with a 4-D frequency response (LFToolbox ``LFFilt4DFFT``).
@@ -81,7 +91,7 @@ def filt4d_fft(
     clamp : bool, keyword-only
         LFToolbox ``DoClamp``: clamp all outputs to [0, 1].
     workers : int, keyword-only
-        Threads of ``scipy.fft``.
+        Threads taking the transform's pieces (−1: one per CPU core).
     check_finite : bool, keyword-only
         Reject NaN / inf input (one pass over the data); skip when the caller checked.
 
@@ -105,81 +115,104 @@ def filt4d_fft(
     if weight is not None:
         weight = np.ascontiguousarray(weight, dtype=np.float32)
     half = np.ascontiguousarray(filt.half, dtype=np.float32)
-    nchan = lf.shape[4]
+    padded = tuple(filt.size) != lf.shape[:4]
+    nv, nu = lf.shape[2:4]
     out = np.empty(lf.shape, dtype=np.float32)
-    wout = None
-    if normalize or weight is not None:
-        wout = np.empty(lf.shape[:4], dtype=np.float32)
-    run = _Transform(filt.size, lf.shape[:4], half, workers)
-
-    buf = np.empty(lf.shape[1:4], dtype=np.float32)
-
-    def weight_row(t):
-        if weight is None:
-            buf.fill(1.0)
-            return buf
-        return weight[t]
-
-    def keep_weight(t, y):
-        np.copyto(wout[t], y)
-
-    if normalize:
-        if weight is None and tuple(filt.size) == lf.shape[:4]:
-            wout.fill(half[0, 0, 0, 0])  # circular filtering of ones = the DC gain, exactly
+    wout = np.empty(lf.shape[:4], dtype=np.float32) if normalize or weight is not None else None
+    run = _Transform(filt.size, lf.shape[:4], half, _threads(workers))
+    if wout is not None:  # the filtered weight first: colour is divided by it
+        const = None if padded else (1.0 if weight is None else _constant(weight))
+        if const is not None:
+            wout.fill(half[0, 0, 0, 0] * np.float32(const))  # filtering a constant: times the DC gain, exactly
         else:
-            run(weight_row, keep_weight)
-    src = lf
-    if normalize and weight is not None:
-        # premultiply into the output: channel c is read (forward pass) before it is written
-        _kernels.premultiply(lf, weight, out)
-        src = out
-    for c in range(nchan):
-        def channel_row(t, c=c):
-            return src[t, ..., c]  # a strided view: pocketfft gathers its lines itself
+            run(lambda t, s: weight[t, s] if weight is not None else None,
+                lambda t, s, y: np.copyto(wout[t, s], y[:nv, :nu]))
+    premultiply = normalize and weight is not None
+    none = np.zeros((1, 1), np.float32)
+    for c in range(lf.shape[4]):
+        def view(t, s, c=c):
+            x = lf[t, s, :, :, c]  # a strided view: pocketfft gathers its lines
+            return x * weight[t, s] if premultiply else x
 
-        def store(t, y, c=c):
-            _kernels.store_channel(y, wout[t] if normalize else y, normalize, min_weight, clamp, out[t], c)
+        def store(t, s, y, c=c):
+            _kernels.store_view(y, wout[t, s] if normalize else none, normalize, min_weight, clamp, out[t, s], c)
 
-        run(channel_row, store)
-    if not normalize and weight is not None:
-        run(weight_row, keep_weight)
+        run(view, store)
     if wout is not None:
-        _kernels.finish_weight(wout, normalize, min_weight, clamp)
+        _kernels.finish_weight(wout.reshape(-1), normalize, min_weight, clamp)
     return out, wout
 
 
-class _Transform:
-    """One channel's ``real(ifftn(fftn(pad(x))·H))`` on the half spectrum, slab by slab.
+def _threads(workers: int) -> int:
+    return max(1, os.cpu_count() or 1) if workers < 0 else max(1, int(workers))
 
-    ``source(t)`` gives view row ``t`` (``(v, y, x)`` of the light field, any strides);
-    ``store(t, y)`` receives the cropped filtered row. The spectrum buffer is reused.
+
+def _constant(weight: np.ndarray | None) -> float | None:
+    """The value of a weight that is the same everywhere, else None."""
+    if weight is None:
+        return None
+    first = weight.flat[0]
+    return float(first) if _kernels.all_equal(weight.reshape(-1), first) else None
+
+
+class _Transform:
+    """One channel's ``real(ifftn(fftn(pad(x))·H))`` on the half spectrum, as queued pieces.
+
+    ``source(t, s)`` gives view ``(t, s)`` of the light field (``(v, u)``, any strides; ``None``
+    for a ones view); ``store(t, s, y)`` receives its filtered ``(V, U)`` view (the filter's
+    size; crop to the light field's). The spectrum buffer is reused across channels.
     """
 
-    def __init__(self, size, shape, half, workers):
-        self.size = tuple(int(s) for s in size)
-        self.shape = tuple(int(s) for s in shape)
+    def __init__(self, size, shape, half, threads):
+        self.size = tuple(int(n) for n in size)
+        self.shape = tuple(int(n) for n in shape)
         self.half = half
-        self.workers = workers
+        self.threads = threads
         self.spec = np.empty(half.shape, dtype=np.complex64)
+        pv = self.size[2]
+        self.band = max(1, -(-pv // (8 * threads)))  # ≥ 8 pieces per thread for the shared queue
 
     def __call__(self, source, store):
         pt, ps, pv, pu = self.size
-        nt, ns, nv, nu = self.shape
-        w = self.workers
-        spec = self.spec
-        spec[nt:] = 0  # padded view rows
-        for t in range(nt):  # forward: x (real), y, v per view row; padded lines are not transformed
-            slab = sfft.rfft(source(t), n=pu, axis=2, workers=w)
-            slab = sfft.fft(slab, n=pv, axis=1, workers=w, overwrite_x=True)
-            spec[t] = sfft.fft(slab, n=ps, axis=0, workers=w, overwrite_x=True)
-        spec = sfft.fft(spec, axis=0, workers=w, overwrite_x=True)  # in place
-        _kernels.multiply_inplace(spec, self.half)
-        spec = sfft.ifft(spec, axis=0, workers=w, overwrite_x=True)
-        for t in range(nt):  # inverse: only the rows and lines that survive the crop
-            slab = sfft.ifft(spec[t], axis=0, workers=w, overwrite_x=True)[:ns]
-            slab = sfft.ifft(slab, axis=1, workers=w, overwrite_x=True)[:, :nv]
-            y = sfft.irfft(slab, n=pu, axis=2, workers=w)
-            store(t, y[:, :, :nu] if pu != nu else y)
+        nt, ns = self.shape[:2]
+        spec, half = self.spec, self.half
+        kept = [(t, s) for t in range(nt) for s in range(ns)]
+
+        def forward(ts):
+            t, s = ts
+            x = source(t, s)
+            if x is None:
+                x = np.ones(self.shape[2:], np.float32)
+            spec[t, s] = sfft.rfft2(x, s=(pv, pu), workers=1)
+
+        def angular(v0):
+            band = sfft.fft2(spec[:, :, v0:v0 + self.band], axes=(0, 1), workers=1)
+            _kernels.multiply_inplace(band, half[:, :, v0:v0 + self.band])
+            spec[:, :, v0:v0 + self.band] = sfft.ifft2(band, axes=(0, 1), workers=1, overwrite_x=True)
+
+        def inverse(ts):
+            t, s = ts
+            store(t, s, sfft.irfft2(spec[t, s], s=(pv, pu), workers=1))
+
+        if pt > nt:
+            spec[nt:] = 0  # padded view rows
+        if ps > ns:
+            spec[:nt, ns:] = 0  # padded views of the kept rows
+        _pool_map(forward, kept, self.threads)
+        _pool_map(angular, range(0, pv, self.band), self.threads)
+        _pool_map(inverse, kept, self.threads)
+
+
+def _pool_map(fn, items, threads: int) -> None:
+    """``fn(item)`` for every item, on ``threads`` threads taking items from a shared queue."""
+    items = list(items)
+    if threads <= 1 or len(items) <= 1:
+        for item in items:
+            fn(item)
+        return
+    with ThreadPoolExecutor(max_workers=min(threads, len(items)), thread_name_prefix="filt4d") as pool:
+        for _ in pool.map(fn, items):
+            pass
 
 
 def filt4d_reference(
