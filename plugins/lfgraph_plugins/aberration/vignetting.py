@@ -34,22 +34,32 @@ def view_means(lf: np.ndarray) -> np.ndarray:
     return _luma_of_means(lf.mean(axis=(2, 3), dtype=np.float64))  # means: (u, v, channel)
 
 
-@numba.njit(cache=True, parallel=True)
-def _copy_with_sums(lf, out):
-    """``out[...] = lf`` view by view (one view per ``prange`` task) and each view's per-channel sum (float64)."""
-    nu, nv, ny, nx, nc = lf.shape
-    sums = np.zeros((nu, nv, nc))
-    for k in numba.prange(nu * nv):
-        i, j = k // nv, k % nv
-        acc = np.zeros(nc)
-        for y in range(ny):
-            for x in range(nx):
-                for c in range(nc):
-                    val = lf[i, j, y, x, c]
-                    out[i, j, y, x, c] = val
-                    acc[c] += val
-        sums[i, j] = acc
-    return sums
+@numba.njit(cache=True, nogil=True)
+def _copy_view_with_sums(view, out, sums):
+    """``out[...] = view`` for one ``(y, x, channel)`` view, adding its per-channel sums (float64) to ``sums``."""
+    ny, nx, nc = view.shape
+    for y in range(ny):
+        for x in range(nx):
+            for c in range(nc):
+                val = view[y, x, c]
+                out[y, x, c] = val
+                sums[c] += val
+
+
+def _threads() -> int:
+    """Worker threads: numba's thread count (NUMBA_NUM_THREADS, default the cores)."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def _for_each(fn, items: list) -> None:
+    """``fn(item)`` for every item, on a thread pool when there are several (the kernels release the GIL)."""
+    workers = min(len(items), _threads())
+    if workers <= 1:
+        for item in items:
+            fn(item)
+        return
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="vignetting") as pool:
+        list(pool.map(fn, items))
 
 
 def _luma_of_means(means: np.ndarray) -> np.ndarray:
@@ -70,7 +80,9 @@ def copy_with_view_means(lf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     out = np.empty(lf.shape, np.float32)
     if lf.size == 0:
         return out, np.full(lf.shape[:2], np.nan)
-    sums = _copy_with_sums(lf, out)
+    sums = np.zeros(lf.shape[:2] + lf.shape[4:], np.float64)
+    views = [(i, j) for i in range(lf.shape[0]) for j in range(lf.shape[1])]
+    _for_each(lambda ij: _copy_view_with_sums(lf[ij], out[ij], sums[ij]), views)
     return out, _luma_of_means(sums / (lf.shape[2] * lf.shape[3]))
 
 
@@ -151,14 +163,8 @@ def correct_dim_views(
         out[iu, iv] = view
         after[iu, iv] = view_means(out[iu, iv][None, None])[0, 0]
 
-    views = [tuple(int(i) for i in ij) for ij in np.argwhere(dim)]
-    workers = min(len(views), max(1, int(numba.config.NUMBA_NUM_THREADS)))
-    if workers > 1:  # OpenCV and numpy release the GIL: the dim views are corrected side by side
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(lambda ij: correct(*ij), views))
-    else:
-        for ij in views:
-            correct(*ij)
+    # OpenCV and numpy release the GIL: the dim views are corrected side by side
+    _for_each(lambda ij: correct(*ij), [tuple(int(i) for i in ij) for ij in np.argwhere(dim)])
     ratio_after = after / centre_mean
     return {
         "lf": out,

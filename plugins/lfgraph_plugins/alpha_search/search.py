@@ -69,23 +69,18 @@ class AlphaSearchResult:
     reason: tuple[str, ...] = ()
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def _nonfinite_and_peak(flat):
-    """Per row of a 2-D array: how many entries are NaN / inf, and the largest finite ``|value|``."""
-    n = flat.shape[0]
-    bad = np.zeros(n, np.int64)
-    peak = np.zeros(n)
-    for i in numba.prange(n):
-        count, top = 0, 0.0
-        for x in flat[i]:
-            if np.isfinite(x):
-                a = abs(x)
-                if a > top:
-                    top = a
-            else:
-                count += 1
-        bad[i], peak[i] = count, top
-    return bad, peak
+    """How many entries of a 1-D array are NaN / inf, and the largest finite ``|value|``."""
+    count, top = 0, 0.0
+    for x in flat:
+        if np.isfinite(x):
+            a = abs(x)
+            if a > top:
+                top = a
+        else:
+            count += 1
+    return count, top
 
 
 def nonfinite_and_peak(lf: np.ndarray) -> tuple[int, float]:
@@ -94,7 +89,7 @@ def nonfinite_and_peak(lf: np.ndarray) -> tuple[int, float]:
     Parameters
     ----------
     lf : numpy.ndarray
-        A C-contiguous float array of any shape.
+        A C-contiguous float array of at least 2 dimensions.
 
     Returns
     -------
@@ -103,8 +98,16 @@ def nonfinite_and_peak(lf: np.ndarray) -> tuple[int, float]:
     """
     if lf.size == 0:
         return 0, 0.0
-    bad, peak = _nonfinite_and_peak(lf.reshape(lf.shape[0] * (lf.shape[1] if lf.ndim > 2 else 1), -1))
-    return int(bad.sum()), float(peak.max())
+    rows = lf.reshape(lf.shape[0] * (lf.shape[1] if lf.ndim > 2 else 1), -1)
+    workers = min(rows.shape[0], max(1, int(numba.config.NUMBA_NUM_THREADS)))
+    if workers > 1:  # the kernel releases the GIL: rows side by side
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="nonfinite") as pool:
+            res = list(pool.map(_nonfinite_and_peak, rows))
+    else:
+        res = [_nonfinite_and_peak(row) for row in rows]
+    return int(sum(r[0] for r in res)), float(max(r[1] for r in res))
 
 
 def grid_step(alphas) -> float | None:

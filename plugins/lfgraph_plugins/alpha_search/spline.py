@@ -109,9 +109,14 @@ def _prefilter_columns(a, z):
     n, m = a.shape
     if n == 1:
         return
-    a *= (1.0 - z) * (1.0 - 1.0 / z)
+    lam = (1.0 - z) * (1.0 - 1.0 / z)
+    for i in range(n):  # explicit loops: array expressions cost seconds of compile time
+        for j in range(m):
+            a[i, j] *= lam
     z_n_1 = z ** (n - 1)
-    c0 = a[0] + z_n_1 * a[n - 1]
+    c0 = np.empty(m)
+    for j in range(m):
+        c0[j] = a[0, j] + z_n_1 * a[n - 1, j]
     z_i = z
     for i in range(1, n - 1):
         for j in range(m):
@@ -131,36 +136,62 @@ def _prefilter_columns(a, z):
             a[i, j] = z * (a[i + 1, j] - a[i, j])
 
 
-@numba.njit(cache=True, parallel=True)
-def _window_coefficients(grey, weight, rows, cols, z):
-    """Spline coefficients of ``grey[u, v][rows][:, cols]`` (``weight`` empty) or of
-    ``grey·weight`` and ``weight`` there, one view per ``prange`` task: ``(num, den)`` float64.
-
-    ``rows`` / ``cols`` index the window (edge indices repeated where it leaves the image). The
-    filter runs along y, then x (on the transpose), as ``scipy.ndimage.spline_filter``.
-    """
-    nu, nv = grey.shape[:2]
+@numba.njit(cache=True, nogil=True)
+def _view_coefficients(grey, weight, rows, cols, z, num, den):
+    """Spline coefficients of one view's window ``grey[rows][:, cols]`` into ``num`` (``weight``
+    empty), or of ``grey·weight`` into ``num`` and of ``weight`` into ``den``."""
     hy, hx = rows.size, cols.size
     weighted = weight.shape[0] > 0
-    num = np.empty((nu, nv, hy, hx))
-    den = np.empty((nu, nv, hy, hx) if weighted else (0, 0, 0, 0))
-    for k in numba.prange(nu * nv):
-        i, j = k // nv, k % nv
-        t = np.empty((hx, hy))
-        for plane in range(2 if weighted else 1):
-            out = num[i, j] if plane == 0 else den[i, j]
-            for r in range(hy):
-                for c in range(hx):
-                    if not weighted:
-                        out[r, c] = grey[i, j, rows[r], cols[c]]
-                    elif plane == 0:
-                        out[r, c] = np.float64(grey[i, j, rows[r], cols[c]]) * np.float64(weight[i, j, rows[r], cols[c]])
-                    else:
-                        out[r, c] = weight[i, j, rows[r], cols[c]]
-            _prefilter_columns(out, z)
-            t[:] = out.T
-            _prefilter_columns(t, z)
-            out[:] = t.T
+    t = np.empty((hx, hy))
+    for plane in range(2 if weighted else 1):
+        out = num if plane == 0 else den
+        for r in range(hy):
+            for c in range(hx):
+                if not weighted:
+                    out[r, c] = grey[rows[r], cols[c]]
+                elif plane == 0:
+                    out[r, c] = np.float64(grey[rows[r], cols[c]]) * np.float64(weight[rows[r], cols[c]])
+                else:
+                    out[r, c] = weight[rows[r], cols[c]]
+        _prefilter_columns(out, z)
+        for r in range(hy):
+            for c in range(hx):
+                t[c, r] = out[r, c]
+        _prefilter_columns(t, z)
+        for r in range(hy):
+            for c in range(hx):
+                out[r, c] = t[c, r]
+
+
+def _window_coefficients(grey, weight, rows, cols, z):
+    """Spline coefficients of ``grey[u, v][rows][:, cols]`` (``weight`` of size 0) or of
+    ``grey·weight`` and ``weight`` there: ``(num, den)`` float64, ``den`` of size 0 unweighted.
+
+    ``rows`` / ``cols`` index the window (edge indices repeated where it leaves the image). The
+    filter runs along y, then x (on the transpose), as ``scipy.ndimage.spline_filter``; one view
+    per thread-pool task (the kernel releases the GIL).
+    """
+    nu, nv = grey.shape[:2]
+    weighted = weight.size > 0
+    num = np.empty((nu, nv, rows.size, cols.size))
+    den = np.empty(num.shape if weighted else (0, 0, 0, 0))
+    empty = np.zeros((0, 0), np.float32)
+
+    def one(ij):
+        i, j = ij
+        _view_coefficients(grey[i, j], weight[i, j] if weighted else empty, rows, cols, z, num[i, j],
+                           den[i, j] if weighted else num[i, j])
+
+    views = [(i, j) for i in range(nu) for j in range(nv)]
+    workers = min(len(views), max(1, int(numba.config.NUMBA_NUM_THREADS)))
+    if workers > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="spline-coef") as pool:
+            list(pool.map(one, views))
+    else:
+        for ij in views:
+            one(ij)
     return num, den
 
 
