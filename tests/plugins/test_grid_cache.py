@@ -97,3 +97,38 @@ def test_a_batch_sharing_one_white_image_estimates_its_grid_once(tmp_path):
     assert sorted(sources) == ["estimated from 'white'", "grid cache from 'white'", "grid cache from 'white'"]
     entries = list((tmp_path / "work" / ".lfgraph-cache" / grid_cache.CACHE_FOLDER).glob("*.npz"))
     assert len(entries) == 1
+
+
+def test_decode_reads_each_input_array_once_when_it_estimates_the_grid(tmp_path, white):
+    """A lazily opened input store re-reads (and re-verifies) an array on every access: the decode
+    stage must read the white image once for the database key and the decode."""
+    import xarray as xr
+    from xarray.backends import BackendArray
+    from xarray.core import indexing
+
+    from lfgraph import StageContext
+    from lfgraph_plugins.decode.stage import LensletDecode
+
+    image, truth = white
+    reads = {"raw": 0, "white": 0}
+
+    class Counting(BackendArray):
+        def __init__(self, name, data):
+            self.name, self.data, self.shape, self.dtype = name, data, data.shape, data.dtype
+
+        def __getitem__(self, key):
+            return indexing.explicit_indexing_adapter(key, self.shape, indexing.IndexingSupport.BASIC, self._raw)
+
+        def _raw(self, key):
+            reads[self.name] += 1
+            return self.data[key]
+
+    def lazy(name, data):
+        return xr.Variable(("row", "col"), indexing.LazilyIndexedArray(Counting(name, data)))
+
+    ds = xr.Dataset({"raw": lazy("raw", image), "white": lazy("white", image)},
+                    attrs={"bayer_pattern": "mono", "lenslet_hint": {"kind": "hex", "pitch": truth.pitch_x}})
+    ctx = StageContext(capture="c", node="decode", artifact_dir=tmp_path / "art", cache_dir=tmp_path / "cache")
+    out = LensletDecode().run({"raw": ds}, LensletDecode.Params(n_views=5, contact_sheet=False), ctx)
+    assert out.attrs["decode"]["grid_source"] == "estimated from 'white'"
+    assert reads == {"raw": 1, "white": 1}
