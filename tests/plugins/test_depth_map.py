@@ -41,13 +41,13 @@ def test_antinous_crop_badpix_beats_depth_from_focus(antinous_crop):
     alpha, conf = estimate_alpha_map(lf, stack, alphas=ALPHAS, u=u, v=v)
     ours_bad, ours_mse = _badpix(alpha, gt)
     dff_bad, dff_mse = _badpix(tenengrad_argmax_depth(stack, ALPHAS), gt)
-    # measured on this crop: ours 9.4 % / MSE×100 26.6 (gradient cost, 1×1 / 3×3 windows; RGB cost 19.9 % / 25.1);
-    # plain DFF 43.8 % / 182
-    assert ours_bad < 11.5, (ours_bad, ours_mse)
+    # measured on this crop: ours 8.2 % / MSE×100 15.4 (gradient cost, 16 half sets, 1×1 / 3×3 windows; with
+    # 8 half sets 9.4 % / 26.6; the RGB cost 19.9 % / 25.1); plain DFF 43.8 % / 182
+    assert ours_bad < 9.5 and ours_mse < 20.0, (ours_bad, ours_mse)
     assert ours_bad < 0.6 * dff_bad and ours_mse < 0.3 * dff_mse, (ours_bad, dff_bad, ours_mse, dff_mse)
     assert conf.shape == gt.shape and 0 <= conf.min() and conf.max() <= 1
     # confidence means something: the confident half of the pixels is far more accurate
-    # (measured: median error 0.0095 vs 0.0205, bad share 2.1 % vs 16.8 %)
+    # (measured: median error 0.0093 vs 0.0192, bad share 1.4 % vs 15.0 %)
     err = np.abs(alpha - gt)[15:-15, 15:-15]
     c = conf[15:-15, 15:-15]
     high = c >= np.median(c)
@@ -136,7 +136,7 @@ def test_distance_map_from_a_depth_calibration(tmp_path):
                        _ctx(tmp_path))
 
 
-@pytest.mark.parametrize("directions", [4, 8])
+@pytest.mark.parametrize("directions", [4, 8, 16])
 def test_half_sets_hold_the_views_on_each_side_of_their_line(directions):
     from lfgraph_plugins.depth.cost_volume import half_sets
 
@@ -150,7 +150,9 @@ def test_half_sets_hold_the_views_on_each_side_of_their_line(directions):
         expected = vv * nx + uu * ny >= -1e-9
         members = halves[h][group] > 0
         assert np.array_equal(members, expected), (h, deg)
-        assert members.sum() == 45  # a closed half of the 9×9 views: 36 strictly inside + 9 on the line
+        # a closed half of the 9×9 views: 36 strictly inside + the 9 on a line at a multiple of 45°;
+        # a line at 22.5° + k·45° passes through the centre view only: 40 inside + 1
+        assert members.sum() == (45 if deg % 45 == 0 else 41), (h, deg)
 
 
 def test_five_point_parabola_finds_the_vertex_of_a_sampled_quadratic():

@@ -8,10 +8,11 @@ photo-consistency cue of multi-view stereo, which a light field offers beyond de
 
 Occlusions: at a depth edge part of the views see the occluder. Following the occlusion-aware
 costs of Wang et al. (ICCV 2015) and the half-patch split used by many light-field depth
-methods, the variance is computed separately over half sets of views — by default eight, the
-views on one side of a line through the centre view at 0°, 45°, …, 315° (left, right, top,
-bottom and the four diagonal halves; :func:`half_sets`) — and the smallest is kept: at an
-occlusion edge of any orientation one half set sees (nearly) only the occluded surface.
+methods, the variance is computed separately over half sets of views — the views on one side of
+a line through the centre view at angles 360°·h/``directions`` (4: left, right, top, bottom; 8
+adds the four diagonal halves; the stage uses 16, every 22.5°; :func:`half_sets`) — and the
+smallest is kept: at an occlusion edge of any orientation one half set sees (nearly) only the
+occluded surface, the more closely the more orientations there are.
 
 The cost is summed over the channels of what it is given. :func:`view_gradients` turns the views
 into the two Sobel derivatives of their luma, the data the stage matches by default: a gradient
@@ -166,7 +167,7 @@ def angular_cost_volume(
     alphas : numpy.ndarray, keyword-only
         The α values to test.
     directions : int, keyword-only
-        Number of half sets of views (see :func:`half_sets`), 4 or 8.
+        Number of half sets of views (see :func:`half_sets`): 4, 8, 16, … (≥ 2).
 
     Returns
     -------
@@ -178,6 +179,8 @@ def angular_cost_volume(
     lf = np.asarray(lf, dtype=np.float32)
     if lf.ndim != 5:
         raise ValueError(f"light field must be (u, v, y, x, channel), got shape {lf.shape}")
+    if directions < 2:
+        raise ValueError(f"need at least 2 half sets of views, got directions={directions}")
     planar = np.ascontiguousarray(lf.transpose(0, 1, 4, 2, 3))  # (u, v, channel, y, x)
     alphas = np.asarray(alphas, dtype=np.float32)
     out = np.empty((alphas.size, lf.shape[2], lf.shape[3]), np.float32)

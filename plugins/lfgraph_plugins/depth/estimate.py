@@ -82,7 +82,7 @@ def estimate_alpha_map(
     # the views' luma gradients, not their colour: shading and smooth reflections do not match
     # (BadPix0.07 on HCI antinous 14.3 % with RGB → 6.7 % with gradients; see README)
     matched = view_gradients(lf) if s.data_cost == "gradient" else lf
-    corr = angular_cost_volume(matched, u=u, v=v, alphas=alphas)
+    corr = angular_cost_volume(matched, u=u, v=v, alphas=alphas, directions=s.half_sets)
     del matched
     if s.cost_window > 1:
         for i in range(corr.shape[0]):

@@ -16,6 +16,7 @@ class DepthSettings:
     """
 
     data_cost: Literal["gradient", "colour"] = "gradient"
+    half_sets: int = 16
     focus_weight: float = 0.3
     focus_window: int = 3
     cost_window: int = 1

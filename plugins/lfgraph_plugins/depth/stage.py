@@ -24,6 +24,9 @@ class DepthMapParams(Params):
     data_cost: Literal["gradient", "colour"] = Field(
         default=_D.data_cost, description="what the angular-variance cost matches: the views' luma gradients or their RGB"
     )
+    half_sets: Annotated[int, Field(ge=2)] = Field(
+        default=_D.half_sets, description="occlusion-aware cost: number of half sets of views (lines every 360°/n)"
+    )
     focus_weight: Annotated[float, Field(ge=0)] = Field(
         default=_D.focus_weight, description="weight of the defocus (Tenengrad) cost beside the angular-variance cost"
     )
@@ -66,6 +69,7 @@ class DepthMap(Stage):
             raise ValueError(f"{where}: empty input (light field {lf.shape}, focal stack {stack.shape})")
         settings = DepthSettings(
             data_cost=params.data_cost,
+            half_sets=params.half_sets,
             focus_weight=params.focus_weight,
             focus_window=params.focus_window,
             cost_window=params.cost_window,
@@ -83,7 +87,7 @@ class DepthMap(Stage):
         attrs["depth_map"] = {
             "alpha_convention": "α = disparity in pixels per unit view offset (lfgraph.model); lower = nearer",
             "alpha_grid": [float(alphas[0]), float(alphas[-1]), float(alphas[1] - alphas[0])],
-            "cues": [f"occlusion-aware angular variance ({params.data_cost})", "windowed Tenengrad of the focal stack"],
+            "cues": [f"occlusion-aware angular variance ({params.data_cost}, {params.half_sets} half sets of views)", "windowed Tenengrad of the focal stack"],
         }
         data = {ALPHA_MAP_VAR: (MAP_DIMS, alpha), CONFIDENCE_VAR: (MAP_DIMS, conf)}
         cal = inputs.get("depth_calibration")
