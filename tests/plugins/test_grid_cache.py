@@ -132,3 +132,23 @@ def test_decode_reads_each_input_array_once_when_it_estimates_the_grid(tmp_path,
     out = LensletDecode().run({"raw": ds}, LensletDecode.Params(n_views=5, contact_sheet=False), ctx)
     assert out.attrs["decode"]["grid_source"] == "estimated from 'white'"
     assert reads == {"raw": 1, "white": 1}
+
+
+def test_close_pair_check_agrees_with_a_kd_tree():
+    """The estimator skips de-duplication when no two centres are close: its cell-binned check
+    must find a pair exactly when scipy's k-d tree does (points on cell borders included)."""
+    from scipy.spatial import cKDTree
+
+    from lfgraph_plugins.lenslet.estimate import _any_close
+
+    rng = np.random.default_rng(3)
+    found = 0
+    for trial in range(400):
+        n, r = int(rng.integers(2, 40)), float(rng.uniform(0.5, 8.0))
+        pts = rng.uniform(-40, 40, (n, 2))
+        if trial % 3 == 0:
+            pts = np.round(pts / r) * r  # on the cell grid: distances exactly r, cells' edges
+        truth = len(cKDTree(pts).query_pairs(r)) > 0
+        found += truth
+        assert _any_close(pts, r) == truth, (trial, r)
+    assert 50 < found < 350  # both outcomes exercised

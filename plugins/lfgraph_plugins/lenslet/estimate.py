@@ -17,8 +17,10 @@ Pipeline (pure numpy / scipy / OpenCV):
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -158,12 +160,15 @@ def estimate_grid(
 
 def _estimate(grey: np.ndarray, *, kind: str | None, approx_pitch: float | None) -> GridEstimate:
     smooth = debayer_smooth(grey)
-    basis = lattice.estimate_basis(smooth, kind=kind, approx_pitch=approx_pitch)
+    with ThreadPoolExecutor(max_workers=1) as pool:  # the mosaic test (numpy, GIL released) beside the FFTs
+        mosaic = pool.submit(has_mosaic, grey)
+        basis = lattice.estimate_basis(smooth, kind=kind, approx_pitch=approx_pitch)
+        mosaic = mosaic.result()
     pitch = basis.pitch
     sigma = pitch / 4.0
     # centroids on the de-Bayered image only when there is a mosaic: smoothing a grey image
     # spreads the spots into the gaps and costs precision
-    work = smooth if has_mosaic(grey) else grey
+    work = smooth if mosaic else grey
     envelope = smooth_large(smooth, 1.5 * pitch)
     # the envelope varies over 1.5 pitches: every 4th row and column give its percentile (a
     # full-frame percentile sorts 41 M values for a floor that only clamps the dark corners)
@@ -218,7 +223,7 @@ def _estimate(grey: np.ndarray, *, kind: str | None, approx_pitch: float | None)
 
 def _dedupe(centres: np.ndarray, radius: float) -> np.ndarray:
     """Merge refined centres that converged onto the same spot (keep the first)."""
-    if len(centres) < 2:
+    if len(centres) < 2 or not _any_close(centres, radius):  # the usual case, without a k-d tree
         return centres
     pairs = cKDTree(centres).query_pairs(radius, output_type="ndarray")
     drop = np.zeros(len(centres), dtype=bool)
@@ -226,6 +231,37 @@ def _dedupe(centres: np.ndarray, radius: float) -> np.ndarray:
         if not drop[i]:
             drop[j] = True
     return centres[~drop]
+
+
+def _any_close(points: np.ndarray, radius: float) -> bool:
+    """Whether any two of ``points`` lie within ``radius`` (≤, as ``query_pairs``) of each other.
+
+    Points are binned into square cells of side ``radius``; a close pair lies in the same or in
+    neighbouring cells, so it is enough to compare, in cell order, each point with the points of
+    its own and the next cells of its cell row and of the cell row below.
+    """
+    cell = np.floor(points / radius).astype(np.int64)
+    cell -= cell.min(axis=0)
+    n_x = int(cell[:, 1].max()) + 3
+    key = cell[:, 0] * n_x + cell[:, 1]
+    order = np.argsort(key, kind="stable")
+    return bool(_close_in_cells(points[order], key[order], n_x, float(radius) ** 2))
+
+
+@numba.njit(cache=True, nogil=True)
+def _close_in_cells(p, key, n_x, r2):
+    n = key.shape[0]
+    for i in range(n):
+        # same cell row: keys key[i] … key[i] + 1 follow i; the row below: key[i] + n_x − 1 … + 1
+        for lo_key, hi_key in ((key[i], key[i] + 1), (key[i] + n_x - 1, key[i] + n_x + 1)):
+            j = np.searchsorted(key, lo_key) if lo_key != key[i] else i + 1
+            while j < n and key[j] <= hi_key:
+                if j != i:
+                    dy, dx = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
+                    if dy * dy + dx * dx <= r2:
+                        return True
+                j += 1
+    return False
 
 
 def _unique(centres, ij, q, h, inlier):

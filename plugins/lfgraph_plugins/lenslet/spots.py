@@ -74,7 +74,35 @@ def _local_maxima(s: np.ndarray, r: int) -> tuple[np.ndarray, np.ndarray]:
     """
     mask = np.empty(s.shape, np.bool_)
     _local_max_mask(s, r, mask)
-    return np.nonzero(mask)
+    counts = _row_counts(mask)
+    start = np.concatenate([[0], np.cumsum(counts)])
+    ys, xs = np.empty(int(start[-1]), np.int64), np.empty(int(start[-1]), np.int64)
+    _row_coords(mask, start, ys, xs)
+    return ys, xs  # np.nonzero(mask), filled row by row in parallel
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _row_counts(mask):
+    h, w = mask.shape
+    out = np.zeros(h, np.int64)
+    for y in numba.prange(h):
+        n = 0
+        for x in range(w):
+            n += mask[y, x]
+        out[y] = n
+    return out
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _row_coords(mask, start, ys, xs):
+    h, w = mask.shape
+    for y in numba.prange(h):
+        k = start[y]
+        for x in range(w):
+            if mask[y, x]:
+                ys[k] = y
+                xs[k] = x
+                k += 1
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
