@@ -209,3 +209,29 @@ def test_peak_ratio_confidence_against_hand_computed_curves():
     np.testing.assert_allclose(peak_ratio_confidence(vol, exclude=2)[:, 0], [0.5, 0.0, 1.0, 0.95], atol=1e-6)
     with pytest.raises(ValueError, match="more than 3 α"):
         peak_ratio_confidence(vol[:3], exclude=2)
+
+
+@pytest.mark.parametrize("directions", [8, 16])
+def test_angular_cost_volume_matches_a_direct_formula(directions):
+    from scipy.ndimage import map_coordinates
+
+    from lfgraph_plugins.depth.cost_volume import angular_cost_volume, half_sets
+
+    rng = np.random.default_rng(3)
+    u = v = np.arange(-2.0, 3.0)
+    lf = rng.random((5, 5, 14, 17, 2)).astype(np.float32)
+    alphas = np.array([-1.3, 0.0, 0.45, 2.2])
+    got = angular_cost_volume(lf, u=u, v=v, alphas=alphas, directions=directions)
+    group, halves = half_sets(u, v, directions=directions)
+    yy, xx = np.mgrid[0:14, 0:17].astype(float)
+    want = np.empty_like(got)
+    for ia, a in enumerate(alphas):
+        # every view sampled bilinearly at (y + α·u, x + α·v), borders replicated (scipy, order 1)
+        samples = np.array([[[map_coordinates(lf[i, j, :, :, c], [yy + a * u[i], xx + a * v[j]], order=1, mode="nearest")
+                              for c in range(2)] for j in range(5)] for i in range(5)])  # (u, v, c, y, x)
+        per_half = []
+        for h in range(directions):
+            members = halves[h][group] > 0
+            per_half.append(samples[members].var(axis=0).sum(axis=0))  # population variance, summed over channels
+        want[ia] = np.min(per_half, axis=0)
+    np.testing.assert_allclose(got, want, rtol=2e-4, atol=1e-6)

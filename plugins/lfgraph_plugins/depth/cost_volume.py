@@ -62,6 +62,12 @@ def _cost_volume(lf, u, v, alphas, group, halves, out):
     for i in range(nu):
         for j in range(nv):
             gcount[group[i, j]] += 1.0
+    count = np.zeros(nh, np.float32)  # views per half set
+    delta = np.empty((nh, ng), np.float32)
+    for h in range(nh):
+        for g in range(ng):
+            count[h] += halves[h, g] * gcount[g]
+            delta[h, g] = halves[h, g] - (halves[h - 1, g] if h > 0 else np.float32(0.0))
     for task in numba.prange(na * ny):
         ia = task // ny
         y = task % ny
@@ -88,26 +94,29 @@ def _cost_volume(lf, u, v, alphas, group, halves, out):
                         val = samp[x]
                         a1[x] += val
                         a2[x] += val * val
+        # half set h = half set h−1 plus the groups entering it minus those leaving it (delta[h])
         best = np.full(nx, np.inf, np.float32)
+        t1 = np.zeros((nc, nx), np.float32)
+        t2 = np.zeros((nc, nx), np.float32)
         for h in range(nh):
-            n = np.float32(0.0)
             for g in range(ng):
-                n += halves[h, g] * gcount[g]
+                d = delta[h, g]
+                if d != 0 and gcount[g] > 0:
+                    for c in range(nc):
+                        b1 = s1[g, c]
+                        b2 = s2[g, c]
+                        for x in range(nx):
+                            t1[c, x] += d * b1[x]
+                            t2[c, x] += d * b2[x]
+            n = count[h]
             if n < 2:
                 continue
-            var = np.zeros(nx, np.float32)
-            for c in range(nc):
-                t1 = np.zeros(nx, np.float32)
-                t2 = np.zeros(nx, np.float32)
-                for g in range(ng):
-                    if halves[h, g] > 0 and gcount[g] > 0:
-                        t1 += s1[g, c]
-                        t2 += s2[g, c]
-                for x in range(nx):
-                    m = t1[x] / n
-                    var[x] += max(t2[x] / n - m * m, np.float32(0.0))
             for x in range(nx):
-                best[x] = min(best[x], var[x])
+                var = np.float32(0.0)
+                for c in range(nc):
+                    m = t1[c, x] / n
+                    var += max(t2[c, x] / n - m * m, np.float32(0.0))
+                best[x] = min(best[x], var)
         out[ia, y] = best
 
 
