@@ -20,7 +20,7 @@ from lfgraph_plugins.aberration.distortion import (
     remap,
 )
 from lfgraph_plugins.aberration.stage import DistortionCorrection, VignettingCorrection
-from lfgraph_plugins.aberration.vignetting import view_means
+from lfgraph_plugins.aberration.vignetting import correct_dim_views, view_means
 from lfgraph_plugins.synthetic_scene.stage import SyntheticScene
 
 SHAPE = (240, 320)
@@ -195,6 +195,27 @@ def test_dim_views_are_dehazed_and_gain_matched():
     assert _rel_error(corrected, base) <= 0.32 < _rel_error(0.55 * base, base)  # measured 0.28; 0.45 before
     untouched = out["lf"].sel(u=0, v=1).values
     np.testing.assert_array_equal(untouched, base)
+
+
+def test_dim_view_correction_of_a_strided_block_equals_that_of_its_copy_and_leaves_the_input():
+    """The stage hands the kernel the kept views as a slice of the input (no copy): same result as
+    on a contiguous copy, the input untouched, and the ratios those of numpy's means."""
+    rng = np.random.default_rng(8)
+    lf = rng.random((7, 7, 24, 30, 3)).astype(np.float32)
+    lf[1, 1] *= 0.5
+    lf[5, 4] *= 0.7
+    before = lf.copy()
+    block = lf[1:-1, 1:-1]  # strided view
+    off = np.arange(-2.0, 3.0)
+    got = correct_dim_views(block, off, off, threshold=0.9)
+    want = correct_dim_views(np.ascontiguousarray(block), off, off, threshold=0.9)
+    np.testing.assert_array_equal(lf, before)
+    for key in ("lf", "dim", "gain", "ratio_before", "ratio_after"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    assert got["dim"].sum() == 2 and got["dim"][0, 0] and got["dim"][4, 3]
+    means = block.astype(np.float64).mean(axis=(2, 3)) @ np.array([0.299, 0.587, 0.114])
+    np.testing.assert_allclose(got["ratio_before"], means / means[2, 2], rtol=1e-12)
+    np.testing.assert_array_equal(got["lf"][~got["dim"]], block[~got["dim"]])
 
 
 def _rel_error(a, truth, axes=None):
