@@ -67,25 +67,46 @@ def _quiet() -> Iterator[None]:
 BLOSC = {"cname": "lz4", "clevel": 5, "shuffle": "shuffle"}
 
 
-#: Floating-point arrays of at least this many bytes (light fields, images, focal stacks) are
-#: stored without compression; see :func:`codec_encoding`.
+#: Floating-point arrays of at least this many bytes (light fields, images, focal stacks, weights)
+#: are stored without compression unless a sample compresses well; see :func:`codec_encoding`.
 RAW_FLOAT_BYTES = 1 << 20
+#: ... stored with Blosc when Blosc LZ4 + shuffle shrinks the sample to at most this fraction.
+COMPRESS_WHEN = 0.5
 
 
 def codec_encoding(var: xr.Variable | xr.DataArray | None = None) -> dict[str, Any]:
     """The codec pipeline of an array lfgraph writes (tune compression here).
 
     Returns xarray/zarr v3 encoding keys. The last compressor must stay ``crc32c``: it appends
-    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies. Large
-    floating-point arrays (``var`` of a float dtype and at least :data:`RAW_FLOAT_BYTES`) get
-    ``bytes → crc32c`` alone: Blosc LZ4 + shuffle shrinks a decoded light field to only ≈ 0.77
-    of its size (its noise fills the mantissas) and made reading it 2.4× ``numpy.load``,
-    where the uncompressed chunk is read straight into the output (``benchmarks/bench_store.py``);
-    every other array (raw sensor counts, masks, small tables) gets Blosc LZ4 + shuffle.
+    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies. A large
+    floating-point array (``var`` of a float dtype, at least :data:`RAW_FLOAT_BYTES`) gets
+    ``bytes → crc32c`` alone — written and read by lfgraph's threaded chunk writer and reader —
+    unless Blosc LZ4 + shuffle shrinks a sample of it (8 pieces of 512 KiB spread over the
+    array) to at most :data:`COMPRESS_WHEN`: a decoded light field's noise fills the mantissas
+    (it shrinks to ≈ 0.77, and compressing it made writing 5× and reading 1.4× slower,
+    ``benchmarks/bench_store.py``), a weight map of mostly ones shrinks to almost nothing. Every
+    other array (raw sensor counts, masks, small tables) gets Blosc LZ4 + shuffle.
     """
-    if var is not None and var.dtype.kind in "fc" and var.dtype.itemsize * var.size >= RAW_FLOAT_BYTES:
+    if var is not None and var.dtype.kind in "fc" and var.dtype.itemsize * var.size >= RAW_FLOAT_BYTES \
+            and _compressed_fraction(np.asarray(var.values)) > COMPRESS_WHEN:
         return {"compressors": (Crc32cCodec(),)}
     return {"compressors": (BloscCodec(**BLOSC), Crc32cCodec())}
+
+
+def _compressed_fraction(values: np.ndarray, *, pieces: int = 8, piece_bytes: int = 1 << 19) -> float:
+    """Compressed / raw size of ``pieces`` evenly spread pieces of ``values`` under :data:`BLOSC`."""
+    from numcodecs import blosc
+
+    flat = (values if values.flags.c_contiguous else np.ascontiguousarray(values)).reshape(-1)
+    size = max(1, min(piece_bytes // values.itemsize, flat.size // pieces or flat.size))
+    starts = np.linspace(0, flat.size - size, pieces).astype(int)
+    shuffle = {"noshuffle": blosc.NOSHUFFLE, "shuffle": blosc.SHUFFLE, "bitshuffle": blosc.BITSHUFFLE}[BLOSC["shuffle"]]
+    raw = packed = 0
+    for start in starts:
+        piece = flat[start:start + size]
+        packed += len(blosc.compress(piece, BLOSC["cname"].encode(), BLOSC["clevel"], shuffle))
+        raw += piece.nbytes
+    return packed / raw
 
 
 def chunk_plan(var: xr.DataArray) -> tuple[int, ...]:

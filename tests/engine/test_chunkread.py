@@ -140,3 +140,22 @@ def test_the_chunk_writer_pads_an_edge_chunk_as_zarr_does(tmp_path):
         if f.is_file():
             mine = tmp_path / "ours" / f.relative_to(tmp_path / "theirs")
             assert mine.read_bytes() == f.read_bytes(), f  # byte for byte what zarr writes
+
+
+def test_large_floats_are_compressed_only_where_it_pays(tmp_path):
+    """≥ 1 MiB float arrays: noise (a light field's grain) is stored uncompressed, a weight map
+    of ones with Blosc; both read back exactly, through lfgraph's reader and zarr's."""
+    rng = np.random.default_rng(5)
+    lf = (0.5 + rng.normal(0, 0.004, (5, 5, 64, 64, 3))).astype(np.float32)  # 1.2 MB
+    weight = np.ones((5, 5, 64, 64, 3), dtype=np.float32)
+    weight[:, :, :4] = 0.25
+    ds = xr.Dataset({"lf": (("u", "v", "y", "x", "channel"), lf),
+                     "weight": (("u", "v", "y", "x", "channel"), weight)})
+    path = tmp_path / "cap" / "node.zarr"
+    write_store(ds, path, provenance={})
+    assert _codecs(path, "lf") == ["bytes", "crc32c"]
+    assert _codecs(path, "weight") == ["bytes", "blosc", "crc32c"]
+    assert sum(f.stat().st_size for f in (path / "weight").rglob("*") if f.is_file()) < weight.nbytes / 20
+    for opened in (open_input(path), xr.open_zarr(path, chunks=None)):
+        np.testing.assert_array_equal(opened["lf"].values, lf)
+        np.testing.assert_array_equal(opened["weight"].values, weight)
