@@ -146,6 +146,28 @@ def test_dc_shortcut_for_missing_weight_equals_filtering_ones():
     assert np.abs(out - out1).max() < 1e-6 and np.abs(wout - wout1).max() < 1e-6
 
 
+def test_constant_weight_shortcut_equals_filtering_the_weight():
+    # a constant weight is not transformed (its filtered value is c·H(0)): same as filtering it
+    lf, _ = _random_lf((5, 4, 12, 15))
+    weight = np.full((5, 4, 12, 15), 0.7, np.float32)
+    h = build_hyperfan((5, 4, 12, 15), -0.3, 0.5, 0.1)
+    out, wout = filt4d_fft(lf, h, weight=weight)
+    ref, wref = filt4d_reference(lf, h.full(), weight=weight)
+    assert np.abs(out - ref).max() < 2e-6 and np.abs(wout - wref).max() < 2e-6
+    raw, wraw = filt4d_fft(lf, h, weight=weight, normalize=False, clamp=False)
+    rref, wrref = filt4d_reference(lf, h.full(), weight=weight, normalize=False, clamp=False)
+    assert np.abs(raw - rref).max() < 2e-6 and np.abs(wraw - wrref).max() < 2e-6
+
+
+def test_result_does_not_depend_on_the_thread_count():
+    lf, weight = _random_lf((5, 4, 12, 15))
+    h = build_plane((6, 7, 16, 18), -0.3, 0.1)  # padded: every piece of the transform runs
+    one = filt4d_fft(lf, h, weight=weight, workers=1)
+    for workers in (2, 3):
+        many = filt4d_fft(lf, h, weight=weight, workers=workers)
+        assert np.array_equal(one[0], many[0]) and np.array_equal(one[1], many[1])
+
+
 # --- bad input --------------------------------------------------------------------------------
 
 
