@@ -277,7 +277,7 @@ def subsample_ray(y, x, geo):
     return weight, g * mx, g * my, dx, dy
 
 
-@numba.njit(inline="always", **_JIT)
+@numba.njit(**_JIT)  # a call per row, not inlined: ≈ 0.5 s less compilation, same speed
 def _row_rays(row, width, sub, geo, wv, cxv, cyv, dxv, dyv):
     """:func:`subsample_ray` of every sub-sample of sensor row ``row`` into ``(n_s², width)`` buffers.
 
