@@ -16,9 +16,7 @@ atomically, the others are ``skipped`` with "interrupted"; a second Ctrl-C stops
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
-import signal
 import socket
 import sys
 import threading
@@ -41,6 +39,10 @@ from lfgraph.locks import reading, writing
 from lfgraph.ownership import check_plan_paths, check_replaceable, prepare_workdir
 from lfgraph.store import (artifacts_pending, is_complete, locate_corruption, open_input, recover_stale,
                            replacing_folder, write_store, written_at)
+
+from lfgraph.schedulers import (ADDRESS_PREFIXES, SCHEDULERS, check_scheduler, interruptible, local_progress,  # noqa: F401
+                                run_distributed, scheduler_context)
+from lfgraph.schedulers import HARD_STOP as _HARD_STOP
 
 COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
 
@@ -83,10 +85,6 @@ class NodeFailed(RuntimeError):
 
 #: Error text of the nodes a Ctrl-C kept from starting.
 INTERRUPTED = "interrupted (Ctrl-C) before it started"
-#: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
-_HARD_STOP = threading.Event()
-
-
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -426,17 +424,6 @@ def _execute_sealed(sealed: _Sealed, force: bool, fail_fast: bool, interrupt_fil
     return execute_node(sealed.task, force, fail_fast, interrupt_file, *upstream)
 
 
-SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
-ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ucx://")
-
-
-def check_scheduler(scheduler: str) -> None:
-    """Raise ``ValueError`` naming the choices unless ``scheduler`` is one run_plan accepts."""
-    if scheduler not in SCHEDULERS and not scheduler.startswith(ADDRESS_PREFIXES):
-        raise ValueError(f"unknown scheduler {scheduler!r}: use threads, processes, synchronous, "
-                         f"distributed or tcp://HOST:PORT")
-
-
 def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = None,
              force: bool = False, fail_fast: bool = False, progress: bool | None = None,
              dashboard: bool = False, performance_report: str | os.PathLike | None = None,
@@ -475,13 +462,13 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     check_scheduler(scheduler)
     prepare_workdir(plan.workdir, claim=claim_workdir)
     check_plan_paths(plan.tasks.values())
-    with _interruptible(plan.workdir) as interrupt_file:
+    with interruptible(plan.workdir) as interrupt_file:
         # --force: recompute every store not written since this run started (by a concurrent run)
         work_keys: dict = {}
         graph = build_graph(plan, force=time.time() if force else False, fail_fast=fail_fast,
                             interrupt_file=interrupt_file, work_keys=work_keys)
         keys = list(graph)
-        with _scheduler(scheduler, workers, dashboard=dashboard) as (client, local):
+        with scheduler_context(scheduler, workers, dashboard=dashboard) as (client, local):
             if client is None and performance_report is not None:
                 raise ValueError("a performance report needs a dask.distributed run "
                                  "(--workers N, --scheduler distributed or a scheduler address)")
@@ -496,8 +483,8 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
 
                         report = dask_report(filename=os.fspath(performance_report))
                     with report:
-                        return _run_distributed(plan, client, graph, keys, bar=bar, fail_fast=fail_fast)
-                with _local_progress(bar, work_keys):
+                        return run_distributed(plan, client, graph, keys, bar=bar, fail_fast=fail_fast)
+                with local_progress(bar, work_keys):
                     values = dask.compute(*[graph[k] for k in keys], **local)
         return list(values)
 
@@ -510,131 +497,3 @@ def progress_board(total: int) -> progress.Progress:
 def was_interrupted(results: list[NodeResult]) -> bool:
     """Whether a Ctrl-C kept some node of this run from starting."""
     return any(r.status == SKIPPED and r.error == INTERRUPTED for r in results)
-
-
-@contextlib.contextmanager
-def _interruptible(workdir) -> Iterator[str | None]:
-    """Catch SIGINT while the plan runs: the first one writes the interrupt file, the second
-    raises ``KeyboardInterrupt`` at once. Yields the file's path (``None`` off the main thread,
-    where no handler can be installed)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield None
-        return
-    from pathlib import Path
-
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    flag = workdir / f".lfgraph-interrupt~{socket.gethostname()}~{os.getpid()}~{time.time_ns()}"
-    _HARD_STOP.clear()
-
-    def on_sigint(signum, frame):
-        if flag.exists():
-            _HARD_STOP.set()
-            raise KeyboardInterrupt
-        flag.touch()
-        sys.stderr.write("\ninterrupting: running nodes finish, no new node starts "
-                         "(Ctrl-C again to stop at once)\n")
-
-    previous = signal.signal(signal.SIGINT, on_sigint)
-    try:
-        yield str(flag)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        with contextlib.suppress(OSError):
-            flag.unlink()
-
-
-def _run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool) -> list[NodeResult]:
-    from distributed import as_completed
-
-    futures = client.compute([graph[k] for k in keys])
-    index = {future.key: i for i, future in enumerate(futures)}
-    fetched: dict[int, NodeResult] = {}
-    # results are fetched as they finish: a worker that dies later cannot take them along
-    for future, value in as_completed(futures, with_results=True, raise_errors=False):
-        i = index[future.key]
-        if bar is not None:
-            ok = isinstance(value, NodeResult)
-            bar.finish(keys[i], value.status if ok else "lost", value.seconds if ok else None)
-        if isinstance(value, NodeResult):
-            fetched[i] = value
-        elif fail_fast:
-            raise value if isinstance(value, BaseException) else future.exception()
-    retried = _lost_counts(client, [f.key for f in futures])
-    for i, future in enumerate(futures):
-        if i in fetched and retried.get(str(future.key)):
-            fetched[i] = dataclasses.replace(fetched[i], retries=retried[str(future.key)])
-    results: dict[tuple[str, str], NodeResult] = {}
-    for i, (key, future) in enumerate(zip(keys, futures)):
-        capture, node = key
-        if i in fetched:
-            results[key] = fetched[i]
-            continue
-        try:  # a result lost before it was fetched is recomputed (a cheap reuse)
-            results[key] = future.result()
-            continue
-        except Exception as exc:  # noqa: BLE001 - the task itself was lost (e.g. KilledWorker)
-            error = exc
-        bad = [results[u] for u in plan.tasks[key].upstream if results[u].status in (FAILED, SKIPPED)]
-        if bad:
-            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", skipped_reason(plan.tasks[key], bad))
-        else:
-            results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
-    return [results[k] for k in keys]
-
-
-def _lost_counts(client, keys: list) -> dict:
-    """Per task key, how often the scheduler saw its worker die while it ran (``suspicious``)."""
-    wanted = [str(k) for k in keys]
-
-    def count(dask_scheduler, wanted=wanted):
-        return {str(k): ts.suspicious for k, ts in dask_scheduler.tasks.items()
-                if str(k) in set(wanted) and getattr(ts, "suspicious", 0)}
-
-    try:
-        counts = client.run_on_scheduler(count)
-    except Exception:  # noqa: BLE001 - a report detail; never fail the run over it
-        return {}
-    return counts
-
-
-@contextlib.contextmanager
-def _scheduler(scheduler: str, workers: int | None, *, dashboard: bool = False) -> Iterator:
-    if scheduler.startswith(ADDRESS_PREFIXES):
-        from distributed import Client
-
-        with Client(scheduler) as client:
-            yield client, None
-    elif scheduler == "distributed":
-        from distributed import Client, LocalCluster
-
-        with LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
-                          dashboard_address=":0" if dashboard else None) as cluster, Client(cluster) as client:
-            yield client, None
-    else:
-        local = {"scheduler": scheduler}
-        if workers and scheduler != "synchronous":
-            local["num_workers"] = workers
-        yield None, local
-
-
-@contextlib.contextmanager
-def _local_progress(bar, names: dict) -> Iterator[None]:
-    """Feed ``bar`` from dask's local scheduler: a task started / finished (``names``: key → task)."""
-    if bar is None:
-        yield
-        return
-    from dask.callbacks import Callback
-
-    def pretask(key, dsk, state):
-        if key in names:
-            bar.begin(names[key])
-
-    def posttask(key, result, dsk, state, worker_id):
-        if key in names:
-            result = _result_of(result)
-            ok = isinstance(result, NodeResult)
-            bar.finish(names[key], result.status if ok else "done", result.seconds if ok else None)
-
-    with Callback(pretask=pretask, posttask=posttask):
-        yield

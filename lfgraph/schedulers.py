@@ -1,0 +1,165 @@
+"""Where a plan runs: the scheduler choices, a dask.distributed run (results fetched as they
+finish, lost tasks reported), dask's local schedulers with progress, and Ctrl-C handling.
+
+Used by :func:`lfgraph.execute.run_plan`; nothing here knows a stage.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import os
+import signal
+import socket
+import sys
+import threading
+import time
+from typing import TYPE_CHECKING, Iterator
+
+if TYPE_CHECKING:
+    from lfgraph.compile import Plan
+
+#: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
+HARD_STOP = threading.Event()
+
+SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
+ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ucx://")
+
+
+def check_scheduler(scheduler: str) -> None:
+    """Raise ``ValueError`` naming the choices unless ``scheduler`` is one run_plan accepts."""
+    if scheduler not in SCHEDULERS and not scheduler.startswith(ADDRESS_PREFIXES):
+        raise ValueError(f"unknown scheduler {scheduler!r}: use threads, processes, synchronous, "
+                         f"distributed or tcp://HOST:PORT")
+
+
+@contextlib.contextmanager
+def interruptible(workdir) -> Iterator[str | None]:
+    """Catch SIGINT while the plan runs: the first one writes the interrupt file, the second
+    raises ``KeyboardInterrupt`` at once. Yields the file's path (``None`` off the main thread,
+    where no handler can be installed)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield None
+        return
+    from pathlib import Path
+
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    flag = workdir / f".lfgraph-interrupt~{socket.gethostname()}~{os.getpid()}~{time.time_ns()}"
+    HARD_STOP.clear()
+
+    def on_sigint(signum, frame):
+        if flag.exists():
+            HARD_STOP.set()
+            raise KeyboardInterrupt
+        flag.touch()
+        sys.stderr.write("\ninterrupting: running nodes finish, no new node starts "
+                         "(Ctrl-C again to stop at once)\n")
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield str(flag)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        with contextlib.suppress(OSError):
+            flag.unlink()
+
+
+def run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool) -> list[NodeResult]:
+    from distributed import as_completed
+
+    from lfgraph.execute import FAILED, SKIPPED, NodeResult, skipped_reason
+
+    futures = client.compute([graph[k] for k in keys])
+    index = {future.key: i for i, future in enumerate(futures)}
+    fetched: dict[int, NodeResult] = {}
+    # results are fetched as they finish: a worker that dies later cannot take them along
+    for future, value in as_completed(futures, with_results=True, raise_errors=False):
+        i = index[future.key]
+        if bar is not None:
+            ok = isinstance(value, NodeResult)
+            bar.finish(keys[i], value.status if ok else "lost", value.seconds if ok else None)
+        if isinstance(value, NodeResult):
+            fetched[i] = value
+        elif fail_fast:
+            raise value if isinstance(value, BaseException) else future.exception()
+    retried = _lost_counts(client, [f.key for f in futures])
+    for i, future in enumerate(futures):
+        if i in fetched and retried.get(str(future.key)):
+            fetched[i] = dataclasses.replace(fetched[i], retries=retried[str(future.key)])
+    results: dict[tuple[str, str], NodeResult] = {}
+    for i, (key, future) in enumerate(zip(keys, futures)):
+        capture, node = key
+        if i in fetched:
+            results[key] = fetched[i]
+            continue
+        try:  # a result lost before it was fetched is recomputed (a cheap reuse)
+            results[key] = future.result()
+            continue
+        except Exception as exc:  # noqa: BLE001 - the task itself was lost (e.g. KilledWorker)
+            error = exc
+        bad = [results[u] for u in plan.tasks[key].upstream if results[u].status in (FAILED, SKIPPED)]
+        if bad:
+            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", skipped_reason(plan.tasks[key], bad))
+        else:
+            results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
+    return [results[k] for k in keys]
+
+
+def _lost_counts(client, keys: list) -> dict:
+    """Per task key, how often the scheduler saw its worker die while it ran (``suspicious``)."""
+    wanted = [str(k) for k in keys]
+
+    def count(dask_scheduler, wanted=wanted):
+        return {str(k): ts.suspicious for k, ts in dask_scheduler.tasks.items()
+                if str(k) in set(wanted) and getattr(ts, "suspicious", 0)}
+
+    try:
+        counts = client.run_on_scheduler(count)
+    except Exception:  # noqa: BLE001 - a report detail; never fail the run over it
+        return {}
+    return counts
+
+
+@contextlib.contextmanager
+def scheduler_context(scheduler: str, workers: int | None, *, dashboard: bool = False) -> Iterator:
+    if scheduler.startswith(ADDRESS_PREFIXES):
+        from distributed import Client
+
+        with Client(scheduler) as client:
+            yield client, None
+    elif scheduler == "distributed":
+        from distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                          dashboard_address=":0" if dashboard else None) as cluster, Client(cluster) as client:
+            yield client, None
+    else:
+        local = {"scheduler": scheduler}
+        if workers and scheduler != "synchronous":
+            local["num_workers"] = workers
+        yield None, local
+
+
+@contextlib.contextmanager
+def local_progress(bar, names: dict) -> Iterator[None]:
+    """Feed ``bar`` from dask's local scheduler: a task started / finished (``names``: key → task)."""
+    if bar is None:
+        yield
+        return
+    from dask.callbacks import Callback
+
+    from lfgraph.execute import NodeResult, _result_of
+
+    def pretask(key, dsk, state):
+        if key in names:
+            bar.begin(names[key])
+
+    def posttask(key, result, dsk, state, worker_id):
+        if key in names:
+            result = _result_of(result)
+            ok = isinstance(result, NodeResult)
+            bar.finish(names[key], result.status if ok else "done", result.seconds if ok else None)
+
+    with Callback(pretask=pretask, posttask=posttask):
+        yield
