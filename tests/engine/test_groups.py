@@ -252,3 +252,21 @@ def test_group_config_errors_are_located(project, registry, case):
         compile_pipeline(project / "bad.yaml", registry)
     messages = [str(e) for e in exc.value.errors]
     assert any(re.search("(^|/)" + pattern + "$", m) for m in messages), messages
+
+
+def test_in_memory_members_and_group_nodes(project, registry):
+    """`persist: false` on the per-capture node a group stage gathers, and on the group node
+    itself: the group stage gets its members' outputs from memory, its dependents its own."""
+    pipeline = project / "pipeline.yaml"
+    pipeline.write_text(PIPELINE.replace("    inputs: {lf: source}\n", "    inputs: {lf: source}\n    persist: false\n")
+                        .replace("    inputs: {images: mean}\n", "    inputs: {images: mean}\n    persist: false\n"))
+    results = run_plan(compile_pipeline(pipeline, registry), progress=False)
+    assert set(statuses(results).values()) == {COMPUTED}
+    assert not (project / "work" / "_groups" / "poses" / "gather.zarr").exists()
+    assert not list((project / "work").glob("*/mean.zarr"))
+    total = sum(mean_image(seed) for seed in (21, 22, 23))
+    for name, seed in (("scene-a", 11), ("scene-b", 12)):
+        out = xr.open_zarr(project / "work" / name / "offset.zarr")["image"].values
+        np.testing.assert_allclose(out, mean_image(seed) - total, rtol=1e-4, atol=1e-5)
+    again = statuses(run_plan(compile_pipeline(pipeline, registry), progress=False))
+    assert set(again.values()) == {REUSED}
