@@ -185,14 +185,17 @@ class _Transform:
                 x = np.ones(self.shape[2:], np.float32)
             spec[t, s] = sfft.rfft2(x, s=(pv, pu), workers=1)
 
-        def angular(v0):
-            band = sfft.fft2(spec[:, :, v0:v0 + self.band], axes=(0, 1), workers=1)
+        def angular(v0):  # in place in the spectrum: overwrite_x lets pocketfft write into the strided view
+            band = spec[:, :, v0:v0 + self.band]
+            band = sfft.fft2(band, axes=(0, 1), workers=1, overwrite_x=True)
             _kernels.multiply_inplace(band, half[:, :, v0:v0 + self.band])
-            spec[:, :, v0:v0 + self.band] = sfft.ifft2(band, axes=(0, 1), workers=1, overwrite_x=True)
+            band = sfft.ifft2(band, axes=(0, 1), workers=1, overwrite_x=True)
+            if not np.shares_memory(band, spec):
+                spec[:, :, v0:v0 + self.band] = band
 
         def inverse(ts):
             t, s = ts
-            store(t, s, sfft.irfft2(spec[t, s], s=(pv, pu), workers=1))
+            store(t, s, sfft.irfft2(spec[t, s], s=(pv, pu), workers=1, overwrite_x=True))  # spec[t, s] is spent
 
         if pt > nt:
             spec[nt:] = 0  # padded view rows
