@@ -123,15 +123,9 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
         return out if isinstance(out, InMemory) else InMemory(out, str(task.store))
     start = time.perf_counter()
     worker = _worker_name()
-    if interrupt_file is not None and os.path.exists(interrupt_file):
-        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, INTERRUPTED)
-    bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
-    if bad:
-        return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, skipped_reason(task, bad))
-    if task.error:
-        if fail_fast:
-            raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
-        return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
+    blocked = _blocked(task, fail_fast, interrupt_file, worker, upstream)
+    if blocked is not None:
+        return blocked
     try:
         since = _forced_since(force)
         note = None
@@ -223,12 +217,10 @@ def _handed_on(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def _execute_in_memory(task: NodeTask, force, fail_fast: bool, interrupt_file: str | None, memory: dict,
-                       *upstream: NodeResult) -> NodeResult | InMemory:
-    """A node that is not persisted: computed only when a stored node reading it is not up to
-    date (or with ``force``), its output handed on in memory; never stored."""
-    start = time.perf_counter()
-    worker = _worker_name()
+def _blocked(task: NodeTask, fail_fast: bool, interrupt_file: str | None, worker: str,
+             upstream: tuple[NodeResult, ...]) -> NodeResult | None:
+    """The result of a node that must not run — the run was interrupted, an upstream node failed
+    or was skipped, or the node's configuration is in error — else ``None``."""
     if interrupt_file is not None and os.path.exists(interrupt_file):
         return NodeResult(task.capture, task.node, SKIPPED, 0.0, worker, INTERRUPTED)
     bad = [u for u in upstream if u.status in (FAILED, SKIPPED)]
@@ -238,6 +230,18 @@ def _execute_in_memory(task: NodeTask, force, fail_fast: bool, interrupt_file: s
         if fail_fast:
             raise NodeFailed(f"{task.capture}/{task.node}: {task.error}")
         return NodeResult(task.capture, task.node, FAILED, 0.0, worker, task.error)
+    return None
+
+
+def _execute_in_memory(task: NodeTask, force, fail_fast: bool, interrupt_file: str | None, memory: dict,
+                       *upstream: NodeResult) -> NodeResult | InMemory:
+    """A node that is not persisted: computed only when a stored node reading it is not up to
+    date (or with ``force``), its output handed on in memory; never stored."""
+    start = time.perf_counter()
+    worker = _worker_name()
+    blocked = _blocked(task, fail_fast, interrupt_file, worker, upstream)
+    if blocked is not None:
+        return blocked
     try:
         since = _forced_since(force)
         if since is None and all(_up_to_date(c.store, c.fingerprint, c.artifact_dir) is None
