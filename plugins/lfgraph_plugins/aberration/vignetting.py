@@ -17,14 +17,13 @@
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numba
 import numpy as np
 
 from lfgraph.model import centre_index_of_offsets
 
 from lfgraph_plugins.aberration.dehaze import dehaze
+from lfgraph_plugins.threads import map_threaded
 
 LUMA = np.array([0.299, 0.587, 0.114])
 
@@ -44,22 +43,6 @@ def _copy_view_with_sums(view, out, sums):
                 val = view[y, x, c]
                 out[y, x, c] = val
                 sums[c] += val
-
-
-def _threads() -> int:
-    """Worker threads: numba's thread count (NUMBA_NUM_THREADS, default the cores)."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
-
-
-def _for_each(fn, items: list) -> None:
-    """``fn(item)`` for every item, on a thread pool when there are several (the kernels release the GIL)."""
-    workers = min(len(items), _threads())
-    if workers <= 1:
-        for item in items:
-            fn(item)
-        return
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="vignetting") as pool:
-        list(pool.map(fn, items))
 
 
 def _luma_of_means(means: np.ndarray) -> np.ndarray:
@@ -82,7 +65,7 @@ def copy_with_view_means(lf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return out, np.full(lf.shape[:2], np.nan)
     sums = np.zeros(lf.shape[:2] + lf.shape[4:], np.float64)
     views = [(i, j) for i in range(lf.shape[0]) for j in range(lf.shape[1])]
-    _for_each(lambda ij: _copy_view_with_sums(lf[ij], out[ij], sums[ij]), views)
+    map_threaded(lambda ij: _copy_view_with_sums(lf[ij], out[ij], sums[ij]), views, name="vignetting")
     return out, _luma_of_means(sums / (lf.shape[2] * lf.shape[3]))
 
 
@@ -164,7 +147,7 @@ def correct_dim_views(
         after[iu, iv] = view_means(out[iu, iv][None, None])[0, 0]
 
     # OpenCV and numpy release the GIL: the dim views are corrected side by side
-    _for_each(lambda ij: correct(*ij), [tuple(int(i) for i in ij) for ij in np.argwhere(dim)])
+    map_threaded(lambda ij: correct(*ij), [tuple(int(i) for i in ij) for ij in np.argwhere(dim)], name="vignetting")
     ratio_after = after / centre_mean
     return {
         "lf": out,

@@ -32,6 +32,7 @@ from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness
 from lfgraph_plugins.alpha_search.window import sample_reach, window_for
 from lfgraph_plugins.quality.metrics import tenengrad, to_grey
 from lfgraph_plugins.refocus.shift_sum import focal_stack
+from lfgraph_plugins.threads import map_threaded
 
 
 @dataclass(frozen=True)
@@ -99,14 +100,7 @@ def nonfinite_and_peak(lf: np.ndarray) -> tuple[int, float]:
     if lf.size == 0:
         return 0, 0.0
     rows = lf.reshape(lf.shape[0] * (lf.shape[1] if lf.ndim > 2 else 1), -1)
-    workers = min(rows.shape[0], max(1, int(numba.config.NUMBA_NUM_THREADS)))
-    if workers > 1:  # the kernel releases the GIL: rows side by side
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="nonfinite") as pool:
-            res = list(pool.map(_nonfinite_and_peak, rows))
-    else:
-        res = [_nonfinite_and_peak(row) for row in rows]
+    res = map_threaded(_nonfinite_and_peak, rows, name="nonfinite")  # the kernel releases the GIL
     return int(sum(r[0] for r in res)), float(max(r[1] for r in res))
 
 

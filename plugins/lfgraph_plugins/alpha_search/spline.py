@@ -23,6 +23,7 @@ import numpy as np
 from lfgraph_plugins.alpha_search.window import sample_reach
 from lfgraph_plugins.quality.metrics import tenengrad, to_grey
 from lfgraph_plugins.refocus.shift_sum import WEIGHT_EPS
+from lfgraph_plugins.threads import map_threaded
 
 #: Extra pixels around the sample reach: 2 for the 4-tap support, the rest lets the
 #: spline prefilter's boundary transient (pole 2 − √3 ≈ 0.27 per pixel) die out.
@@ -182,16 +183,7 @@ def _window_coefficients(grey, weight, rows, cols, z):
         _view_coefficients(grey[i, j], weight[i, j] if weighted else empty, rows, cols, z, num[i, j],
                            den[i, j] if weighted else num[i, j])
 
-    views = [(i, j) for i in range(nu) for j in range(nv)]
-    workers = min(len(views), max(1, int(numba.config.NUMBA_NUM_THREADS)))
-    if workers > 1:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="spline-coef") as pool:
-            list(pool.map(one, views))
-    else:
-        for ij in views:
-            one(ij)
+    map_threaded(one, [(i, j) for i in range(nu) for j in range(nv)], name="spline-coef")
     return num, den
 
 

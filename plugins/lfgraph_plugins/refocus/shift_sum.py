@@ -25,6 +25,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from lfgraph_plugins.threads import kernel_threads, map_threaded
+
 WEIGHT_EPS = 1e-6
 #: Output rows per parallel task (tuned on 13×13×434×625×3; 8–24 are within a few per cent).
 TILE_ROWS = 16
@@ -163,23 +165,14 @@ def count_nonfinite(array: np.ndarray) -> int:
     return int(sum(int(np.count_nonzero(~np.isfinite(row))) for row in rows))
 
 
-def _threads() -> int:
-    """Worker threads for the tiles: numba's thread count (NUMBA_NUM_THREADS, default the cores)."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
-
-
 def _run_tiles(args: tuple, ny: int, tile: int) -> None:
     """Run :func:`_shift_sum` over all tiles, one task per tile from a shared queue, so a thread
     slowed by another process's load simply takes fewer tiles (no static split)."""
     ntiles = (ny + tile - 1) // tile
-    workers = min(_threads(), ntiles)
-    if workers <= 1:
+    if kernel_threads() <= 1:
         _shift_sum(*args, 0, ntiles)
         return
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="shift-sum") as pool:
-        list(pool.map(lambda t: _shift_sum(*args, t, t + 1), range(ntiles)))
+    map_threaded(lambda t: _shift_sum(*args, t, t + 1), range(ntiles), name="shift-sum")
 
 
 def _split(shift: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,9 +18,9 @@ ProgressFn = Callable[[int, int], None]
 
 def kernel_threads(requested: int) -> int:
     """Threads for the camera's kernels: ``requested``, at most numba's ``NUMBA_NUM_THREADS``."""
-    import numba
+    from lfgraph_plugins import threads
 
-    return max(1, min(int(requested), int(numba.config.NUMBA_NUM_THREADS)))
+    return max(1, min(int(requested), threads.kernel_threads()))
 
 
 def band_ranges(n: int, band: int) -> list[tuple[int, int]]:
