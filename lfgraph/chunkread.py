@@ -47,11 +47,11 @@ class VerifiedChunks(BackendArray):
     def __init__(self, store: Path, name: str, meta: dict, *, dtype: np.dtype):
         self.store, self.name = Path(store), name
         #: ``bytes → crc32c`` without compression: a chunk file is the chunk's bytes, then the CRC
-        self.raw = _codec_names(meta) == RAW
+        self.raw = codec_names(meta) == RAW
         self.shape = tuple(int(n) for n in meta["shape"])
         self.dtype = np.dtype(dtype)
         self.chunk_shape = tuple(int(n) for n in meta["chunk_grid"]["configuration"]["chunk_shape"])
-        self.fill_value = _fill_value(meta.get("fill_value"), self.dtype)
+        self.fill_value = fill_value(meta.get("fill_value"), self.dtype)
 
     def __getitem__(self, key: indexing.ExplicitIndexer) -> np.ndarray:
         return indexing.explicit_indexing_adapter(key, self.shape, indexing.IndexingSupport.BASIC,
@@ -88,7 +88,7 @@ class VerifiedChunks(BackendArray):
                 dst.append(slice((first - start) // step, (first - start) // step + len(range(first, end, step))))
             else:
                 jobs.append((index, tuple(src), tuple(dst)))
-        if len(jobs) < 2 or _THREADS < 2:
+        if len(jobs) < 2 or IO_THREADS < 2:
             for job in jobs:
                 self._chunk_into(out, *job)
             return
@@ -150,8 +150,8 @@ class VerifiedChunks(BackendArray):
                                            "the chunk is corrupt")
 
 
-#: Threads reading one array's chunks (one per core).
-_THREADS = max(1, min(8, os.cpu_count() or 1))
+#: Threads reading (and :mod:`lfgraph.chunkwrite` writing) one array's chunks (one per core, at most 8).
+IO_THREADS = max(1, min(8, os.cpu_count() or 1))
 #: A thread keeps its buffer for the next chunk up to this size (bigger chunks get their own).
 _KEEP_BUFFER = 64 << 20
 _local = threading.local()
@@ -165,7 +165,7 @@ def _pool() -> ThreadPoolExecutor:
     global _executor, _executor_pid
     with _pool_lock:
         if _executor is None or _executor_pid != os.getpid():
-            _executor = ThreadPoolExecutor(_THREADS, thread_name_prefix="lfgraph-chunkread")
+            _executor = ThreadPoolExecutor(IO_THREADS, thread_name_prefix="lfgraph-chunkread")
             _executor_pid = os.getpid()
         return _executor
 
@@ -211,19 +211,24 @@ BLOSC_CRC = ["bytes", "blosc", "crc32c"]
 RAW = ["bytes", "crc32c"]
 
 
-def _codec_names(meta: dict) -> list:
+def codec_names(meta: dict) -> list:
+    """The names of a zarr v3 array's codecs, in order."""
     return [c.get("name") if isinstance(c, dict) else c for c in meta.get("codecs") or []]
 
 
-def _plain_pipeline(meta: dict, var: xr.Variable) -> bool:
+def regular_little_endian(meta: dict) -> bool:
+    """Whether zarr v3 array metadata stores little-endian bytes on a regular chunk grid with
+    ``/``-separated default chunk keys (the layout this module and :mod:`lfgraph.chunkwrite` handle)."""
     codecs = [c if isinstance(c, dict) else {"name": c} for c in meta.get("codecs") or []]
-    if _codec_names(meta) not in (BLOSC_CRC, RAW):
-        return False
-    endian = (codecs[0].get("configuration") or {}).get("endian", "little")
+    endian = (codecs[0].get("configuration") or {}).get("endian", "little") if codecs else None
     grid = meta.get("chunk_grid") or {}
     keys = meta.get("chunk_key_encoding") or {}
-    if endian != "little" or grid.get("name") != "regular" or keys.get("name") != "default" \
-            or (keys.get("configuration") or {}).get("separator", "/") != "/":
+    return (endian == "little" and grid.get("name") == "regular" and keys.get("name") == "default"
+            and (keys.get("configuration") or {}).get("separator", "/") == "/")
+
+
+def _plain_pipeline(meta: dict, var: xr.Variable) -> bool:
+    if codec_names(meta) not in (BLOSC_CRC, RAW) or not regular_little_endian(meta):
         return False
     try:
         raw = np.dtype(str(meta.get("data_type")))
@@ -235,7 +240,8 @@ def _plain_pipeline(meta: dict, var: xr.Variable) -> bool:
     return fill is None or (var.dtype.kind in "fc" and bool(np.isnan(fill)))
 
 
-def _fill_value(value: Any, dtype: np.dtype) -> Any:
+def fill_value(value: Any, dtype: np.dtype) -> Any:
+    """An array's fill value from its zarr v3 metadata (``"NaN"``, ``"Infinity"``, … as numbers; 0 when unset)."""
     if isinstance(value, str):
         return {"NaN": np.nan, "Infinity": np.inf, "-Infinity": -np.inf}.get(value, 0)
     return 0 if value is None else value

@@ -15,27 +15,19 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import crc32c
 import numpy as np
 
-#: The codec pipeline this writer writes (and :mod:`lfgraph.chunkread` reads straight into the output).
-RAW = ["bytes", "crc32c"]
+# RAW: the codec pipeline this writer writes (and lfgraph.chunkread reads straight into the output)
+from lfgraph.chunkread import IO_THREADS, RAW, codec_names, fill_value, regular_little_endian
 
 
 def raw_layout(meta: dict) -> bool:
     """Whether zarr v3 array metadata is the layout this module writes."""
-    codecs = [c if isinstance(c, dict) else {"name": c} for c in meta.get("codecs") or []]
-    if [c.get("name") for c in codecs] != RAW:
-        return False
-    endian = (codecs[0].get("configuration") or {}).get("endian", "little")
-    grid = meta.get("chunk_grid") or {}
-    keys = meta.get("chunk_key_encoding") or {}
-    return (endian == "little" and grid.get("name") == "regular" and keys.get("name") == "default"
-            and (keys.get("configuration") or {}).get("separator", "/") == "/")
+    return codec_names(meta) == RAW and regular_little_endian(meta)
 
 
 def write_raw_chunks(store: Path, name: str, values: np.ndarray, *, threads: int | None = None) -> None:
@@ -72,7 +64,7 @@ def write_raw_chunks(store: Path, name: str, values: np.ndarray, *, threads: int
     def one(index: tuple[int, ...]) -> None:
         block = values[tuple(slice(i * c, (i + 1) * c) for i, c in zip(index, chunks))]
         if block.shape != chunks:  # an edge chunk: zarr stores it whole, padded with the fill value
-            full = np.full(chunks, _fill(fill, dtype), dtype=dtype)
+            full = np.full(chunks, fill_value(fill, dtype), dtype=dtype)
             full[tuple(slice(0, n) for n in block.shape)] = block
             block = full
         data = memoryview(np.ascontiguousarray(block, dtype=dtype).reshape(-1).view(np.uint8))
@@ -85,7 +77,7 @@ def write_raw_chunks(store: Path, name: str, values: np.ndarray, *, threads: int
             f.write(crc32c.crc32c(data).to_bytes(4, "little"))
 
     indices = list(itertools.product(*grid))
-    workers = threads or max(1, min(8, os.cpu_count() or 1))
+    workers = threads or IO_THREADS
     if workers < 2 or len(indices) < 2:
         for index in indices:
             one(index)
@@ -93,9 +85,3 @@ def write_raw_chunks(store: Path, name: str, values: np.ndarray, *, threads: int
     with ThreadPoolExecutor(workers, thread_name_prefix="lfgraph-chunkwrite") as pool:
         for future in [pool.submit(one, index) for index in indices]:
             future.result()
-
-
-def _fill(value, dtype: np.dtype):
-    if isinstance(value, str):
-        return {"NaN": np.nan, "Infinity": np.inf, "-Infinity": -np.inf}.get(value, 0)
-    return 0 if value is None else value
