@@ -202,7 +202,8 @@ def _cmd_validate(args) -> int:
 
 def _cmd_run(args) -> int:
     from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import FAILED, NodeFailed, check_scheduler, run_plan, was_interrupted, INTERRUPTED
+    from lfgraph.execute import check_scheduler, run_plan
+    from lfgraph.outcomes import FAILED, INTERRUPTED, NodeFailed, was_interrupted
     from lfgraph.summary import format_summary, one_line
 
     wants_cluster = args.workers or args.dashboard or args.performance_report
@@ -304,7 +305,7 @@ MAX_RESULT_LINES = 60
 
 def _print_results(plan, results) -> None:
     """The stages' own result lines, before the summary (which stays on the last screen)."""
-    from lfgraph.execute import COMPUTED, REUSED
+    from lfgraph.outcomes import COMPUTED, REUSED
     from lfgraph.store import open_store
 
     ok = {(r.capture, r.node): r for r in results if r.status in (COMPUTED, REUSED)}

@@ -19,7 +19,8 @@ from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.codeid import code_identity
 from lfgraph.fingerprint import FingerprintError, json_value, named_paths, node_fingerprint, select_metadata
 from lfgraph.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
-from lfgraph.registry import Registry, did_you_mean
+from lfgraph.core.errors import did_you_mean
+from lfgraph.registry import Registry
 from lfgraph.stage import Params, Reader, Stage, StageContext
 
 #: The workdir's folder of content-addressed caches shared by all nodes (``StageContext.cache_dir``);

@@ -282,7 +282,8 @@ def cmd_decode(args) -> int:
 def _decode(args) -> int:
     from lfgraph.cli import _load_registry
     from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import FAILED, check_scheduler, run_plan
+    from lfgraph.execute import check_scheduler, run_plan
+    from lfgraph.outcomes import FAILED
     from lfgraph.recipes import RecipeOptions
     from lfgraph.summary import format_summary
 
@@ -350,7 +351,7 @@ def _decode(args) -> int:
 
 def where_everything_went(plan, results, *, csv_path: Path | None = None) -> list[str]:
     """Lines naming, per capture, each node's files and the light-field stores."""
-    from lfgraph.execute import COMPUTED, REUSED
+    from lfgraph.outcomes import COMPUTED, REUSED
     from lfgraph.results import open_unchunked
 
     ok = {(r.capture, r.node) for r in results if r.status in (COMPUTED, REUSED)}

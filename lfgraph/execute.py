@@ -22,7 +22,6 @@ import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass
 from typing import Iterator
 
 import dask
@@ -31,6 +30,8 @@ import xarray as xr
 
 from lfgraph import progress
 from lfgraph.compile import NodeTask, Plan
+from lfgraph.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, InMemory, NodeFailed, NodeResult,
+                              result_of, skipped_reason)
 from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
                            ATTR_PARAMS, ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
 from lfgraph.fingerprint import canonical_json
@@ -44,47 +45,6 @@ from lfgraph.schedulers import (ADDRESS_PREFIXES, SCHEDULERS, check_scheduler, i
                                 run_distributed, scheduler_context)
 from lfgraph.schedulers import HARD_STOP as _HARD_STOP
 
-COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
-
-
-@dataclass(frozen=True)
-class NodeResult:
-    """What happened to one node."""
-
-    capture: str
-    node: str
-    status: str
-    seconds: float
-    worker: str
-    error: str = ""
-    detail: str = ""
-    retries: int = 0  # times dask.distributed restarted it because its worker died
-    #: a node that is not persisted has no store to read its figures from later: its
-    #: :meth:`~lfgraph.Stage.table` (or why it failed, a ``str``) and summary lines travel here
-    table: dict | str | None = None
-    lines: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class InMemory:
-    """What the task of a node that is not persisted (``persist: false``) hands to its
-    dependents: its :class:`NodeResult` and, when it was computed, its output dataset (in
-    memory, keyed by the store path it is never written to)."""
-
-    result: NodeResult
-    store: str
-    data: xr.Dataset | None = None
-
-    def __sizeof__(self) -> int:  # dask's memory accounting (sizeof falls back to this)
-        return 1000 + (int(self.data.nbytes) if self.data is not None else 0)
-
-
-class NodeFailed(RuntimeError):
-    """Raised (with ``fail_fast``) when a node fails."""
-
-
-#: Error text of the nodes a Ctrl-C kept from starting.
-INTERRUPTED = "interrupted (Ctrl-C) before it started"
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -287,14 +247,6 @@ def _stored_inputs(task: NodeTask) -> list:
     return [p for p in _input_paths(task) if str(p) not in task.transient]
 
 
-def skipped_reason(task: NodeTask, bad: list[NodeResult]) -> str:
-    """``upstream 'decode' failed``; for a group node, which members' nodes failed."""
-    if all(u.capture == task.capture for u in bad):
-        return f"upstream {bad[0].node!r} {bad[0].status}"
-    shown = ", ".join(f"{u.capture}/{u.node} {u.status}" for u in bad[:5])
-    return f"upstream {shown}" + (f" … ({len(bad)} in all)" if len(bad) > 5 else "")
-
-
 def _input_paths(task: NodeTask) -> list:
     """Every input store of a node (a group input's member stores included)."""
     paths = []
@@ -401,15 +353,11 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
             work = unique(f"{key}-data")
             feeds[(capture, node)] = dask.delayed(_execute_sealed, pure=False)(
                 sealed, force, fail_fast, interrupt_file, *deps, dask_key_name=work)
-            delayed[(capture, node)] = dask.delayed(_result_of, pure=False)(feeds[(capture, node)],
+            delayed[(capture, node)] = dask.delayed(result_of, pure=False)(feeds[(capture, node)],
                                                                              dask_key_name=key)
         if work_keys is not None:
             work_keys[work] = (capture, node)
     return delayed
-
-
-def _result_of(value) -> NodeResult:
-    return value.result if isinstance(value, InMemory) else value
 
 
 class _Sealed:
@@ -496,8 +444,3 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
 def progress_board(total: int) -> progress.Progress:
     """The run's display on stderr: a status line on a terminal, plain lines otherwise."""
     return progress.Progress(total)
-
-
-def was_interrupted(results: list[NodeResult]) -> bool:
-    """Whether a Ctrl-C kept some node of this run from starting."""
-    return any(r.status == SKIPPED and r.error == INTERRUPTED for r in results)

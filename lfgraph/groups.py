@@ -19,7 +19,7 @@ from lfgraph.config.errors import ConfigError
 from lfgraph.config.models import SOURCE_NODE, CatalogSpec, GroupSpec, PipelineSpec, name_problem
 from lfgraph.config.yamlpos import PositionedYaml
 from lfgraph.fingerprint import canonical_json
-from lfgraph.registry import did_you_mean
+from lfgraph.core.errors import did_you_mean
 
 GROUPS_DIR = "_groups"
 SELECTORS = ("sources", "glob", "metadata")

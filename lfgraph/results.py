@@ -1,19 +1,10 @@
 """Per-capture × ROI results gathered from every node of a run: ``results.csv`` and the JSON summary.
 
-The engine knows no stage: it asks each node's stage for its table (:meth:`lfgraph.Stage.table`)
-and joins the tables on (capture, ROI). The default table follows one documented convention,
-:func:`roi_table`:
-
-* a numeric data variable with dims ``("roi",)`` is one column, named ``NODE.VAR``
-  (e.g. ``search.alpha_refined``);
-* a numeric data variable with dims ``("roi", D)`` where ``D`` has string labels (e.g. a
-  ``metric`` axis) gives one column per label, ``NODE.VAR.LABEL`` (``biqa.metrics.tenengrad``);
-* anything else (images, curves over α) is not tabular and stays in the store.
-
-A stage overrides :meth:`~lfgraph.Stage.table` to say more (or less). ``results.csv`` has one row
-per capture and ROI — a capture without any ROI figure gets one row with an empty ``roi`` — with
-the columns ``capture, roi, status`` first; ``status`` is ``ok`` or names the failed / skipped
-nodes. NaN is written as an empty cell.
+The engine knows no stage: it asks each node's stage for its table (:meth:`lfgraph.Stage.table`,
+by default the convention of :func:`lfgraph.stage.roi_table`) and joins the tables on (capture,
+ROI). ``results.csv`` has one row per capture and ROI — a capture without any ROI figure gets
+one row with an empty ``roi`` — with the columns ``capture, roi, status`` first; ``status`` is
+``ok`` or names the failed / skipped nodes. NaN is written as an empty cell.
 """
 
 from __future__ import annotations
@@ -25,51 +16,10 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import numpy as np
+from lfgraph.outcomes import FAILED, SKIPPED, STATUSES, SUCCEEDED
 
 RESULTS_CSV = "results.csv"
-ROI_DIM = "roi"
 FIXED_COLUMNS = ("capture", "roi", "status")
-
-
-def roi_table(ds, *, prefix: str = "") -> dict[str, dict[str, float]]:
-    """The per-ROI figures of a dataset by the convention of this module.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A node's output.
-    prefix : str, keyword-only
-        Put before every column name (the engine passes ``"NODE."``).
-
-    Returns
-    -------
-    dict
-        ``{roi_name: {column: value}}`` with float values (NaN where undefined; int for integer
-        variables); empty when the dataset has no ``roi`` dimension.
-    """
-    if ROI_DIM not in ds.dims:
-        return {}
-    names = [str(r) for r in (ds[ROI_DIM].values if ROI_DIM in ds.coords else range(ds.sizes[ROI_DIM]))]
-    table: dict[str, dict[str, float]] = {n: {} for n in names}
-    for var, da in ds.data_vars.items():
-        if da.dtype.kind not in "fiub" or ROI_DIM not in da.dims or da.ndim > 2:
-            continue
-        kind = int if da.dtype.kind in "iub" else float
-        if da.ndim == 1:
-            values = np.asarray(da.values, dtype=float)
-            for name, value in zip(names, values):
-                table[name][f"{prefix}{var}"] = kind(value)
-            continue
-        other = next(d for d in da.dims if d != ROI_DIM)
-        if other not in da.coords or da[other].dtype.kind not in "OUST":
-            continue  # a curve over a numeric axis (sharpness vs α): not a table
-        labels = [str(x) for x in da[other].values]
-        values = np.asarray(da.transpose(ROI_DIM, other).values, dtype=float)
-        for name, row in zip(names, values):
-            for label, value in zip(labels, row):
-                table[name][f"{prefix}{var}.{label}"] = kind(value)
-    return {n: cols for n, cols in table.items()}
 
 
 def gather_rows(plan, results) -> list[dict[str, Any]]:
@@ -87,19 +37,17 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
     list of dict
         ``capture``, ``roi``, ``status`` then ``NODE.VAR[.LABEL]`` columns.
     """
-    from lfgraph.execute import COMPUTED, REUSED
-
     by_key = {(r.capture, r.node): r for r in results}
     rows: list[dict[str, Any]] = []
     for capture in plan.captures:
         bad = [by_key[(capture, n)] for n in plan.node_order
-               if (capture, n) in by_key and by_key[(capture, n)].status not in (COMPUTED, REUSED)]
+               if (capture, n) in by_key and by_key[(capture, n)].status not in SUCCEEDED]
         status = "ok" if not bad else "; ".join(f"{r.node} {r.status}: {r.error}" for r in bad)
         per_roi: dict[str, dict[str, Any]] = {}
         problems: list[str] = []
         for node in plan.node_order:
             result = by_key.get((capture, node))
-            if result is None or result.status not in (COMPUTED, REUSED):
+            if result is None or result.status not in SUCCEEDED:
                 continue
             task = plan.tasks[(capture, node)]
             if not task.persist:  # no store: the figures came with the result (none if not computed)
@@ -210,13 +158,13 @@ def summary_dict(plan, results, *, wall: float, rows: list[Mapping[str, Any]] | 
         task = plan.tasks.get((r.capture, r.node))
         entry["nodes"][r.node] = {"status": r.status, "seconds": round(r.seconds, 4), "error": r.error or None,
                                   "store": str(task.store) if task and task.persist else None}
-        if r.status in ("failed", "skipped"):
+        if r.status in (FAILED, SKIPPED):
             entry["status"] = "failed"
     return {
         "pipeline": str(plan.pipeline_file),
         "workdir": str(plan.workdir),
         "wall_seconds": round(wall, 3),
-        "counts": {k: counts.get(k, 0) for k in ("computed", "reused", "failed", "skipped")},
+        "counts": {k: counts.get(k, 0) for k in STATUSES},
         "captures": captures,
         "results": [{k: _json_value(v) for k, v in row.items()} for row in (rows or [])],
         "results_csv": str(csv_path) if csv_path else None,

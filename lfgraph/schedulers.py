@@ -16,6 +16,8 @@ import threading
 import time
 from typing import TYPE_CHECKING, Iterator
 
+from lfgraph.outcomes import FAILED, SKIPPED, NodeResult, result_of, skipped_reason
+
 if TYPE_CHECKING:
     from lfgraph.compile import Plan
 
@@ -67,8 +69,6 @@ def interruptible(workdir) -> Iterator[str | None]:
 
 def run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool) -> list[NodeResult]:
     from distributed import as_completed
-
-    from lfgraph.execute import FAILED, SKIPPED, NodeResult, skipped_reason
 
     futures = client.compute([graph[k] for k in keys])
     index = {future.key: i for i, future in enumerate(futures)}
@@ -149,15 +149,13 @@ def local_progress(bar, names: dict) -> Iterator[None]:
         return
     from dask.callbacks import Callback
 
-    from lfgraph.execute import NodeResult, _result_of
-
     def pretask(key, dsk, state):
         if key in names:
             bar.begin(names[key])
 
     def posttask(key, result, dsk, state, worker_id):
         if key in names:
-            result = _result_of(result)
+            result = result_of(result)
             ok = isinstance(result, NodeResult)
             bar.finish(names[key], result.status if ok else "done", result.seconds if ok else None)
 

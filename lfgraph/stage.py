@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Mapping
 
+import numpy as np
 import xarray as xr
 from pydantic import BaseModel, ConfigDict
 
@@ -135,12 +136,10 @@ class Stage:
     def table(self, ds: xr.Dataset, ctx: StageContext) -> dict[str, dict[str, float]]:
         """Per-ROI figures for ``results.csv``: ``{roi: {column: value}}``.
 
-        The default follows the convention of :mod:`lfgraph.results`: every numeric ``(roi,)``
+        The default follows the convention of :func:`roi_table`: every numeric ``(roi,)``
         variable is a column, every numeric ``(roi, D)`` variable with string labels on ``D``
         one column per label. The engine prefixes the node name.
         """
-        from lfgraph.results import roi_table
-
         return roi_table(ds)
 
 
@@ -187,3 +186,55 @@ def read_magic(path: Path, n: int = 16) -> bytes:
             return f.read(n)
     except OSError:
         return b""
+
+
+#: The dimension of per-ROI figures (see :func:`roi_table`).
+ROI_DIM = "roi"
+
+
+def roi_table(ds, *, prefix: str = "") -> dict[str, dict[str, float]]:
+    """The per-ROI figures of a dataset by the default table convention of a stage.
+
+    * a numeric data variable with dims ``("roi",)`` is one column, named ``NODE.VAR``
+      (e.g. ``search.alpha_refined``);
+    * a numeric data variable with dims ``("roi", D)`` where ``D`` has string labels (e.g. a
+      ``metric`` axis) gives one column per label, ``NODE.VAR.LABEL`` (``biqa.metrics.tenengrad``);
+    * anything else (images, curves over α) is not tabular and stays in the store.
+
+    A stage overrides :meth:`Stage.table` to say more (or less).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A node's output.
+    prefix : str, keyword-only
+        Put before every column name (the engine passes ``"NODE."``).
+
+    Returns
+    -------
+    dict
+        ``{roi_name: {column: value}}`` with float values (NaN where undefined; int for integer
+        variables); empty when the dataset has no ``roi`` dimension.
+    """
+    if ROI_DIM not in ds.dims:
+        return {}
+    names = [str(r) for r in (ds[ROI_DIM].values if ROI_DIM in ds.coords else range(ds.sizes[ROI_DIM]))]
+    table: dict[str, dict[str, float]] = {n: {} for n in names}
+    for var, da in ds.data_vars.items():
+        if da.dtype.kind not in "fiub" or ROI_DIM not in da.dims or da.ndim > 2:
+            continue
+        kind = int if da.dtype.kind in "iub" else float
+        if da.ndim == 1:
+            values = np.asarray(da.values, dtype=float)
+            for name, value in zip(names, values):
+                table[name][f"{prefix}{var}"] = kind(value)
+            continue
+        other = next(d for d in da.dims if d != ROI_DIM)
+        if other not in da.coords or da[other].dtype.kind not in "OUST":
+            continue  # a curve over a numeric axis (sharpness vs α): not a table
+        labels = [str(x) for x in da[other].values]
+        values = np.asarray(da.transpose(ROI_DIM, other).values, dtype=float)
+        for name, row in zip(names, values):
+            for label, value in zip(labels, row):
+                table[name][f"{prefix}{var}.{label}"] = kind(value)
+    return {n: cols for n, cols in table.items()}

@@ -12,13 +12,12 @@ from __future__ import annotations
 import shutil
 from collections import Counter
 
-from lfgraph.execute import COMPUTED, FAILED, REUSED, SKIPPED, NodeResult
+from lfgraph.outcomes import COMPUTED, FAILED, REUSED, SKIPPED, STATUSES, NodeResult
 
 #: Most table rows (captures or nodes) and failure lines printed; the rest is folded.
 MAX_ROWS = 16
 MAX_FAILURES = 8
 MAX_ERROR_CHARS = 400
-STATUSES = (COMPUTED, REUSED, FAILED, SKIPPED)
 
 
 def format_summary(results: list[NodeResult], *, wall: float, width: int | None = None,

@@ -11,7 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, 
 
 from lfgraph.config.errors import ConfigError
 from lfgraph.config.yamlpos import KeyPath, PositionedYaml
-from lfgraph.registry import did_you_mean
+from lfgraph.core.errors import did_you_mean
 
 SOURCE_NODE = "source"  # the name pipelines use for a capture's reader output
 CATALOG_DIR_RE = re.compile(r"\{\{\s*CATALOG_DIR\s*\}\}")

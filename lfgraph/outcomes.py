@@ -1,0 +1,77 @@
+"""What became of each node of a run: the four statuses and :class:`NodeResult`.
+
+The vocabulary every part of a run speaks — the node execution that makes results, the
+schedulers that collect them, ``results.csv`` and the summary that report them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+COMPUTED, REUSED, FAILED, SKIPPED = "computed", "reused", "failed", "skipped"
+#: Every status, in the order reports list them.
+STATUSES = (COMPUTED, REUSED, FAILED, SKIPPED)
+#: The statuses of a node whose output exists (its dependents may run).
+SUCCEEDED = (COMPUTED, REUSED)
+
+#: Error text of the nodes a Ctrl-C kept from starting.
+INTERRUPTED = "interrupted (Ctrl-C) before it started"
+
+
+@dataclass(frozen=True)
+class NodeResult:
+    """What happened to one node."""
+
+    capture: str
+    node: str
+    status: str
+    seconds: float
+    worker: str
+    error: str = ""
+    detail: str = ""
+    retries: int = 0  # times dask.distributed restarted it because its worker died
+    #: a node that is not persisted has no store to read its figures from later: its
+    #: :meth:`~lfgraph.Stage.table` (or why it failed, a ``str``) and summary lines travel here
+    table: dict | str | None = None
+    lines: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class InMemory:
+    """What the task of a node that is not persisted (``persist: false``) hands to its
+    dependents: its :class:`NodeResult` and, when it was computed, its output dataset (in
+    memory, keyed by the store path it is never written to)."""
+
+    result: NodeResult
+    store: str
+    data: xr.Dataset | None = None
+
+    def __sizeof__(self) -> int:  # dask's memory accounting (sizeof falls back to this)
+        return 1000 + (int(self.data.nbytes) if self.data is not None else 0)
+
+
+class NodeFailed(RuntimeError):
+    """Raised (with ``fail_fast``) when a node fails."""
+
+
+def result_of(value: NodeResult | InMemory) -> NodeResult:
+    """The :class:`NodeResult` a node's task returned (itself, or inside its :class:`InMemory`)."""
+    return value.result if isinstance(value, InMemory) else value
+
+
+def skipped_reason(task, bad: list[NodeResult]) -> str:
+    """``upstream 'decode' failed``; for a group node (``task.capture``), which members' nodes
+    failed."""
+    if all(u.capture == task.capture for u in bad):
+        return f"upstream {bad[0].node!r} {bad[0].status}"
+    shown = ", ".join(f"{u.capture}/{u.node} {u.status}" for u in bad[:5])
+    return f"upstream {shown}" + (f" … ({len(bad)} in all)" if len(bad) > 5 else "")
+
+
+def was_interrupted(results: list[NodeResult]) -> bool:
+    """Whether a Ctrl-C kept some node of this run from starting."""
+    return any(r.status == SKIPPED and r.error == INTERRUPTED for r in results)
