@@ -1,0 +1,75 @@
+# The documentation site: `mkdocs serve` to read it locally, `mkdocs build --strict` as CI does.
+# Every page under docs/ must be listed in `nav:` (an omitted page fails the strict build).
+# Pages under reference/ are generated at build time by docs/hooks/reference.py: never write them.
+site_name: lfgraph
+site_description: A batch engine for plenoptic (light-field) captures, the method of Khan et al. 2025 as pluggy stages over xarray/zarr, run as one Dask graph.
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.indexes
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: indigo
+markdown_extensions:
+  - admonition
+  - attr_list
+  - md_in_html
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      base_path: [docs/tutorial]
+      check_paths: true
+hooks:
+  - docs/hooks/reference.py
+exclude_docs: |
+  hooks/
+  tutorial/
+  __pycache__/
+validation:
+  omitted_files: warn
+  not_found: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - User guide:
+      - guide/index.md
+      - Pipelines and runs: guide/pipelines.md
+      - Catalogs and readers: guide/catalogs.md
+      - Shipped pipelines: guide/shipped-pipelines.md
+      - "lfgraph decode": guide/decode.md
+      - xarray backend and lfgraph.open: guide/xarray.md
+      - Stores: guide/stores.md
+      - Faults and hostile input: guide/robustness.md
+      - Groups: guide/groups.md
+      - HTML report: guide/report.md
+      - Depth maps: guide/depth.md
+      - Viewer and VR: guide/viewer.md
+      - Wide scene (three directions): guide/wide-scene.md
+      - Raw lenslet captures: guide/raw-decode.md
+  - Reproducing the paper: paper.md
+  - Calibration: calibration.md
+  - Conventions: conventions.md
+  - Plugin tutorial: tutorial.md
+  - Architecture: architecture.md
+  - Reference:
+      - Stages: reference/stages.md
+      - Readers: reference/readers.md
+      - Recipes: reference/recipes.md
+  - Benchmarks:
+      - benchmarks/index.md
+      - bench_first_run: benchmarks/bench_first_run.md
+      - bench_focal_stack: benchmarks/bench_focal_stack.md
