@@ -52,6 +52,7 @@ nav:
       - Shipped pipelines: guide/shipped-pipelines.md
       - "lfgraph decode": guide/decode.md
       - xarray backend and lfgraph.open: guide/xarray.md
+      - Notebooks (the ds.lf accessor): guide/notebooks.md
       - Stores: guide/stores.md
       - Faults and hostile input: guide/robustness.md
       - Groups: guide/groups.md
