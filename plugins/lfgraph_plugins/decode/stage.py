@@ -171,6 +171,9 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
     image = np.asarray(raw_ds[name].values) if image is None else image
     est, reused = cached_estimate(image, cache_dir=cache_dir, kind=hint.get("kind"),
                                   approx_pitch=hint.get("pitch"), what=f"input 'raw' variable {name!r}")
+    from lfgraph_plugins.lenslet.judge import judge_grid
+
+    judge_grid(est, hint, what=str(raw_ds.attrs.get(ATTR_RAW_SOURCE_FILE, "input 'raw'")), source=name)
     return est.model, f"{'grid cache' if reused else 'estimated'} from {name!r}"
 
 

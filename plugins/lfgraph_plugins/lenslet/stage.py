@@ -9,7 +9,8 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import ATTR_GRID, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr
+from lfgraph.model import (ATTR_GRID, ATTR_RAW_LENSLET_HINT, ATTR_RAW_SOURCE_FILE, DARK_VAR, RAW_DIMS, RAW_VAR,
+                           WHITE_VAR, json_attr)
 
 CENTRES_DIMS = ("lens_row", "lens_col", "yx")
 DETECTED_DIMS = ("n", "yx")
@@ -19,7 +20,8 @@ INDEX_DIMS = ("n", "rc")
 class LensletGridParams(Params):
     kind: Literal["hex", "square"] | None = Field(None, description="grid kind; auto-detected when null")
     approx_pitch: Annotated[float, Field(ge=3.0)] | None = Field(
-        None, description="expected lenslet pitch in pixels; estimated from the spectrum when null"
+        None, description="expected lenslet pitch in pixels; default the capture's metadata (lenslet_hint), "
+                          "else estimated from the spectrum"
     )
     overlay_crop: Annotated[tuple[int, int, int, int], Field(description="[y0, y1, x0, x1]")] | None = Field(
         None, description="window of grid_overlay.png; default 16 lenslets at the image centre"
@@ -43,6 +45,24 @@ def _image(ds: xr.Dataset) -> tuple[np.ndarray, str]:
     return image, name
 
 
+def lenslet_hint(ds: xr.Dataset) -> dict:
+    """The capture's metadata grid (``{kind, pitch px, rotation rad}``, any of them), or ``{}``."""
+    hint = ds.attrs.get(ATTR_RAW_LENSLET_HINT)
+    if isinstance(hint, str):
+        import json
+
+        hint = json.loads(hint)
+    return {k: hint[k] for k in ("kind", "pitch", "rotation") if hint.get(k) is not None} \
+        if isinstance(hint, dict) else {}
+
+
+def capture_name(ds: xr.Dataset, ctx) -> str:
+    """The capture in messages: its file when the reader recorded one, else the catalog name."""
+    source = ds.attrs.get(ATTR_RAW_SOURCE_FILE)
+    capture = getattr(ctx, "capture", None)
+    return f"{source} (capture {capture!r})" if source and capture else str(source or f"capture {capture!r}")
+
+
 class LensletGrid(Stage):
     id = "lenslet-grid"
     version = "1"
@@ -60,9 +80,16 @@ class LensletGrid(Stage):
         from lfgraph_plugins.lenslet.grid_cache import cached_estimate  # kernels load when the stage runs
         from lfgraph_plugins.lenslet.overlay import write_overlay
 
+        from lfgraph_plugins.lenslet.judge import judge_grid
+
         image, source = _image(inputs["raw"])
-        est, reused = cached_estimate(image, cache_dir=ctx.cache_dir, kind=params.kind,
-                                      approx_pitch=params.approx_pitch, what=f"input 'raw'.{source}")
+        hint = lenslet_hint(inputs["raw"])
+        kind = params.kind or hint.get("kind")
+        approx_pitch = params.approx_pitch or hint.get("pitch")
+        est, reused = cached_estimate(image, cache_dir=ctx.cache_dir, kind=kind,
+                                      approx_pitch=approx_pitch, what=f"input 'raw'.{source}")
+        # refused before anything is written: a grid locked onto the scene's texture decodes garbage
+        judge_grid(est, hint, what=capture_name(inputs["raw"], ctx), source=source)
         model = est.model
         write_overlay(ctx.artifact("grid_overlay.png"), image, est, crop=params.overlay_crop)
         attrs = est.attrs()
