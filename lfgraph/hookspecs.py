@@ -2,11 +2,15 @@
 
 Registration is by callback (as in simonw/llm and tox 4): the engine passes a ``register``
 callable, so duplicates and malformed stages are caught in one place with the plugin named.
+A plugin also contributes commands (:func:`lfgraph_add_commands`, as pytest's
+``pytest_addoption``) and store checks for ``lfgraph inspect --check``
+(:func:`lfgraph_check_store`). Every hook is called through the plugin manager's ``pm.hook``.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import pluggy
 
@@ -47,4 +51,79 @@ def lfgraph_register_recipes(register: Callable[[type], None]) -> None:
     register : callable
         Call ``register(RecipeClass)`` once per :class:`lfgraph.recipes.Recipe` subclass (e.g.
         the ``decode`` recipe ``lfgraph decode`` uses).
+    """
+
+
+@dataclass(frozen=True)
+class CommandContext:
+    """What ``lfgraph`` hands a plugin that adds commands (:func:`lfgraph_add_commands`).
+
+    Attributes
+    ----------
+    formatter_class : type
+        The ``argparse`` help formatter every ``lfgraph`` command uses.
+    epilog : str
+        The help epilog every ``lfgraph`` command shows (exit codes, plugin discovery).
+    plugins : callable
+        ``plugins()`` returns the loaded plugins (``.registry`` is the filled
+        :class:`lfgraph.registry.Registry`); their load warnings were printed once already.
+    """
+
+    formatter_class: type
+    epilog: str
+    plugins: Callable[[], Any]
+
+
+@dataclass(frozen=True)
+class StoreCheck:
+    """One finding of :func:`lfgraph_check_store` (``lfgraph inspect --check``).
+
+    Attributes
+    ----------
+    name : str
+        What was checked (``orientation``): the line printed starts with it.
+    ok : bool
+        False when the store fails the check (``inspect --check`` exits 1).
+    text : str
+        What was measured, printed on stdout.
+    advice : str
+        The fix, printed as a warning naming the store when the check fails.
+    """
+
+    name: str
+    ok: bool
+    text: str
+    advice: str = ""
+
+
+@hookspec
+def lfgraph_add_commands(subparsers, context: CommandContext) -> None:
+    """Add ``lfgraph`` subcommands (as pytest's ``pytest_addoption`` adds options).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        Call ``subparsers.add_parser(NAME, ...)`` and ``set_defaults(func=f)``, where ``f(args)``
+        returns the exit code. A name already taken is refused with a warning naming the plugin.
+    context : CommandContext
+        The shared help formatter and epilog, and the loaded plugins.
+    """
+
+
+@hookspec
+def lfgraph_check_store(dataset, store) -> "StoreCheck | None":
+    """Check a store's dataset for ``lfgraph inspect --check``.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        The store, opened lazily.
+    store : pathlib.Path
+        Its folder (for messages).
+
+    Returns
+    -------
+    StoreCheck or None
+        ``None`` when the check does not apply to this store (e.g. no light field in it); raise
+        ``ValueError`` naming the cause when it applies but cannot be measured.
     """

@@ -14,7 +14,7 @@ import yaml
 from lfgraph import StageContext
 from lfgraph.cli import main
 from lfgraph.model import make_light_field
-from lfgraph.orientation import check_orientation
+from lfgraph_plugins.views.orientation import check_orientation
 from lfgraph.testing import shared_data
 from lfgraph_plugins.readers.stage import Hci4dReader, ViewFolderReader
 from lfgraph_plugins.views.orientation_stage import CheckOrientation, OrientationWarning

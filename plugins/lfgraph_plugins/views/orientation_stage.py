@@ -10,7 +10,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.orientation import check_orientation
+from lfgraph_plugins.views.orientation import check_orientation
 
 FIX = ("the reader's view axes are transposed: set `transpose: true` in the catalog args of a "
        "view-folder source (or swap {row} and {col} in its pattern)")

@@ -20,6 +20,7 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 PIPELINE_NAME = "decode.pipeline.yaml"
@@ -41,11 +42,11 @@ class Capture:
     reader: str
 
 
-def add_parser(sub, *, formatter_class, epilog: str) -> None:
-    """Register the ``decode`` subcommand on the ``lfgraph`` parser's subparsers."""
+def add_parser(sub, context) -> None:
+    """Add the ``decode`` subcommand to the ``lfgraph`` parser's subparsers (``lfgraph_add_commands``)."""
     p = sub.add_parser(
         "decode", help="decode captures to views, refocused images and GIFs (no YAML needed)",
-        formatter_class=formatter_class, epilog=epilog,
+        formatter_class=context.formatter_class, epilog=context.epilog,
         description="Decode PATH… (capture files, folders of captures, or globs) into --out: every view as\n"
                     "PNG (8-bit sRGB) or TIFF (16-bit linear) named view_RR_CC (0-based row along u, column\n"
                     "along v), images refocused at the α asked for, GIFs of a refocus sweep and of a circular\n"
@@ -78,7 +79,7 @@ def add_parser(sub, *, formatter_class, epilog: str) -> None:
     p.add_argument("--workers", type=int, default=None, metavar="N", help="as for lfgraph run")
     p.add_argument("--force", action="store_true", help="recompute every node")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_decode)
+    p.set_defaults(func=partial(cmd_decode, context=context))
 
 
 def parse_refocus(text: str | None):
@@ -269,18 +270,17 @@ def _setup_errors(plan) -> list[str]:
     return [f"{capture}: {one_line(task.error)}" for (capture, node), task in plan.tasks.items() if task.error]
 
 
-def cmd_decode(args) -> int:
+def cmd_decode(args, *, context) -> int:
     """Run ``lfgraph decode``; returns the exit code (0 ok, 1 a node failed, 2 bad input)."""
     try:
-        return _decode(args)
+        return _decode(args, context.plugins().registry)
     except DecodeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         print("nothing was run.", file=sys.stderr)
         return 2
 
 
-def _decode(args) -> int:
-    from lfgraph.cli import _load_registry
+def _decode(args, registry) -> int:
     from lfgraph.compile import compile_pipeline
     from lfgraph.execute import check_scheduler, run_plan
     from lfgraph.outcomes import FAILED
@@ -294,7 +294,6 @@ def _decode(args) -> int:
         raise DecodeError(f"--scheduler: {exc}") from None
     if args.workers is not None and args.workers < 1:
         raise DecodeError(f"--workers must be at least 1, got {args.workers}")
-    registry = _load_registry().registry
     refocus = parse_refocus(args.refocus)
     out = check_out_dir(args.out)
     if args.white is not None and not args.white.exists():

@@ -1,0 +1,121 @@
+"""``lfgraph inspect``: a store's state, dims, variables, attrs; ``--verify`` its chunks and
+``--check`` what the plugins check in it (:func:`lfgraph.hookspecs.lfgraph_check_store`)."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import warnings
+from functools import partial
+from pathlib import Path
+
+from lfgraph.hookspecs import CommandContext
+
+
+def add_parsers(sub, context: CommandContext) -> None:
+    """Add ``inspect`` to the ``lfgraph`` subparsers."""
+    ins = sub.add_parser(
+        "inspect", help="show a store's dims, shapes, chunks, attrs and provenance",
+        formatter_class=context.formatter_class, epilog=context.epilog,
+        description="Describe an lfgraph zarr store: whether it is complete, its dims, each variable's\n"
+                    "dims, dtype, shape and chunks, and its attrs including the provenance\n"
+                    "(lfgraph:stage, params, fingerprint, inputs). The metadata is checked first:\n"
+                    "a store asking for a data type or codec outside lfgraph's allow-list (object\n"
+                    "dtypes, pickle, zarr v2) is refused, naming the array and codec; exit code 1.")
+    ins.add_argument("store", type=Path, help="a store folder, e.g. work/demo/<capture>/<node>.zarr")
+    ins.add_argument("--verify", action="store_true",
+                     help="also check the manifest and every chunk's crc32c checksum; exit code 1 "
+                          "naming the first corrupt chunk or file")
+    ins.add_argument("--check", action="store_true",
+                     help="also run the plugins' checks of the store's content (for a light field: that u "
+                          "moves the image in y and v in x); exit code 1 when one fails")
+    ins.set_defaults(func=partial(_cmd_inspect, context=context))
+
+
+def _cmd_inspect(args, *, context: CommandContext) -> int:
+    """A store's description, read under its read lock (a concurrent run cannot replace it meanwhile)."""
+    import contextlib
+
+    from lfgraph.locks import lock_path, reading
+
+    lock = reading([args.store]) if args.store.parent.is_dir() and os.access(args.store.parent, os.W_OK) \
+        and not lock_path(args.store).is_symlink() else contextlib.nullcontext()
+    with lock:
+        code = _inspect(args)
+        if code == 0 and args.check:
+            code = _run_checks(args.store, context)
+        return code
+
+
+def _inspect(args) -> int:
+    from lfgraph.integrity import StoreError, UnsafeStore, check_metadata, check_store, verify_chunks
+    from lfgraph.store import read_attrs
+
+    import xarray as xr
+
+    try:  # before anything is decoded: only allow-listed data types and codecs
+        arrays = check_metadata(args.store)
+    except UnsafeStore as exc:
+        print(f"error: refused: {exc}", file=sys.stderr)
+        return 1
+    except StoreError as exc:
+        print(f"error: {args.store}: not a zarr store ({exc.reason})", file=sys.stderr)
+        return 1
+    attrs = read_attrs(args.store) or {}
+    try:
+        marker = check_store(args.store)
+        state = "complete" if attrs.get("lfgraph:complete") else "INCOMPLETE (not marked complete)"
+    except StoreError as exc:
+        marker, state = None, f"INCOMPLETE ({exc.reason})"
+    if args.verify:
+        if marker is None:
+            print(f"error: verification failed: {args.store}: {state}", file=sys.stderr)
+            return 1
+        try:
+            count = verify_chunks(args.store, arrays, marker["files"])
+        except StoreError as exc:
+            print(f"error: verification failed: {exc}", file=sys.stderr)
+            return 1
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = xr.open_zarr(str(args.store), zarr_format=3)
+    except Exception as exc:  # noqa: BLE001 - a damaged store is reported, not a traceback
+        print(f"error: {args.store}: cannot open as a dataset: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    print(f"{args.store}: {state}")
+    if args.verify:
+        print(f"verified: {len(marker['files'])} files as listed, {count} chunks of {len(arrays)} arrays "
+              "with matching crc32c checksums")
+    print("dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items()))
+    for name, var in ds.variables.items():
+        chunks = var.encoding.get("chunks") or var.encoding.get("preferred_chunks")
+        print(f"  {name}{tuple(var.dims)} {var.dtype} shape {tuple(var.shape)} chunks {chunks}")
+    for key, value in attrs.items():
+        text = json.dumps(value, default=str) if not isinstance(value, str) else value
+        print(f"  @{key}: {text if len(text) < 400 else text[:400] + ' …'}")
+    return 0
+
+
+def _run_checks(store: Path, context: CommandContext) -> int:
+    """``inspect --check``: every plugin's :func:`~lfgraph.hookspecs.lfgraph_check_store`, via pluggy."""
+    import xarray as xr
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = xr.open_zarr(str(store), zarr_format=3)
+    try:
+        found = [c for c in context.plugins().manager.hook.lfgraph_check_store(dataset=ds, store=store) if c]
+    except ValueError as exc:
+        print(f"error: {store}: {exc}", file=sys.stderr)
+        return 1
+    if not found:
+        print(f"error: {store}: no installed plugin has a check for this store (variables "
+              f"{sorted(ds.data_vars)}; lfgraph plugins lists them)", file=sys.stderr)
+        return 1
+    for check in found:
+        print(f"{check.name}: {check.text}")
+        if not check.ok:
+            print(f"warning: {store}: {check.advice}", file=sys.stderr)
+    return 0 if all(c.ok for c in found) else 1
