@@ -72,5 +72,23 @@ nav:
       - Recipes: reference/recipes.md
   - Benchmarks:
       - benchmarks/index.md
+      - audit_stores: benchmarks/audit_stores.md
+      - bench_alpha_search: benchmarks/bench_alpha_search.md
+      - bench_baselines: benchmarks/bench_baselines.md
+      - bench_batch_memory: benchmarks/bench_batch_memory.md
+      - bench_calibration: benchmarks/bench_calibration.md
+      - bench_capture: benchmarks/bench_capture.md
+      - bench_decode: benchmarks/bench_decode.md
+      - bench_decode_command: benchmarks/bench_decode_command.md
+      - bench_depth_calibration: benchmarks/bench_depth_calibration.md
+      - bench_depth_map: benchmarks/bench_depth_map.md
+      - bench_distortion: benchmarks/bench_distortion.md
       - bench_first_run: benchmarks/bench_first_run.md
       - bench_focal_stack: benchmarks/bench_focal_stack.md
+      - bench_lenslet: benchmarks/bench_lenslet.md
+      - bench_startup: benchmarks/bench_startup.md
+      - bench_store: benchmarks/bench_store.md
+      - bench_store_verify: benchmarks/bench_store_verify.md
+      - bench_synthetic_camera: benchmarks/bench_synthetic_camera.md
+      - bench_vignetting: benchmarks/bench_vignetting.md
+      - bench_vr_scene: benchmarks/bench_vr_scene.md

@@ -1,0 +1,43 @@
+"""The generated stage / reader reference covers every registered id and its parameters."""
+
+import importlib.util
+from pathlib import Path
+
+from lfgraph.plugins import PluginInfo, load_plugins
+
+HOOK = Path(__file__).resolve().parents[2] / "docs" / "hooks" / "reference.py"
+
+
+def hook():
+    spec = importlib.util.spec_from_file_location("lfgraph_docs_reference", HOOK)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_registered_stage_and_reader_has_a_section_with_its_parameters():
+    ref, plugins = hook(), load_plugins()
+    pages = ref.reference_pages(plugins)
+    assert ref.problems(plugins, pages) == []
+    for kind, table, page in (("stage", plugins.registry.stages, "stages"),
+                              ("reader", plugins.registry.readers, "readers")):
+        text = pages[f"reference/{page}.md"]
+        assert len(table) > 5, f"too few {kind}s registered: {sorted(table)}"
+        for sid, cls in table.items():
+            section = text.split(f"## `{sid}`", 1)[1].split("\n## ", 1)[0]
+            for field in getattr(getattr(cls, "Params", None), "model_fields", {}):
+                assert f"| `{field}` |" in section, f"{kind} {sid}: parameter {field} missing"
+
+
+def test_a_plugin_that_failed_to_load_is_a_problem_naming_it():
+    ref, plugins = hook(), load_plugins()
+    plugins.infos.append(PluginInfo("mycam", "mycam_plugin", "mycam", "1.0", "failed", "ImportError: libfoo"))
+    found = ref.problems(plugins, ref.reference_pages(plugins))
+    assert any("'mycam'" in p and "libfoo" in p for p in found), found
+
+
+def test_a_registered_id_missing_from_the_pages_is_a_problem():
+    ref, plugins = hook(), load_plugins()
+    pages = ref.reference_pages(plugins)
+    pages["reference/stages.md"] = pages["reference/stages.md"].replace("## `focal-stack`", "## focal")
+    assert any("'focal-stack'" in p for p in ref.problems(plugins, pages))
