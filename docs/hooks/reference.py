@@ -5,6 +5,8 @@
   --params``), with its inputs, outputs and the fields of its own pydantic ``Params`` model.
 * The marker ``<!-- generated: lfgraph.model -->`` in a page becomes the module docstring of
   :mod:`lfgraph.model`, the one written definition of the shared conventions.
+* ``<!-- generated: hooks -->`` / ``<!-- generated: entry points -->`` / ``<!-- generated: lfgraph.model
+  constants -->``: the hooks a plugin may implement, the installed entry points, the model's names.
 * The marker ``<!-- generated: modules -->`` becomes a table of every module of ``lfgraph/`` and
   every plugin package, each with the first line of its docstring (read with :mod:`ast`, so
   nothing is imported and no module can be left out).
@@ -39,11 +41,23 @@ INTRO = {
 
 
 # --------------------------------------------------------------------------- the reference
+def loading_module():
+    """The engine's plugin-discovery module (``lfgraph.plugins``, or its ``loading`` submodule)."""
+    import importlib
+
+    for name in ("lfgraph.plugins.loading", "lfgraph.plugins"):
+        try:
+            module = importlib.import_module(name)
+        except ImportError:
+            continue
+        if hasattr(module, "load_plugins"):
+            return module
+    raise ImportError("lfgraph's plugin discovery (load_plugins) was not found")
+
+
 def load():
     """Discover the installed plugins exactly as the CLI does."""
-    from lfgraph.plugins import load_plugins  # the engine's public discovery
-
-    return load_plugins()
+    return loading_module().load_plugins()
 
 
 def registered(plugins) -> dict[str, dict[str, type]]:
@@ -236,7 +250,22 @@ def entry_point_table() -> str:
     return "\n".join(rows)
 
 
+def hook_table() -> str:
+    """Every hook a plugin may implement (:mod:`lfgraph.hookspecs`), with its signature."""
+    import inspect
+
+    import lfgraph.hookspecs as specs
+
+    rows = ["| hook | what a plugin does with it |", "|---|---|"]
+    for name, func in sorted(vars(specs).items()):
+        if name.startswith("lfgraph_") and callable(func):
+            doc = (inspect.getdoc(func) or "").split("\n\n")[0].replace("\n", " ")
+            rows.append(f"| {_code(name + str(inspect.signature(func)).replace(chr(39), '').replace(chr(34), ''))} | {_cell(rst_to_markdown(doc))} |")
+    return "\n".join(rows)
+
+
 GENERATED = {
+    "<!-- generated: hooks -->": hook_table,
     "<!-- generated: entry points -->": entry_point_table,
     "<!-- generated: lfgraph.model -->": model_docstring,
     "<!-- generated: lfgraph.model constants -->": model_constants,

@@ -3,8 +3,6 @@
 import importlib.util
 from pathlib import Path
 
-from lfgraph.plugins import PluginInfo, load_plugins
-
 HOOK = Path(__file__).resolve().parents[2] / "docs" / "hooks" / "reference.py"
 
 
@@ -16,7 +14,8 @@ def hook():
 
 
 def test_every_registered_stage_and_reader_has_a_section_with_its_parameters():
-    ref, plugins = hook(), load_plugins()
+    ref = hook()
+    plugins = ref.load()
     pages = ref.reference_pages(plugins)
     assert ref.problems(plugins, pages) == []
     for kind, table, page in (("stage", plugins.registry.stages, "stages"),
@@ -30,14 +29,16 @@ def test_every_registered_stage_and_reader_has_a_section_with_its_parameters():
 
 
 def test_a_plugin_that_failed_to_load_is_a_problem_naming_it():
-    ref, plugins = hook(), load_plugins()
-    plugins.infos.append(PluginInfo("mycam", "mycam_plugin", "mycam", "1.0", "failed", "ImportError: libfoo"))
+    ref = hook()
+    plugins = ref.load()
+    plugins.infos.append(ref.loading_module().PluginInfo("mycam", "mycam_plugin", "mycam", "1.0", "failed", "ImportError: libfoo"))
     found = ref.problems(plugins, ref.reference_pages(plugins))
     assert any("'mycam'" in p and "libfoo" in p for p in found), found
 
 
 def test_a_registered_id_missing_from_the_pages_is_a_problem():
-    ref, plugins = hook(), load_plugins()
+    ref = hook()
+    plugins = ref.load()
     pages = ref.reference_pages(plugins)
     pages["reference/stages.md"] = pages["reference/stages.md"].replace("## `focal-stack`", "## focal")
     assert any("'focal-stack'" in p for p in ref.problems(plugins, pages))
