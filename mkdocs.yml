@@ -16,6 +16,8 @@ theme:
   palette:
     - scheme: default
       primary: indigo
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - admonition
   - attr_list
@@ -32,6 +34,7 @@ markdown_extensions:
       check_paths: true
 hooks:
   - docs/hooks/reference.py
+  - docs/hooks/layers.py
 exclude_docs: |
   hooks/
   tutorial/

@@ -17,7 +17,6 @@ def install_as_distribution(site: Path) -> None:
     project = tomllib.loads(TUTORIAL.joinpath("pyproject.toml").read_text())["project"]
     eps = "".join(f"{name} = {value}\n" for name, value in project["entry-points"]["lfgraph"].items())
     (info / "entry_points.txt").write_text("[lfgraph]\n" + eps)
-    (site / "lfgraph_mosaic.pth").write_text(str(TUTORIAL) + "\n")
 
 
 def test_the_tutorial_plugin_passes_its_own_tests(tmp_path):
