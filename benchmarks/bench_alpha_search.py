@@ -23,7 +23,8 @@ def main() -> None:
     cap = nb.ensure_data(a.data)
     ds = nb.load_store(cap, "corrected")
     from lfgraph.model import lf_arrays
-    from lfgraph.params import PAPER_ALPHA, AlphaRange, alpha_values
+    from lfgraph.params import AlphaRange, alpha_values
+    from lfgraph_plugins.refocus.grid import PAPER_ALPHA
     from lfgraph_plugins.alpha_search.search import search_alpha
     from lfgraph_plugins.alpha_search.stage import AlphaSearch
 

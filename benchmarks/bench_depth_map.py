@@ -84,7 +84,9 @@ def buddha() -> None:
     import cv2
 
     from lfgraph.stage import StageContext
-    from lfgraph.testing import shared_data_root
+    from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
+
+    os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
     from lfgraph_plugins.depth.estimate import estimate_alpha_map
     from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
     from lfgraph_plugins.readers.stage import ViewFolderReader
@@ -122,7 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-buddha", action="store_true", help="skip the second scene (HCI 2013 buddha)")
     args = ap.parse_args(argv)
 
-    from lfgraph.testing import shared_data_root
+    from pathlib import Path
+
+    from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
+
+    os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
     from lfgraph_plugins.depth.estimate import estimate_alpha_map
     from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
     from lfgraph_plugins.readers.hci4d import load_hci4d

@@ -109,7 +109,8 @@ METHODS = {"kernel": _stack_kernel, "cv2": _stack_cv2, "scipy": _stack_scipy}
 
 
 def _alphas(n: int) -> np.ndarray:
-    from lfgraph.params import PAPER_ALPHA, AlphaRange
+    from lfgraph.params import AlphaRange
+    from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 
     alphas = AlphaRange(**PAPER_ALPHA).values()
     if n < len(alphas):

@@ -34,13 +34,14 @@ ROOT = Path(__file__).resolve().parents[1]
 TREE = Path(os.environ.get("LFGRAPH_BENCH_TREE", ROOT))
 sys.path[:0] = [str(TREE / "plugins"), str(TREE)]
 
-from lfgraph.testing import shared_data_root  # noqa: E402
+from lfgraph.testing import SHARED_DATA_ENV, shared_data_root  # noqa: E402
 from lfgraph_plugins.lenslet import lattice, spots  # noqa: E402
 from lfgraph_plugins.lenslet.estimate import estimate_grid  # noqa: E402
 from lfgraph_plugins.lenslet.filters import as_grey, debayer_smooth, smooth_large  # noqa: E402
 from lfgraph_plugins.lenslet.lytro_mla import grid_from_lytro_metadata  # noqa: E402
 from lfgraph_plugins.lenslet.white_render import render_white  # noqa: E402
 
+os.environ.setdefault(SHARED_DATA_ENV, str(ROOT.parent / "shared" / "data"))  # this repository's layout
 F01 = shared_data_root() / "raw_tao2013_lytroF01_lenslet_jpeg"
 
 

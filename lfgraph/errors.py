@@ -4,23 +4,27 @@ Every reader failure is one :class:`InputError` (a ``ValueError``) whose message
 file and names the key or byte offset and what was expected, e.g.
 ``scene/parameters.cfg: [extrinsics] num_cams_x = 1000000000: expected a whole number 1…256``.
 
-Sizes and counts read from a file are checked against these bounds and against the files that
-exist *before* anything is allocated: a hostile header never makes lfgraph build a huge list
-or array.
+Sizes and counts read from a file are checked against bounds and against the files that exist
+*before* anything is allocated: a hostile header never makes lfgraph build a huge list or array.
+The bounds of a format live with its reader (``lfgraph_plugins.readers.bounds``,
+``lfgraph_plugins.lytro.bounds``); only the generic JSON nesting bound is here.
 """
 
 from __future__ import annotations
 
-#: Most views along one axis of a light field (Illum 15, Stanford gantry 17, HCI 9).
-MAX_VIEWS_PER_AXIS = 256
-#: Most views of a light field in all.
-MAX_VIEWS = 4096
-#: Largest image side in pixels (the Illum sensor is 7728 wide).
-MAX_IMAGE_SIDE = 65536
-#: Largest container file read into memory (an Illum .LFR is ≈ 55 MB, an F01 .lfp ≈ 16 MB).
-MAX_CONTAINER_BYTES = 2 * 1024**3
 #: Deepest JSON nesting accepted in file metadata (real Lytro metadata is < 10 deep).
 MAX_JSON_DEPTH = 64
+
+
+#: Names that moved to the plugin whose bound they are (deprecated aliases, one release).
+_MOVED = {"MAX_VIEWS_PER_AXIS": "lfgraph_plugins.readers.bounds", "MAX_VIEWS": "lfgraph_plugins.readers.bounds",
+          "MAX_IMAGE_SIDE": "lfgraph_plugins.lytro.bounds", "MAX_CONTAINER_BYTES": "lfgraph_plugins.lytro.bounds"}
+
+
+def __getattr__(name: str):
+    from lfgraph.core.deprecation import moved
+
+    return moved(__name__, name, _MOVED)
 
 
 class InputError(ValueError):

@@ -1,7 +1,10 @@
-"""The light-field conventions every stage shares: dims, coordinates, attrs and α.
+"""The shared data model, and only that: dims, coordinates, variable and attr names, α.
 
-This module is the single authoritative definition. Stages import from here rather than
-spelling dimension names or attribute keys themselves.
+This module is the single authoritative definition of what every stage and reader exchanges.
+Stages import from here rather than spelling dimension names or attribute keys themselves.
+Conventions of one plugin live in that plugin: LFToolbox's ``(t, s, v, u)`` wording and slopes in
+the baselines (:mod:`lfgraph_plugins.baselines.alpha`), the view file names in export
+(:mod:`lfgraph_plugins.export.names`), the paper's α grid in refocus.
 
 Light field
 -----------
@@ -49,8 +52,7 @@ confidence; refocus and filters normalise by it.
 mean over views of view ``(u, v)`` sampled at ``(y + α·u, x + α·v)``. A scene point at ``p`` in
 the centre view and at ``p + d·(u, v)`` in view ``(u, v)`` is sharp at ``α = d``; α = 0 keeps the
 captured focal plane. For the HCI 4D benchmark (u = view row, v = view column) the sharp α is
-**minus** the HCI disparity. LFToolbox's ``LFFiltShiftSum`` slope ``m`` shifts by ``m·N/(N−1)``
-per view step: see :func:`alpha_from_lftoolbox_shiftsum_slope`.
+**minus** the HCI disparity.
 """
 
 from __future__ import annotations
@@ -111,17 +113,6 @@ ATTR_RAW_CAMERA_METADATA = "camera_metadata"  # the camera's own metadata, JSON 
 ATTR_RAW_LENSLET_HINT = "lenslet_hint"  # grid kind / pitch / n_views known from the camera
 ATTR_RAW_WHITE_IMAGE = "white_image"  # which white image the reader picked
 ATTR_RAW_WHITE_METADATA = "white_metadata"  # that white image's metadata, JSON text
-
-
-#: File stem of one view written to disk (``lfgraph decode``): ``row`` / ``col`` are the 0-based
-#: indices along ``u`` (top → bottom) and ``v`` (left → right), so ``view_00_00`` is the top-left
-#: view and, for 15 × 15 views, ``view_07_07`` the centre one (offsets ``u = v = 0``).
-VIEW_FILE_STEM = "view_{row:02d}_{col:02d}"
-
-
-def view_file_stem(row: int, col: int) -> str:
-    """The file stem of view ``(row, col)`` (0-based indices along ``u`` and ``v``)."""
-    return VIEW_FILE_STEM.format(row=int(row), col=int(col))
 
 
 def view_offsets(n: int) -> np.ndarray:
@@ -268,28 +259,21 @@ def lf_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray | None, np.ndarray
     return lf, weight, np.asarray(ds["u"].values, float), np.asarray(ds["v"].values, float)
 
 
-def alpha_from_lftoolbox_shiftsum_slope(slope: float, n_views: int) -> float:
-    """Convert an LFToolbox ``LFFiltShiftSum`` slope to lfgraph's α.
-
-    LFToolbox offsets view ``t`` by ``linspace(-0.5, 0.5, N)·slope·N``: a shift of
-    ``slope·N/(N−1)`` pixels per view step, applied at ``+offset`` where lfgraph samples at
-    ``+α·u``. Both sample the view at ``coordinate + shift``, so ``α = slope·N/(N−1)``.
-    """
-    if n_views < 2:
-        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
-    return float(slope) * n_views / (n_views - 1)
-
-
-def lftoolbox_shiftsum_slope_from_alpha(alpha: float, n_views: int) -> float:
-    """Inverse of :func:`alpha_from_lftoolbox_shiftsum_slope`."""
-    if n_views < 2:
-        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
-    return float(alpha) * (n_views - 1) / n_views
-
-
 def json_attr(value: Any) -> Any:
     """Return ``value`` made JSON-serialisable (numpy scalars and arrays become lists)."""
     return json.loads(json.dumps(value, default=_json_default))
+
+
+#: Names that moved to the plugin whose convention they are (deprecated aliases, one release).
+_MOVED = {"alpha_from_lftoolbox_shiftsum_slope": "lfgraph_plugins.baselines.alpha",
+          "lftoolbox_shiftsum_slope_from_alpha": "lfgraph_plugins.baselines.alpha",
+          "VIEW_FILE_STEM": "lfgraph_plugins.export.names", "view_file_stem": "lfgraph_plugins.export.names"}
+
+
+def __getattr__(name: str):
+    from lfgraph.core.deprecation import moved
+
+    return moved(__name__, name, _MOVED)
 
 
 def _json_default(obj: Any) -> Any:

@@ -15,8 +15,6 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from lfgraph.model import LF_VAR
-
 
 def is_store(path: Path) -> bool:
     """Whether ``path`` is a zarr store folder (v3 ``zarr.json`` or v2 ``.zgroup``)."""
@@ -58,9 +56,11 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
         raise FileNotFoundError(f"{path}: no such file or folder")
     if is_store(path):
         return xr.open_zarr(str(path))
+    from lfgraph.model import LF_VAR
+
     registry = default_plugins().registry
     if reader is None:
-        hits = [rid for rid, cls in registry.readers.items() if _guess(cls, path)]
+        hits = guess_readers(path, registry)
         if not hits:
             raise ValueError(f"{path}: no installed reader can open it (readers: {', '.join(sorted(registry.readers))}; "
                              f"pass reader=NAME)")
@@ -76,17 +76,41 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
     return ds
 
 
-def _guess(cls, path: Path) -> bool:
-    try:
-        return bool(cls.guess_can_open(path))
-    except Exception:  # noqa: BLE001 - a failing guess is a "no"
-        return False
+def guess_readers(path: Path, registry) -> list[str]:
+    """The ids of the installed readers that say they open ``path``, in registration order.
+
+    The one reader-guessing function (``lfgraph.open`` and ``lfgraph decode`` both use it), as
+    xarray's ``guess_engine``: each reader's :meth:`~lfgraph.Reader.guess_can_open` decides from
+    the name and at most a few first bytes, importing its heavy modules only when it reads. A
+    guess that raises is a "no".
+
+    Parameters
+    ----------
+    path : Path
+        A capture file or folder.
+    registry : lfgraph.registry.Registry
+        The installed readers.
+
+    Returns
+    -------
+    list of str
+        Possibly empty; the first is the reader used.
+    """
+    hits = []
+    for rid, cls in registry.readers.items():
+        try:
+            if cls.guess_can_open(path):
+                hits.append(rid)
+        except Exception:  # noqa: BLE001 - a third-party guess that fails is a "no"
+            continue
+    return hits
 
 
 def _decode(ds, reader_cls, registry, ctx):
     """Run the ``decode`` recipe's stages that lead to the light field, in memory."""
     from dataclasses import replace
 
+    from lfgraph.model import LF_VAR
     from lfgraph.recipes import RecipeOptions
 
     stages = registry.recipe("decode")().stages(source_outputs=dict(reader_cls.outputs),

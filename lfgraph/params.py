@@ -7,28 +7,54 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-#: The seed paper's focal-stack grid, α = −2 : 0.21 : 2 (MATLAB colon semantics: 20 values).
-PAPER_ALPHA = {"start": -2.0, "stop": 2.0, "step": 0.21}
+#: Names that moved to the plugin whose convention they are (deprecated aliases, one release).
+_MOVED = {"PAPER_ALPHA": "lfgraph_plugins.refocus.grid"}
+
+
+def __getattr__(name: str):
+    from lfgraph.core.deprecation import moved
+
+    return moved(__name__, name, _MOVED)
+
+
+#: Most α values of one grid or list: each is one refocused image (the paper's grid has 20).
+MAX_ALPHAS = 1000
+#: Largest |α| accepted, in pixels per view step (real scenes stay within a few).
+MAX_ABS_ALPHA = 1e4
+
+#: One α: finite and within ±:data:`MAX_ABS_ALPHA`.
+Alpha = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_ABS_ALPHA, le=MAX_ABS_ALPHA)]
+
+
+def alpha_count(start: float, stop: float, step: float) -> int:
+    """How many values ``start : step : stop`` holds (MATLAB colon semantics, stop included if hit)."""
+    return int(np.floor((stop - start) / step + 1e-9)) + 1
 
 
 class AlphaRange(BaseModel):
-    """An α grid ``start : step : stop`` with MATLAB colon semantics (stop included if hit)."""
+    """An α grid ``start : step : stop`` with MATLAB colon semantics (stop included if hit).
+
+    Finite, ``start ≤ stop``, ``step > 0`` and at most :data:`MAX_ALPHAS` values.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    start: float
-    stop: float
-    step: Annotated[float, Field(gt=0)]
+    start: Alpha
+    stop: Alpha
+    step: Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
     @model_validator(mode="after")
     def _ordered(self) -> "AlphaRange":
         if self.stop < self.start:
             raise ValueError(f"stop ({self.stop}) is below start ({self.start})")
+        n = alpha_count(self.start, self.stop, self.step)
+        if n > MAX_ALPHAS:
+            raise ValueError(f"{self.start}:{self.stop}:{self.step} holds {n} α values, at most {MAX_ALPHAS} "
+                             "(each is one refocused image): use a larger step")
         return self
 
     def values(self) -> np.ndarray:
         """Return the grid as float64 values."""
-        n = int(np.floor((self.stop - self.start) / self.step + 1e-9)) + 1
-        return self.start + self.step * np.arange(n)
+        return self.start + self.step * np.arange(alpha_count(self.start, self.stop, self.step))
 
 
 def alpha_values(spec: "AlphaRange | list[float]") -> np.ndarray:
@@ -43,7 +69,7 @@ def alpha_values(spec: "AlphaRange | list[float]") -> np.ndarray:
     return values
 
 
-AlphaSpec = AlphaRange | Annotated[list[float], Field(min_length=1)]
+AlphaSpec = AlphaRange | Annotated[list[Alpha], Field(min_length=1, max_length=MAX_ALPHAS)]
 
 #: A region of interest ``[y0, y1, x0, x1]`` (half-open pixel ranges).
 ROI = Annotated[list[int], Field(min_length=4, max_length=4)]

@@ -1,10 +1,10 @@
-"""Helpers for tests: the one place that finds the shared real data sets.
+"""Helpers for tests of lfgraph and of its plugins: data sets from a shared folder, skipped when absent.
 
-The data live in ``../shared/data`` beside the repository (CI always has them). Set
-``LFGRAPH_SHARED_DATA`` to point elsewhere. When a file or folder is absent, the test that
-needs it is skipped with a reason naming the missing path, so the README's commands still pass
-on a fresh machine — unless ``LFGRAPH_REQUIRE_SHARED_DATA=1`` (set by ``.ci/run``, where the
-data is always there): then a missing path is a failure naming it, so a renamed file can never
+The folder is named by ``LFGRAPH_SHARED_DATA`` (a test suite sets its own default, e.g. in its
+``conftest.py``: lfgraph's own tests use ``../shared/data`` beside the repository). When the
+variable is unset, or a file or folder is absent, the test that needs it is skipped with a
+reason naming what is missing — unless ``LFGRAPH_REQUIRE_SHARED_DATA=1`` (set where the data is
+always there, as in lfgraph's CI): then it is a failure naming it, so a renamed file can never
 turn real-data tests into silent skips.
 """
 
@@ -18,11 +18,17 @@ REQUIRE_ENV = "LFGRAPH_REQUIRE_SHARED_DATA"
 
 
 def shared_data_root() -> Path:
-    """Return the shared data folder (it may not exist)."""
+    """Return the shared data folder named by ``LFGRAPH_SHARED_DATA`` (it may not exist).
+
+    Raises
+    ------
+    LookupError
+        When ``LFGRAPH_SHARED_DATA`` is not set.
+    """
     env = os.environ.get(SHARED_DATA_ENV)
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    if not env:
+        raise LookupError(f"{SHARED_DATA_ENV} is not set: no shared data folder")
+    return Path(env)
 
 
 def shared_data_required() -> bool:
@@ -31,14 +37,17 @@ def shared_data_required() -> bool:
 
 
 def shared_data(*parts: str) -> Path:
-    """Return ``shared/data/<parts>``; when it is absent, skip the calling test (fail it when
-    :func:`shared_data_required`), naming the missing path."""
-    path = shared_data_root().joinpath(*parts)
-    if not path.exists():
+    """Return ``$LFGRAPH_SHARED_DATA/<parts>``; when it is absent (or the variable unset), skip the
+    calling test (fail it when :func:`shared_data_required`), naming the missing path."""
+    try:
+        path = shared_data_root().joinpath(*parts)
+        missing = "" if path.exists() else f"shared data not found: {path} (set {SHARED_DATA_ENV} to its folder)"
+    except LookupError as exc:
+        path, missing = None, f"shared data not found: {Path(*parts)} ({exc})"
+    if missing:
         import pytest
 
-        message = f"shared data not found: {path} (set {SHARED_DATA_ENV} to its folder)"
         if shared_data_required():
-            pytest.fail(f"{message}; {REQUIRE_ENV}=1 makes missing shared data a failure", pytrace=False)
-        pytest.skip(message)
+            pytest.fail(f"{missing}; {REQUIRE_ENV}=1 makes missing shared data a failure", pytrace=False)
+        pytest.skip(missing)
     return path

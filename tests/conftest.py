@@ -1,8 +1,12 @@
-"""Shared fixtures. Real data come through lfgraph.testing.shared_data (skips when absent)."""
+"""Shared fixtures. Real data come through lfgraph.testing.shared_data (skips when absent), from
+``../shared/data`` beside the repository unless ``LFGRAPH_SHARED_DATA`` names another folder."""
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# this repository's layout (subprocesses the tests start inherit it)
+os.environ.setdefault("LFGRAPH_SHARED_DATA", str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
 
 import pytest
 

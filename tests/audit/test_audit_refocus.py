@@ -27,7 +27,8 @@ import yaml
 
 from lfgraph import StageContext
 from lfgraph.model import view_offsets
-from lfgraph.params import PAPER_ALPHA, AlphaRange
+from lfgraph.params import AlphaRange
+from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 from lfgraph.testing import shared_data
 from lfgraph_plugins.alpha_search.stage import AlphaSearch
 from lfgraph_plugins.readers.pfm import read_pfm

@@ -11,7 +11,8 @@ import scipy.ndimage as ndi
 
 from lfgraph import StageContext
 from lfgraph.model import make_light_field, view_offsets
-from lfgraph.params import PAPER_ALPHA, AlphaRange, check_roi
+from lfgraph.params import AlphaRange, check_roi
+from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 from lfgraph.testing import shared_data
 from lfgraph_plugins.alpha_search.search import nonfinite_and_peak, parabola_peak, roi_sharpness, search_alpha
 from lfgraph_plugins.alpha_search.spline import POLE, _window_coefficients

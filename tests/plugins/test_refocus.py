@@ -9,7 +9,8 @@ import scipy.ndimage as ndi
 
 from lfgraph import StageContext
 from lfgraph.model import make_light_field, view_offsets
-from lfgraph.params import PAPER_ALPHA, AlphaRange
+from lfgraph.params import AlphaRange
+from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack, refocus
 from lfgraph_plugins.refocus.stage import FocalStack
 

@@ -277,7 +277,8 @@ class LightFieldAccessor:
 
     def _search_light_field(self, roi, alphas) -> float:
         """:meth:`best_alpha` of a light field through the alpha-search kernel."""
-        from lfgraph.params import PAPER_ALPHA, AlphaRange
+        from lfgraph.params import AlphaRange
+        from lfgraph_plugins.refocus.grid import PAPER_ALPHA
         from lfgraph_plugins.alpha_search.search import search_alpha
 
         ds = self._ds

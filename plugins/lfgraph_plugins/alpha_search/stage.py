@@ -11,7 +11,8 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import IMAGE_DIMS, json_attr, lf_arrays
-from lfgraph.params import PAPER_ALPHA, ROI, AlphaRange, AlphaSpec, alpha_values
+from lfgraph.params import ROI, AlphaRange, AlphaSpec, alpha_values
+from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 
 BOUNDS = ("y0", "y1", "x0", "x1")
 

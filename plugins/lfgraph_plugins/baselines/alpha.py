@@ -16,7 +16,7 @@ sample. ``LFBuild4DFreqPlane`` passes ``(P_t + m P_v) = (P_s + m P_u) = 0`` with
 
 the identity for the default aspect: the planar (and hyperfan) slope is a per-view-step
 disparity, unlike ``LFFiltShiftSum``'s slope, whose ``linspace(−½, ½, N)·m·N`` offsets shift by
-``m·N/(N−1)`` per view step (:func:`lfgraph.model.alpha_from_lftoolbox_shiftsum_slope`). The
+``m·N/(N−1)`` per view step (:func:`alpha_from_lftoolbox_shiftsum_slope`). The
 hyperfan passes the lines ``ω_a + m ω_x = 0`` for ``m1 ≤ m ≤ m2``, so it keeps depths
 ``α1 ≤ α ≤ α2`` with ``m_i = slope_from_alpha(α_i)``. The Rotate slope method has the same
 passband (only the distance measure changes), so the same mapping holds.
@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 
-from lfgraph.model import alpha_from_lftoolbox_shiftsum_slope, lftoolbox_shiftsum_slope_from_alpha
 from lfgraph_plugins.baselines.freq_grid import check_vector4
 
 __all__ = [
@@ -73,3 +72,22 @@ def alpha_from_slope(slope: float, *, aspect4d=1.0) -> float:
     if not math.isfinite(slope):
         raise ValueError(f"slope must be finite, got {slope!r}")
     return float(slope) * _ratio(aspect4d)
+
+
+def alpha_from_lftoolbox_shiftsum_slope(slope: float, n_views: int) -> float:
+    """Convert an LFToolbox ``LFFiltShiftSum`` slope to lfgraph's α.
+
+    LFToolbox offsets view ``t`` by ``linspace(-0.5, 0.5, N)·slope·N``: a shift of
+    ``slope·N/(N−1)`` pixels per view step, applied at ``+offset`` where lfgraph samples at
+    ``+α·u``. Both sample the view at ``coordinate + shift``, so ``α = slope·N/(N−1)``.
+    """
+    if n_views < 2:
+        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
+    return float(slope) * n_views / (n_views - 1)
+
+
+def lftoolbox_shiftsum_slope_from_alpha(alpha: float, n_views: int) -> float:
+    """Inverse of :func:`alpha_from_lftoolbox_shiftsum_slope`."""
+    if n_views < 2:
+        raise ValueError("the LFToolbox slope is undefined for fewer than 2 views")
+    return float(alpha) * (n_views - 1) / n_views

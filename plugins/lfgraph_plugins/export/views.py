@@ -2,7 +2,7 @@
 
 ``png``: 8-bit sRGB (IEC 61966-2-1 curve, :func:`~.png.write_png`); ``tiff``: 16-bit linear
 (``round(clip(x, 0, 1) · 65535)``, RGB or mono, written by tifffile). Names follow
-:data:`lfgraph.model.VIEW_FILE_STEM` (``view_{row:02d}_{col:02d}``, 0-based along ``u`` / ``v``).
+:data:`~lfgraph_plugins.export.names.VIEW_FILE_STEM` (``view_{row:02d}_{col:02d}``, 0-based along ``u`` / ``v``).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lfgraph.model import view_file_stem
+from lfgraph_plugins.export.names import view_file_stem
 from lfgraph_plugins.export.png import encode, write_png
 
 VIEW_FORMATS = ("png", "tiff")

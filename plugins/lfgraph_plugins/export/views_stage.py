@@ -8,7 +8,8 @@ import numpy as np
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import check_light_field, focal_stack_of, view_file_stem
+from lfgraph.model import check_light_field, focal_stack_of
+from lfgraph_plugins.export.names import view_file_stem
 from lfgraph_plugins.export.stage import _listing
 
 SWEEP_GIF = "refocus_sweep.gif"

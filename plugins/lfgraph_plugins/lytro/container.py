@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lfgraph.errors import MAX_CONTAINER_BYTES, MAX_JSON_DEPTH, json_depth_problem
+from lfgraph.errors import MAX_JSON_DEPTH, json_depth_problem
+from lfgraph_plugins.lytro.bounds import MAX_CONTAINER_BYTES
 from lfgraph_plugins.lytro.errors import LytroFormatError
 from lfgraph_plugins.lytro.illum_lfr import write_lfr
 from lfgraph_plugins.lytro.sections import (FILE_MAGIC, HEADER, LFC_MAGIC, LFM_MAGIC, sha1_ref,

@@ -28,7 +28,7 @@ import numpy as np
 
 from lfgraph.model import (ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK, ATTR_RAW_CCM,
                            ATTR_RAW_EXPOSURE_BIAS, ATTR_RAW_WHITE, ATTR_RAW_WHITE_BALANCE)
-from lfgraph.errors import MAX_IMAGE_SIDE
+from lfgraph_plugins.lytro.bounds import MAX_IMAGE_SIDE
 from lfgraph_plugins.lytro.errors import LytroFormatError
 
 ILLUM_SHAPE = (5368, 7728)  # (rows, cols)

@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from lfgraph.errors import MAX_VIEWS, MAX_VIEWS_PER_AXIS, InputError
+from lfgraph.errors import InputError
+from lfgraph_plugins.readers.bounds import MAX_VIEWS, MAX_VIEWS_PER_AXIS
 from lfgraph.model import ATTR_CAMERA, ATTR_GROUND_TRUTH, json_attr, make_light_field
 from lfgraph_plugins.readers.images import read_views
 from lfgraph_plugins.readers.pfm import read_pfm

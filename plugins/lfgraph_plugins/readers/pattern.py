@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lfgraph.errors import MAX_VIEWS, InputError
+from lfgraph.errors import InputError
+from lfgraph_plugins.readers.bounds import MAX_VIEWS
 
 _SPEC = re.compile(r"^(?:0(?P<width>\d+)d?|d?)$")
 MAX_LISTED = 12

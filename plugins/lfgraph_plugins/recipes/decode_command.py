@@ -1,45 +1,30 @@
 """``lfgraph decode``: captures → views, refocused images and GIFs, with no YAML from the user.
 
-The command resolves PATHs (files, folders, globs) to captures, picks each one's reader by asking
-every installed reader :meth:`lfgraph.Reader.guess_can_open` (``--reader`` overrides), asks the
+The command resolves PATHs (files, folders, globs) to captures (:mod:`.decode_inputs`: each one's
+reader guessed as ``lfgraph.open`` guesses it, ``--reader`` overrides; each one's name its file stem
+unless ``--out`` holds another capture of that name), asks the
 registered recipe ``decode`` for the pipeline's stages, writes that pipeline and a catalog of the
 captures as YAML into ``--out`` (``decode.pipeline.yaml``, ``decode.catalog.yaml``: ``lfgraph run``
-runs them again) and runs it on the engine exactly as ``lfgraph run`` would. Every problem with the
+runs them again; ``decode.captures.json`` names every capture decoded there) and runs it on the engine exactly as ``lfgraph run`` would. Every problem with the
 input (nothing matches, no reader, no white image, a corrupt archive, an unwritable ``--out``) is
 found before anything is written into ``--out``.
 """
 
 from __future__ import annotations
 
-import argparse
-import glob
 import json
-import os
-import re
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
+from lfgraph_plugins.recipes.decode_inputs import (CATALOG_NAME, RECORD_NAME, Capture, DecodeError, check_out_dir,
+                                                   decoded_before, load_rois, parse_refocus, resolve_captures,
+                                                   stem_name)
+
 PIPELINE_NAME = "decode.pipeline.yaml"
-CATALOG_NAME = "decode.catalog.yaml"
 RECIPE = "decode"
-_GLOB_CHARS = re.compile(r"[*?\[]")
-
-
-class DecodeError(ValueError):
-    """Bad input to ``lfgraph decode``: one message naming the path and the cause."""
-
-
-@dataclass(frozen=True)
-class Capture:
-    """One capture to decode: its catalog name, path and reader id."""
-
-    name: str
-    path: Path
-    reader: str
 
 
 def add_parser(sub, context) -> None:
@@ -80,150 +65,6 @@ def add_parser(sub, context) -> None:
     p.add_argument("--force", action="store_true", help="recompute every node")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=partial(cmd_decode, context=context))
-
-
-def parse_refocus(text: str | None):
-    """``None``, ``"sweep"``, ``A,B,…`` → a tuple of α, ``START:STOP:STEP`` → ``{start, stop, step}``."""
-    if text is None:
-        return None
-    text = text.strip()
-    if text == "sweep":
-        return "sweep"
-    try:
-        if ":" in text:
-            from lfgraph.params import AlphaRange
-
-            start, stop, step = (float(t) for t in text.split(":"))
-            AlphaRange(start=start, stop=stop, step=step)  # checks the order and the step
-            return {"start": start, "stop": stop, "step": step}
-        values = tuple(float(t) + 0.0 for t in text.split(",") if t.strip())  # + 0.0: no "-0"
-    except (ValueError, TypeError) as exc:
-        raise DecodeError(f"--refocus {text!r}: not 'sweep', a list of α such as -0.5,0,0.5, or START:STOP:STEP "
-                          f"({exc})") from None
-    if not values or not all(abs(a) < 1e6 for a in values):
-        raise DecodeError(f"--refocus {text!r}: no usable α value")
-    return values
-
-
-def _readers_by_guess(path: Path, registry) -> list[str]:
-    out = []
-    for rid, cls in registry.readers.items():
-        try:
-            if cls.guess_can_open(path):
-                out.append(rid)
-        except Exception:  # noqa: BLE001 - a third-party guess that fails is a "no"
-            continue
-    return out
-
-
-def _reader_list(registry) -> str:
-    return ", ".join(sorted(registry.readers))
-
-
-def resolve_captures(paths: list[str], registry, *, reader: str | None = None) -> list[Capture]:
-    """PATHs → captures, each with the reader that opens it.
-
-    Raises
-    ------
-    DecodeError
-        A glob matching nothing, a path that does not exist, a file no reader opens, a folder
-        holding nothing any reader opens, an unknown ``--reader``.
-    """
-    if reader is not None:
-        try:
-            registry.reader(reader)
-        except KeyError as exc:
-            raise DecodeError(f"--reader: {exc.args[0]} (readers: {_reader_list(registry)})") from None
-    found: list[tuple[Path, str]] = []
-    for text in paths:
-        expanded = os.path.expanduser(text)
-        if _GLOB_CHARS.search(expanded) and not os.path.exists(expanded):
-            matches = sorted(glob.glob(expanded, recursive=True))
-            if not matches:
-                raise DecodeError(f"{text}: no file or folder matches this pattern")
-            candidates = [Path(m) for m in matches]
-        else:
-            candidates = [Path(expanded)]
-        from_glob = candidates != [Path(expanded)]
-        for path in candidates:
-            found += _captures_at(path, registry, reader=reader, from_glob=from_glob)
-        if from_glob and not found:
-            raise DecodeError(f"{text}: none of the {len(candidates)} matches is a capture an installed reader can open "
-                              f"(readers: {_reader_list(registry)}; use --reader NAME)")
-    captures, names = [], set()
-    for path, rid in dict.fromkeys(found):
-        base = re.sub(r"[^A-Za-z0-9_+-]+", "_", path.stem if path.is_file() else path.name).strip("_") or "capture"
-        name, n = base, 1
-        while name in names:
-            n += 1
-            name = f"{base}-{n}"
-        names.add(name)
-        captures.append(Capture(name, path.resolve(), rid))
-    return captures
-
-
-def _captures_at(path: Path, registry, *, reader: str | None, from_glob: bool) -> list[tuple[Path, str]]:
-    if not path.exists():
-        raise DecodeError(f"{path}: no such file or folder")
-    if reader is not None:
-        return [(path, reader)]
-    hits = _readers_by_guess(path, registry)
-    if hits:
-        return [(path, hits[0])]
-    if path.is_dir():
-        inside = []
-        for child in sorted(path.iterdir()):
-            child_hits = _readers_by_guess(child, registry)
-            if child_hits:
-                inside.append((child, child_hits[0]))
-        if not inside:
-            raise DecodeError(f"{path}: no capture in this folder that an installed reader can open "
-                              f"(readers: {_reader_list(registry)}; use --reader NAME)")
-        return inside
-    if from_glob:
-        return []  # a glob's other matches (a sidecar, a README) are not captures
-    raise DecodeError(f"{path}: no installed reader can open this file (guessed by name and first bytes; "
-                      f"readers: {_reader_list(registry)}; use --reader NAME)")
-
-
-def check_out_dir(out: Path) -> Path:
-    """Raise :class:`DecodeError` unless ``out`` can be created and written (nothing is created)."""
-    out = out.expanduser().resolve()
-    probe = out
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if not probe.is_dir():
-        raise DecodeError(f"--out {out}: cannot write there: {probe} is a file, not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise DecodeError(f"--out {out}: cannot write there: no write permission on {probe}")
-    return out
-
-
-def load_rois(path: Path) -> dict[str, list[int]]:
-    """A ROI file: YAML or JSON ``{name: [y0, y1, x0, x1]}`` (or ``{rois: {...}}``)."""
-    import yaml
-
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise DecodeError(f"--rois {path}: cannot read it: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise DecodeError(f"--rois {path}: not valid YAML/JSON: {exc}") from None
-    if isinstance(doc, dict) and isinstance(doc.get("rois"), dict):
-        doc = doc["rois"]
-    if not isinstance(doc, dict) or not doc:
-        raise DecodeError(f"--rois {path}: expected a mapping {{name: [y0, y1, x0, x1]}}")
-    rois = {}
-    for name, box in doc.items():
-        if not (isinstance(box, list) and len(box) == 4 and all(isinstance(c, int) and not isinstance(c, bool) for c in box)):
-            raise DecodeError(f"--rois {path}: ROI {name!r} must be [y0, y1, x0, x1] (4 whole numbers), got {box!r}")
-        y0, y1, x0, x1 = box
-        if not (0 <= y0 < y1 and 0 <= x0 < x1):
-            raise DecodeError(f"--rois {path}: ROI {name!r} = {box} is empty or negative (need 0 ≤ y0 < y1, 0 ≤ x0 < x1)")
-        rois[str(name)] = box
-    return rois
 
 
 def build_documents(captures: list[Capture], registry, *, white: Path | None, options, rois: dict | None):
@@ -281,11 +122,7 @@ def cmd_decode(args, *, context) -> int:
 
 
 def _decode(args, registry) -> int:
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import check_scheduler, run_plan
-    from lfgraph.outcomes import FAILED
-    from lfgraph.recipes import RecipeOptions
-    from lfgraph.summary import format_summary
+    from lfgraph.execute import check_scheduler
 
     scheduler = args.scheduler or ("distributed" if args.workers else "threads")
     try:
@@ -299,7 +136,28 @@ def _decode(args, registry) -> int:
     if args.white is not None and not args.white.exists():
         raise DecodeError(f"--white {args.white}: no such file or folder")
     rois = load_rois(args.rois) if args.rois is not None else None
-    captures = resolve_captures(args.paths, registry, reader=args.reader)
+    before = decoded_before(out)
+    captures = resolve_captures(args.paths, registry, reader=args.reader, taken=before)
+    texts = _documents(args, captures, registry, out=out, refocus=refocus, rois=rois)
+    texts[RECORD_NAME] = json.dumps({**before, **{c.name: str(c.path) for c in captures}}, indent=1) + "\n"
+    for cap in captures:
+        base = stem_name(cap.path)
+        if cap.name != base and base in before:  # the same stem: another capture holds that folder
+            print(f"note: {cap.path} is decoded into {out / cap.name}/: {out / base}/ holds another capture with "
+                  f"the same name, {before[base]}", file=sys.stderr)
+    if args.print_pipeline:
+        print(f"# --- {out / PIPELINE_NAME}\n{texts[PIPELINE_NAME]}\n# --- {out / CATALOG_NAME}\n{texts[CATALOG_NAME]}",
+              end="")
+        return 0
+    _write_documents(out, texts)
+    return _run(out, registry, args, scheduler)
+
+
+def _documents(args, captures, registry, *, out: Path, refocus, rois) -> dict[str, str]:
+    """The pipeline and catalog YAML, compiled once (in a temporary folder) to find every problem."""
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.recipes import RecipeOptions
+
     options = RecipeOptions(views="" if args.views == "none" else args.views, refocus=refocus, gif=args.gif,
                             rois=bool(rois), extra={"depth": True} if args.depth else {})
     catalog, pipeline = build_documents(captures, registry, white=args.white, options=options, rois=rois)
@@ -312,10 +170,11 @@ def _decode(args, registry) -> int:
     problems = _setup_errors(plan)
     if problems:
         raise DecodeError("\n  ".join(["cannot decode:"] + problems))
-    if args.print_pipeline:
-        print(f"# --- {out / PIPELINE_NAME}\n{texts[PIPELINE_NAME]}\n# --- {out / CATALOG_NAME}\n{texts[CATALOG_NAME]}",
-              end="")
-        return 0
+    return texts
+
+
+def _write_documents(out: Path, texts: dict[str, str]) -> None:
+    """Mark ``out`` lfgraph's and write the documents (a user's file of the same name is refused)."""
     from lfgraph.integrity import StoreError
     from lfgraph.ownership import check_workdir_file, prepare_workdir, record_workdir_file
 
@@ -325,24 +184,28 @@ def _decode(args, registry) -> int:
             check_workdir_file(out, name)
         for name in texts:
             record_workdir_file(out, name)
+        for name, text in texts.items():
+            (out / name).write_text(text, encoding="utf-8")
     except StoreError as exc:
         raise DecodeError(f"--out {exc}") from None
     except OSError as exc:
         raise DecodeError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
-    try:
-        for name, text in texts.items():
-            (out / name).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise DecodeError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
+
+
+def _run(out: Path, registry, args, scheduler: str) -> int:
+    """Run the written pipeline on the engine, as ``lfgraph run`` would; print where everything went."""
+    from lfgraph.compile import compile_pipeline
+    from lfgraph.execute import run_plan
+    from lfgraph.outcomes import FAILED
+    from lfgraph.results import gather_rows, write_results_csv
+    from lfgraph.summary import format_summary
+
     plan = compile_pipeline(out / PIPELINE_NAME, registry)
     start = time.perf_counter()
     results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
                        progress=False if args.no_progress else None)
     wall = time.perf_counter() - start
-    from lfgraph.results import gather_rows, write_results_csv
-
-    rows = gather_rows(plan, results)
-    csv_path = write_results_csv(plan.workdir, rows)
+    csv_path = write_results_csv(plan.workdir, gather_rows(plan, results))
     print(format_summary(results, wall=wall))
     print("\n".join(where_everything_went(plan, results, csv_path=csv_path)))
     return 1 if any(r.status == FAILED for r in results) else 0

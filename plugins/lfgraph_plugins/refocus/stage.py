@@ -8,7 +8,8 @@ from pydantic import Field
 
 from lfgraph import Params, Stage
 from lfgraph.model import STACK_DIMS, FOCAL_STACK_VAR, json_attr, lf_arrays
-from lfgraph.params import PAPER_ALPHA, AlphaRange, AlphaSpec, alpha_values
+from lfgraph.params import AlphaRange, AlphaSpec, alpha_values
+from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 
 WEIGHT_SUM_VAR = "weight_sum"
 
