@@ -7,6 +7,7 @@ docs_dir: docs
 strict: true
 theme:
   name: material
+  font: false   # system fonts: the site makes no request to a font service
   features:
     - navigation.sections
     - navigation.indexes
