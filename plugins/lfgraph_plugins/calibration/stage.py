@@ -81,8 +81,9 @@ class CheckerboardCorners(Stage):
 
 class CalibrationParams(Params):
     fix_aspect_ratio: Annotated[bool, Field(description="fit one focal length (fx = fy)")] = False
-    max_focal_rel_std: Annotated[float, Field(gt=0, description="refuse a fit whose focal length is this uncertain "
-                                                                "(standard deviation / fx)")] = 0.05
+    max_focal_rel_std: Annotated[float, Field(gt=0, le=1, description=(
+        "refuse a fit whose focal length is this uncertain (reported standard deviation / fx: the larger of "
+        "OpenCV's and the leave-one-pose-out spread; the nine real F01 poses give 5.8 %)"))] = 0.10
 
 
 class CameraCalibration(Stage):
@@ -118,11 +119,15 @@ class CameraCalibration(Stage):
     def summarize(self, ds, ctx):
         k = ds["camera_matrix"].values
         k1, k2 = ds["distortion"].values
-        return [f"fx {k[0, 0]:.1f} fy {k[1, 1]:.1f} cx {k[0, 2]:.1f} cy {k[1, 2]:.1f} px, k1 {k1:.4f} k2 {k2:.4f}, "
+        sd = ds["intrinsics_std"].values
+        return [f"fx {k[0, 0]:.1f} ± {sd[0]:.1f} fy {k[1, 1]:.1f} ± {sd[1]:.1f} cx {k[0, 2]:.1f} ± {sd[2]:.1f} "
+                f"cy {k[1, 2]:.1f} ± {sd[3]:.1f} px (leave-one-pose-out), k1 {k1:.4f} k2 {k2:.4f}, "
                 f"RMS {float(ds['rms']):.3f} px over {ds.sizes['pose']} poses"]
 
     def table(self, ds, ctx):
-        return {p: {"distance_mm": float(ds["distance_mm"].sel(pose=p)), "tilt_deg": float(ds["tilt_deg"].sel(pose=p)),
+        return {p: {"distance_mm": float(ds["distance_mm"].sel(pose=p)),
+                    "distance_std_mm": float(ds["distance_std_mm"].sel(pose=p)),
+                    "tilt_deg": float(ds["tilt_deg"].sel(pose=p)),
                     "reprojection_rms": float(ds["reprojection_rms"].sel(pose=p))} for p in ds["pose"].values}
 
 
@@ -137,6 +142,9 @@ def calibration_dataset(cal, poses: list[str], boards: list[np.ndarray], *, imag
             "camera_matrix": (("row", "col"), cal.camera_matrix),
             "distortion": (("coefficient",), np.array([cal.k1, cal.k2])),
             "intrinsics_std": (("parameter",), std),
+            "intrinsics_fit_std": (("parameter",), cal.fit_std),
+            "intrinsics_jackknife_std": (("parameter",), cal.jackknife_std),
+            "distance_std_mm": (("pose",), cal.distance_std),
             "rvec": (("pose", "xyz"), cal.rvecs),
             "tvec": (("pose", "xyz"), cal.tvecs),
             "rotation": (("pose", "row", "col"), np.stack([cv2.Rodrigues(r)[0] for r in cal.rvecs])),
@@ -151,9 +159,14 @@ def calibration_dataset(cal, poses: list[str], boards: list[np.ndarray], *, imag
         attrs={"image_size": image_size, "units": "pixels; lengths mm; rvec Rodrigues (board → camera)",
                "distortion_model": "OpenCV/Brown radial, focal-normalised: x_d = x (1 + k1 r^2 + k2 r^4), r^2 = x^2 + y^2, "
                                    "x = X/Z; pixel = fx x_d + cx",
+               "uncertainty": "intrinsics_std / distance_std_mm: the larger of OpenCV's residual-based standard "
+                              "deviation (intrinsics_fit_std) and the leave-one-pose-out jackknife "
+                              "(intrinsics_jackknife_std)",
                "calibration": json_attr({"fx": cal.camera_matrix[0, 0], "fy": cal.camera_matrix[1, 1],
                                          "cx": cal.camera_matrix[0, 2], "cy": cal.camera_matrix[1, 2],
-                                         "k1": cal.k1, "k2": cal.k2, "rms_px": cal.rms})})
+                                         "k1": cal.k1, "k2": cal.k2, "rms_px": cal.rms,
+                                         "normal_condition": cal.condition,
+                                         "std": dict(zip(("fx", "fy", "cx", "cy", "k1", "k2"), std.tolist()))})})
 
 
 class LFToolboxParams(Params):
