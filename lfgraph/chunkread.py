@@ -98,6 +98,7 @@ class VerifiedChunks(BackendArray):
 
     def _chunk_into(self, out: np.ndarray, index: tuple[int, ...], src: tuple, dst: tuple) -> None:
         key = "/".join(["c", *map(str, index)])
+        dst = (*dst, Ellipsis)  # out[...] of a 0-d array is a view (out[()] a copy the chunk would be lost in)
         whole = all(s == slice(0, c, 1) for s, c in zip(src, self.chunk_shape))
         if self.raw and whole and out[dst].flags.c_contiguous:
             self._raw_into(out[dst], key)

@@ -159,3 +159,14 @@ def test_large_floats_are_compressed_only_where_it_pays(tmp_path):
     for opened in (open_input(path), xr.open_zarr(path, chunks=None)):
         np.testing.assert_array_equal(opened["lf"].values, lf)
         np.testing.assert_array_equal(opened["weight"].values, weight)
+
+
+def test_a_scalar_reads_back_through_the_one_pass_reader(tmp_path, layout):
+    """0-d variables (a calibration's RMS, a FOV's yaw step) are read into the output, not into a copy."""
+    ds = xr.Dataset({"rms": ((), 0.0812), "step": ((), np.float32(11.62)), "n": ((), np.int64(7)),
+                     "per": (("pose",), [0.1, 0.2])})
+    path = tmp_path / "cap" / "scalars.zarr"
+    write_store(ds, path, provenance={})
+    got = open_input(path)
+    assert float(got["rms"]) == 0.0812 and float(got["step"]) == np.float32(11.62) and int(got["n"]) == 7
+    assert got["per"].values.tolist() == [0.1, 0.2]
