@@ -1,7 +1,7 @@
 """``lfgraph.open(PATH)``: any capture a reader opens, or any lfgraph store, as an ``xarray.Dataset``.
 
-* A zarr store (``{workdir}/{capture}/{node}.zarr``) opens with ``xarray.open_zarr`` — lazy,
-  chunked as written (one view per chunk).
+* An lfgraph store (``{workdir}/{capture}/{node}.zarr``) opens lazily, chunked as written (one
+  view per chunk), through the engine's verified reading (:func:`open_verified`).
 * A capture (a file or folder an installed reader opens; chosen as ``lfgraph decode`` chooses,
   by :meth:`lfgraph.Reader.guess_can_open`, or by ``reader=``) is read by that reader: a raw
   capture gives ``raw(row, col)`` (and ``white`` with ``white=``), a decoded one
@@ -45,9 +45,9 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
         When no reader opens the path (the message names it and the readers tried).
     FileNotFoundError
         When the path does not exist.
+    lfgraph.integrity.StoreError
+        When a store is not lfgraph's, is damaged or is unsafe to decode (:func:`open_verified`).
     """
-    import xarray as xr
-
     from lfgraph.plugins import default_plugins
     from lfgraph.stage import StageContext
 
@@ -55,7 +55,7 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file or folder")
     if is_store(path):
-        return xr.open_zarr(str(path))
+        return open_verified(path)
     from lfgraph.model import LF_VAR
 
     registry = default_plugins().registry
@@ -74,6 +74,31 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
         if decode and LF_VAR not in ds:
             ds = _decode(ds, cls, registry, ctx)
     return ds
+
+
+def open_verified(path: Path):
+    """An lfgraph store as the engine reads an input, lazy and chunked as written (one view per chunk).
+
+    Checked first as the engine checks a store before reusing it and ``lfgraph inspect --verify``
+    does: lfgraph's marker and the manifest of every file written (a deleted or resized chunk is
+    named), the metadata's data types and codecs against the allow-list (zarr v2, pickle and object
+    dtypes are refused before anything is decoded); each chunk's CRC-32C is checked as it is read.
+
+    Raises
+    ------
+    lfgraph.integrity.StoreError
+        Naming the store (and the chunk or array) and the cause.
+    """
+    from lfgraph.integrity import check_metadata
+    from lfgraph.store import open_input
+
+    check_metadata(path)  # first: a zarr v2 store or a codec outside the allow-list is never decoded
+    ds = open_input(path)
+    sizes: dict[str, int] = {}
+    for var in ds.variables.values():
+        for dim, size in (var.encoding.get("preferred_chunks") or {}).items():
+            sizes.setdefault(dim, size)
+    return ds.chunk(sizes) if sizes else ds
 
 
 def guess_readers(path: Path, registry) -> list[str]:
