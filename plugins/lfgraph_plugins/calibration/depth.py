@@ -78,8 +78,6 @@ def fit_alpha_distance(z_mm: np.ndarray, alpha: np.ndarray, *, names: list[str] 
     DepthCalibrationError
         Fewer than 3 distinct distances (2 with ``z0`` fixed), NaN α, or α not monotonic in z.
     """
-    from scipy.optimize import curve_fit
-
     z = np.asarray(z_mm, float)
     al = np.asarray(alpha, float)
     names = list(names) if names is not None else [f"{v:g} mm" for v in z]
@@ -91,6 +89,9 @@ def fit_alpha_distance(z_mm: np.ndarray, alpha: np.ndarray, *, names: list[str] 
     if len(np.unique(z)) < need:
         raise DepthCalibrationError(f"{len(np.unique(z))} distinct distance(s) ({', '.join(names)}): fitting "
                                     f"α(z) = a − b/(z − z0) needs at least {need}")
+    from lfgraph_plugins.calibration.depth_evidence import check_alpha_changes
+
+    check_alpha_changes(z, al, names)  # before curve_fit, which would fail naming neither
     order = np.argsort(z)
     steps = np.diff(al[order])
     if not (np.all(steps >= -1e-9) or np.all(steps <= 1e-9)):
@@ -99,23 +100,44 @@ def fit_alpha_distance(z_mm: np.ndarray, alpha: np.ndarray, *, names: list[str] 
         raise DepthCalibrationError(f"α is not monotonic in distance: {a0} (z {z[order[k]]:g} mm, α {al[order[k]]:+.3f})"
                                     f" then {a1} (z {z[order[k + 1]]:g} mm, α {al[order[k + 1]]:+.3f}); a thin lens "
                                     "gives α(z) monotonic — check those captures' focus curves and distances")
-    x = 1 / (z - (z0_mm if z0_mm is not None else 0.0))
-    slope, icpt = np.polyfit(x, al, 1)  # the linear start: a − b·x
-    if z0_mm is not None:
-        def model(zz, a, b):
-            return a - b / (zz - z0_mm)
-        p, cov = curve_fit(model, z, al, p0=(icpt, -slope))
-        p, full = (p[0], p[1], z0_mm), np.zeros((3, 3))
-        full[:2, :2] = cov
-        cov = full
-    else:
-        def model(zz, a, b, z0):
-            return a - b / (zz - z0)
-        p, cov = curve_fit(model, z, al, p0=(icpt, -slope, 0.0), maxfev=20000)
+    try:
+        p, cov = _curve_fit(z, al, z0_mm)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        raise DepthCalibrationError(f"α(z) = a − b/(z − z0) could not be fitted to {', '.join(names)} "
+                                    f"(distances {z.min():g}–{z.max():g} mm, α {al.min():+.3f}…{al.max():+.3f}): "
+                                    f"{exc}") from None
+    if not np.all(np.isfinite(cov)):
+        raise DepthCalibrationError(f"α(z) = a − b/(z − z0) is not determined by {', '.join(names)} (distances "
+                                    f"{z.min():g}–{z.max():g} mm, α {al.min():+.3f}…{al.max():+.3f}): the fit's "
+                                    f"covariance is infinite — α barely changes over the sweep")
     res = al - (p[0] - p[1] / (z - p[2]))
     dof = max(1, len(z) - (2 if z0_mm is not None else 3))
     sigma = float(math.sqrt(np.sum(res ** 2) / dof))
     return AlphaDistanceModel(float(p[0]), float(p[1]), float(p[2]), np.asarray(cov, float), sigma)
+
+
+def _curve_fit(z: np.ndarray, al: np.ndarray, z0_mm: float | None):
+    """``((a, b, z0), cov (3, 3))`` by ``scipy.optimize.curve_fit`` from the linear start ``a − b/z``."""
+    import warnings
+
+    from scipy.optimize import OptimizeWarning, curve_fit
+
+    x = 1 / (z - (z0_mm if z0_mm is not None else 0.0))
+    slope, icpt = np.polyfit(x, al, 1)  # the linear start: a − b·x
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OptimizeWarning)  # an infinite covariance is refused by the caller
+        if z0_mm is not None:
+            def model(zz, a, b):
+                return a - b / (zz - z0_mm)
+            p, cov = curve_fit(model, z, al, p0=(icpt, -slope))
+            p, full = (p[0], p[1], z0_mm), np.zeros((3, 3))
+            full[:2, :2] = cov
+            cov = full
+        else:
+            def model(zz, a, b, z0):
+                return a - b / (zz - z0)
+            p, cov = curve_fit(model, z, al, p0=(icpt, -slope, 0.0), maxfev=20000)
+    return p, cov
 
 
 def refocus_intervals(model: AlphaDistanceModel, *, z_range_mm: tuple[float, float] = (200.0, 400.0),
@@ -124,7 +146,8 @@ def refocus_intervals(model: AlphaDistanceModel, *, z_range_mm: tuple[float, flo
 
     Returns one ``{alpha, z_from_mm, z_to_mm}`` per grid α met in ``z_range_mm``, nearest first.
     """
-    z = np.arange(z_range_mm[0], z_range_mm[1] + sample_mm / 2, sample_mm)
+    lo, hi = (float(v) for v in z_range_mm)
+    z = np.linspace(lo, hi, max(2, int(round((hi - lo) / sample_mm)) + 1))  # both ends exact: nothing beyond
     k = np.rint((model.alpha(z) - start) / step).astype(int)
     out = []
     for idx in dict.fromkeys(k.tolist()):

@@ -44,6 +44,7 @@ class DepthCalibration(Stage):
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.calibration.depth import edge_slope, fit_alpha_distance, refocus_intervals
+        from lfgraph_plugins.calibration.depth_evidence import check_sweep, observed_range
         from lfgraph_plugins.quality.metrics import tenengrad
 
         searches = inputs["search"]
@@ -61,8 +62,13 @@ class DepthCalibration(Stage):
         alpha = np.array([float(searches[n]["alpha_refined"].sel(roi=params.roi)) for n in names])
         truth = np.array([float(searches[n]["alpha_truth"].sel(roi=params.roi)) if "alpha_truth" in searches[n]
                           else np.nan for n in names])
+        bad = [n for n, a in zip(names, alpha) if not np.isfinite(a)]
+        if not bad:  # NaN α is named by the fit
+            check_sweep(z, alpha, names, key=params.distance_key, range_mm=params.range_mm)
         model = fit_alpha_distance(z, alpha, names=names, z0_mm=params.z0_mm)
-        intervals = refocus_intervals(model, z_range_mm=params.range_mm, start=params.grid_start, step=params.grid_step)
+        # depth images only where the sweep measured: never extrapolated
+        observed = observed_range(z, params.range_mm, names=names)
+        intervals = refocus_intervals(model, z_range_mm=observed, start=params.grid_start, step=params.grid_step)
         grid = searches[names[0]]["alpha"].values
         curves = np.full((len(names), len(grid)), np.nan)
         for i, n in enumerate(names):
@@ -97,19 +103,26 @@ class DepthCalibration(Stage):
             attrs=json_attr({"model": "alpha(z) = a - b / (z - z0), z in mm from the main lens (thin lens: z0 = f, "
                                       "a = c (L_M - f), b = c f^2)", "roi": params.roi,
                              "grid": {"start": params.grid_start, "step": params.grid_step},
-                             "range_mm": list(params.range_mm)}))
+                             "range_mm": list(params.range_mm), "range_observed_mm": list(observed),
+                             "range_clipped": bool(observed != tuple(float(v) for v in params.range_mm))}))
 
     def summarize(self, ds, ctx):
         a, b, z0 = (float(v) for v in ds["model_params"].values)
         err = np.abs(ds["alpha"].values - ds["alpha_truth"].values)
         truth = f"; |α − truth| ≤ {np.nanmax(err):.3f}" if np.isfinite(err).any() else ""
+        lo, hi = ds.attrs.get("range_observed_mm", ds.attrs["range_mm"])
+        clipped = (f" (range_mm {ds.attrs['range_mm'][0]:g}–{ds.attrs['range_mm'][1]:g} clipped to the measured "
+                   f"distances: nothing extrapolated)") if ds.attrs.get("range_clipped") else ""
         return [f"α(z) = {a:+.4f} − {b:.2f}/(z − {z0:.1f} mm), σ_α {float(ds['sigma_alpha']):.4f}{truth}; "
-                f"{int(ds['depth_images'])} depth images in {ds.attrs['range_mm'][0]:g}–{ds.attrs['range_mm'][1]:g} mm "
+                f"{int(ds['depth_images'])} depth images in {lo:g}–{hi:g} mm{clipped} "
                 f"on the {ds.attrs['grid']['step']:g} grid (the paper: {PAPER_DEPTH_IMAGES})"]
 
 
 def distance_of_alpha(depth_cal: xr.Dataset, alpha: np.ndarray) -> dict[str, np.ndarray]:
-    """``distance_mm``, ``distance_std_mm`` and the grid interval ``[from, to]`` of α from a depth-calibration store."""
+    """``distance_mm``, ``distance_std_mm`` and the grid interval ``[from, to]`` of α from a depth-calibration store.
+
+    A distance outside the sweep's measured distances is not reported (NaN) and flagged
+    ``distance_extrapolated``."""
     from lfgraph_plugins.calibration.depth import AlphaDistanceModel
 
     a, b, z0 = (float(v) for v in depth_cal["model_params"].values)
@@ -123,5 +136,11 @@ def distance_of_alpha(depth_cal: xr.Dataset, alpha: np.ndarray) -> dict[str, np.
         if k.size:
             lo.flat[i] = float(depth_cal["interval_from_mm"].values[k[0]])
             hi.flat[i] = float(depth_cal["interval_to_mm"].values[k[0]])
-    return {"distance_mm": model.distance(al), "distance_std_mm": model.distance_std(al),
+    # only inside the distances the sweep measured: beyond them the model is extrapolated
+    z_seen = np.asarray(depth_cal["distance_mm"].values, float)
+    dist = model.distance(al)
+    outside = ~((dist >= z_seen.min()) & (dist <= z_seen.max()))
+    return {"distance_mm": np.where(outside, np.nan, dist),
+            "distance_std_mm": np.where(outside, np.nan, model.distance_std(al)),
+            "distance_extrapolated": outside & np.isfinite(al),
             "interval_from_mm": lo, "interval_to_mm": hi}
