@@ -153,7 +153,7 @@ class Project:
 
 
 def _verified(cap: Path) -> bool:
-    from lfgraph.integrity import StoreError, check_store
+    from lfgraph.store.integrity import StoreError, check_store
 
     try:
         for node in NODES:
@@ -267,8 +267,8 @@ def store_cases():
 
     def v3_codec(name, field="codecs"):
         def damage(p):
-            from lfgraph.integrity import store_manifest
-            from lfgraph.ownership import write_marker
+            from lfgraph.store.integrity import store_manifest
+            from lfgraph.store.ownership import write_marker
 
             store = p.cap / "scaled.zarr"
             f = store / "lf" / "zarr.json"
@@ -362,8 +362,8 @@ def main() -> None:
 
 
 def kill_cases(tmp, site, clean, truth):
-    from lfgraph import store as store_mod
-    from lfgraph.ownership import write_marker
+    from lfgraph.store import stores as store_mod
+    from lfgraph.store.ownership import write_marker
 
     out = []
     # SIGKILL of a real run in the middle of a stage, then a rerun

@@ -62,7 +62,7 @@ def write_project(folder: Path, n: int, *, views: int, size: tuple[int, int]) ->
 
 
 def _registry():
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plugins.loading import load_plugins
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -96,8 +96,9 @@ class _ChildPeaks:
 
 def child_run(scheduler: str, n: int, views: int, size: tuple[int, int]) -> dict:
     """Run the pipeline on ``n`` captures; return peaks (MiB) of client and workers."""
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import COMPUTED, run_plan
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import COMPUTED
 
     with tempfile.TemporaryDirectory() as tmp:
         pipeline = write_project(Path(tmp), n, views=views, size=size)
@@ -121,8 +122,8 @@ def child_run(scheduler: str, n: int, views: int, size: tuple[int, int]) -> dict
 
 def child_compile(n: int) -> dict:
     """Compile the pipeline over ``n`` captures and build its graph; wall time and peak RSS."""
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import build_graph
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import build_graph
 
     registry = _registry()
     with tempfile.TemporaryDirectory() as tmp:

@@ -136,9 +136,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import xarray as xr
 
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import FAILED, run_plan
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import FAILED
+    from lfgraph.plugins.loading import load_plugins
 
     size = "full" if args.size == "full" else [int(v) for v in args.size.split(",")]
     width, height = (624, 433) if size == "full" else (int(size[1] / 0.866), size[0])

@@ -95,7 +95,7 @@ def _instrument() -> dict:
     """Patch the engine and the kernels to time store reads / writes and kernels per node."""
     import importlib
 
-    import lfgraph.execute as ex
+    import lfgraph.run.execute as ex
 
     times: dict[str, dict[str, float]] = {}
     state = {"node": None}
@@ -158,9 +158,9 @@ def child(pipeline: str, out: str) -> None:
 
     t0, c0 = time.perf_counter(), time.process_time()
     times = _instrument()
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import run_plan
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.plugins.loading import load_plugins
 
     plan = compile_pipeline(pipeline, load_plugins().registry)
     t_start = time.perf_counter()
@@ -225,9 +225,9 @@ def batch(root: Path, n: int, workers: int, extra: str) -> None:
     import xarray as xr
     from distributed import Client, LocalCluster
 
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import run_plan
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.plugins.loading import load_plugins
 
     cat = root / "batch-catalog.yaml"
     cat.write_text(catalog_text(n))

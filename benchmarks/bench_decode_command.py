@@ -34,7 +34,7 @@ DIRECT = r"""
 import sys, tempfile, time
 from pathlib import Path
 t0 = time.perf_counter()
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.lytro.capture import load_lfr
 from lfgraph_plugins.lenslet.stage import LensletGrid
 from lfgraph_plugins.decode.stage import LensletDecode

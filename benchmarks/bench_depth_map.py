@@ -83,7 +83,7 @@ def buddha() -> None:
 
     import cv2
 
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.stage import StageContext
     from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
 
     os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))

@@ -13,7 +13,7 @@ the same run: ``numpy.save`` / ``numpy.load`` of the same bytes. Prints median w
 seconds, MB on disk and the read time / ``numpy.load`` ratio. zarr's chunk-level concurrency is
 its default (``async.concurrency``); Blosc runs on all cores.
 
-``--lfgraph`` times instead what a stage pays: ``lfgraph.store.write_store`` and
+``--lfgraph`` times instead what a stage pays: ``lfgraph.store.stores.write_store`` and
 ``open_input(...).values`` (manifest, checksums, the one-pass reader) for the two layouts
 lfgraph can write a light field in — Blosc LZ4 + shuffle, and uncompressed (``bytes → crc32c``,
 what ``codec_encoding`` gives large float arrays) — interleaved with ``numpy.save`` /
@@ -120,9 +120,9 @@ def main() -> None:
 
 
 def lfgraph_layouts(n: int, runs: int) -> None:
-    import lfgraph.store as store
+    import lfgraph.store.stores as store
     from lfgraph.model import make_light_field
-    from lfgraph.store import open_input, write_store
+    from lfgraph.store.stores import open_input, write_store
 
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (figures under load are noisy)")
     lf = light_field(n)

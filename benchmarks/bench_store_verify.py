@@ -13,7 +13,7 @@ chunk per view), with the same codecs minus the checksum, and as a ``.npy`` file
   without checksums);
 * ``open_input`` + ``.values``: what a stage pays for an input — the store checked
   (marker, manifest, metadata), then every chunk read once, its CRC-32C checked and
-  Blosc-decoded into the output (``lfgraph.chunkread``).
+  Blosc-decoded into the output (``lfgraph.store.chunkread``).
 
 The rows are interleaved (each round times every row once, in turn), so a change of the
 machine's load hits all of them alike. Prints each median, its ratio to ``numpy.load`` and the
@@ -52,16 +52,16 @@ def main() -> None:
     parser.add_argument("--shape", type=int, nargs=5, default=[13, 13, 217, 313, 3])
     args = parser.parse_args()
 
-    from lfgraph.integrity import check_store
+    from lfgraph.store.integrity import check_store
     from lfgraph.model import make_light_field
-    from lfgraph.store import open_input, write_store
+    from lfgraph.store.stores import open_input, write_store
 
     rng = np.random.default_rng(0)
     data = rng.random(tuple(args.shape), dtype=np.float32)
     with tempfile.TemporaryDirectory(prefix="bench-verify-") as tmp:
         store = Path(tmp) / "cap" / "lf.zarr"
         write_store(make_light_field(data), store, provenance={})
-        from lfgraph.store import chunk_plan, codec_encoding
+        from lfgraph.store.stores import chunk_plan, codec_encoding
 
         plain = Path(tmp) / "plain.zarr"  # lfgraph's codecs without the final crc32c
         ds = make_light_field(data)

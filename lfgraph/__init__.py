@@ -6,9 +6,11 @@ built-in stages live in the ``lfgraph_plugins`` distribution folder ``plugins/``
 through the ``lfgraph`` entry-point group, as any third-party plugin does.
 """
 
+from lfgraph.core import deprecation
 from lfgraph.hookspecs import hookimpl
-from lfgraph.stage import Params, Reader, Stage, StageContext
+from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
 
+deprecation.install()  # the module paths of the release before the layers (lfgraph.plugins.stage …)
 
 
 def open(path, *, white=None, reader=None, decode=False):  # noqa: A001 - lfgraph.open, like xarray's

@@ -26,7 +26,7 @@ def lfgraph_register_stages(register: Callable[[type], None]) -> None:
     Parameters
     ----------
     register : callable
-        Call ``register(StageClass)`` once per :class:`lfgraph.stage.Stage` subclass.
+        Call ``register(StageClass)`` once per :class:`lfgraph.plugins.stage.Stage` subclass.
     """
 
 
@@ -37,7 +37,7 @@ def lfgraph_register_readers(register: Callable[[type], None]) -> None:
     Parameters
     ----------
     register : callable
-        Call ``register(ReaderClass)`` once per :class:`lfgraph.stage.Reader` subclass. A
+        Call ``register(ReaderClass)`` once per :class:`lfgraph.plugins.stage.Reader` subclass. A
         camera plugin registers its decode reader here, with the file patterns it opens.
     """
 
@@ -49,7 +49,7 @@ def lfgraph_register_recipes(register: Callable[[type], None]) -> None:
     Parameters
     ----------
     register : callable
-        Call ``register(RecipeClass)`` once per :class:`lfgraph.recipes.Recipe` subclass (e.g.
+        Call ``register(RecipeClass)`` once per :class:`lfgraph.plugins.recipes.Recipe` subclass (e.g.
         the ``decode`` recipe ``lfgraph decode`` uses).
     """
 
@@ -66,7 +66,7 @@ class CommandContext:
         The help epilog every ``lfgraph`` command shows (exit codes, plugin discovery).
     plugins : callable
         ``plugins()`` returns the loaded plugins (``.registry`` is the filled
-        :class:`lfgraph.registry.Registry`); their load warnings were printed once already.
+        :class:`lfgraph.plugins.registry.Registry`); their load warnings were printed once already.
     """
 
     formatter_class: type

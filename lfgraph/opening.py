@@ -45,11 +45,11 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
         When no reader opens the path (the message names it and the readers tried).
     FileNotFoundError
         When the path does not exist.
-    lfgraph.integrity.StoreError
+    lfgraph.store.integrity.StoreError
         When a store is not lfgraph's, is damaged or is unsafe to decode (:func:`open_verified`).
     """
-    from lfgraph.plugins import default_plugins
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.loading import default_plugins
+    from lfgraph.plugins.stage import StageContext
 
     path = Path(path).expanduser()
     if not path.exists():
@@ -86,11 +86,11 @@ def open_verified(path: Path):
 
     Raises
     ------
-    lfgraph.integrity.StoreError
+    lfgraph.store.integrity.StoreError
         Naming the store (and the chunk or array) and the cause.
     """
-    from lfgraph.integrity import check_metadata
-    from lfgraph.store import open_input
+    from lfgraph.store.integrity import check_metadata
+    from lfgraph.store.stores import open_input
 
     check_metadata(path)  # first: a zarr v2 store or a codec outside the allow-list is never decoded
     ds = open_input(path)
@@ -113,7 +113,7 @@ def guess_readers(path: Path, registry) -> list[str]:
     ----------
     path : Path
         A capture file or folder.
-    registry : lfgraph.registry.Registry
+    registry : lfgraph.plugins.registry.Registry
         The installed readers.
 
     Returns
@@ -136,7 +136,7 @@ def _decode(ds, reader_cls, registry, ctx):
     from dataclasses import replace
 
     from lfgraph.model import LF_VAR
-    from lfgraph.recipes import RecipeOptions
+    from lfgraph.plugins.recipes import RecipeOptions
 
     stages = registry.recipe("decode")().stages(source_outputs=dict(reader_cls.outputs),
                                                 options=RecipeOptions(views=""))

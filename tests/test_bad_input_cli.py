@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.store import is_complete, read_attrs
+from lfgraph.store.stores import is_complete, read_attrs
 
 
 def _write_views(folder: Path, n: int = 3, size=(12, 16)) -> None:
@@ -84,7 +84,7 @@ def test_bad_capture_fails_alone_with_a_clear_message(project, capsys, how):
 
 def test_nan_light_field_is_refused(tmp_path):
     from lfgraph.model import make_light_field
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.stage import StageContext
     from lfgraph_plugins.refocus.stage import FocalStack, FocalStackParams
 
     lf = np.random.default_rng(0).random((3, 3, 8, 8, 3)).astype(np.float32)

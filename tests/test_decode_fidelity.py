@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.decode.stage import LensletDecode
 from lfgraph_plugins.synthetic_camera.reader import SyntheticLytro
 

@@ -208,7 +208,7 @@ CATALOG = """sources:
 def registry():
     import warnings
 
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plugins.loading import load_plugins
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -218,7 +218,7 @@ def registry():
 @FUZZ
 @given(which=st.sampled_from(["pipeline", "catalog"]), data=st.data())
 def test_pipeline_and_catalog_yaml(registry, which, data):
-    from lfgraph.compile import compile_pipeline
+    from lfgraph.plan.compile import compile_pipeline
 
     _count("pipeline/catalog YAML")
     text = PIPELINE if which == "pipeline" else CATALOG

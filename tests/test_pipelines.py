@@ -110,9 +110,10 @@ stages:
 
 
 def test_scene_batch_on_a_local_cluster_matches_threads(tmp_path):
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import COMPUTED, run_plan
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import COMPUTED
+    from lfgraph.plugins.loading import load_plugins
 
     (tmp_path / "catalog.yaml").write_text(SMALL_SCENES)
     (tmp_path / "pipeline.yaml").write_text(SCENE_PIPELINE)

@@ -60,7 +60,7 @@ class _PluginsOnce:
 
     def __call__(self):
         if self._plugins is None:
-            from lfgraph.plugins import load_plugins
+            from lfgraph.plugins.loading import load_plugins
 
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")

@@ -37,7 +37,7 @@ def _cmd_inspect(args, *, context: CommandContext) -> int:
     """A store's description, read under its read lock (a concurrent run cannot replace it meanwhile)."""
     import contextlib
 
-    from lfgraph.locks import lock_path, reading
+    from lfgraph.core.locks import lock_path, reading
 
     lock = reading([args.store]) if args.store.parent.is_dir() and os.access(args.store.parent, os.W_OK) \
         and not lock_path(args.store).is_symlink() else contextlib.nullcontext()
@@ -49,8 +49,8 @@ def _cmd_inspect(args, *, context: CommandContext) -> int:
 
 
 def _inspect(args) -> int:
-    from lfgraph.integrity import StoreError, UnsafeStore, check_metadata, check_store, verify_chunks
-    from lfgraph.store import read_attrs
+    from lfgraph.store.integrity import StoreError, UnsafeStore, check_metadata, check_store, verify_chunks
+    from lfgraph.store.stores import read_attrs
 
     import xarray as xr
 

@@ -81,13 +81,13 @@ def add_parsers(sub, context: CommandContext) -> None:
 
 
 def _cmd_validate(args, *, context: CommandContext) -> int:
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.groups import describe_groups
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.plan.groups import describe_groups
 
     plan = compile_pipeline(args.pipeline, context.plugins().registry)
     for (capture, node), task in plan.tasks.items():
         if task.error:
-            from lfgraph.summary import one_line  # the engine (zarr, dask) loads only when needed
+            from lfgraph.run.summary import one_line  # the engine (zarr, dask) loads only when needed
 
             print(f"warning: {capture}/{node} will fail: {one_line(task.error)}", file=sys.stderr)
     print(f"{args.pipeline}: ok — {len(plan.captures)} capture(s) × {len(plan.node_order)} node(s) "
@@ -99,7 +99,7 @@ def _cmd_validate(args, *, context: CommandContext) -> int:
 
 def _scheduler_of(args) -> tuple[str, Path | None]:
     """The scheduler and the performance-report file asked for; ``ValueError`` naming the flag."""
-    from lfgraph.execute import check_scheduler
+    from lfgraph.run.execute import check_scheduler
 
     wants_cluster = args.workers or args.dashboard or args.performance_report
     scheduler = args.scheduler or ("distributed" if wants_cluster else "threads")
@@ -121,11 +121,11 @@ def _scheduler_of(args) -> tuple[str, Path | None]:
 
 
 def _cmd_run(args, *, context: CommandContext) -> int:
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import run_plan
-    from lfgraph.outcomes import NodeFailed
-    from lfgraph.integrity import StoreError
-    from lfgraph.summary import one_line
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import NodeFailed
+    from lfgraph.store.integrity import StoreError
+    from lfgraph.run.summary import one_line
 
     try:
         scheduler, report_file = _scheduler_of(args)
@@ -165,8 +165,8 @@ def _cmd_run(args, *, context: CommandContext) -> int:
 
 def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -> int:
     """Print what a run did (lines, summary or JSON); return its exit code."""
-    from lfgraph.outcomes import FAILED, INTERRUPTED, was_interrupted
-    from lfgraph.summary import format_summary, one_line
+    from lfgraph.run.outcomes import FAILED, INTERRUPTED, was_interrupted
+    from lfgraph.run.summary import format_summary, one_line
 
     for r in results:
         if r.detail.startswith("recomputed:"):
@@ -177,7 +177,7 @@ def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -
                 print(f"--- {r.capture}/{r.node}\n{r.detail or r.error}", file=sys.stderr)
     csv_path, rows = _write_results(plan, results)
     if args.json:
-        from lfgraph.results import summary_dict
+        from lfgraph.run.results import summary_dict
 
         print(json.dumps(summary_dict(plan, results, wall=wall, rows=rows, csv_path=csv_path), indent=1))
     else:
@@ -197,8 +197,8 @@ def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -
 
 def _write_results(plan, results):
     """``{workdir}/results.csv`` (one row per capture × ROI); ``(None, rows)`` if it cannot be written."""
-    from lfgraph.integrity import StoreError
-    from lfgraph.results import gather_rows, write_results_csv
+    from lfgraph.store.integrity import StoreError
+    from lfgraph.run.results import gather_rows, write_results_csv
 
     rows = gather_rows(plan, results)
     try:
@@ -213,8 +213,8 @@ def _write_results(plan, results):
 
 def _print_results(plan, results) -> None:
     """The stages' own result lines, before the summary (which stays on the last screen)."""
-    from lfgraph.outcomes import COMPUTED, REUSED
-    from lfgraph.store import open_store
+    from lfgraph.run.outcomes import COMPUTED, REUSED
+    from lfgraph.store.stores import open_store
 
     ok = {(r.capture, r.node): r for r in results if r.status in (COMPUTED, REUSED)}
     lines = []

@@ -1,2 +1,2 @@
-"""The bottom layer: what every other layer may use and that imports no other lfgraph layer
-(error vocabulary, fingerprints, locks, progress)."""
+"""The bottom layer, importing no other lfgraph layer: the error vocabulary, fingerprints,
+file locks, progress reporting and the deprecation aliases of moved modules."""

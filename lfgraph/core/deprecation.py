@@ -1,9 +1,58 @@
-"""Deprecated aliases of names that moved: one release of warning, then gone."""
+"""Old import paths kept for one release, for third-party plugins written against them.
+
+The engine's modules moved into layer subpackages; :data:`MOVED` lists each old module and where
+its names went. :func:`install` (called by ``lfgraph/__init__.py``) registers a lazy alias
+module for each, so ``from lfgraph.stage import Stage`` still works, warning once per name with
+a ``DeprecationWarning`` that names the new module. A package whose module became a folder
+(``lfgraph.store``, ``lfgraph.plugins``) forwards its old names with :func:`moved_to` instead,
+and a module that keeps its path but lost some names forwards those with :func:`moved`.
+Nothing in this repository imports an old path (``tests/engine/test_layers.py`` checks).
+"""
 
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 import warnings
+from typing import Any, Callable
+
+#: Old module → the modules its names moved to, searched in order.
+MOVED: dict[str, tuple[str, ...]] = {
+    "lfgraph.stage": ("lfgraph.plugins.stage",),
+    "lfgraph.recipes": ("lfgraph.plugins.recipes",),
+    "lfgraph.registry": ("lfgraph.plugins.registry",),
+    "lfgraph.progress": ("lfgraph.core.progress",),
+    "lfgraph.compile": ("lfgraph.plan.compile",),
+    "lfgraph.results": ("lfgraph.run.results", "lfgraph.plugins.stage"),
+    "lfgraph.execute": ("lfgraph.run.outcomes", "lfgraph.run.execute", "lfgraph.run.schedulers"),
+}
+
+
+def moved_to(old: str, *new: str) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for ``old`` that finds each name in the first of ``new`` defining it.
+
+    Parameters
+    ----------
+    old : str
+        The old module's name (for the warning).
+    *new : str
+        The modules the names moved to, searched in order; imported on first use.
+    """
+
+    def __getattr__(name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        for target in new:
+            module = importlib.import_module(target)
+            if name in vars(module):
+                warnings.warn(f"{old}.{name} moved to {target}.{name}; the old path goes in the next release",
+                              DeprecationWarning, stacklevel=2)
+                value = vars(sys.modules[old])[name] = vars(module)[name]  # found directly from now on
+                return value
+        raise AttributeError(f"module {old!r} has no attribute {name!r}")
+
+    return __getattr__
 
 
 def moved(module: str, name: str, table: dict[str, str]):
@@ -21,3 +70,15 @@ def moved(module: str, name: str, table: dict[str, str]):
     warnings.warn(f"{module}.{name} moved to {table[name]}.{name}; the old name goes in the next release",
                   DeprecationWarning, stacklevel=3)
     return getattr(importlib.import_module(table[name]), name)
+
+
+def install() -> None:
+    """Register an alias module for every entry of :data:`MOVED` (importing none of the targets)."""
+    for old, new in MOVED.items():
+        if old in sys.modules:
+            continue
+        alias = types.ModuleType(old, f"Deprecated: moved to {', '.join(new)}; this path goes in the next release.")
+        alias.__getattr__ = moved_to(old, *new)
+        sys.modules[old] = alias
+        parent, _, child = old.rpartition(".")
+        setattr(sys.modules[parent], child, alias)

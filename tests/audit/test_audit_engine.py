@@ -22,10 +22,11 @@ from pathlib import Path
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, REUSED, run_plan
-from lfgraph.plugins import load_plugins
-from lfgraph.store import is_complete, read_attrs
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.run.execute import run_plan
+from lfgraph.run.outcomes import COMPUTED, REUSED
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import is_complete, read_attrs
 
 SCENE = """  {name}:
     driver: synthetic-scene

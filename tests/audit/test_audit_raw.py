@@ -34,9 +34,9 @@ from scipy.spatial import cKDTree
 
 from lfgraph import StageContext
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
-from lfgraph.plugins import load_plugins
-from lfgraph.store import is_complete, read_attrs
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import is_complete, read_attrs
 from lfgraph.testing import shared_data
 
 # --- bad raw inputs through the CLI ---------------------------------------------------------------

@@ -12,7 +12,7 @@ import yaml
 from PIL import Image
 
 from lfgraph.cli import main
-from lfgraph.integrity import MARKER
+from lfgraph.store.integrity import MARKER
 
 from capture_facts import FOCUS, N_VIEWS, SERIAL, ZOOM, retag
 

@@ -7,7 +7,7 @@ import shutil
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.integrity import MARKER
+from lfgraph.store.integrity import MARKER
 from lfgraph.params import MAX_ABS_ALPHA, MAX_ALPHAS
 from lfgraph_plugins.recipes.decode_inputs import name_captures
 

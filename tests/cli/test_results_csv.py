@@ -8,8 +8,8 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.results import format_csv
-from lfgraph.stage import roi_table
+from lfgraph.run.results import format_csv
+from lfgraph.plugins.stage import roi_table
 
 pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarning")
 

@@ -15,7 +15,7 @@ import pytest
 
 
 def pytest_configure(config):
-    # zarr warns on every consolidated write (not yet in the v3 spec); lfgraph.store silences it
+    # zarr warns on every consolidated write (not yet in the v3 spec); lfgraph.store.stores silences it
     # for the CLI, pytest resets that filter per test
     config.addinivalue_line("filterwarnings", "ignore:Consolidated metadata:UserWarning")
 
@@ -157,7 +157,7 @@ def toy_plugin(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(root))
     monkeypatch.setenv("PYTHONPATH", str(root) + ":" + ":".join(sys.path))
     importlib.invalidate_caches()
-    from lfgraph.plugins import default_plugins
+    from lfgraph.plugins.loading import default_plugins
 
     default_plugins.cache_clear()
     yield root
@@ -226,7 +226,7 @@ def toy_only(toy_plugin, monkeypatch):
     """Skip every entry point but the toy one (fast subprocesses: no numba stage imports)."""
     from importlib.metadata import entry_points
 
-    from lfgraph.plugins import DISABLE_ENV
+    from lfgraph.plugins.loading import DISABLE_ENV
 
     names = sorted({e.name for e in entry_points(group="lfgraph")} - {"toy"})
     monkeypatch.setenv(DISABLE_ENV, ",".join(names))
@@ -303,7 +303,7 @@ def fault_plugin(install_plugin, monkeypatch):
     plugin; every other entry point is disabled so subprocesses start quickly."""
     from importlib.metadata import entry_points
 
-    from lfgraph.plugins import DISABLE_ENV
+    from lfgraph.plugins.loading import DISABLE_ENV
 
     install_plugin("faultplug", {"fault": "faultplug"}, {"faultplug": FAULT_PLUGIN})
     names = sorted({e.name for e in entry_points(group="lfgraph")} - {"toy", "fault"})

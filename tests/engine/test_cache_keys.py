@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.compile import compile_pipeline
+from lfgraph.plan.compile import compile_pipeline
 from lfgraph.config.errors import ConfigErrors
-from lfgraph.execute import COMPUTED, REUSED, run_plan
-from lfgraph.fingerprint import FingerprintError, canonical_json, node_fingerprint
+from lfgraph.run.execute import run_plan
+from lfgraph.run.outcomes import COMPUTED, REUSED
+from lfgraph.core.fingerprint import FingerprintError, canonical_json, node_fingerprint
 from lfgraph.model import ATTR_CODE
-from lfgraph.plugins import load_plugins
+from lfgraph.plugins.loading import load_plugins
 
 # a third-party plugin as a package: two stages in two subpackages, one kernel module imported
 # (lazily, inside run) from another subpackage; and a reader without source_files()
@@ -143,7 +144,7 @@ def test_editing_a_kernel_recomputes_its_stage_and_dependents_only(kernplug, toy
     # the same code from an upgraded distribution (version in place) is not the same stage
     meta = kernplug.parent / "kernplug-0.1.dist-info" / "METADATA"
     meta.write_text(meta.read_text().replace("Version: 0.1", "Version: 0.2"))
-    from lfgraph.codeid import distribution_version
+    from lfgraph.plan.codeid import distribution_version
 
     distribution_version.cache_clear()
     upgraded, _ = _run(pipe, work)
@@ -152,7 +153,7 @@ def test_editing_a_kernel_recomputes_its_stage_and_dependents_only(kernplug, toy
 
 
 def test_built_in_stage_code_covers_its_package_and_the_kernels_it_imports():
-    from lfgraph.codeid import code_files
+    from lfgraph.plan.codeid import code_files
 
     registry = load_plugins().registry
 

@@ -7,19 +7,19 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.chunkread import VerifiedChunks
-from lfgraph.integrity import CorruptStore
-from lfgraph.store import open_input, write_store
+from lfgraph.store.chunkread import VerifiedChunks
+from lfgraph.store.integrity import CorruptStore
+from lfgraph.store.stores import open_input, write_store
 
 
 @pytest.fixture(params=["blosc", "raw"])
 def layout(request, monkeypatch):
     """Both codec pipelines lfgraph writes: small floats get Blosc; with the threshold at 0 every
     float array is stored uncompressed (``bytes → crc32c``), as large light fields are."""
-    import lfgraph.store
+    import lfgraph.store.stores
 
     if request.param == "raw":
-        monkeypatch.setattr(lfgraph.store, "RAW_FLOAT_BYTES", 0)
+        monkeypatch.setattr(lfgraph.store.stores, "RAW_FLOAT_BYTES", 0)
     return request.param
 
 
@@ -90,7 +90,7 @@ def test_the_store_listing_is_every_file_with_its_size(tmp_path):
     symlink to a folder (listed, not followed), the root marker left out."""
     import os
 
-    from lfgraph.integrity import MARKER, list_files
+    from lfgraph.store.integrity import MARKER, list_files
 
     root = tmp_path / "s"
     (root / "a" / "b").mkdir(parents=True)
@@ -112,7 +112,7 @@ def test_the_store_listing_is_every_file_with_its_size(tmp_path):
 
 
 def test_chunks_lfgraph_writes_itself_are_what_zarr_reads(tmp_path, layout):
-    """Uncompressed arrays are written chunk by chunk by lfgraph.chunkwrite: zarr's own reader
+    """Uncompressed arrays are written chunk by chunk by lfgraph.store.chunkwrite: zarr's own reader
     (its crc32c codec checking each chunk) must read the very values, NaN and edge included."""
     path, lf, counts, big = _write(tmp_path)
     plain = xr.open_zarr(path, chunks=None, consolidated=True)
@@ -126,7 +126,7 @@ def test_the_chunk_writer_pads_an_edge_chunk_as_zarr_does(tmp_path):
     import zarr
     from zarr.codecs import Crc32cCodec
 
-    from lfgraph.chunkwrite import write_raw_chunks
+    from lfgraph.store.chunkwrite import write_raw_chunks
 
     values = np.arange(5 * 7, dtype=np.float32).reshape(5, 7)
     ours = zarr.create_array(str(tmp_path / "ours"), shape=(5, 7), chunks=(2, 3), dtype="float32",

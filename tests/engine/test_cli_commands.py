@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.plugins import DISABLE_ENV
+from lfgraph.plugins.loading import DISABLE_ENV
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -11,7 +11,7 @@ import pytest
 
 from lfgraph.cli import main
 
-BAR = re.compile(r"\[#* *\] \d+/12 +\d+%")  # lfgraph.progress status line: [###   ] 3/12  25%
+BAR = re.compile(r"\[#* *\] \d+/12 +\d+%")  # lfgraph.core.progress status line: [###   ] 3/12  25%
 CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f]")  # anything but newline
 
 

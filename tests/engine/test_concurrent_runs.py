@@ -16,10 +16,10 @@ import time
 
 import pytest
 
-from lfgraph import store as store_mod
-from lfgraph.integrity import check_store
-from lfgraph.ownership import write_marker
-from lfgraph.store import recover_stale
+from lfgraph.store import stores as store_mod
+from lfgraph.store.integrity import check_store
+from lfgraph.store.ownership import write_marker
+from lfgraph.store.stores import recover_stale
 
 GATE_PLUGIN = textwrap.dedent('''
     import os
@@ -151,7 +151,7 @@ def test_a_second_run_waits_for_the_first_and_reuses_its_result(gate_project, fo
 HOLDER = """
 import sys
 from pathlib import Path
-from lfgraph.locks import writing
+from lfgraph.core.locks import writing
 with writing(Path(sys.argv[1])):
     print("held", flush=True)
     sys.stdin.read()

@@ -5,9 +5,9 @@ import warnings
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
+from lfgraph.plan.compile import compile_pipeline
 from lfgraph.config.errors import ConfigErrors
-from lfgraph.plugins import load_plugins
+from lfgraph.plugins.loading import load_plugins
 
 
 @pytest.fixture
@@ -149,7 +149,7 @@ def test_union_params_report_only_the_branch_that_applies(registry, tmp_path):
     from lfgraph.config.models import validate_model
     from lfgraph.config.yamlpos import load_yaml
     from lfgraph.params import AlphaSpec
-    from lfgraph.stage import Params
+    from lfgraph.plugins.stage import Params
 
     class P(Params):
         alpha: AlphaSpec = [0.0]
@@ -225,7 +225,7 @@ def test_sources_on_the_command_line_are_reported_as_such(toy_project, capsys):
 
 
 def test_validate_warns_about_captures_that_will_fail(toy_project, capsys, monkeypatch):
-    from lfgraph.stage import Reader
+    from lfgraph.plugins.stage import Reader
 
     def boom(self, params, ctx):
         raise FileNotFoundError(f"{ctx.capture}: raw.png not found")

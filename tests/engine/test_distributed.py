@@ -22,9 +22,10 @@ def _rendezvous_catalog(proj):
 
 
 def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_path, capsys):
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import COMPUTED, run_plan
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import COMPUTED
+    from lfgraph.plugins.loading import load_plugins
 
     # cap-0 and cap-1 can only finish while running at the same time: with one thread per
     # worker that takes both workers, whatever the scheduler's placement or the machine's load

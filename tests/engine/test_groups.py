@@ -14,11 +14,12 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
+from lfgraph.plan.compile import compile_pipeline
 from lfgraph.config.errors import ConfigErrors
-from lfgraph.execute import COMPUTED, FAILED, REUSED, SKIPPED, build_graph, run_plan
-from lfgraph.plugins import load_plugins
-from lfgraph.store import read_attrs
+from lfgraph.run.execute import build_graph, run_plan
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import read_attrs
 
 GROUP_PLUGIN = textwrap.dedent('''
     import numpy as np

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import lfgraph
-from lfgraph.integrity import CorruptStore, StoreError, UnsafeStore
+from lfgraph.store.integrity import CorruptStore, StoreError, UnsafeStore
 from lfgraph.model import ATTR_FINGERPRINT, make_light_field
-from lfgraph.store import write_store
+from lfgraph.store.stores import write_store
 
 CHUNK = "lf/c/1/2/0/0/0"  # view u index 1, v index 2
 

@@ -7,10 +7,11 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, REUSED, run_plan
-from lfgraph.plugins import load_plugins
-from lfgraph.store import read_attrs
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.run.execute import run_plan
+from lfgraph.run.outcomes import COMPUTED, REUSED
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import read_attrs
 
 CATALOG = """\
 sources:
@@ -122,7 +123,8 @@ def test_a_dependent_that_finds_no_memory_input_computes_it(project, registry):
     (so kept nothing), then a reader's store went away before that reader ran."""
     import shutil
 
-    from lfgraph.execute import InMemory, execute_node
+    from lfgraph.run.execute import execute_node
+    from lfgraph.run.outcomes import InMemory
 
     run(project, registry)
     plan = compile_pipeline(project / "pipeline.yaml", registry)

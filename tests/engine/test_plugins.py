@@ -5,7 +5,7 @@ import warnings
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.plugins import DISABLE_ENV, PluginLoadWarning, load_plugins
+from lfgraph.plugins.loading import DISABLE_ENV, PluginLoadWarning, load_plugins
 
 
 def test_third_party_plugin_is_discovered_through_entry_points(toy_plugin):
@@ -44,8 +44,8 @@ def test_plugins_command_lists_stages_and_errors(toy_plugin, capsys):
 
 
 def test_duplicate_stage_id_is_a_registration_error():
-    from lfgraph.registry import Registry
-    from lfgraph.stage import Stage
+    from lfgraph.plugins.registry import Registry
+    from lfgraph.plugins.stage import Stage
 
     class A(Stage):
         id = "same"
@@ -141,7 +141,7 @@ def lfgraph_register_stages(register):
 
 def test_a_stage_id_from_two_distributions_is_ambiguous_until_the_pipeline_names_one(
         install_plugin, toy_project):
-    from lfgraph.compile import compile_pipeline
+    from lfgraph.plan.compile import compile_pipeline
     from lfgraph.config.errors import ConfigErrors
 
     # entry point "aaa" sorts (and loads) before "toy": it must not silently win

@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from lfgraph import progress
+from lfgraph.core import progress
 from lfgraph.cli import main
 
 from test_cli_terminal import _run_in_pty

@@ -7,10 +7,11 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, FAILED, REUSED, SKIPPED, run_plan
-from lfgraph.plugins import load_plugins
-from lfgraph.store import is_complete, read_attrs
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.run.execute import run_plan
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import is_complete, read_attrs
 
 
 @pytest.fixture
@@ -143,7 +144,7 @@ def test_task_names_that_would_collide_stay_separate_nodes(toy_project, registry
 def test_folder_source_fingerprint_sees_a_file_edited_in_place(tmp_path):
     import os
 
-    from lfgraph.fingerprint import file_signature
+    from lfgraph.core.fingerprint import file_signature
 
     folder = tmp_path / "views"
     folder.mkdir()

@@ -58,7 +58,7 @@ def _wait_for(predicate, what: str, timeout: float = 60.0):
 
 def _temporaries(work: Path) -> list[str]:
     """Hidden leftovers; lfgraph's ownership markers and lock files are meant to stay."""
-    from lfgraph.integrity import MARKER
+    from lfgraph.store.integrity import MARKER
 
     return sorted(str(p.relative_to(work)) for p in work.rglob(".*")
                   if p.name != MARKER and not p.name.endswith(".lock"))

@@ -44,7 +44,7 @@ def test_a_stage_still_finds_its_kernels_when_it_runs(tmp_path):
     probe = (
         "import sys, numpy as np\n"
         "from lfgraph.model import make_light_field\n"
-        "from lfgraph.stage import StageContext\n"
+        "from lfgraph.plugins.stage import StageContext\n"
         "from lfgraph_plugins.refocus.stage import FocalStack\n"
         "assert 'numba' not in sys.modules\n"
         "ds = make_light_field(np.ones((3, 3, 4, 5, 1), np.float32))\n"

@@ -16,13 +16,14 @@ import pytest
 import xarray as xr
 
 from lfgraph.cli import main
-from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, FAILED, REUSED, NodeResult, execute_node, run_plan
-from lfgraph.integrity import CorruptStore, UnsafeStore, check_metadata, check_store
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.run.execute import execute_node, run_plan
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, NodeResult
+from lfgraph.store.integrity import CorruptStore, UnsafeStore, check_metadata, check_store
 from lfgraph.model import ATTR_FINGERPRINT
-from lfgraph.ownership import NotOwned
-from lfgraph.plugins import load_plugins
-from lfgraph.store import is_complete, read_attrs, write_store
+from lfgraph.store.ownership import NotOwned
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.stores import is_complete, read_attrs, write_store
 
 
 @pytest.fixture

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from lfgraph.cli import main
-from lfgraph.integrity import MARKER
-from lfgraph.ownership import WorkdirRefused, prepare_workdir
+from lfgraph.store.integrity import MARKER
+from lfgraph.store.ownership import WorkdirRefused, prepare_workdir
 
 
 def _run(proj, capsys, *extra):

@@ -14,13 +14,14 @@ import pytest
 import xarray as xr
 import zarr
 
-from lfgraph import store as store_mod
-from lfgraph.compile import compile_pipeline
-from lfgraph.execute import COMPUTED, FAILED, REUSED, run_plan
+from lfgraph.store import stores as store_mod
+from lfgraph.plan.compile import compile_pipeline
+from lfgraph.run.execute import run_plan
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT
-from lfgraph.plugins import load_plugins
-from lfgraph.ownership import write_marker
-from lfgraph.store import is_complete, read_attrs, write_store
+from lfgraph.plugins.loading import load_plugins
+from lfgraph.store.ownership import write_marker
+from lfgraph.store.stores import is_complete, read_attrs, write_store
 
 
 @pytest.fixture

@@ -1,7 +1,7 @@
 """The end-of-run summary stays one readable screen, however many captures and nodes."""
 
-from lfgraph.execute import COMPUTED, FAILED, REUSED, SKIPPED, NodeResult
-from lfgraph.summary import MAX_FAILURES, MAX_ROWS, format_summary
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED, NodeResult
+from lfgraph.run.summary import MAX_FAILURES, MAX_ROWS, format_summary
 
 
 def _results(n_captures, n_nodes, *, failing=(), seconds=1.5, node="node"):

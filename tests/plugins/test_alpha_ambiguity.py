@@ -97,7 +97,7 @@ def test_stage_keeps_a_textured_roi_and_reports_the_black_one(recwarn):
 
 
 def test_a_nan_alpha_survives_the_store(tmp_path):
-    from lfgraph.store import write_store
+    from lfgraph.store.stores import write_store
 
     out = xr.Dataset({"alpha_refined": ("roi", [np.nan]), "status": ("roi", np.array(["flat"])),
                       "status_reason": ("roi", np.array(["sharpness is 0 at every α"]))},

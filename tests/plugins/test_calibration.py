@@ -13,7 +13,7 @@ import xarray as xr
 
 from lfgraph.cli import main
 from lfgraph.model import make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph.testing import shared_data
 from lfgraph_plugins.calibration.corners import BoardNotFound, board_points, find_corners
 from lfgraph_plugins.calibration.lftoolbox_poses import read_calinfo
@@ -203,8 +203,8 @@ def test_the_shipped_pipelines_hand_each_stage_the_metadata_it_reads():
     import warnings
     from pathlib import Path
 
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.plugins.loading import load_plugins
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

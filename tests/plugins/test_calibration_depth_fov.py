@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 
 from lfgraph.model import make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.aberration.stage import DistortionCorrection, DistortionParams
 from lfgraph_plugins.calibration.corners import find_corners
 from lfgraph_plugins.calibration.depth import DepthCalibrationError, fit_alpha_distance, refocus_intervals

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.calibration.depth_plots_stage import PlotDepthCalibration
 from lfgraph_plugins.calibration.depth_stage import DepthCalibration, DepthCalibrationParams
 from lfgraph_plugins.readers.images import srgb_to_linear

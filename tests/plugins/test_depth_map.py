@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lfgraph.model import STACK_VAR, make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph.testing import shared_data
 from lfgraph_plugins.depth.estimate import estimate_alpha_map
 from lfgraph_plugins.depth.focus import tenengrad_argmax_depth

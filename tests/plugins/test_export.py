@@ -119,7 +119,7 @@ def test_plot_sharpness_takes_ground_truth_from_the_search(tmp_path):
     import numpy as np
     import xarray as xr
 
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.stage import StageContext
     from lfgraph_plugins.export.stage import PlotSharpness, PlotSharpnessParams
 
     search = xr.Dataset(

@@ -338,7 +338,7 @@ def test_stage_rejects_bad_dataset(tmp_path):
 
 
 def test_stage_is_registered():
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plugins.loading import load_plugins
 
     assert load_plugins().registry.stage("lenslet-grid") is LensletGrid
 

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 from lfgraph.model import STACK_VAR, make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.panorama.stage import WideScene
 
 FX, W, H = 300.0, 160, 120

@@ -5,7 +5,7 @@ import pytest
 import xarray as xr
 
 from lfgraph.model import make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.baselines.stage import PlanarFilter
 from lfgraph_plugins.refocus.rois import RefocusRois
 from lfgraph_plugins.refocus.shift_sum import refocus

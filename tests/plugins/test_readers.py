@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lfgraph.model import view_offsets
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph.testing import shared_data
 from lfgraph_plugins.quality.metrics import tenengrad
 from lfgraph_plugins.readers.hci4d import find_hci_files, load_hci4d
@@ -51,7 +51,7 @@ def read_folder(**params):
 
 
 def test_readers_are_registered():
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plugins.loading import load_plugins
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # other areas' entry points may not exist yet

@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 from lfgraph.model import make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.report.stage import HtmlReport, ReportParams
 
 from browser import is_blank, open_offline

@@ -354,8 +354,8 @@ def test_written_files_round_trip_through_the_lytro_readers(tmp_path):
 
 
 def test_reader_returns_raw_white_and_ground_truth(tmp_path):
-    from lfgraph.plugins import load_plugins
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.loading import load_plugins
+    from lfgraph.plugins.stage import StageContext
 
     reader = load_plugins().registry.reader("synthetic-lytro")
     params = reader.Params.model_validate({"size": [20, 28], "seed": 2, "ideal_lf": False,
@@ -379,9 +379,9 @@ def test_source_stage_moves_the_progress_display_once_per_band(tmp_path):
     import io
     import re
 
-    from lfgraph import progress
-    from lfgraph.plugins import load_plugins
-    from lfgraph.stage import StageContext
+    from lfgraph.core import progress
+    from lfgraph.plugins.loading import load_plugins
+    from lfgraph.plugins.stage import StageContext
     from lfgraph_plugins.synthetic_camera.ideal import IDEAL_BAND_ROWS
     from lfgraph_plugins.synthetic_camera.render import RENDER_BAND_ROWS
 

@@ -9,7 +9,7 @@ import pydantic
 import pytest
 
 from lfgraph.model import view_offsets
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.quality.metrics import tenengrad
 from lfgraph_plugins.synthetic_scene.render import coverage
 from lfgraph_plugins.synthetic_scene.scene import make_scene
@@ -162,7 +162,7 @@ def test_texture_is_band_limited_and_exact_under_shift():
 def test_reader_params_and_views_pair():
     import warnings
 
-    from lfgraph.plugins import load_plugins
+    from lfgraph.plugins.loading import load_plugins
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # other areas' entry points may not exist yet

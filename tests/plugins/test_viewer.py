@@ -17,7 +17,7 @@ import xarray as xr
 from browser import open_offline
 from lfgraph.cli import main
 from lfgraph.model import STACK_VAR
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.viewer.stage import VrViewer
 
 OBJECTS = [  # name, true α, rect [y0, y1, x0, x1] in centre-view pixels

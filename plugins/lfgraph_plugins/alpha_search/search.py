@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from lfgraph import progress
+from lfgraph.core import progress
 from lfgraph.params import check_roi
 from lfgraph_plugins.alpha_search.ambiguity import OK, curve_status
 from lfgraph_plugins.alpha_search.spline import spline_roi_sharpness

@@ -4,7 +4,7 @@ Layout (the camera's own archive, as PlenoptiCam and LFToolbox read it): a plain
 members include white images ``DIR/MOD_NNNN.RAW`` with their JSON ``DIR/MOD_NNNN.TXT`` (``DIR`` is
 ``unitdata`` or the camera serial), beside ``cal_file_manifest.json`` and geometry files that are
 not used here. Every ``*.RAW`` member with a ``*.TXT`` (or ``.txt`` / ``.json``) member of the same
-stem is an entry; its sidecar is parsed exactly as a folder's (:mod:`.white_db`). Nothing is
+stem is an entry; :mod:`.white_db` parses its sidecar exactly as a folder's. Nothing is
 extracted to disk: the sidecars are read from the archive while scanning and the chosen image's
 bytes when it is loaded.
 """
@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import tarfile
 from pathlib import Path, PurePosixPath
-
-from lfgraph_plugins.lytro.white_db import WhiteEntry, entry_from_text
 
 SIDECAR_SUFFIXES = (".TXT", ".txt", ".json", ".JSON")
 #: Largest sidecar read while scanning (real ones are a few kB).
@@ -39,14 +37,15 @@ def _json_text(data: bytes) -> str:
     return text[: end + 1] if end >= 0 else text
 
 
-def scan_caldata(archive: str | Path) -> list[WhiteEntry]:
-    """Return the white images of a calibration archive (sorted by member name).
+def scan_caldata(archive: str | Path) -> list[tuple[Path, Path, str]]:
+    """Return the white images of a calibration archive (sorted by member name): per image,
+    ``(archive / image member, archive / sidecar member, the sidecar's JSON text)``.
 
     Raises
     ------
     ValueError
         When the file is not a readable tar (corrupt or truncated: the message names it), or
-        a sidecar is not valid JSON or lacks the serial / zoom / focus keys.
+        a sidecar is too large.
     """
     archive = Path(archive)
     with _open(archive) as tar:
@@ -65,7 +64,7 @@ def scan_caldata(archive: str | Path) -> list[WhiteEntry]:
             if members[side].size > MAX_SIDECAR_BYTES:
                 raise ValueError(f"{archive}: member {side} is {members[side].size} bytes, too large for a white-image sidecar")
             text = _json_text(_read(tar, members[side], archive))
-            entries.append(entry_from_text(archive / name, archive / side, text, archive=archive))
+            entries.append((archive / name, archive / side, text))
     return entries
 
 

@@ -16,7 +16,7 @@ from pydantic import Field
 
 from lfgraph import Params, Reader
 from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
-from lfgraph.stage import read_magic
+from lfgraph.plugins.stage import read_magic
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
 from lfgraph_plugins.lytro.generic import load_raw_image, load_rawpy

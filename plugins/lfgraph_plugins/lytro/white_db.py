@@ -27,6 +27,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from lfgraph.model import ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_WHITE_METADATA
+from lfgraph_plugins.lytro.caldata import read_member, scan_caldata
 from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, pack_raw, raw_format, unpack_raw
 
 RAW_SUFFIXES = (".raw",)
@@ -60,8 +61,6 @@ class WhiteEntry:
     def read_bytes(self) -> bytes:
         """The image file's bytes (from the archive when it is in one)."""
         if self.archive is not None:
-            from lfgraph_plugins.lytro.caldata import read_member
-
             return read_member(self.archive, self.path.relative_to(self.archive).as_posix())
         return self.path.read_bytes()
 
@@ -131,9 +130,7 @@ def scan_white_images(folder: str | Path) -> list[WhiteEntry]:
     """
     folder = Path(folder)
     if folder.is_file():
-        from lfgraph_plugins.lytro.caldata import scan_caldata
-
-        return scan_caldata(folder)
+        return [entry_from_text(path, side, text, archive=folder) for path, side, text in scan_caldata(folder)]
     if not folder.is_dir():
         raise FileNotFoundError(f"white-image folder {folder} does not exist")
     entries = []

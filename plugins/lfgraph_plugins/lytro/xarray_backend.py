@@ -126,7 +126,7 @@ def _run_stage(which: str, raw, grid_ds, *, capture: str):
     """Run ``lenslet-grid`` or ``lenslet-decode`` (default parameters) on in-memory inputs."""
     import tempfile
 
-    from lfgraph.stage import StageContext
+    from lfgraph.plugins.stage import StageContext
     from lfgraph_plugins.decode.stage import LensletDecode
     from lfgraph_plugins.lenslet.stage import LensletGrid
 

@@ -18,7 +18,7 @@ The pipeline it builds (node names are what ``lfgraph decode`` reports and the Y
 
 from __future__ import annotations
 
-from lfgraph.recipes import Recipe, RecipeOptions
+from lfgraph.plugins.recipes import Recipe, RecipeOptions
 
 #: α of ``--refocus sweep`` (and of the sweep GIF without ``--refocus``): −2 : 0.2 : 2, 21 frames.
 SWEEP = {"start": -2.0, "stop": 2.0, "step": 0.2}

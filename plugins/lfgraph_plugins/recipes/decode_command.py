@@ -106,7 +106,7 @@ def _dump(doc: dict, header: str) -> str:
 
 def _setup_errors(plan) -> list[str]:
     """Problems found while planning (a reader's files: no white image, a corrupt archive …)."""
-    from lfgraph.summary import one_line
+    from lfgraph.run.summary import one_line
 
     return [f"{capture}: {one_line(task.error)}" for (capture, node), task in plan.tasks.items() if task.error]
 
@@ -122,7 +122,7 @@ def cmd_decode(args, *, context) -> int:
 
 
 def _decode(args, registry) -> int:
-    from lfgraph.execute import check_scheduler
+    from lfgraph.run.execute import check_scheduler
 
     scheduler = args.scheduler or ("distributed" if args.workers else "threads")
     try:
@@ -155,8 +155,8 @@ def _decode(args, registry) -> int:
 
 def _documents(args, captures, registry, *, out: Path, refocus, rois) -> dict[str, str]:
     """The pipeline and catalog YAML, compiled once (in a temporary folder) to find every problem."""
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.recipes import RecipeOptions
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.plugins.recipes import RecipeOptions
 
     options = RecipeOptions(views="" if args.views == "none" else args.views, refocus=refocus, gif=args.gif,
                             rois=bool(rois), extra={"depth": True} if args.depth else {})
@@ -175,8 +175,8 @@ def _documents(args, captures, registry, *, out: Path, refocus, rois) -> dict[st
 
 def _write_documents(out: Path, texts: dict[str, str]) -> None:
     """Mark ``out`` lfgraph's and write the documents (a user's file of the same name is refused)."""
-    from lfgraph.integrity import StoreError
-    from lfgraph.ownership import check_workdir_file, prepare_workdir, record_workdir_file
+    from lfgraph.store.integrity import StoreError
+    from lfgraph.store.ownership import check_workdir_file, prepare_workdir, record_workdir_file
 
     try:  # a new, empty or lfgraph-marked folder only: nothing of the user's is overwritten
         prepare_workdir(out)
@@ -194,11 +194,11 @@ def _write_documents(out: Path, texts: dict[str, str]) -> None:
 
 def _run(out: Path, registry, args, scheduler: str) -> int:
     """Run the written pipeline on the engine, as ``lfgraph run`` would; print where everything went."""
-    from lfgraph.compile import compile_pipeline
-    from lfgraph.execute import run_plan
-    from lfgraph.outcomes import FAILED
-    from lfgraph.results import gather_rows, write_results_csv
-    from lfgraph.summary import format_summary
+    from lfgraph.plan.compile import compile_pipeline
+    from lfgraph.run.execute import run_plan
+    from lfgraph.run.outcomes import FAILED
+    from lfgraph.run.results import gather_rows, write_results_csv
+    from lfgraph.run.summary import format_summary
 
     plan = compile_pipeline(out / PIPELINE_NAME, registry)
     start = time.perf_counter()
@@ -213,8 +213,8 @@ def _run(out: Path, registry, args, scheduler: str) -> int:
 
 def where_everything_went(plan, results, *, csv_path: Path | None = None) -> list[str]:
     """Lines naming, per capture, each node's files and the light-field stores."""
-    from lfgraph.outcomes import COMPUTED, REUSED
-    from lfgraph.results import open_unchunked
+    from lfgraph.run.outcomes import COMPUTED, REUSED
+    from lfgraph.run.results import open_unchunked
 
     ok = {(r.capture, r.node) for r in results if r.status in (COMPUTED, REUSED)}
     lines = ["outputs:"]

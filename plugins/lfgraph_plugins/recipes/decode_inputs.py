@@ -173,7 +173,7 @@ def check_out_dir(out: Path) -> Path:
     An existing ``out`` must be empty or a folder lfgraph made (its workdir marker): a folder of the
     user's own files is refused, naming it, before anything is read or written.
     """
-    from lfgraph.integrity import MARKER, read_marker
+    from lfgraph.store.integrity import MARKER, read_marker
 
     out = out.expanduser().resolve()
     probe = out

@@ -48,7 +48,7 @@ class SyntheticLytro(Reader):
     outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS}
 
     def run(self, inputs, params, ctx):
-        from lfgraph import progress
+        from lfgraph.core import progress
         from lfgraph_plugins.lytro.capture import load_lfr
         from lfgraph_plugins.synthetic_camera.files import write_synthetic_capture  # SciPy loads at run
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.calibration.depth import DepthCalibrationError, fit_alpha_distance
 from lfgraph_plugins.calibration.depth_stage import DepthCalibration, DepthCalibrationParams, distance_of_alpha
 from lfgraph_plugins.synthetic_camera.optics import optics

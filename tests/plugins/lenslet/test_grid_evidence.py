@@ -19,7 +19,7 @@ import xarray as xr
 from lfgraph import StageContext
 from lfgraph.cli import main
 from lfgraph.model import ATTR_GRID
-from lfgraph.store import is_complete
+from lfgraph.store.stores import is_complete
 
 
 def _write(root, size):

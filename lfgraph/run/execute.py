@@ -28,22 +28,22 @@ import dask
 import numpy as np
 import xarray as xr
 
-from lfgraph import progress
-from lfgraph.compile import NodeTask, Plan
-from lfgraph.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, InMemory, NodeFailed, NodeResult,
+from lfgraph.core import progress
+from lfgraph.plan.compile import NodeTask, Plan
+from lfgraph.run.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, InMemory, NodeFailed, NodeResult,
                               result_of, skipped_reason)
 from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
                            ATTR_PARAMS, ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
-from lfgraph.fingerprint import canonical_json
-from lfgraph.integrity import StoreError, check_store
-from lfgraph.locks import reading, writing
-from lfgraph.ownership import check_plan_paths, check_replaceable, prepare_workdir
-from lfgraph.store import (artifacts_pending, is_complete, locate_corruption, open_input, recover_stale,
+from lfgraph.core.fingerprint import canonical_json
+from lfgraph.store.integrity import StoreError, check_store
+from lfgraph.core.locks import reading, writing
+from lfgraph.store.ownership import check_plan_paths, check_replaceable, prepare_workdir
+from lfgraph.store.stores import (artifacts_pending, is_complete, locate_corruption, open_input, recover_stale,
                            replacing_folder, write_store, written_at)
 
-from lfgraph.schedulers import (ADDRESS_PREFIXES, SCHEDULERS, check_scheduler, interruptible, local_progress,  # noqa: F401
+from lfgraph.run.schedulers import (ADDRESS_PREFIXES, SCHEDULERS, check_scheduler, interruptible, local_progress,  # noqa: F401
                                 run_distributed, scheduler_context)
-from lfgraph.schedulers import HARD_STOP as _HARD_STOP
+from lfgraph.run.schedulers import HARD_STOP as _HARD_STOP
 
 def _worker_name() -> str:
     try:
@@ -58,16 +58,16 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
                  *upstream: NodeResult | InMemory) -> NodeResult | InMemory:
     """Compute (or reuse) one node's store; never raises unless ``fail_fast``.
 
-    Everything happens under the node's write lock (:mod:`lfgraph.locks`): a second run on the
+    Everything happens under the node's write lock (:mod:`lfgraph.core.locks`): a second run on the
     same workdir waits, then reuses what the first wrote (with ``force`` too). A node is reused
     when its store is complete with the same fingerprint, every chunk's checksum verifies and
     no interrupted write of its side files is pending; a store that fails verification is
     recomputed (said in the result's ``detail``). It is computed with read locks on its inputs
-    (each checked, every chunk read verified: :func:`lfgraph.store.open_input`) and its
+    (each checked, every chunk read verified: :func:`lfgraph.store.stores.open_input`) and its
     artifact folder under
-    :func:`lfgraph.store.replacing_folder`, so a failure leaves the previous side files (and,
-    by :func:`lfgraph.store.write_store`, the previous store) as they were; paths lfgraph did
-    not write fail the node (:class:`lfgraph.ownership.NotOwned`) untouched.
+    :func:`lfgraph.store.stores.replacing_folder`, so a failure leaves the previous side files (and,
+    by :func:`lfgraph.store.stores.write_store`, the previous store) as they were; paths lfgraph did
+    not write fail the node (:class:`lfgraph.store.ownership.NotOwned`) untouched.
 
     A node that is not persisted (``task.persist`` false) returns an :class:`InMemory` instead
     (see :func:`_execute_in_memory`); its dependents receive that, and read its output from it
@@ -121,7 +121,7 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
 @contextlib.contextmanager
 def _computing(task: NodeTask, memory: dict, force) -> Iterator[xr.Dataset]:
     """Run the node's stage on its inputs and yield its output, under read locks on the stored
-    inputs and with its side-file folder under :func:`lfgraph.store.replacing_folder`.
+    inputs and with its side-file folder under :func:`lfgraph.store.stores.replacing_folder`.
 
     An input of a node that is not persisted comes from ``memory`` (store path → dataset), or
     — when that node ran but was not needed then (its readers were up to date; a concurrent
@@ -391,7 +391,7 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     workers : int, optional
         Worker count (local pools or the LocalCluster; ``workers`` alone implies a LocalCluster).
     progress : bool, optional
-        Report progress on stderr (:mod:`lfgraph.progress`): ``None`` (default) draws a status
+        Report progress on stderr (:mod:`lfgraph.core.progress`): ``None`` (default) draws a status
         line naming the running stages and captures on a terminal and prints plain lines
         otherwise; ``False`` is silent.
     dashboard : bool
@@ -402,11 +402,11 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
         Called with the ``distributed.Client`` once it is connected (e.g. to print its dashboard).
     claim_workdir : bool, keyword-only
         Accept a non-empty workdir without lfgraph's marker (see
-        :func:`lfgraph.ownership.prepare_workdir`).
+        :func:`lfgraph.store.ownership.prepare_workdir`).
 
     Before anything runs, the workdir is checked and marked and every node's store and side-file
-    folder is checked to be lfgraph's (:class:`lfgraph.ownership.NotOwned` /
-    :class:`lfgraph.ownership.WorkdirRefused` otherwise, nothing touched).
+    folder is checked to be lfgraph's (:class:`lfgraph.store.ownership.NotOwned` /
+    :class:`lfgraph.store.ownership.WorkdirRefused` otherwise, nothing touched).
 
     On dask.distributed, a node whose task is lost (e.g. its worker died) is ``failed`` and its
     dependents ``skipped``; the other captures carry on.

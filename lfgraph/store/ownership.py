@@ -1,6 +1,6 @@
 """Never delete what lfgraph did not write: ownership markers on workdirs, stores and side files.
 
-lfgraph writes a marker file (:data:`lfgraph.integrity.MARKER`) in every folder it owns:
+lfgraph writes a marker file (:data:`lfgraph.store.integrity.MARKER`) in every folder it owns:
 
 * the **workdir** (``kind: workdir``): a run refuses a non-empty folder without it unless told
   ``claim=True`` (``lfgraph run --claim-workdir``), and never uses ``/`` or a system folder;
@@ -24,7 +24,7 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from lfgraph.integrity import MARKER, StoreError, list_files, read_marker
+from lfgraph.store.integrity import MARKER, StoreError, list_files, read_marker
 
 #: Folders that are never a workdir (and whose insides are never one either).
 SYSTEM_TREES = ("/bin", "/boot", "/dev", "/etc", "/lib", "/lib32", "/lib64", "/libx32", "/proc",

@@ -1,7 +1,7 @@
 """Cache keys: canonical JSON → sha-256 of what determines a node's output.
 
 A node's key covers its stage (distribution, id, version and a digest of its code, see
-:mod:`lfgraph.codeid`), its validated params, its inputs' keys, the capture metadata the stage
+:mod:`lfgraph.plan.codeid`), its validated params, its inputs' keys, the capture metadata the stage
 declares it reads, and the *content* of the external files it reads (sha-256, streamed, cached
 by path + size + ``mtime_ns``).
 
@@ -192,7 +192,7 @@ def node_fingerprint(*, stage_id: str, version: str, params: dict, inputs: dict[
     metadata : dict, optional
         The capture metadata the stage reads (already narrowed to its declared keys).
     code : dict, optional
-        :func:`lfgraph.codeid.code_identity` of the stage: distribution, version, code digest.
+        :func:`lfgraph.plan.codeid.code_identity` of the stage: distribution, version, code digest.
 
     Raises
     ------

@@ -1,7 +1,7 @@
 """Where a plan runs: the scheduler choices, a dask.distributed run (results fetched as they
 finish, lost tasks reported), dask's local schedulers with progress, and Ctrl-C handling.
 
-Used by :func:`lfgraph.execute.run_plan`; nothing here knows a stage.
+Used by :func:`lfgraph.run.execute.run_plan`; nothing here knows a stage.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import threading
 import time
 from typing import TYPE_CHECKING, Iterator
 
-from lfgraph.outcomes import FAILED, SKIPPED, NodeResult, result_of, skipped_reason
+from lfgraph.run.outcomes import FAILED, SKIPPED, NodeResult, result_of, skipped_reason
 
 if TYPE_CHECKING:
-    from lfgraph.compile import Plan
+    from lfgraph.plan.compile import Plan
 
 #: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
 HARD_STOP = threading.Event()

@@ -19,7 +19,7 @@ from importlib.metadata import entry_points
 import pluggy
 
 from lfgraph import hookspecs
-from lfgraph.registry import Registry
+from lfgraph.plugins.registry import Registry
 
 ENTRY_POINT_GROUP = "lfgraph"
 DISABLE_ENV = "LFGRAPH_DISABLE_PLUGINS"

@@ -3,11 +3,11 @@ checked, Blosc-decoded straight into the output array.
 
 zarr's own read path (asyncio event loop, a thread per chunk, buffer copies between codecs)
 costs several times ``numpy.load`` of the same bytes (``benchmarks/bench_store_verify.py``).
-For the one pipeline lfgraph writes (:func:`lfgraph.store.codec_encoding`: little-endian
+For the one pipeline lfgraph writes (:func:`lfgraph.store.stores.codec_encoding`: little-endian
 ``bytes`` → ``blosc`` → ``crc32c``, regular chunk grid, ``/``-separated chunk keys),
 :func:`fast_variables` swaps each lazily opened array's backend for :class:`VerifiedChunks`,
 which stays lazy (a stage reading one view reads one chunk) and verifies each chunk it reads
-exactly once, raising :class:`lfgraph.integrity.CorruptStore` naming store, array and chunk.
+exactly once, raising :class:`lfgraph.store.integrity.CorruptStore` naming store, array and chunk.
 Any other layout keeps zarr's path (its ``crc32c`` codec verifies as it decodes).
 
 The chunks of one read are read, checked and decoded by a small thread pool (one thread per
@@ -34,7 +34,7 @@ from numcodecs import blosc
 from xarray.backends import BackendArray
 from xarray.core import indexing
 
-from lfgraph.integrity import CorruptStore
+from lfgraph.store.integrity import CorruptStore
 
 #: encoding keys whose CF decoding this reader does not reproduce (their variables keep zarr's path).
 _CF_KEYS = ("scale_factor", "add_offset", "units", "calendar", "missing_value")
@@ -151,7 +151,7 @@ class VerifiedChunks(BackendArray):
                                            "the chunk is corrupt")
 
 
-#: Threads reading (and :mod:`lfgraph.chunkwrite` writing) one array's chunks (one per core, at most 8).
+#: Threads reading (and :mod:`lfgraph.store.chunkwrite` writing) one array's chunks (one per core, at most 8).
 IO_THREADS = max(1, min(8, os.cpu_count() or 1))
 #: A thread keeps its buffer for the next chunk up to this size (bigger chunks get their own).
 _KEEP_BUFFER = 64 << 20
@@ -196,7 +196,7 @@ def _read_chunk(path: Path) -> memoryview | None:
 def fast_variables(ds: xr.Dataset, store: Path, arrays: dict[str, dict]) -> xr.Dataset:
     """``ds`` (opened lazily from ``store``) with every non-index variable whose array uses
     lfgraph's own pipeline read through :class:`VerifiedChunks`; ``arrays`` is the checked
-    metadata (:func:`lfgraph.integrity.check_metadata`)."""
+    metadata (:func:`lfgraph.store.integrity.check_metadata`)."""
     swaps = {}
     for name, var in ds.variables.items():
         meta = arrays.get(str(name))
@@ -207,7 +207,7 @@ def fast_variables(ds: xr.Dataset, store: Path, arrays: dict[str, dict]) -> xr.D
     return ds.assign(swaps) if swaps else ds
 
 
-#: The two codec pipelines lfgraph writes (:func:`lfgraph.store.codec_encoding`).
+#: The two codec pipelines lfgraph writes (:func:`lfgraph.store.stores.codec_encoding`).
 BLOSC_CRC = ["bytes", "blosc", "crc32c"]
 RAW = ["bytes", "crc32c"]
 
@@ -219,7 +219,7 @@ def codec_names(meta: dict) -> list:
 
 def regular_little_endian(meta: dict) -> bool:
     """Whether zarr v3 array metadata stores little-endian bytes on a regular chunk grid with
-    ``/``-separated default chunk keys (the layout this module and :mod:`lfgraph.chunkwrite` handle)."""
+    ``/``-separated default chunk keys (the layout this module and :mod:`lfgraph.store.chunkwrite` handle)."""
     codecs = [c if isinstance(c, dict) else {"name": c} for c in meta.get("codecs") or []]
     endian = (codecs[0].get("configuration") or {}).get("endian", "little") if codecs else None
     grid = meta.get("chunk_grid") or {}

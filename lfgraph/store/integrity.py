@@ -1,7 +1,7 @@
 """What lfgraph decodes and how it knows a store is intact: codec allow-list, manifest, checksums.
 
 Every array lfgraph writes is zarr v3 with a codec pipeline ending in ``crc32c`` (see
-:data:`lfgraph.store.CODECS`), so every chunk file ends in the CRC-32C of the bytes before it.
+:data:`lfgraph.store.stores.CODECS`), so every chunk file ends in the CRC-32C of the bytes before it.
 At completion the writer records a manifest in the store's ownership marker (every file's
 size, plus the CRC-32C of every metadata file). :func:`check_store` then tells, without
 decoding anything, whether a store is exactly what lfgraph wrote:

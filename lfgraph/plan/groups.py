@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from lfgraph.config.errors import ConfigError
 from lfgraph.config.models import SOURCE_NODE, CatalogSpec, GroupSpec, PipelineSpec, name_problem
 from lfgraph.config.yamlpos import PositionedYaml
-from lfgraph.fingerprint import canonical_json
+from lfgraph.core.fingerprint import canonical_json
 from lfgraph.core.errors import did_you_mean
 
 GROUPS_DIR = "_groups"
@@ -109,7 +109,7 @@ def layout_groups(spec: PipelineSpec, doc: PositionedYaml, stages: dict, order: 
     Parameters
     ----------
     stages : dict
-        Node name → its :class:`~lfgraph.stage.Stage` instance (nodes whose plugin failed to
+        Node name → its :class:`~lfgraph.plugins.stage.Stage` instance (nodes whose plugin failed to
         load are absent and not checked).
     order : list of str
         The toposorted node names (empty after a cycle: the capture sets are then not computed).

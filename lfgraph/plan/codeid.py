@@ -22,7 +22,7 @@ import threading
 from functools import lru_cache
 from pathlib import Path
 
-from lfgraph.fingerprint import file_sha256
+from lfgraph.core.fingerprint import file_sha256
 
 ENGINE_PACKAGE = "lfgraph"
 

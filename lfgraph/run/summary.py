@@ -12,7 +12,7 @@ from __future__ import annotations
 import shutil
 from collections import Counter
 
-from lfgraph.outcomes import COMPUTED, FAILED, REUSED, SKIPPED, STATUSES, NodeResult
+from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED, STATUSES, NodeResult
 
 #: Most table rows (captures or nodes) and failure lines printed; the rest is folded.
 MAX_ROWS = 16

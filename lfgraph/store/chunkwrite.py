@@ -3,7 +3,7 @@ chunk's bytes and their CRC-32C, as zarr's ``bytes → crc32c`` pipeline writes 
 
 zarr's own write path (an asyncio event loop, a task per chunk, buffer copies between codecs,
 google-crc32c) costs ≈ 8× ``numpy.save`` of the same bytes on a light field. For the layout
-:func:`lfgraph.store.codec_encoding` gives large float arrays, :func:`write_raw_chunks` writes
+:func:`lfgraph.store.stores.codec_encoding` gives large float arrays, :func:`write_raw_chunks` writes
 the chunk files itself, in a thread pool (file writes and the hardware CRC-32C release the GIL),
 after xarray wrote the arrays' metadata — so the metadata is exactly xarray's and zarr's, and
 any zarr reader reads the store. The array's metadata as written is checked first: anything but
@@ -21,8 +21,8 @@ from pathlib import Path
 import crc32c
 import numpy as np
 
-# RAW: the codec pipeline this writer writes (and lfgraph.chunkread reads straight into the output)
-from lfgraph.chunkread import IO_THREADS, RAW, codec_names, fill_value, regular_little_endian
+# RAW: the codec pipeline this writer writes (and lfgraph.store.chunkread reads straight into the output)
+from lfgraph.store.chunkread import IO_THREADS, RAW, codec_names, fill_value, regular_little_endian
 
 
 def raw_layout(meta: dict) -> bool:

@@ -6,12 +6,12 @@ manifest of every file) and only then renamed into place, so a failed or interru
 never leaves a store that looks complete and never destroys the previous complete one. The
 previous store is moved aside for the rename and put back if the rename fails. Every array is
 written with :data:`CODECS`, which ends in a ``crc32c`` checksum of each chunk; a store is
-reused or read only after :func:`lfgraph.integrity.check_store` found it intact (see
-:mod:`lfgraph.integrity`), and nothing lfgraph did not write is ever replaced (see
-:mod:`lfgraph.ownership`).
+reused or read only after :func:`lfgraph.store.integrity.check_store` found it intact (see
+:mod:`lfgraph.store.integrity`), and nothing lfgraph did not write is ever replaced (see
+:mod:`lfgraph.store.ownership`).
 
 Temporaries are hidden siblings named ``.{name}.{kind}~{host}~{pid}~{token}``. Every writer
-holds the node's write lock (:mod:`lfgraph.locks`), so whoever holds it knows the node's
+holds the node's write lock (:mod:`lfgraph.core.locks`), so whoever holds it knows the node's
 temporaries are a dead writer's: :func:`recover_stale` removes them (only those carrying
 lfgraph's marker) and puts back a previous store or side-file folder that was moved aside. A
 node's side-file folder is rewritten under :func:`replacing_folder`: a failing stage leaves the
@@ -38,11 +38,11 @@ import xarray as xr
 import zarr
 from zarr.codecs import BloscCodec, Crc32cCodec
 
-from lfgraph.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, UnsafeStore,
+from lfgraph.store.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, UnsafeStore,
                                check_metadata, check_store, read_marker, store_manifest)
-from lfgraph.chunkread import fast_variables
-from lfgraph.locks import try_writing, writing
-from lfgraph.ownership import check_replaceable, finish_files_folder, write_marker
+from lfgraph.store.chunkread import fast_variables
+from lfgraph.core.locks import try_writing, writing
+from lfgraph.store.ownership import check_replaceable, finish_files_folder, write_marker
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT, ATTR_STORE_BYTES
 
 #: Dims chunked to one element per chunk: a chunk is one view, one α slice, one ROI.
@@ -78,7 +78,7 @@ def codec_encoding(var: xr.Variable | xr.DataArray | None = None) -> dict[str, A
     """The codec pipeline of an array lfgraph writes (tune compression here).
 
     Returns xarray/zarr v3 encoding keys. The last compressor must stay ``crc32c``: it appends
-    each chunk's checksum that :func:`lfgraph.integrity.check_store` verifies. A large
+    each chunk's checksum that :func:`lfgraph.store.integrity.check_store` verifies. A large
     floating-point array (``var`` of a float dtype, at least :data:`RAW_FLOAT_BYTES`) gets
     ``bytes → crc32c`` alone — written and read by lfgraph's threaded chunk writer and reader —
     unless Blosc LZ4 + shuffle shrinks a sample of it (8 pieces of 512 KiB spread over the
@@ -157,7 +157,7 @@ def open_store(path: Path, *, verify: bool = False, chunks: Any = None) -> xr.Da
 
     Raises
     ------
-    lfgraph.integrity.StoreError
+    lfgraph.store.integrity.StoreError
         Not a complete lfgraph store, corrupt (naming the chunk) or unsafe to decode.
     """
     check_store(path, chunks=verify)
@@ -173,7 +173,7 @@ def open_input(path: Path) -> xr.Dataset:
     numpy-backed, its size in the attrs.
 
     Every chunk the stage reads is read once and verified once: arrays of lfgraph's own codec
-    pipeline through :class:`lfgraph.chunkread.VerifiedChunks` (CRC-32C checked, then
+    pipeline through :class:`lfgraph.store.chunkread.VerifiedChunks` (CRC-32C checked, then
     Blosc-decoded into the output; a mismatch raises :class:`CorruptStore` naming store and
     chunk), any other by zarr's ``crc32c`` codec as it decodes (:func:`locate_corruption` turns
     that codec's error into one naming store and chunk).
@@ -228,7 +228,7 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
 
     Raises
     ------
-    lfgraph.ownership.NotOwned
+    lfgraph.store.ownership.NotOwned
         Something lfgraph did not write is at ``path``: nothing is written.
     """
     path = Path(path)
@@ -288,9 +288,9 @@ def _raw_placeholders(ds: xr.Dataset, encoding: dict) -> tuple[xr.Dataset, dict[
 
 
 def _write_raw(store: Path, raw: dict[str, np.ndarray]) -> None:
-    """The chunks of the uncompressed arrays (:mod:`lfgraph.chunkwrite`); one whose metadata is
+    """The chunks of the uncompressed arrays (:mod:`lfgraph.store.chunkwrite`); one whose metadata is
     not that layout after all is written by zarr."""
-    from lfgraph.chunkwrite import raw_layout, write_raw_chunks
+    from lfgraph.store.chunkwrite import raw_layout, write_raw_chunks
 
     for name, values in raw.items():
         if raw_layout(json.loads((store / name / "zarr.json").read_text())):
@@ -320,7 +320,7 @@ def replacing_folder(path: Path) -> Iterator[Path]:
     """Let the block write a fresh ``path`` (a node's side files) without losing the old one.
 
     Under the node's lock, the existing folder (which must be lfgraph's, see
-    :func:`lfgraph.ownership.check_replaceable`) is moved aside and a fresh one, marked
+    :func:`lfgraph.store.ownership.check_replaceable`) is moved aside and a fresh one, marked
     ``writing``, is made. If the block raises, what it wrote is removed and the old folder is
     put back; if it succeeds, the files it wrote are listed in the marker (an empty folder is
     removed) and the old folder is removed. While the block runs a ``pending`` mark lies beside

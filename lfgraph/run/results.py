@@ -1,7 +1,7 @@
 """Per-capture × ROI results gathered from every node of a run: ``results.csv`` and the JSON summary.
 
 The engine knows no stage: it asks each node's stage for its table (:meth:`lfgraph.Stage.table`,
-by default the convention of :func:`lfgraph.stage.roi_table`) and joins the tables on (capture,
+by default the convention of :func:`lfgraph.plugins.stage.roi_table`) and joins the tables on (capture,
 ROI). ``results.csv`` has one row per capture and ROI — a capture without any ROI figure gets
 one row with an empty ``roi`` — with the columns ``capture, roi, status`` first; ``status`` is
 ``ok`` or names the failed / skipped nodes. NaN is written as an empty cell.
@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from lfgraph.outcomes import FAILED, SKIPPED, STATUSES, SUCCEEDED
+from lfgraph.run.outcomes import FAILED, SKIPPED, STATUSES, SUCCEEDED
 
 RESULTS_CSV = "results.csv"
 FIXED_COLUMNS = ("capture", "roi", "status")
@@ -27,10 +27,10 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
 
     Parameters
     ----------
-    plan : lfgraph.compile.Plan
+    plan : lfgraph.plan.compile.Plan
         The compiled pipeline.
-    results : list of lfgraph.execute.NodeResult
-        What :func:`lfgraph.execute.run_plan` returned.
+    results : list of lfgraph.run.execute.NodeResult
+        What :func:`lfgraph.run.execute.run_plan` returned.
 
     Returns
     -------
@@ -75,7 +75,7 @@ def open_unchunked(path: Path):
     """A complete store opened lazily without dask (reading a few ``(roi,)`` values needs none)."""
     import xarray as xr
 
-    from lfgraph.store import is_complete
+    from lfgraph.store.stores import is_complete
 
     if not is_complete(Path(path)):
         raise FileNotFoundError(f"{path}: no complete lfgraph store here")
@@ -115,7 +115,7 @@ def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / RESULTS_CSV
-    from lfgraph.ownership import check_workdir_file, record_workdir_file
+    from lfgraph.store.ownership import check_workdir_file, record_workdir_file
 
     check_workdir_file(workdir, RESULTS_CSV)  # a user's results.csv is never overwritten
     record_workdir_file(workdir, RESULTS_CSV)

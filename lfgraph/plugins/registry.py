@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from lfgraph.core.errors import did_you_mean
-from lfgraph.recipes import Recipe
-from lfgraph.stage import Params, Reader, Stage
+from lfgraph.plugins.recipes import Recipe
+from lfgraph.plugins.stage import Params, Reader, Stage
 
 
 class RegistrationError(ValueError):
@@ -41,7 +41,7 @@ class Registry:
         self._add(self.readers, cls, Reader, plugin=plugin, distribution=distribution, kind="reader")
 
     def register_recipe(self, cls: type, *, plugin: str, distribution: str = "?") -> None:
-        """Register a :class:`~lfgraph.recipes.Recipe` subclass on behalf of entry point ``plugin``."""
+        """Register a :class:`~lfgraph.plugins.recipes.Recipe` subclass on behalf of entry point ``plugin``."""
         self._add(self.recipes, cls, Recipe, plugin=plugin, distribution=distribution, kind="recipe")
 
     def recipe(self, recipe_id: str) -> type[Recipe]:

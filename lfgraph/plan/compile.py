@@ -16,12 +16,12 @@ from lfgraph.config.errors import ConfigError, ConfigErrors
 from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec, name_problem,
                                    template_catalog_dir, validate_model)
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
-from lfgraph.codeid import code_identity
-from lfgraph.fingerprint import FingerprintError, json_value, named_paths, node_fingerprint, select_metadata
-from lfgraph.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
+from lfgraph.plan.codeid import code_identity
+from lfgraph.core.fingerprint import FingerprintError, json_value, named_paths, node_fingerprint, select_metadata
+from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.core.errors import did_you_mean
-from lfgraph.registry import Registry
-from lfgraph.stage import Params, Reader, Stage, StageContext
+from lfgraph.plugins.registry import Registry
+from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
 
 #: The workdir's folder of content-addressed caches shared by all nodes (``StageContext.cache_dir``);
 #: a leading dot, so no capture (names never start with '.') can collide with it.
@@ -43,7 +43,7 @@ class NodeTask:
     context: StageContext
     error: str = ""  # a problem found while planning (e.g. a reader's files are unreadable)
     upstream: tuple[tuple[str, str], ...] = ()  # the (capture, node) task keys this task waits for
-    code: dict = field(default_factory=dict)  # lfgraph.codeid.code_identity of the stage (provenance)
+    code: dict = field(default_factory=dict)  # lfgraph.plan.codeid.code_identity of the stage (provenance)
     #: ``False`` (pipeline ``persist: false``): the output is passed on in memory, never stored
     persist: bool = True
     #: the not-persisted nodes this one reads, by their (never written) store path
