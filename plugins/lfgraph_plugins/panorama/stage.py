@@ -10,30 +10,57 @@ coordinates for the viewer.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
 import xarray as xr
-from pydantic import Field
+from pydantic import AfterValidator, Field, ValidationError, field_validator
 
 from lfgraph import Params, Stage
 from lfgraph.model import STACK_DIMS, STACK_VAR, centre_view, json_attr
 
 PROJECTION_ATTR = "viewer_projection"  # read by vr-viewer
 K_TOLERANCE = 1e-3  # relative difference of camera matrices still taken as one camera
+#: A stated yaw (and a yaw step) is a finite angle in −YAW_BOUND_DEG … +YAW_BOUND_DEG.
+YAW_BOUND_DEG = 180.0
+#: The largest focal length (decoded px) of the cylinder: its width is ≤ 2π × this.
+MAX_FOCAL_PX = 1e5
+
+
+def _bounded_yaw(value: float) -> float:
+    if not (math.isfinite(value) and -YAW_BOUND_DEG <= value <= YAW_BOUND_DEG):
+        raise ValueError(f"a yaw must be a finite angle within ±{YAW_BOUND_DEG:g}°, got {value!r}")
+    return value
+
+
+Yaw = Annotated[float, AfterValidator(_bounded_yaw)]
+
+
+class StatedYaw(Params):
+    """A capture's catalog ``metadata.yaw_deg``: finite, within ±180°."""
+
+    yaw_deg: Yaw | None = None
 
 
 class WideSceneParams(Params):
     yaw: Literal["estimate", "stated"] = Field(
         default="estimate", description="estimate neighbours' yaw from the central views where they overlap, or use the stated yaws")
-    yaw_step_deg: float | None = Field(
+    yaw_step_deg: Yaw | None = Field(
         default=None, description="stated yaw between neighbours (e.g. a calibrated yaw_step_deg, or the paper's 36.67°) "
-                                  "when the captures' metadata give no yaw_deg")
+                                  "when the captures' metadata give no yaw_deg; finite, non-zero, within ±180°")
     min_overlap: Annotated[float, Field(ge=0, le=1)] = Field(
         default=0.2, description="least shared fraction of the view width for an estimate to be used")
     feather_px: Annotated[float, Field(ge=1)] = Field(default=16.0, description="seam blending ramp width")
-    focal_px: Annotated[float, Field(gt=0)] | None = Field(
+    focal_px: Annotated[float, Field(gt=0, le=MAX_FOCAL_PX, allow_inf_nan=False)] | None = Field(
         default=None, description="focal length in decoded pixels when the captures carry no central-view calibration")
+
+    @field_validator("yaw_step_deg")
+    @classmethod
+    def _step_turns(cls, value):
+        if value == 0:
+            raise ValueError("yaw_step_deg 0 lays every capture in one direction: give a non-zero step within ±180°")
+        return value
 
 
 class WideScene(Stage):
@@ -84,9 +111,11 @@ class WideScene(Stage):
         fov = inputs.get("fov")
         if step is None and fov is not None and "yaw_step_deg" in fov:  # the FOV calibration's yaw step
             step = float(fov["yaw_step_deg"].values)
-        stated = [_stated_yaw(ctx.member_metadata.get(m, {}), step, i, len(members)) for i, m in enumerate(members)]
+        stated = [_stated_yaw(_checked_yaw(ctx.member_metadata.get(m, {}), m, where), step, i, len(members))
+                  for i, m in enumerate(members)]
         _, ny, nx, _ = shapes[members[0]]
         hfov = float(np.degrees(np.arctan((nx - 0.5 - k[0, 2]) / k[0, 0]) - np.arctan((-0.5 - k[0, 2]) / k[0, 0])))
+        _check_stated_directions(members, stated, where)
         centres = {m: _central_view(views[m]) for m in members}
         steps, sources, estimates = [], [], []
         for a, b, sa, sb in zip(members, members[1:], stated, stated[1:]):
@@ -117,6 +146,7 @@ class WideScene(Stage):
         mid = (len(members) - 1) // 2
         anchor = stated[mid] if stated[mid] is not None else 0.0
         yaws = yaws - yaws[mid] + anchor
+        _check_one_turn(members, yaws, sources, hfov, where)  # before the cylinder is allocated
         images = [np.asarray(stacks[m][STACK_VAR].values, np.float32) for m in members]
         wide, coverage, geo = merge_on_cylinder(images, yaws_deg=list(yaws), k=k, feather=params.feather_px)
         data = {STACK_VAR: (STACK_DIMS, wide), "coverage": (("y", "x"), coverage),
@@ -156,6 +186,41 @@ def _camera_matrix(views: xr.Dataset, stack: xr.Dataset, metadata, params: WideS
         raise ValueError("no camera matrix: give metadata.calibration.camera_matrix or params.focal_px")
     _, ny, nx, _ = shape
     return np.array([[params.focal_px, 0, (nx - 1) / 2], [0, params.focal_px, (ny - 1) / 2], [0, 0, 1.0]])
+
+
+def _checked_yaw(metadata, member: str, where: str):
+    """The capture's metadata with ``yaw_deg`` validated by :class:`StatedYaw` (finite, ±180°)."""
+    value = metadata.get("yaw_deg")
+    if value is None:
+        return metadata
+    try:
+        StatedYaw(yaw_deg=value)
+    except ValidationError as exc:
+        raise ValueError(f"{where}: capture {member!r}: metadata.yaw_deg = {value!r}: "
+                         f"{exc.errors()[0]['msg'].removeprefix('Value error, ')}") from None
+    return metadata
+
+
+def _check_stated_directions(members, stated, where: str) -> None:
+    """Two captures stated in one direction (mod 360°) would be laid on top of each other."""
+    seen: dict[float, str] = {}
+    for m, yaw in zip(members, stated):
+        if yaw is None:
+            continue
+        key = round(yaw % 360.0, 9) % 360.0
+        if key in seen:
+            raise ValueError(f"{where}: captures {seen[key]!r} and {m!r} are stated at one direction "
+                             f"(metadata.yaw_deg / yaw_step_deg {yaw:g}°): each capture needs its own yaw")
+        seen[key] = m
+
+
+def _check_one_turn(members, yaws, sources, hfov: float, where: str) -> None:
+    """The captures' yaws plus one view must fit in one turn of the cylinder."""
+    span = float(np.max(yaws) - np.min(yaws)) + hfov
+    if not span <= 360.0:
+        listed = ", ".join(f"{m} {y:+.2f}°" for m, y in zip(members, yaws))
+        raise ValueError(f"{where}: the yaws ({listed}; pairs {', '.join(sources)}) plus one view of {hfov:.1f}° span "
+                         f"{span:.1f}°, more than one turn (360°) of the cylinder: check metadata.yaw_deg / yaw_step_deg")
 
 
 def _stated_yaw(metadata, step: float | None, index: int, n: int) -> float | None:
