@@ -166,6 +166,23 @@ def named_paths(args: Any, *, base: Path | None = None) -> list[Path]:
     return list(dict.fromkeys(found))
 
 
+def size_problem(paths: Iterable[Path], bound, *, reader: str) -> str:
+    """``""``, or a message naming the first file (also inside a named folder) larger than
+    ``bound(file)`` bytes, its size and the bound; only sizes are read, never content."""
+    for path in paths:
+        path = Path(path)
+        try:
+            files = [f for f in sorted(path.rglob("*")) if f.is_file()] if path.is_dir() else [path]
+            for f in files:
+                size, limit = f.stat().st_size, int(bound(f))
+                if size > limit:
+                    return (f"InputError: {f}: {size / 1024**3:.3g} GiB, larger than the {limit / 1024**3:.3g} GiB "
+                            f"reader {reader!r} accepts (checked before reading or hashing it)")
+        except OSError:
+            continue
+    return ""
+
+
 def select_metadata(metadata: dict | None, keys: Iterable[str] | None) -> dict:
     """The part of a capture's metadata a stage reads: ``keys`` of it, or all when ``None``."""
     metadata = dict(metadata or {})

@@ -17,7 +17,8 @@ from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, Stage
                                    template_catalog_dir, validate_model)
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.plan.codeid import code_identity
-from lfgraph.core.fingerprint import FingerprintError, json_value, named_paths, node_fingerprint, select_metadata
+from lfgraph.core.fingerprint import (FingerprintError, json_value, named_paths, node_fingerprint, select_metadata,
+                                      size_problem)
 from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.core.errors import did_you_mean
 from lfgraph.plugins.registry import Registry
@@ -434,6 +435,8 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, in
         # declares (after its own checks in source_files passed)
         files = list(dict.fromkeys([*map(Path, files), *named_paths(params.model_dump(mode="json"),
                                                                       base=ctx.catalog_dir)]))
+        error = size_problem(files, type(stage).size_bound, reader=stage.id)  # before any is hashed
+        files = [] if error else files
     try:
         fp = node_fingerprint(stage_id=f"{dist}:{stage.id}", version=stage.version,
                               params=params.model_dump(mode="json"), inputs=input_fps, files=files,

@@ -151,6 +151,14 @@ class Reader(Stage):
     """
 
     patterns: ClassVar[tuple[str, ...]] = ()
+    #: Largest input file accepted (each file the reader names, also inside a folder): checked by
+    #: size before any content is read or hashed for the cache key.
+    max_file_bytes: ClassVar[int] = 16 * 1024**3
+
+    @classmethod
+    def size_bound(cls, path: Path) -> int:
+        """The largest size in bytes accepted for the input file ``path`` (default :attr:`max_file_bytes`)."""
+        return cls.max_file_bytes
 
     @classmethod
     def guess_can_open(cls, path: Path) -> bool:

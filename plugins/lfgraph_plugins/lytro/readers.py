@@ -58,6 +58,13 @@ class LytroLfrReader(Reader):
         return read_magic(path, len(LFP_MAGIC)) == LFP_MAGIC
 
     @classmethod
+    def size_bound(cls, path):
+        """A container (by its magic) is read into memory: at most ``MAX_CONTAINER_BYTES``."""
+        from lfgraph_plugins.lytro.bounds import MAX_CONTAINER_BYTES
+
+        return MAX_CONTAINER_BYTES if cls.guess_can_open(path) else cls.max_file_bytes
+
+    @classmethod
     def catalog_args(cls, path, *, white=None):
         args = {"path": str(path)}
         if white is not None:
