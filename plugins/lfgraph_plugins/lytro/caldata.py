@@ -30,6 +30,29 @@ def _open(archive: Path) -> tarfile.TarFile:
         raise ValueError(f"{archive}: cannot read the calibration archive: {exc.strerror or exc}") from None
 
 
+def unsafe_member(name: str) -> str:
+    """Why a member name cannot be taken as a path inside the archive (``""``: it can).
+
+    The camera's archives hold relative names (``unitdata/MOD_0000.RAW``). An absolute name or a
+    ``..`` component would point outside the archive: such an archive is refused up front, naming
+    the member, rather than later failing on a path that leaves it.
+    """
+    pure = PurePosixPath(name)
+    if pure.is_absolute() or name.startswith(("/", "\\")) or (len(name) > 1 and name[0].isalpha() and name[1] == ":"):
+        return "an absolute name"
+    if ".." in pure.parts or ".." in name.replace("\\", "/").split("/"):
+        return "a '..' component"
+    return ""
+
+
+def _check_names(archive: Path, names) -> None:
+    for name in names:
+        why = unsafe_member(name)
+        if why:
+            raise ValueError(f"{archive}: member {name!r} has {why}; a camera's caldata-*.tar holds relative names "
+                             f"such as unitdata/MOD_0000.RAW — this archive is not one (refused before any member is read)")
+
+
 def _json_text(data: bytes) -> str:
     """Sidecar text; Lytro's ``.TXT`` files may carry bytes after the closing brace."""
     text = data.decode("utf-8", errors="replace").strip("\x00 \r\n\t")
@@ -44,15 +67,17 @@ def scan_caldata(archive: str | Path) -> list[tuple[Path, Path, str]]:
     Raises
     ------
     ValueError
-        When the file is not a readable tar (corrupt or truncated: the message names it), or
-        a sidecar is too large.
+        When the file is not a readable tar (corrupt or truncated: the message names it), a
+        member name is absolute or holds ``..`` (named), or a sidecar is too large.
     """
     archive = Path(archive)
     with _open(archive) as tar:
         try:
-            members = {m.name: m for m in tar.getmembers() if m.isfile()}
+            every = tar.getmembers()
         except (tarfile.TarError, EOFError, OSError) as exc:
             raise ValueError(f"{archive}: corrupt or truncated tar archive: {exc}") from None
+        _check_names(archive, [m.name for m in every])
+        members = {m.name: m for m in every if m.isfile()}
         entries = []
         for name in sorted(members):
             pure = PurePosixPath(name)
@@ -82,6 +107,7 @@ def _read(tar: tarfile.TarFile, member: tarfile.TarInfo, archive: Path) -> bytes
 def read_member(archive: str | Path, name: str) -> bytes:
     """The bytes of member ``name`` of ``archive``, read in place (no extraction)."""
     archive = Path(archive)
+    _check_names(archive, [name])
     with _open(archive) as tar:
         try:
             member = tar.getmember(name)
