@@ -59,6 +59,7 @@ nav:
       - Notebooks (the ds.lf accessor): guide/notebooks.md
       - Stores: guide/stores.md
       - Faults and hostile input: guide/robustness.md
+      - "Reliability: bad evidence refused": guide/reliability.md
       - Groups: guide/groups.md
       - HTML report: guide/report.md
       - Depth maps: guide/depth.md

@@ -104,11 +104,11 @@ def fit_alpha_distance(z_mm: np.ndarray, alpha: np.ndarray, *, names: list[str] 
         p, cov = _curve_fit(z, al, z0_mm)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
         raise DepthCalibrationError(f"α(z) = a − b/(z − z0) could not be fitted to {', '.join(names)} "
-                                    f"(distances {z.min():g}–{z.max():g} mm, α {al.min():+.3f}…{al.max():+.3f}): "
+                                    f"(distances {z.min():g}–{z.max():g} mm, α {al.min():+.4f}…{al.max():+.4f}): "
                                     f"{exc}") from None
     if not np.all(np.isfinite(cov)):
         raise DepthCalibrationError(f"α(z) = a − b/(z − z0) is not determined by {', '.join(names)} (distances "
-                                    f"{z.min():g}–{z.max():g} mm, α {al.min():+.3f}…{al.max():+.3f}): the fit's "
+                                    f"{z.min():g}–{z.max():g} mm, α {al.min():+.4f}…{al.max():+.4f}): the fit's "
                                     f"covariance is infinite — α barely changes over the sweep")
     res = al - (p[0] - p[1] / (z - p[2]))
     dof = max(1, len(z) - (2 if z0_mm is not None else 3))
