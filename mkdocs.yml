@@ -57,6 +57,7 @@ nav:
       - "lfgraph decode": guide/decode.md
       - xarray backend and lfgraph.open: guide/xarray.md
       - Notebooks (the ds.lf accessor): guide/notebooks.md
+      - napari plugin: guide/napari.md
       - Stores: guide/stores.md
       - Faults and hostile input: guide/robustness.md
       - "Reliability: bad evidence refused": guide/reliability.md
