@@ -73,6 +73,7 @@ nav:
   - Plugin tutorial: tutorial.md
   - Architecture: architecture.md
   - Reference:
+      - Command line: reference/cli.md
       - Stages: reference/stages.md
       - Readers: reference/readers.md
       - Recipes: reference/recipes.md

@@ -185,6 +185,27 @@ def _anchor(sid: str) -> str:
     return re.sub(r"[^a-z0-9-]+", "-", sid.lower()).strip("-")
 
 
+# --------------------------------------------------------------------------- the command line
+def cli_page() -> str:
+    """``lfgraph --help`` and every command's help (the plugins' commands too), as argparse prints it."""
+    import argparse
+
+    import lfgraph.cli as cli
+    from lfgraph.hookspecs import CommandContext
+
+    context = CommandContext(argparse.RawDescriptionHelpFormatter, cli.EPILOG, cli.load_registry)
+    parser = cli.build_parser(context)
+    parser.prog = "lfgraph"
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    lines = ["# Command line", "",
+             "*Generated at build time from the installed `lfgraph` command and plugins; never edited by "
+             "hand.* Commands a plugin contributes (hook `lfgraph_add_commands`) appear here like the "
+             "engine's.", "", "```text", parser.format_help().rstrip(), "```", ""]
+    for name, sub in commands.items():
+        lines += [f"## `lfgraph {name}` {{#{_anchor(name)}}}", "", "```text", sub.format_help().rstrip(), "```", ""]
+    return "\n".join(lines) + "\n"
+
+
 # --------------------------------------------------------------------------- generated sections
 def model_docstring() -> str:
     """:mod:`lfgraph.model`'s docstring as Markdown (numpydoc headings → ``###``)."""
@@ -279,6 +300,7 @@ def on_files(files, config):
 
     plugins = load()
     pages = reference_pages(plugins)
+    pages["reference/cli.md"] = cli_page()
     for problem in problems(plugins, pages):
         log.warning(problem)
     for uri, text in pages.items():

@@ -42,3 +42,9 @@ def test_a_registered_id_missing_from_the_pages_is_a_problem():
     pages = ref.reference_pages(plugins)
     pages["reference/stages.md"] = pages["reference/stages.md"].replace("## `focal-stack`", "## focal")
     assert any("'focal-stack'" in p for p in ref.problems(plugins, pages))
+
+
+def test_the_command_line_page_has_every_command_a_plugin_contributes_too():
+    text = hook().cli_page()
+    for command in ("run", "validate", "plugins", "catalog", "inspect", "decode"):
+        assert f"## `lfgraph {command}`" in text and f"usage: lfgraph {command}" in text, command
