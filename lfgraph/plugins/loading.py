@@ -64,7 +64,7 @@ def load_plugins() -> Plugins:
         The manager, a registry of stages and readers, and one :class:`PluginInfo` per entry
         point. Import or registration errors are recorded and warned about, never raised.
     """
-    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm = _Manager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
     registry = Registry()
     infos: list[PluginInfo] = []
@@ -87,7 +87,7 @@ def load_plugins() -> Plugins:
         try:
             module = ep.load()
             pm.register(module, name=ep.name)
-            pending = _collect_registrations(module)
+            pending = _collect_registrations(pm, ep.name)
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - a broken plugin must not break the CLI
             message = f"{type(exc).__name__}: {exc}"
             warnings.warn(f"lfgraph plugin {ep.name!r} ({ep.value}) failed to load: {message}",
@@ -106,14 +106,27 @@ def load_plugins() -> Plugins:
     return Plugins(pm, registry, infos)
 
 
-def _collect_registrations(module) -> list[tuple[str, type]]:
-    """Call one plugin's register hooks; return what it registered, in order."""
+class _Manager(pluggy.PluginManager):
+    """pluggy's manager; a plugin's ``lfgraph_*`` function is a hook even without ``@hookimpl``
+    (as pytest takes ``pytest_*`` functions), as it always was here."""
+
+    def parse_hookimpl_opts(self, plugin, name: str):
+        opts = super().parse_hookimpl_opts(plugin, name)
+        if opts is None and name.startswith("lfgraph_") and callable(getattr(plugin, name, None)):
+            opts = {"wrapper": False, "hookwrapper": False, "optionalhook": False, "tryfirst": False,
+                    "trylast": False, "specname": None}
+        return opts
+
+
+def _collect_registrations(pm: pluggy.PluginManager, name: str) -> list[tuple[str, type]]:
+    """Call plugin ``name``'s register hooks through pluggy (that plugin alone); return what it
+    registered, in order."""
     pending: list[tuple[str, type]] = []
+    others = [p for n, p in pm.list_name_plugin() if n != name]
     for hook_name, kind in (("lfgraph_register_stages", "stage"), ("lfgraph_register_readers", "reader"),
                             ("lfgraph_register_recipes", "recipe")):
-        impl = getattr(module, hook_name, None)
-        if impl is not None:
-            impl(register=lambda cls, _kind=kind: pending.append((_kind, cls)))
+        caller = pm.subset_hook_caller(hook_name, remove_plugins=others)
+        caller(register=lambda cls, _kind=kind: pending.append((_kind, cls)))
     return pending
 
 
