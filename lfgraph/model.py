@@ -67,14 +67,13 @@ LF_VAR = "lf"
 WEIGHT_VAR = "weight"
 FOCAL_STACK_VAR = "focal_stack"
 LEGACY_FOCAL_STACK_VAR = "stack"  # stores written before the rename; read, never written
-STACK_VAR = FOCAL_STACK_VAR  # old name of the constant, kept for third-party stages
 RAW_VAR = "raw"
 WHITE_VAR = "white"  # white image (same sensor, diffuser) beside ``raw``
 DARK_VAR = "dark"  # dark frame beside ``raw``
 
 LF_DIMS = ("u", "v", "y", "x", "channel")
 WEIGHT_DIMS = ("u", "v", "y", "x")
-STACK_DIMS = ("alpha", "y", "x", "channel")
+FOCAL_STACK_DIMS = ("alpha", "y", "x", "channel")
 IMAGE_DIMS = ("y", "x", "channel")
 RAW_DIMS = ("row", "col")
 
@@ -175,9 +174,9 @@ def centre_index_of_offsets(offsets) -> int:
 def focal_stack_of(ds: xr.Dataset) -> xr.DataArray:
     """The focal-stack variable of a store: ``focal_stack``, or ``stack`` in older stores."""
     for name in (FOCAL_STACK_VAR, LEGACY_FOCAL_STACK_VAR):
-        if name in ds.data_vars and tuple(ds[name].dims) == STACK_DIMS:
+        if name in ds.data_vars and tuple(ds[name].dims) == FOCAL_STACK_DIMS:
             return ds[name]
-    raise ValueError(f"no {FOCAL_STACK_VAR!r} variable with dims {STACK_DIMS} (has {sorted(ds.data_vars)})")
+    raise ValueError(f"no {FOCAL_STACK_VAR!r} variable with dims {FOCAL_STACK_DIMS} (has {sorted(ds.data_vars)})")
 
 
 def make_light_field(
@@ -270,9 +269,19 @@ _MOVED = {"alpha_from_lftoolbox_shiftsum_slope": "lfgraph_plugins.baselines.alph
           "VIEW_FILE_STEM": "lfgraph_plugins.export.names", "view_file_stem": "lfgraph_plugins.export.names"}
 
 
+#: Old names of constants of this module (deprecated aliases, one release).
+_RENAMED = {"STACK_VAR": "FOCAL_STACK_VAR", "STACK_DIMS": "FOCAL_STACK_DIMS"}
+
+
 def __getattr__(name: str):
+    import warnings
+
     from lfgraph.core.deprecation import moved
 
+    if name in _RENAMED:
+        warnings.warn(f"{__name__}.{name} is now {__name__}.{_RENAMED[name]}; the old name goes in the next release",
+                      DeprecationWarning, stacklevel=2)
+        return globals()[_RENAMED[name]]
     return moved(__name__, name, _MOVED)
 
 

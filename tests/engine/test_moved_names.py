@@ -26,6 +26,14 @@ def test_the_old_name_warns_and_is_the_new_one(old, name, new):
     assert name not in vars(importlib.import_module(old))  # not defined twice
 
 
+@pytest.mark.parametrize(("old", "new"), [("STACK_VAR", "FOCAL_STACK_VAR"), ("STACK_DIMS", "FOCAL_STACK_DIMS")])
+def test_the_focal_stacks_old_constant_names_warn(old, new):
+    import lfgraph.model
+
+    with pytest.warns(DeprecationWarning, match=rf"lfgraph.model.{old} is now lfgraph.model.{new}"):
+        assert getattr(lfgraph.model, old) == getattr(lfgraph.model, new)
+
+
 def test_an_unknown_name_is_still_an_attribute_error():
     import lfgraph.model
 

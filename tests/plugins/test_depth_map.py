@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfgraph.model import STACK_VAR, make_light_field
+from lfgraph.model import FOCAL_STACK_VAR, make_light_field
 from lfgraph.plugins.stage import StageContext
 from lfgraph.testing import shared_data
 from lfgraph_plugins.depth.estimate import estimate_alpha_map
@@ -192,7 +192,7 @@ def test_unknown_data_cost_is_an_error():
 
     lf_ds, stack_ds = _scene_inputs()
     with pytest.raises(ValueError, match=r"data_cost must be one of \('gradient', 'colour'\), got 'census'"):
-        estimate_alpha_map(lf_ds["lf"].values, stack_ds[STACK_VAR].values, alphas=stack_ds["alpha"].values,
+        estimate_alpha_map(lf_ds["lf"].values, stack_ds[FOCAL_STACK_VAR].values, alphas=stack_ds["alpha"].values,
                            u=lf_ds["u"].values, v=lf_ds["v"].values, settings=DepthSettings(data_cost="census"))
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lfgraph.model import STACK_VAR, make_light_field
+from lfgraph.model import FOCAL_STACK_VAR, make_light_field
 from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.panorama.stage import WideScene
 
@@ -64,7 +64,7 @@ def _inputs(yaws, *, size=(H, W)):
             tex, dots = tex[: size[0], : size[1]], dots[: size[0], : size[1]]
         img = np.stack([tex, dots])[..., None].repeat(3, -1)  # two "depths": texture, marker dots
         name = f"cap{i}"
-        stacks[name] = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), img.astype(np.float32))},
+        stacks[name] = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), img.astype(np.float32))},
                                   coords={"alpha": [0.0, 0.5], "channel": ["R", "G", "B"]})
         views[name] = make_light_field(tex[None, None, ..., None])
     return {"stack": stacks, "views": views}
@@ -99,7 +99,7 @@ def test_estimated_yaw_and_merged_points_match_one_wide_camera():
     proj = out.attrs["viewer_projection"]
     theta0, f, cy = proj["theta0_rad"], proj["focal_px"], K[1, 2]
     truth = np.array([((math.radians(az) - theta0) * f, cy + f * math.tan(math.radians(el))) for az, el in DOTS])
-    found = _dot_centroids(out[STACK_VAR].values[1, ..., 0], truth)
+    found = _dot_centroids(out[FOCAL_STACK_VAR].values[1, ..., 0], truth)
     err = np.hypot(*(found - truth).T)
     print("dot position error in the merged image (px):", np.round(err, 3))
     assert err.max() < 1.0
@@ -119,7 +119,7 @@ def test_paper_step_without_overlap_uses_the_stated_yaw_and_keeps_gaps():
     widths = [len(r) for r in runs if len(r) and r[0] > 0 and r[-1] < inner]  # not the outer half-pixel columns
     expected = math.radians(step - HFOV) * FX  # 35 px of nothing between neighbours
     assert len(widths) == 2 and all(abs(w - expected) <= 2 for w in widths), (widths, expected)
-    assert (out[STACK_VAR].values[:, :, gap_cols] == 0).all()  # gaps shown as gaps
+    assert (out[FOCAL_STACK_VAR].values[:, :, gap_cols] == 0).all()  # gaps shown as gaps
 
 
 def test_no_overlap_and_no_stated_yaw_is_an_error():

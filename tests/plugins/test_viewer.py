@@ -16,7 +16,7 @@ import xarray as xr
 
 from browser import open_offline
 from lfgraph.cli import main
-from lfgraph.model import STACK_VAR
+from lfgraph.model import FOCAL_STACK_VAR
 from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.viewer.stage import VrViewer
 
@@ -207,7 +207,7 @@ def test_viewer_without_depth_images_names_the_store(tmp_path):
 
 
 def test_nan_depth_map_is_an_error(tmp_path):
-    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), np.full((2, 4, 4, 3), 0.5, np.float32))},
+    stack = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), np.full((2, 4, 4, 3), 0.5, np.float32))},
                        coords={"alpha": [0.0, 0.5]})
     depth = xr.Dataset({"alpha_map": (("y", "x"), np.full((4, 4), np.nan, np.float32))},
                        attrs={"lfgraph:stage": "depth-map"})
@@ -219,7 +219,7 @@ def test_nan_depth_map_is_an_error(tmp_path):
 
 def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
     rng = np.random.default_rng(0)
-    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), rng.random((3, 40, 60, 3)).astype(np.float32))},
+    stack = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), rng.random((3, 40, 60, 3)).astype(np.float32))},
                        coords={"alpha": [-0.5, 0.0, 0.5]})
     a, b, z0 = 2.0, 150.0, 18.8  # α(z) = a − b/(z − z0), z in mm (a depth calibration's model)
     amap = np.full((40, 60), -0.5, np.float32)

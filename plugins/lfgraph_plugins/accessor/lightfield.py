@@ -38,7 +38,7 @@ from typing import Sequence
 import numpy as np
 import xarray as xr
 
-from lfgraph.model import ATTR_ROIS, FOCAL_STACK_VAR, LF_DIMS, LF_VAR, STACK_DIMS, WEIGHT_VAR, centre_view
+from lfgraph.model import ATTR_ROIS, FOCAL_STACK_VAR, LF_DIMS, LF_VAR, FOCAL_STACK_DIMS, WEIGHT_VAR, centre_view
 
 #: Tolerance when matching an α to a focal stack's ``alpha`` coordinate.
 ALPHA_MATCH_TOL = 1e-6
@@ -63,8 +63,8 @@ def _require(ds: xr.Dataset, var: str, dims: tuple[str, ...], what: str) -> xr.D
 def _stack_var(ds: xr.Dataset, what: str) -> xr.DataArray:
     """The focal-stack variable (``focal_stack``, or ``stack`` of older stores)."""
     if FOCAL_STACK_VAR not in ds.data_vars and "stack" in ds.data_vars:
-        return _require(ds, "stack", STACK_DIMS, what)
-    return _require(ds, FOCAL_STACK_VAR, STACK_DIMS, what)
+        return _require(ds, "stack", FOCAL_STACK_DIMS, what)
+    return _require(ds, FOCAL_STACK_VAR, FOCAL_STACK_DIMS, what)
 
 
 def _roi_box(ds: xr.Dataset, roi, shape: tuple[int, int]) -> tuple[slice, slice]:

@@ -9,7 +9,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_VAR, json_attr, lf_arrays
+from lfgraph.model import FOCAL_STACK_VAR, json_attr, lf_arrays
 from lfgraph_plugins.depth.settings import DepthSettings
 
 ALPHA_MAP_VAR = "alpha_map"
@@ -60,10 +60,10 @@ class DepthMap(Stage):
 
         lf_ds, stack_ds = inputs["lf"], inputs["stack"]
         where = f"capture {ctx.capture!r}"
-        if STACK_VAR not in stack_ds:
-            raise ValueError(f"{where}: input 'stack' has no variable {STACK_VAR!r} (has {sorted(stack_ds.data_vars)})")
+        if FOCAL_STACK_VAR not in stack_ds:
+            raise ValueError(f"{where}: input 'stack' has no variable {FOCAL_STACK_VAR!r} (has {sorted(stack_ds.data_vars)})")
         lf, _, u, v = lf_arrays(lf_ds)
-        stack = np.asarray(stack_ds[STACK_VAR].values, dtype=np.float32)
+        stack = np.asarray(stack_ds[FOCAL_STACK_VAR].values, dtype=np.float32)
         alphas = np.asarray(stack_ds["alpha"].values, dtype=np.float64)
         if 0 in lf.shape or 0 in stack.shape:
             raise ValueError(f"{where}: empty input (light field {lf.shape}, focal stack {stack.shape})")

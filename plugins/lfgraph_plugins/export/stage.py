@@ -9,10 +9,10 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import FOCAL_STACK_VAR, IMAGE_DIMS, LEGACY_FOCAL_STACK_VAR, STACK_DIMS, json_attr
+from lfgraph.model import FOCAL_STACK_VAR, IMAGE_DIMS, LEGACY_FOCAL_STACK_VAR, FOCAL_STACK_DIMS, json_attr
 
 REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
-EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, FOCAL_STACK_VAR: STACK_DIMS}
+EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, FOCAL_STACK_VAR: FOCAL_STACK_DIMS}
 
 
 def _labels(da: xr.DataArray, dim: str) -> list[str]:
@@ -67,7 +67,7 @@ class ExportPng(Stage):
         if not wanted:
             raise ValueError(
                 f"input 'images': nothing to export — no 'refocused' {REFOCUSED_DIMS}, 'image' {IMAGE_DIMS} "
-                f"or '{FOCAL_STACK_VAR}' {STACK_DIMS} (has {sorted(ds.data_vars)})"
+                f"or '{FOCAL_STACK_VAR}' {FOCAL_STACK_DIMS} (has {sorted(ds.data_vars)})"
             )
         enc = {"transfer": params.transfer, "exposure": params.exposure, "bit_depth": params.bit_depth}
         files: list[str] = []

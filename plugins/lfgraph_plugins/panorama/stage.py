@@ -18,7 +18,7 @@ import xarray as xr
 from pydantic import AfterValidator, Field, ValidationError, field_validator
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_DIMS, STACK_VAR, centre_view, json_attr
+from lfgraph.model import FOCAL_STACK_DIMS, FOCAL_STACK_VAR, centre_view, json_attr
 
 PROJECTION_ATTR = "viewer_projection"  # read by vr-viewer
 K_TOLERANCE = 1e-3  # relative difference of camera matrices still taken as one camera
@@ -74,7 +74,7 @@ class WideScene(Stage):
     optional_inputs = ("search", "depth", "calibration", "fov")  # calibration / fov: the calibration plugin's stores
     group_stage = True
     min_members = 2
-    outputs = {STACK_VAR: STACK_DIMS, "coverage": ("y", "x"), "alpha_map": ("y", "x"), "yaw_deg": ("member",)}
+    outputs = {FOCAL_STACK_VAR: FOCAL_STACK_DIMS, "coverage": ("y", "x"), "alpha_map": ("y", "x"), "yaw_deg": ("member",)}
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.panorama.cylinder import capture_maps, capture_to_wide, merge_on_cylinder
@@ -85,9 +85,9 @@ class WideScene(Stage):
         stacks = {m: inputs["stack"][m] for m in members}
         views = {m: inputs["views"][m] for m in members}
         for m in members:
-            if STACK_VAR not in stacks[m]:
-                raise ValueError(f"{where}: capture {m!r}: input 'stack' has no {STACK_VAR!r} (has {sorted(stacks[m].data_vars)})")
-        shapes = {m: stacks[m][STACK_VAR].shape for m in members}
+            if FOCAL_STACK_VAR not in stacks[m]:
+                raise ValueError(f"{where}: capture {m!r}: input 'stack' has no {FOCAL_STACK_VAR!r} (has {sorted(stacks[m].data_vars)})")
+        shapes = {m: stacks[m][FOCAL_STACK_VAR].shape for m in members}
         if len(set(shapes.values())) != 1:
             raise ValueError(f"{where}: captures differ in size: " + ", ".join(f"{m} {s}" for m, s in shapes.items()))
         grids = {m: tuple(np.round(stacks[m]["alpha"].values, 9)) for m in members}
@@ -147,9 +147,9 @@ class WideScene(Stage):
         anchor = stated[mid] if stated[mid] is not None else 0.0
         yaws = yaws - yaws[mid] + anchor
         _check_one_turn(members, yaws, sources, hfov, where)  # before the cylinder is allocated
-        images = [np.asarray(stacks[m][STACK_VAR].values, np.float32) for m in members]
+        images = [np.asarray(stacks[m][FOCAL_STACK_VAR].values, np.float32) for m in members]
         wide, coverage, geo = merge_on_cylinder(images, yaws_deg=list(yaws), k=k, feather=params.feather_px)
-        data = {STACK_VAR: (STACK_DIMS, wide), "coverage": (("y", "x"), coverage),
+        data = {FOCAL_STACK_VAR: (FOCAL_STACK_DIMS, wide), "coverage": (("y", "x"), coverage),
                 "yaw_deg": (("member",), yaws)}
         depth = inputs.get("depth")
         if depth:

@@ -7,7 +7,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_DIMS, FOCAL_STACK_VAR, json_attr, lf_arrays
+from lfgraph.model import FOCAL_STACK_DIMS, FOCAL_STACK_VAR, json_attr, lf_arrays
 from lfgraph.params import AlphaRange, AlphaSpec, alpha_values
 from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 
@@ -31,7 +31,7 @@ class FocalStack(Stage):
     )
     Params = FocalStackParams
     inputs = ("lf",)
-    outputs = {FOCAL_STACK_VAR: STACK_DIMS, WEIGHT_SUM_VAR: ("alpha", "y", "x")}
+    outputs = {FOCAL_STACK_VAR: FOCAL_STACK_DIMS, WEIGHT_SUM_VAR: ("alpha", "y", "x")}
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.refocus.shift_sum import count_nonfinite, focal_stack  # kernels load when the stage runs
@@ -71,7 +71,7 @@ def stack_dataset(ds: xr.Dataset, stack: np.ndarray, wsum: np.ndarray, alphas) -
     )
     return xr.Dataset(
         {
-            FOCAL_STACK_VAR: (STACK_DIMS, stack),
+            FOCAL_STACK_VAR: (FOCAL_STACK_DIMS, stack),
             WEIGHT_SUM_VAR: (("alpha", "y", "x"), wsum),
         },
         coords={

@@ -10,7 +10,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import STACK_VAR, json_attr
+from lfgraph.model import FOCAL_STACK_VAR, json_attr
 
 #: Horizontal field of view assumed when neither params nor the input's attrs give one: the
 #: Lytro Illum's at f_M = 18.8 mm (seed paper eq. 28 gives 36.67° on the diagonal).
@@ -52,12 +52,12 @@ class VrViewer(Stage):
         where = f"vr-viewer on capture {ctx.capture!r}"
         images = inputs["images"]
         source = _describe("images", images, ctx)
-        if STACK_VAR not in images or images[STACK_VAR].sizes.get("alpha", 0) == 0:
+        if FOCAL_STACK_VAR not in images or images[FOCAL_STACK_VAR].sizes.get("alpha", 0) == 0:
             raise ValueError(
-                f"{where}: {source} holds no depth images (needs variable {STACK_VAR!r} over 'alpha', "
+                f"{where}: {source} holds no depth images (needs variable {FOCAL_STACK_VAR!r} over 'alpha', "
                 f"has {sorted(images.data_vars)}); connect a focal-stack or merged-scene node"
             )
-        stack = np.asarray(images[STACK_VAR].values, np.float32)
+        stack = np.asarray(images[FOCAL_STACK_VAR].values, np.float32)
         alphas = np.asarray(images["alpha"].values, float)
         if not np.isfinite(stack).all():
             raise ValueError(f"{where}: the depth images of {source} hold NaN/inf values")

@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 from pydantic import ValidationError
 
-from lfgraph.model import STACK_VAR, make_light_field
+from lfgraph.model import FOCAL_STACK_VAR, make_light_field
 from lfgraph.stage import StageContext
 from lfgraph_plugins.panorama.stage import WideScene
 
@@ -29,7 +29,7 @@ def _inputs(n):
     stacks, views = {}, {}
     for i in range(n):
         img = rng.random((1, H, W, 3)).astype(np.float32)
-        stacks[f"cap{i}"] = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), img)},
+        stacks[f"cap{i}"] = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), img)},
                                        coords={"alpha": [0.0], "channel": ["R", "G", "B"]})
         views[f"cap{i}"] = make_light_field(img[0][None, None])
     return {"stack": stacks, "views": views}
