@@ -75,9 +75,14 @@ class OfflinePage:
 
 
 def open_offline(browser, path: str | os.PathLike, *, width: int = 1280, height: int = 900,
-                 timeout_ms: int = 60_000) -> OfflinePage:
-    """Open ``path`` (an HTML file) in a fresh context, blocking and recording remote requests."""
-    context = browser.new_context(viewport={"width": width, "height": height}, offline=True)
+                 timeout_ms: int = 60_000, device_scale_factor: float = 1.0) -> OfflinePage:
+    """Open ``path`` (an HTML file) in a fresh context, blocking and recording remote requests.
+
+    ``width`` × ``height`` is the viewport in CSS pixels, ``device_scale_factor`` the page's
+    ``devicePixelRatio`` (screenshots are in device pixels).
+    """
+    context = browser.new_context(viewport={"width": width, "height": height}, offline=True,
+                                  device_scale_factor=device_scale_factor)
     page = context.new_page()
     out = OfflinePage(page)
     page.on("console", lambda msg: out.console_errors.append(msg.text) if msg.type == "error" else None)

@@ -229,3 +229,65 @@ def test_calibration_and_fov_stores_give_camera_and_yaw_step():
     assert np.allclose(out.attrs["camera_matrix"], K)
     with pytest.raises(ValueError, match=r"input 'calibration' has no 'camera_matrix'"):
         WideScene().run({**inputs, "calibration": xr.Dataset()}, WideScene.Params(), ctx)
+
+
+# ---- the merged α map against the scene's depth ----
+# The world is cut into vertical strips by azimuth, each at its own distance, and into an upper
+# and a lower part (the upper 0.1 m nearer per metre of range); a light field's α is its
+# disparity in px per view step (lfgraph.model): a point at distance z seen by views B apart
+# with focal length f px, refocused to the plane at z_f, is sharp at α = f·B·(1/z_f − 1/z)
+# (nearer than the focus plane: α < 0).
+STRIP_EDGES_DEG = [-45.0, -33.0, -24.0, -13.0, -4.0, 7.0, 15.0, 26.0, 34.0, 45.0]
+STRIP_Z_M = [0.22, 0.45, 0.30, 0.60, 0.26, 0.40, 0.20, 0.35, 0.50]
+BASELINE_M, FOCUS_M = 0.002, 0.30
+
+
+def _alpha_of_z(z):
+    return FX * BASELINE_M * (1 / FOCUS_M - 1 / np.asarray(z, float))
+
+
+def _world_alpha(theta, h):
+    """α of the world along azimuth θ (rad) at cylinder height h (per unit range)."""
+    k = np.clip(np.searchsorted(np.radians(STRIP_EDGES_DEG), theta) - 1, 0, len(STRIP_Z_M) - 1)
+    z = np.asarray(STRIP_Z_M)[k] * np.where(h < -0.05, 0.8, 1.0)  # the upper part nearer
+    return _alpha_of_z(z)
+
+
+def _capture_alpha(yaw_deg):
+    """The α each pixel of a capture at yaw ψ sees (its ray turned by R_y(ψ), as in _render)."""
+    ys, xs = np.mgrid[0:H, 0:W].astype(np.float64)
+    r = np.stack([(xs - K[0, 2]) / FX, (ys - K[1, 2]) / FX, np.ones_like(xs)], -1)
+    c, s = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    d = r @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).T
+    rho = np.hypot(d[..., 0], d[..., 2])
+    return _world_alpha(np.arctan2(d[..., 0], d[..., 2]), d[..., 1] / rho).astype(np.float32)
+
+
+def test_merged_alpha_map_is_the_scene_depth_on_the_cylinder():
+    yaws = [-20.0, 0.0, 20.0]
+    inputs = _inputs(yaws)
+    inputs["depth"] = {f"cap{i}": xr.Dataset({"alpha_map": (("y", "x"), _capture_alpha(yaw))})
+                       for i, yaw in enumerate(yaws)}
+    out = WideScene().run(inputs, WideScene.Params(), _ctx(3))
+    merged = out["alpha_map"].values
+    proj = out.attrs["viewer_projection"]
+    theta0, f, cy = proj["theta0_rad"], proj["focal_px"], K[1, 2]
+    rows, cols = np.mgrid[0 : merged.shape[0], 0 : merged.shape[1]].astype(np.float64)
+    theta, h = theta0 + cols / f, (rows - cy) / f  # one cylindrical camera at the common centre
+    truth = _world_alpha(theta, h)
+    seen = out["coverage"].values > 0
+    assert np.isnan(merged[~seen]).all() and np.isfinite(merged[seen]).all()  # gaps are NaN, the rest is α
+    # away from the strip and part edges (a pixel's neighbour may lie across), the depth is exact
+    edge_cols = [(math.radians(e) - theta0) * f for e in STRIP_EDGES_DEG]
+    near_edge = np.min(np.abs(cols[..., None] - np.array(edge_cols)), axis=-1) < 1.5
+    near_edge |= np.abs(h + 0.05) * f < 1.5
+    check = seen & ~near_edge
+    bad = np.abs(merged - truth)[check] > 1e-5
+    print(f"merged α map {merged.shape[1]}×{merged.shape[0]}: {check.sum()} px checked, {bad.sum()} off the scene's α")
+    assert check.sum() > 0.8 * seen.sum() and bad.sum() == 0
+    # every strip the captures see is in the merged map, the outer ones only from the side captures
+    for k, z in enumerate(STRIP_Z_M):
+        c0, c1 = (math.radians(STRIP_EDGES_DEG[k]) - theta0) * f, (math.radians(STRIP_EDGES_DEG[k + 1]) - theta0) * f
+        inside = check & (cols > c0) & (cols < c1) & (h > 0)
+        if c1 > 2 and c0 < merged.shape[1] - 2:
+            assert inside.sum() > 50 and np.allclose(merged[inside], _alpha_of_z(z), atol=1e-5), (k, z)

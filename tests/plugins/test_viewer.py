@@ -45,7 +45,7 @@ stages:
   stack: {plugin: focal-stack, inputs: {lf: source}, params: {alpha: {start: -1.6, stop: 1.6, step: 0.2}}}
   search: {plugin: alpha-search, inputs: {lf: source}}
   depth: {plugin: depth-map, inputs: {lf: source, stack: stack}}
-  viewer: {plugin: vr-viewer, inputs: {images: stack, depth: depth, search: search}}
+  viewer: {plugin: vr-viewer, inputs: {images: stack, depth: depth, search: search}, params: {quality: 100}}
 """
 IWER_ENV = "LFGRAPH_IWER"
 IWER_DEFAULT = Path.home() / ".cache" / "lfgraph-npm" / "node_modules" / "iwer" / "build" / "iwer.js"
@@ -68,72 +68,213 @@ def _open(chromium, page_path, **kw):
     return page
 
 
-def _displayed(page) -> np.ndarray:
-    png = page.page.locator("#view").screenshot(type="png")
-    bgr = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY).astype(np.float64)
+# ---- what is on screen, from the page's geometry alone (never the page's own pan / scale state)
+
+def _boxes(page) -> dict:
+    """CSS boxes of the canvas (the whole scaled scene) and of the stage that clips it."""
+    return page.page.evaluate("""() => {
+        const c = document.getElementById('view').getBoundingClientRect();
+        const s = document.getElementById('stage').getBoundingClientRect();
+        return {canvas: [c.left, c.top, c.width, c.height], stage: [s.left, s.top, s.width, s.height],
+                dpr: window.devicePixelRatio};
+    }""")
 
 
-def _tenengrad(gray: np.ndarray, rect) -> float:
-    y0, y1, x0, x1 = rect
-    win = gray[y0 + 4 : y1 - 4, x0 + 4 : x1 - 4]  # inside the object whatever its parallax
-    gx = cv2.Sobel(win, cv2.CV_64F, 1, 0, ksize=3)[1:-1, 1:-1]
-    gy = cv2.Sobel(win, cv2.CV_64F, 0, 1, ksize=3)[1:-1, 1:-1]
-    return float(np.mean(gx**2 + gy**2))
+def _client_point(page, x: float, y: float, size) -> tuple[float, float]:
+    """Client (CSS) position of scene point ``(x, y)`` (scene ``size = (h, w)``) via the canvas's box."""
+    left, top, width, height = _boxes(page)["canvas"]
+    return left + x * width / size[1], top + y * height / size[0]
 
 
-def _click_scene_pixel(page, x: float, y: float) -> None:
-    box = page.page.locator("#view").bounding_box()
-    pan = page.page.evaluate("() => lfgraphViewer.state.pan")
-    page.page.mouse.click(box["x"] + (x - pan) + 0.5, box["y"] + y + 0.5)
+def _click_scene_pixel(page, x: int, y: int, size) -> None:
+    """Click the centre of scene pixel ``(x, y)``; it must be inside the visible stage."""
+    cx, cy = _client_point(page, x + 0.5, y + 0.5, size)
+    sl, st, sw, sh = _boxes(page)["stage"]
+    assert sl <= cx < sl + sw and st <= cy < st + sh, f"scene pixel {(x, y)} is not on screen"
+    page.page.mouse.click(cx, cy)
 
 
-def test_click_each_object_makes_it_the_sharpest(chromium, viewer_page):
-    page = _open(chromium, viewer_page)
-    shown = page.page.locator("#view").bounding_box()
-    assert (round(shown["width"]), round(shown["height"])) == (SIZE[1], SIZE[0])  # 1:1 scene pixels
-    sharp = np.zeros((len(OBJECTS), len(OBJECTS)))  # [clicked, measured]
-    for k, (name, alpha, (y0, y1, x0, x1)) in enumerate(OBJECTS):
-        _click_scene_pixel(page, (x0 + x1) / 2, (y0 + y1) / 2)
+def _visible_scene(page, size):
+    """Screenshot of the stage (device pixels) and the scene pixel each device pixel shows."""
+    boxes = _boxes(page)
+    png = page.page.locator("#stage").screenshot(type="png")
+    shot = cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    sl, st, _, _ = boxes["stage"]
+    cl, ct, cw, ch = boxes["canvas"]
+    dpr = boxes["dpr"]
+    iy, ix = np.mgrid[0 : shot.shape[0], 0 : shot.shape[1]]
+    sx = (sl + (ix + 0.5) / dpr - cl) * size[1] / cw  # scene coordinates of each device pixel's centre
+    sy = (st + (iy + 0.5) / dpr - ct) * size[0] / ch
+    # away from scene-pixel borders, where rounding of the backing store may pick either neighbour
+    inside = ((sx >= 0) & (sx < size[1]) & (sy >= 0) & (sy < size[0])
+              & (np.abs(sx - np.round(sx)) > 0.1) & (np.abs(sy - np.round(sy)) > 0.1))
+    return shot, np.floor(sx).astype(int), np.floor(sy).astype(int), inside
+
+
+def _level_errors(page, levels, size, rect=None) -> np.ndarray:
+    """Mean |displayed − level| over the visible scene (or its part in ``rect`` = ``[y0, y1, x0, x1]``)
+    for each candidate level image ``(y, x, 3)`` uint8."""
+    shot, xs, ys, inside = _visible_scene(page, size)
+    if rect is not None:
+        y0, y1, x0, x1 = rect
+        inside &= (ys >= y0) & (ys < y1) & (xs >= x0) & (xs < x1)
+    assert inside.sum() > 1000, "too little of the scene on screen to tell the depth images apart"
+    xi, yi = xs[inside], ys[inside]
+    got = shot[inside].astype(np.float64)
+    return np.array([np.abs(got - lv[yi, xi].astype(np.float64)).mean() for lv in levels])
+
+
+def _display(img: np.ndarray) -> np.ndarray:
+    from lfgraph_plugins.export.png import encode
+
+    out = encode(np.asarray(img, np.float32))
+    return np.repeat(out[..., None], 3, -1) if out.ndim == 2 else out[..., :3]
+
+
+def _stack_levels(root) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The focal-stack store's slices (the viewer's input, upstream of it) as display images."""
+    stack = xr.open_zarr(root / "work" / "scene" / "stack.zarr")
+    return np.asarray(stack["alpha"].values, float), [_display(s) for s in stack[STACK_VAR].values]
+
+
+def test_click_each_object_displays_its_own_depth_image(chromium, viewer_page):
+    alphas, levels = _stack_levels(viewer_page.parents[3])
+    page = _open(chromium, viewer_page, width=900, height=520)
+    boxes = _boxes(page)
+    # scaled to the window: the scene fills the stage's height, not its native 110 px
+    assert boxes["canvas"][3] == pytest.approx(boxes["stage"][3], abs=0.5)
+    assert boxes["canvas"][3] > 2 * SIZE[0]
+    assert boxes["canvas"][2] / boxes["canvas"][3] == pytest.approx(SIZE[1] / SIZE[0], rel=1e-3)
+    for name, alpha, (y0, y1, x0, x1) in OBJECTS:
+        _click_scene_pixel(page, (x0 + x1) // 2, (y0 + y1) // 2, SIZE)
         status = page.page.inner_text("#status")
         assert status.startswith(f"{name}: α"), status
-        state = page.page.evaluate("() => lfgraphViewer.state")
-        assert state["object"] == name and abs(state["alpha"] - alpha) < 0.05, state
-        gray = _displayed(page)
-        sharp[k] = [_tenengrad(gray, rect) for _, _, rect in OBJECTS]
-    # each object's sharpness relative to its own mean over the displayed states: the clicked
-    # object is the sharpest of all objects in what is displayed after its click
-    relative = sharp / sharp.mean(axis=0, keepdims=True)
-    print("relative Tenengrad [clicked, object]:\n", np.round(relative, 2))
-    assert list(np.argmax(relative, axis=1)) == list(range(len(OBJECTS)))
-    assert list(np.argmax(sharp, axis=0)) == list(range(len(OBJECTS)))  # and each object peaks at its own click
-    # off the objects: the per-pixel α map decides (background α from the scene parameters)
-    _click_scene_pixel(page, 100, 100)
-    state = page.page.evaluate("() => lfgraphViewer.state")
-    assert state["object"] is None and abs(state["alpha"] - BACKGROUND_ALPHA) < 0.1, state
-    level = page.page.evaluate("() => lfgraphViewer.scene.levels[lfgraphViewer.state.level].alpha")
-    assert abs(level - BACKGROUND_ALPHA) <= 0.1 + 1e-9
-    # +/- step through the depth images
-    before = page.page.evaluate("() => lfgraphViewer.state.level")
+        err = _level_errors(page, levels, SIZE)
+        best = int(np.argmin(err))
+        own = _level_errors(page, levels, SIZE, rect=[y0 + 4, y1 - 4, x0 + 4, x1 - 4])  # where focus differs most
+        print(f"{name}: displayed ≈ stack slice α {alphas[best]:+.1f}; |err| whole {np.round(np.sort(err)[:3], 2)},"
+              f" on the object {np.round(np.sort(own)[:3], 2)} (best, next, third)")
+        # the displayed image is the slice at the object's true α (the scene's parameter), on the
+        # whole visible scene and on the object, where it is clearly closer than its neighbours ±0.2
+        assert abs(alphas[best] - alpha) < 1e-6, (name, alphas[best], np.round(err, 2))
+        assert abs(alphas[int(np.argmin(own))] - alpha) < 1e-6, (name, np.round(own, 2))
+        assert own.min() < 0.8 * np.sort(own)[1], np.round(own, 2)
+    # off the objects the per-pixel α map decides: the background's α 1.4, its slice displayed
+    _click_scene_pixel(page, 100, 100, SIZE)
+    err = _level_errors(page, levels, SIZE)
+    assert abs(alphas[int(np.argmin(err))] - BACKGROUND_ALPHA) < 1e-6, np.round(err, 2)
+    # +/- step through the depth images: the displayed image follows
     page.page.keyboard.press("-")
-    assert page.page.evaluate("() => lfgraphViewer.state.level") == before - 1
-    page.page.keyboard.press("+")
-    page.page.keyboard.press("+")
-    assert page.page.evaluate("() => lfgraphViewer.state.level") == before + 1
+    err = _level_errors(page, levels, SIZE)
+    assert abs(alphas[int(np.argmin(err))] - (BACKGROUND_ALPHA - 0.2)) < 1e-6, np.round(err, 2)
     assert page.problems() == []  # no console error, no request outside file://
 
 
-def test_arrow_keys_pan_a_scene_wider_than_the_window(chromium, viewer_page):
-    page = _open(chromium, viewer_page, width=150, height=400)
-    width = page.page.evaluate("() => document.getElementById('view').width")
-    assert width < SIZE[1]
-    first = _displayed(page)
+def test_the_alpha_map_is_probed_on_textured_regions(chromium, viewer_page, tmp_path):
+    """Without object ROIs every click reads the depth-map store's α map: near each object's
+    edges (inside and just outside) the α is the scene's, at a scale the page chose and after
+    panning to reach the far object."""
+    root = viewer_page.parents[3]
+    stack = xr.open_zarr(root / "work" / "scene" / "stack.zarr").load()
+    depth = xr.open_zarr(root / "work" / "scene" / "depth.zarr").load()
+    ctx = StageContext(capture="scene", node="viewer", artifact_dir=tmp_path / "viewer.files")
+    VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(objects_from="none"), ctx)
+    page = _open(chromium, tmp_path / "viewer.files" / "index.html", width=420, height=420)
+    m = 5  # px inside / outside an edge: textured, clear of the occlusion boundary's blur
+    probes = []
+    for _, alpha, (y0, y1, x0, x1) in OBJECTS:
+        yc, xc = (y0 + y1) // 2, (x0 + x1) // 2
+        probes += [(x0 + m, yc, alpha), (x1 - 1 - m, yc, alpha), (xc, y0 + m, alpha), (xc, y1 - 1 - m, alpha),
+                   (xc, y0 - m, BACKGROUND_ALPHA), (xc, y1 - 1 + m, BACKGROUND_ALPHA)]
+    probes += [(x0 - m, 100, BACKGROUND_ALPHA) for _, _, (_, _, x0, _) in OBJECTS[1:]]
+    n = len(probes)
+    for _ in range(20):  # pan right until every probe has been clicked
+        sl, _, sw, _ = _boxes(page)["stage"]
+        for x, y, truth in list(probes):
+            cx, _ = _client_point(page, x + 0.5, y + 0.5, SIZE)
+            if sl + 2 <= cx < sl + sw - 2:
+                _click_scene_pixel(page, x, y, SIZE)
+                state = page.page.evaluate("() => lfgraphViewer.state")
+                assert state["object"] is None and abs(state["alpha"] - truth) < 0.15, ((x, y), truth, state)
+                probes.remove((x, y, truth))
+        if not probes:
+            break
+        page.page.keyboard.press("ArrowRight")
+    assert not probes and n == 20
+    assert page.problems() == []
+
+
+def _unique_alpha(size) -> np.ndarray:
+    """An α map whose every pixel holds its own value: the lookup must hit the exact pixel."""
+    h, w = size
+    return (-0.5 + np.arange(h * w).reshape(h, w) / (h * w - 1)).astype(np.float32)
+
+
+def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_path):
+    size = (48, 160)
+    rng = np.random.default_rng(1)
+    alphas = [-0.5, -0.25, 0.0, 0.25, 0.5]
+    # per-pixel grey noise: the levels tell apart at every pixel (grey: no JPEG chroma subsampling)
+    linear = np.repeat(rng.random((len(alphas), *size, 1)), 3, -1).astype(np.float32)
+    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), linear)}, coords={"alpha": alphas})
+    amap = _unique_alpha(size)
+    depth = xr.Dataset({"alpha_map": (("y", "x"), amap)}, attrs={"lfgraph:stage": "depth-map"})
+    ctx = StageContext(capture="pan", node="viewer", artifact_dir=tmp_path / "viewer.files")
+    VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(quality=100), ctx)
+    levels = [_display(img) for img in linear]
+    page = _open(chromium, tmp_path / "viewer.files" / "index.html", width=430, height=330, device_scale_factor=2)
+    step = float(amap.max() - amap.min()) / 65534  # the page's uint16 quantisation of the α map
+
+    def probe(points):
+        for x, y in points:
+            _click_scene_pixel(page, x, y, size)
+            got = page.page.evaluate("() => lfgraphViewer.state.alpha")
+            assert got == pytest.approx(float(amap[y, x]), abs=step), ((x, y), got, float(amap[y, x]))
+        # the displayed image is the level nearest the last α (every pixel of it, at this scale)
+        err = _level_errors(page, levels, size)
+        want = int(np.argmin([abs(a - float(amap[y, x])) for a in alphas]))
+        assert int(np.argmin(err)) == want and err[want] < 0.3 * np.sort(err)[1], np.round(err, 1)
+
+    def visible_columns():
+        b = _boxes(page)
+        (cl, _, cw, _), (sl, _, sw, _) = b["canvas"], b["stage"]
+        k = size[1] / cw
+        return max(0, int(np.ceil((sl - cl) * k))), min(size[1], int(np.floor((sl + sw - cl) * k))) - 1
+
+    b0 = _boxes(page)
+    scale = b0["canvas"][3] / size[0]
+    assert b0["canvas"][2] > b0["stage"][2] + 100 and abs(scale - round(scale)) > 0.05, b0  # pans; a fractional scale
+    lo, hi = visible_columns()
+    probe([(lo, 0), (hi, size[0] - 1), ((lo + hi) // 2, 17)])
+    # keys: the canvas moves left on screen; the clicks follow it
     page.page.keyboard.press("ArrowRight")
-    pan = page.page.evaluate("() => lfgraphViewer.state.pan")
-    assert pan > 0
-    moved = _displayed(page)
-    # the display moved by `pan` scene pixels: its left part is the old display shifted
-    assert np.abs(moved[:, : width - pan] - first[:, pan:]).mean() < 1.0
+    page.page.keyboard.press("ArrowRight")
+    b1 = _boxes(page)
+    assert b1["canvas"][0] < b0["canvas"][0] - 20
+    lo, hi = visible_columns()
+    probe([(lo, 3), (hi, 40), ((lo + hi) // 2, 25)])
+    # drag: the scene follows the pointer, the drag itself refocuses nothing
+    before = page.page.evaluate("() => lfgraphViewer.state.alpha")
+    sl, st, sw, sh = b1["stage"]
+    page.page.mouse.move(sl + 30, st + sh / 2)
+    page.page.mouse.down()
+    page.page.mouse.move(sl + 90, st + sh / 2, steps=5)
+    page.page.mouse.up()
+    b2 = _boxes(page)
+    assert b2["canvas"][0] == pytest.approx(b1["canvas"][0] + 60, abs=1.0)  # dragged right: back by 60 px
+    assert page.page.evaluate("() => lfgraphViewer.state.alpha") == before
+    lo, hi = visible_columns()
+    probe([(lo, 10), (hi, 47), ((lo + hi) // 2, 1)])
+    page.page.keyboard.press("End")
+    lo, hi = visible_columns()
+    assert hi == size[1] - 1
+    probe([(size[1] - 1, size[0] - 1), (lo, 0)])
+    # another window size: another scale, the same exact mapping
+    page.page.set_viewport_size({"width": 610, "height": 470})
+    page.page.wait_for_function(f"() => document.getElementById('view').getBoundingClientRect().height"
+                                f" > 1.2 * {b0['canvas'][3]}")
+    lo, hi = visible_columns()
+    probe([(lo, 5), (hi, 30)])
     assert page.problems() == []
 
 
@@ -158,43 +299,106 @@ def _quat_from_minus_z(d):
     return [*(axis * math.sin(angle / 2)), math.cos(angle / 2)]
 
 
-def test_webxr_select_at_an_object_refocuses_on_it(chromium, viewer_page):
-    page = _open(chromium, viewer_page)
+XR_FOVY = math.radians(40)  # the emulated headset's vertical FOV: the scene spans many framebuffer pixels
+XR_DEVICE = ("window.__xrdevice = new IWER.XRDevice(IWER.metaQuest3, {stereoEnabled: false, visibilityMask: null,"
+             f" fovy: {XR_FOVY}}}); window.__xrdevice.installRuntime({{forceInstall: true}});")
+
+
+def _xr_framebuffer(page) -> np.ndarray:
+    """The emulated headset's framebuffer as presented (the XR layer's canvas), ``(h, w, 3)`` RGB."""
+    canvas = page.page.locator("[data-webxr_runtime] canvas").first
+    png = canvas.screenshot(type="png")
+    return cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+
+
+def _xr_scene_coordinates(shape, *, eye_x, fovy, f, cx, cy, radius):
+    """Pinhole-scene pixel (index coordinates) seen by each framebuffer pixel of a mono view.
+
+    Independent of the page: the eye, ``eye_x`` to the right of the head (the left eye's
+    −ipd/2: a mono view shows it), looks along −z (identity orientation) with a perspective of
+    vertical FOV ``fovy`` over the framebuffer; each pixel's ray meets the cylinder of
+    ``radius`` about the head's vertical axis at azimuth θ, height Y; the pinhole scene has
+    column ``cx + f·tan θ`` and row ``cy − Y·f / (R·cos θ)`` there.
+    """
+    h, w = shape
+    iy, ix = np.mgrid[0:h, 0:w].astype(np.float64)
+    t = math.tan(fovy / 2)
+    dx, dy, dz = (2 * (ix + 0.5) / w - 1) * t * w / h, (1 - 2 * (iy + 0.5) / h) * t, -np.ones_like(ix)
+    a, b, c = dx**2 + dz**2, 2 * eye_x * dx, eye_x**2 - radius**2  # |(eye_x, 0) + s·(dx, dz)| = R
+    s = (-b + np.sqrt(b * b - 4 * a * c)) / (2 * a)
+    px, height, pz = eye_x + s * dx, s * dy, s * dz
+    theta = np.arctan2(px, -pz)
+    return cx + f * np.tan(theta), cy - height * f / (radius * np.cos(theta))
+
+
+def test_webxr_select_refocuses_and_the_headset_shows_that_depth_image(chromium, viewer_page):
+    alphas, levels = _stack_levels(viewer_page.parents[3])
+    page = _open(chromium, viewer_page, width=960, height=640)
     page.page.add_init_script(path=str(_iwer_bundle()))
-    page.page.add_init_script(
-        "window.__xrdevice = new IWER.XRDevice(IWER.metaQuest3); window.__xrdevice.installRuntime({forceInstall: true});"
-    )
+    page.page.add_init_script(XR_DEVICE)
     page.page.reload(wait_until="load")
     page.page.wait_for_selector("body[data-ready='1']", timeout=30_000)
     page.page.wait_for_selector("#enter-vr:not([hidden])", timeout=30_000)
     page.page.click("#enter-vr")
     page.page.wait_for_function("() => lfgraphViewer.state.xr && (lfgraphViewer.state.xrFrames || 0) > 3", timeout=30_000)
-    scene = page.page.evaluate("() => ({f: lfgraphViewer.scene.focal_px, cx: lfgraphViewer.scene.cx,"
-                               " cy: lfgraphViewer.scene.cy, r: lfgraphViewer.radius,"
-                               " c: [__xrdevice.position.x, __xrdevice.position.y, __xrdevice.position.z]})")
-    # the controller sits at the headset (device coordinates), on the cylinder's axis.
-    # The single capture is a pinhole image: column x is at azimuth atan((x − cx)/f) (30.4° FOV)
-    assert scene["f"] == pytest.approx((SIZE[1] / 2) / math.tan(math.radians(30.4) / 2))
+    dev = page.page.evaluate("() => ({c: [__xrdevice.position.x, __xrdevice.position.y, __xrdevice.position.z],"
+                             " q: [__xrdevice.quaternion.x, __xrdevice.quaternion.y, __xrdevice.quaternion.z,"
+                             " __xrdevice.quaternion.w], stereo: __xrdevice.stereoEnabled, fovy: __xrdevice.fovy, ipd: __xrdevice.ipd})")
+    assert not dev["stereo"] and dev["fovy"] == pytest.approx(XR_FOVY) and np.allclose(dev["q"], [0, 0, 0, 1])
+    # the single capture is a pinhole image: column x is at azimuth atan((x − cx)/f) (30.4° FOV)
+    f, cx, cy = (SIZE[1] / 2) / math.tan(math.radians(30.4) / 2), (SIZE[1] - 1) / 2, (SIZE[0] - 1) / 2
+    radius = page.page.evaluate("() => lfgraphViewer.radius")
+    fb = _xr_framebuffer(page)
+    mx, my = (a.astype(np.float32) for a in _xr_scene_coordinates(fb.shape[:2], eye_x=-dev["ipd"] / 2, fovy=XR_FOVY,
+                                                                  f=f, cx=cx, cy=cy, radius=radius))
+    seen = (mx > 1) & (mx < SIZE[1] - 2) & (my > 1) & (my < SIZE[0] - 2)
+    print(f"framebuffer {fb.shape[1]}×{fb.shape[0]}: the scene covers {seen.sum()} px "
+          f"({seen.sum() / (SIZE[0] * SIZE[1]):.1f} per scene pixel)")
+    assert seen.sum() > 4 * SIZE[0] * SIZE[1]  # magnified: the texture's resolution shows
+    off = (mx < -20) | (mx > SIZE[1] + 20) | (my < -20) | (my > SIZE[0] + 20)
+    assert fb[off].max() < 8  # beyond the scene on the cylinder: the clear colour
+
+    def shown(images, rect=None) -> np.ndarray:
+        """Mean |framebuffer − image| where the scene is seen, per candidate image (bilinear, as textures are)."""
+        fb = _xr_framebuffer(page).astype(np.float64)
+        mask = seen.copy()
+        if rect is not None:
+            y0, y1, x0, x1 = rect
+            mask &= (my >= y0) & (my < y1) & (mx >= x0) & (mx < x1)
+        return np.array([np.abs(cv2.remap(im, mx, my, cv2.INTER_LINEAR).astype(np.float64)[mask] - fb[mask]).mean()
+                         for im in images])
+
     for name, alpha, (y0, y1, x0, x1) in [OBJECTS[2], OBJECTS[0], OBJECTS[1]]:
         x, y = (x0 + x1) / 2, (y0 + y1) / 2
-        theta = math.atan((x - scene["cx"]) / scene["f"])
-        height = -(y - scene["cy"]) * math.cos(theta) / scene["f"]  # per unit radius
-        direction = [math.sin(theta), height, -math.cos(theta)]
-        q = _quat_from_minus_z(direction)
+        theta = math.atan((x - cx) / f)
+        height = -(y - cy) * math.cos(theta) / f  # per unit radius
+        q = _quat_from_minus_z([math.sin(theta), height, -math.cos(theta)])
         before = page.page.evaluate("() => lfgraphViewer.state.selects")
         page.page.evaluate(
             "([c, q]) => { const r = __xrdevice.controllers.right; r.position.set(c[0], c[1], c[2]);"
-            " r.quaternion.set(q[0], q[1], q[2], q[3]); r.updateButtonValue('trigger', 1); }",
-            [scene["c"], q],
-        )
+            " r.quaternion.set(q[0], q[1], q[2], q[3]); r.updateButtonValue('trigger', 1); }", [dev["c"], q])
         page.page.wait_for_function(f"() => lfgraphViewer.state.selects > {before}", timeout=10_000)
         page.page.evaluate("() => __xrdevice.controllers.right.updateButtonValue('trigger', 0)")
-        page.page.wait_for_timeout(100)  # let the release frame pass before the next press
+        frames = page.page.evaluate("() => lfgraphViewer.state.xrFrames")
+        page.page.wait_for_function(f"() => lfgraphViewer.state.xrFrames > {frames + 2}", timeout=10_000)
         state = page.page.evaluate("() => lfgraphViewer.state")
-        hit = state["lastSelect"]
-        assert abs(hit[0] - x) < 1.0 and abs(hit[1] - y) < 1.0, (name, hit)
+        hit = state["lastSelect"]  # continuous scene coordinates: pixel i spans [i, i + 1)
+        assert abs(hit[0] - (x + 0.5)) < 0.5 and abs(hit[1] - (y + 0.5)) < 0.5, (name, hit)
         assert state["object"] == name and abs(state["alpha"] - alpha) < 0.05, state
-        assert page.page.evaluate("() => lfgraphViewer.scene.levels[lfgraphViewer.state.level].object") == name
+        # what the headset displays: the depth image at the object's true α, at full resolution
+        rect = [y0 + 4, y1 - 4, x0 + 4, x1 - 4]
+        err, own = shown(levels), shown(levels, rect)
+        best = int(np.argmin(err))
+        print(f"VR {name}: framebuffer ≈ slice α {alphas[best]:+.1f}; |err| {np.round(np.sort(err)[:3], 2)}, "
+              f"on the object {np.round(np.sort(own)[:3], 2)}")
+        assert abs(alphas[best] - alpha) < 1e-6 and abs(alphas[int(np.argmin(own))] - alpha) < 1e-6, np.round(err, 2)
+        # on the sharp object a texture of half the resolution would be visibly further off
+        full = levels[best]
+        half = cv2.resize(cv2.resize(full, (SIZE[1] // 2, SIZE[0] // 2), interpolation=cv2.INTER_AREA),
+                          (SIZE[1], SIZE[0]), interpolation=cv2.INTER_LINEAR)
+        e_full, e_half = shown([full, half], rect)
+        print(f"   on the object: |err| full resolution {e_full:.2f}, half {e_half:.2f}")
+        assert e_full < 0.75 * e_half, (e_full, e_half)
     assert page.problems() == []
 
 
@@ -217,6 +421,23 @@ def test_nan_depth_map_is_an_error(tmp_path):
     assert not (tmp_path / "viewer.files" / "index.html").exists()
 
 
+def test_nan_levels_are_an_error_naming_them(tmp_path):
+    data = np.full((4, 6, 8, 3), 0.5, np.float32)
+    data[2, 1, 1] = np.nan  # one pixel of the level at α +0.5
+    data[3, :2] = np.inf  # two rows of the level at α +1.0
+    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), data)}, coords={"alpha": [-0.5, 0.0, 0.5, 1.0]},
+                       attrs={"lfgraph:stage": "wide-scene"})
+    ctx = StageContext(capture="_groups/g", node="viewer", artifact_dir=tmp_path / "viewer.files")
+    with pytest.raises(ValueError, match=r"capture '_groups/g': input 'images' \(the wide-scene store of '_groups/g'\): "
+                                         r"depth images hold NaN/inf pixels at α \+0\.500 \(1 px\), α \+1\.000 \(16 px\)"):
+        VrViewer().run({"images": stack}, VrViewer.Params(), ctx)
+    nan_alpha = stack.assign_coords(alpha=[-0.5, np.nan, 0.5, 1.0])
+    nan_alpha[STACK_VAR].values[:] = 0.5
+    with pytest.raises(ValueError, match=r"coordinate 'alpha' is NaN/inf at level\(s\) \[1\] of 4"):
+        VrViewer().run({"images": nan_alpha}, VrViewer.Params(), ctx)
+    assert not (tmp_path / "viewer.files").exists()  # nothing written
+
+
 def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
     rng = np.random.default_rng(0)
     stack = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), rng.random((3, 40, 60, 3)).astype(np.float32))},
@@ -230,7 +451,7 @@ def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
     VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(), ctx)
     page = _open(chromium, tmp_path / "viewer.files" / "index.html")
     for x, alpha in ((10, -0.5), (50, 0.5)):
-        _click_scene_pixel(page, x, 20)
+        _click_scene_pixel(page, x, 20, (40, 60))
         state = page.page.evaluate("() => lfgraphViewer.state")
         assert state["alpha"] == pytest.approx(alpha, abs=1e-4)
         z = z0 + b / (a - alpha)  # the inverse, written here

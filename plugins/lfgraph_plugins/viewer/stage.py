@@ -59,8 +59,7 @@ class VrViewer(Stage):
             )
         stack = np.asarray(images[FOCAL_STACK_VAR].values, np.float32)
         alphas = np.asarray(images["alpha"].values, float)
-        if not np.isfinite(stack).all():
-            raise ValueError(f"{where}: the depth images of {source} hold NaN/inf values")
+        _check_levels(stack, alphas, f"{where}: {source}")
         ny, nx = stack.shape[1:3]
         levels = [Level(alpha=float(a), image=_rgb(encode(img, exposure=params.exposure)), label=f"α {a:+.2f}")
                   for a, img in zip(alphas, stack)]
@@ -121,6 +120,20 @@ def _describe(name: str, ds: xr.Dataset, ctx) -> str:
     """``input 'depth' (the depth-map store of capture 'x')`` — which store a message is about."""
     stage = ds.attrs.get("lfgraph:stage")
     return f"input {name!r} (the {stage} store of {ctx.capture!r})" if stage else f"input {name!r} of {ctx.capture!r}"
+
+
+def _check_levels(stack: np.ndarray, alphas: np.ndarray, what: str) -> None:
+    """Every depth image finite and at a finite α, else a ValueError naming the levels."""
+    bad_alpha = np.flatnonzero(~np.isfinite(alphas))
+    if bad_alpha.size:
+        raise ValueError(f"{what}: coordinate 'alpha' is NaN/inf at level(s) {bad_alpha.tolist()} of "
+                         f"{alphas.size}: each depth image needs the α it is refocused at")
+    bad = (~np.isfinite(stack)).reshape(*stack.shape[:3], -1).any(axis=-1).sum(axis=(1, 2))  # pixels per level
+    if bad.any():
+        where = ", ".join(f"α {alphas[i]:+.3f} ({int(bad[i])} px)" for i in np.flatnonzero(bad)[:5])
+        more = f" and {int((bad > 0).sum()) - 5} more" if (bad > 0).sum() > 5 else ""
+        raise ValueError(f"{what}: depth images hold NaN/inf pixels at {where}{more} "
+                         f"(of {len(stack)} levels); a merged scene's gaps must be 0 with coverage 0")
 
 
 def _rgb(img: np.ndarray) -> np.ndarray:

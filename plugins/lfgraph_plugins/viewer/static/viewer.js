@@ -9,7 +9,7 @@
   const canvas = document.getElementById("view");
   const ctx2d = canvas.getContext("2d");
   const status = document.getElementById("status");
-  const state = { level: 0, pan: 0, object: null, alpha: null, source: "", ready: false, xr: false, selects: 0 };
+  const state = { level: 0, pan: 0, scale: 1, dpr: 1, object: null, alpha: null, source: "", ready: false, xr: false, selects: 0 };
   const images = [];
   let alphaMap = null;
 
@@ -52,75 +52,140 @@
     if (state.xr) xrUpload();
   }
 
-  function draw() {
-    const w = canvas.width, img = images[state.level];
-    const maxPan = Math.max(0, S.width - w);
-    state.pan = Math.max(0, Math.min(maxPan, state.pan));
-    ctx2d.imageSmoothingEnabled = false;
-    ctx2d.fillStyle = "#000"; ctx2d.fillRect(0, 0, w, canvas.height);
-    ctx2d.drawImage(img, state.pan, 0, w, S.height, 0, 0, w, S.height);
+  // ---- 2-D view: the scene scaled to the stage's height (CSS px), drawn at the device pixel
+  // ratio; the canvas is the whole scaled scene inside #stage, which clips it and pans by its
+  // scrollLeft, so the canvas's on-screen box is the scene's (clicks map through it alone).
+  const stage = document.getElementById("stage");
+  const MAX_SIDE = 16384, MAX_AREA = 64e6;  // backing-store bounds Chromium and Firefox accept
+
+  function layout() {
+    const keep = state.ready ? (stage.scrollLeft + stage.clientWidth / 2) / state.scale : null;  // scene x at mid
+    const avail = Math.max(1, stage.clientHeight);
+    const scale = avail / S.height;                       // CSS px per scene pixel
+    const cssW = S.width * scale, cssH = S.height * scale;
+    let dpr = window.devicePixelRatio || 1;
+    dpr = Math.min(dpr, MAX_SIDE / cssW, MAX_SIDE / cssH, Math.sqrt(MAX_AREA / (cssW * cssH)));
+    canvas.style.width = `${cssW}px`; canvas.style.height = `${cssH}px`;
+    canvas.width = Math.max(1, Math.round(cssW * dpr)); canvas.height = Math.max(1, Math.round(cssH * dpr));
+    Object.assign(state, { scale, dpr, cssWidth: cssW, cssHeight: cssH, stageHeight: stage.clientHeight });
+    draw();
+    if (keep != null) panTo(keep * scale - stage.clientWidth / 2);
+    else panTo(stage.scrollLeft);
   }
 
+  function draw() {
+    const img = images[state.level];
+    ctx2d.setTransform(1, 0, 0, 1, 0, 0);
+    ctx2d.imageSmoothingEnabled = canvas.width < S.width;  // smooth when shrinking, crisp pixels when enlarging
+    ctx2d.imageSmoothingQuality = "high";
+    ctx2d.fillStyle = "#000"; ctx2d.fillRect(0, 0, canvas.width, canvas.height);
+    ctx2d.drawImage(img, 0, 0, S.width, S.height, 0, 0, canvas.width, canvas.height);
+  }
+
+  // scroll the stage to `left` CSS px (clamped by the browser); state.pan is the scene column at the left edge
+  function panTo(left) {
+    stage.scrollLeft = left;
+    state.pan = stage.scrollLeft / state.scale;
+  }
+
+  // the scene pixel under a client (CSS) position, through the canvas's on-screen box only
+  function scenePixel(clientX, clientY) {
+    const r = canvas.getBoundingClientRect();
+    return [(clientX - r.left) * S.width / r.width, (clientY - r.top) * S.height / r.height];
+  }
+
+  // the object whose ROI holds (x, y); of nested ROIs (an object before a backdrop) the smallest
   function objectAt(x, y) {
-    return S.objects.find(o => y >= o.roi[0] && y < o.roi[1] && x >= o.roi[2] && x < o.roi[3]) || null;
+    const area = (o) => (o.roi[1] - o.roi[0]) * (o.roi[3] - o.roi[2]);
+    return S.objects.filter(o => y >= o.roi[0] && y < o.roi[1] && x >= o.roi[2] && x < o.roi[3])
+      .sort((a, b) => area(a) - area(b))[0] || null;
   }
 
   // Refocus on what is at scene pixel (x, y): the object there by its ROI, else the α map.
   function refocusAt(x, y, how) {
+    state.lastClick = [x, y];
     const obj = objectAt(x, y);
     if (obj) return show(obj.level, { object: obj.name, alpha: obj.alpha, source: `${how} on the object` });
     if (alphaMap) {
       const a = alphaMap.at(x, y);
-      if (Number.isFinite(a)) return show(nearestLevel(a), { object: null, alpha: a, source: `${how}, \u03b1 map at (${Math.round(x)}, ${Math.round(y)})` });
+      if (Number.isFinite(a)) return show(nearestLevel(a), { object: null, alpha: a, source: `${how}, \u03b1 map at (${Math.floor(x)}, ${Math.floor(y)})` });
     }
-    status.textContent = `nothing to refocus on at (${Math.round(x)}, ${Math.round(y)})`;
+    status.textContent = `nothing to refocus on at (${Math.floor(x)}, ${Math.floor(y)})`;
   }
 
-  canvas.addEventListener("click", (ev) => {
-    const r = canvas.getBoundingClientRect();
-    const x = (ev.clientX - r.left) * canvas.width / r.width + state.pan;
-    const y = (ev.clientY - r.top) * canvas.height / r.height;
-    refocusAt(x, y, "click");
+  // drag pans; a press that moves less than 4 CSS px is a click
+  let drag = null;
+  canvas.addEventListener("pointerdown", (ev) => {
+    drag = { x: ev.clientX, left: stage.scrollLeft, moved: false, id: ev.pointerId };
+    canvas.setPointerCapture(ev.pointerId);
   });
+  canvas.addEventListener("pointermove", (ev) => {
+    if (!drag || ev.pointerId !== drag.id) return;
+    const dx = ev.clientX - drag.x;
+    if (!drag.moved && Math.abs(dx) < 4) return;
+    drag.moved = true; canvas.classList.add("dragging");
+    panTo(drag.left - dx);
+  });
+  function endDrag(ev) {
+    if (!drag || ev.pointerId !== drag.id) return;
+    const click = !drag.moved && ev.type === "pointerup";
+    drag = null; canvas.classList.remove("dragging");
+    if (click) { const [x, y] = scenePixel(ev.clientX, ev.clientY); refocusAt(x, y, "click"); }
+  }
+  canvas.addEventListener("pointerup", endDrag);
+  canvas.addEventListener("pointercancel", endDrag);
+  stage.addEventListener("wheel", (ev) => {
+    const d = Math.abs(ev.deltaX) > Math.abs(ev.deltaY) ? ev.deltaX : ev.deltaY;
+    if (stage.scrollWidth <= stage.clientWidth || !d) return;
+    panTo(stage.scrollLeft + d); ev.preventDefault();
+  }, { passive: false });
   window.addEventListener("keydown", (ev) => {
-    const step = Math.max(16, Math.round(canvas.width / 8));
-    if (ev.key === "ArrowLeft") { state.pan -= step; draw(); }
-    else if (ev.key === "ArrowRight") { state.pan += step; draw(); }
+    const step = Math.max(16, Math.round(stage.clientWidth / 8));
+    if (ev.key === "ArrowLeft") panTo(stage.scrollLeft - step);
+    else if (ev.key === "ArrowRight") panTo(stage.scrollLeft + step);
+    else if (ev.key === "Home") panTo(0);
+    else if (ev.key === "End") panTo(stage.scrollWidth);
     else if (ev.key === "+" || ev.key === "=") show(state.level + 1);
     else if (ev.key === "-" || ev.key === "_") show(state.level - 1);
     else return;
     ev.preventDefault();
   });
+  // a new window size (or anything else resizing the stage) re-scales the scene, keeping its middle in view
+  new ResizeObserver(() => { if (state.ready && stage.clientHeight !== state.stageHeight) layout(); }).observe(stage);
 
   // ---- WebXR: the scene on a cylinder around the user, select = click ----
   let gl = null, xrSession = null, xrRef = null, prog = null, tex = null, mesh = null;
   const R = 2.0; // cylinder radius, metres
 
-  // scene pixel → (azimuth θ, height Y) on the cylinder and back; θ > 0 to the right
+  // Scene coordinates here are continuous: pixel i spans [i, i + 1) (as clicks give them, and
+  // texture coordinates x / width); S.cx, S.cy are pixel-centre indices, i.e. at cx + 0.5.
+  // scene point → (azimuth θ, height Y) on the cylinder and back; θ > 0 to the right
   function pixelToCyl(x, y) {
-    const f = S.focal_px, dx = x - S.cx, dy = y - S.cy;
+    const f = S.focal_px, dx = x - S.cx - 0.5, dy = y - S.cy - 0.5;
     if (S.projection === "pinhole") { const th = Math.atan(dx / f); return [th, -dy * R * Math.cos(th) / f]; }
     return [dx / f, -dy * R / f];
   }
   function cylToPixel(th, Y) {
     const f = S.focal_px;
-    if (S.projection === "pinhole") return [S.cx + f * Math.tan(th), S.cy - Y * f / (R * Math.cos(th))];
-    return [S.cx + f * th, S.cy - Y * f / R];
+    if (S.projection === "pinhole") return [S.cx + 0.5 + f * Math.tan(th), S.cy + 0.5 - Y * f / (R * Math.cos(th))];
+    return [S.cx + 0.5 + f * th, S.cy + 0.5 - Y * f / R];
   }
 
+  // the scene's columns on the cylinder (nTh facets), each column's height from its projection
   function buildMesh() {
-    const nTh = 96, nY = 2, v = [], idx = [];
-    const [th0] = pixelToCyl(0, S.cy), [th1] = pixelToCyl(S.width, S.cy);
+    const nTh = 192, nY = 16, v = [], idx = [];
+    const [th0] = pixelToCyl(0, 0), [th1] = pixelToCyl(S.width, 0);
     for (let i = 0; i <= nTh; i++) {
       const th = th0 + (th1 - th0) * i / nTh;
-      for (let j = 0; j <= nY * 8; j++) {
-        const yPix = S.height * j / (nY * 8);
-        const [, Y] = pixelToCyl(S.cx + S.focal_px * (S.projection === "pinhole" ? Math.tan(th) : th), yPix);
+      const [xPix] = cylToPixel(th, 0);
+      for (let j = 0; j <= nY; j++) {
+        const yPix = S.height * j / nY;
+        const [, Y] = pixelToCyl(xPix, yPix);
         // position: forward is −z, right is +x
-        v.push(R * Math.sin(th), Y, -R * Math.cos(th), (S.cx + S.focal_px * (S.projection === "pinhole" ? Math.tan(th) : th)) / S.width, yPix / S.height);
+        v.push(R * Math.sin(th), Y, -R * Math.cos(th), xPix / S.width, yPix / S.height);
       }
     }
-    const rows = nY * 8 + 1;
+    const rows = nY + 1;
     for (let i = 0; i < nTh; i++) for (let j = 0; j < rows - 1; j++) {
       const a = i * rows + j, b = a + rows;
       idx.push(a, b, a + 1, b, b + 1, a + 1);
@@ -146,13 +211,29 @@
     return p;
   }
 
+  // the current depth image at its full resolution as the cylinder's texture (mipmapped, so
+  // the headset minifies it without aliasing); a GPU whose textures are smaller gets it
+  // scaled to its limit, and the status says so
   function xrUpload() {
     if (!gl) return;
+    const img = images[state.level], max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
+    let src = img;
+    if (S.width > max || S.height > max) {
+      const k = max / Math.max(S.width, S.height), c = document.createElement("canvas");
+      c.width = Math.floor(S.width * k); c.height = Math.floor(S.height * k);
+      c.getContext("2d").drawImage(img, 0, 0, c.width, c.height);
+      src = c;
+      console.warn(`VR texture scaled to ${c.width}\u00d7${c.height}: this GPU's textures are at most ${max} px`);
+    }
     gl.bindTexture(gl.TEXTURE_2D, tex);
-    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, images[state.level]);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, src);
+    gl.generateMipmap(gl.TEXTURE_2D);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+    state.xrTexture = [src.width, src.height];
   }
 
   function onSelect(ev) {
@@ -239,10 +320,9 @@
   }
 
   function start() {
-    canvas.width = Math.min(S.width, Math.max(64, Math.floor(document.documentElement.clientWidth - 32)));
-    canvas.height = S.height;
     if (S.alpha_map) alphaMap = decodeAlphaMap(S.alpha_map);
     objectButtons();
+    layout();
     show(S.start_level || 0);
     state.ready = true;
     document.body.dataset.ready = "1";
@@ -257,5 +337,5 @@
     im.src = l.src;
     images[i] = im;
   });
-  window.lfgraphViewer = { state, refocusAt, show, scene: S, pixelToCyl, cylToPixel, radius: R };
+  window.lfgraphViewer = { state, refocusAt, show, scene: S, scenePixel, pixelToCyl, cylToPixel, radius: R };
 })();
