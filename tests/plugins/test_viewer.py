@@ -134,7 +134,7 @@ def _display(img: np.ndarray) -> np.ndarray:
 def _stack_levels(root) -> tuple[np.ndarray, list[np.ndarray]]:
     """The focal-stack store's slices (the viewer's input, upstream of it) as display images."""
     stack = xr.open_zarr(root / "work" / "scene" / "stack.zarr")
-    return np.asarray(stack["alpha"].values, float), [_display(s) for s in stack[STACK_VAR].values]
+    return np.asarray(stack["alpha"].values, float), [_display(s) for s in stack[FOCAL_STACK_VAR].values]
 
 
 def test_click_each_object_displays_its_own_depth_image(chromium, viewer_page):
@@ -216,7 +216,7 @@ def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_pat
     alphas = [-0.5, -0.25, 0.0, 0.25, 0.5]
     # per-pixel grey noise: the levels tell apart at every pixel (grey: no JPEG chroma subsampling)
     linear = np.repeat(rng.random((len(alphas), *size, 1)), 3, -1).astype(np.float32)
-    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), linear)}, coords={"alpha": alphas})
+    stack = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), linear)}, coords={"alpha": alphas})
     amap = _unique_alpha(size)
     depth = xr.Dataset({"alpha_map": (("y", "x"), amap)}, attrs={"lfgraph:stage": "depth-map"})
     ctx = StageContext(capture="pan", node="viewer", artifact_dir=tmp_path / "viewer.files")
@@ -425,14 +425,14 @@ def test_nan_levels_are_an_error_naming_them(tmp_path):
     data = np.full((4, 6, 8, 3), 0.5, np.float32)
     data[2, 1, 1] = np.nan  # one pixel of the level at α +0.5
     data[3, :2] = np.inf  # two rows of the level at α +1.0
-    stack = xr.Dataset({STACK_VAR: (("alpha", "y", "x", "channel"), data)}, coords={"alpha": [-0.5, 0.0, 0.5, 1.0]},
+    stack = xr.Dataset({FOCAL_STACK_VAR: (("alpha", "y", "x", "channel"), data)}, coords={"alpha": [-0.5, 0.0, 0.5, 1.0]},
                        attrs={"lfgraph:stage": "wide-scene"})
     ctx = StageContext(capture="_groups/g", node="viewer", artifact_dir=tmp_path / "viewer.files")
     with pytest.raises(ValueError, match=r"capture '_groups/g': input 'images' \(the wide-scene store of '_groups/g'\): "
                                          r"depth images hold NaN/inf pixels at α \+0\.500 \(1 px\), α \+1\.000 \(16 px\)"):
         VrViewer().run({"images": stack}, VrViewer.Params(), ctx)
     nan_alpha = stack.assign_coords(alpha=[-0.5, np.nan, 0.5, 1.0])
-    nan_alpha[STACK_VAR].values[:] = 0.5
+    nan_alpha[FOCAL_STACK_VAR].values[:] = 0.5
     with pytest.raises(ValueError, match=r"coordinate 'alpha' is NaN/inf at level\(s\) \[1\] of 4"):
         VrViewer().run({"images": nan_alpha}, VrViewer.Params(), ctx)
     assert not (tmp_path / "viewer.files").exists()  # nothing written
