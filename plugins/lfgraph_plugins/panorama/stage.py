@@ -101,21 +101,16 @@ class WideScene(Stage):
         else:
             ks = {m: _camera_matrix(views[m], stacks[m], ctx.member_metadata.get(m, {}), params, shapes[m])
                   for m in members}
-        ref = ks[members[0]]
-        for m in members[1:]:
-            if np.abs(ks[m] - ref).max() > K_TOLERANCE * ref[0, 0]:
-                raise ValueError(f"{where}: capture {m!r} has another camera than {members[0]!r} "
-                                 f"(camera matrices {np.round(ks[m], 2).tolist()} vs {np.round(ref, 2).tolist()})")
-        k = ref
+        k = _one_camera(ks, members, where)
         step = params.yaw_step_deg
         fov = inputs.get("fov")
         if step is None and fov is not None and "yaw_step_deg" in fov:  # the FOV calibration's yaw step
             step = float(fov["yaw_step_deg"].values)
         stated = [_stated_yaw(_checked_yaw(ctx.member_metadata.get(m, {}), m, where), step, i, len(members))
                   for i, m in enumerate(members)]
+        _check_stated_directions(members, stated, where)
         _, ny, nx, _ = shapes[members[0]]
         hfov = float(np.degrees(np.arctan((nx - 0.5 - k[0, 2]) / k[0, 0]) - np.arctan((-0.5 - k[0, 2]) / k[0, 0])))
-        _check_stated_directions(members, stated, where)
         centres = {m: _central_view(views[m]) for m in members}
         steps, sources, estimates = [], [], []
         for a, b, sa, sb in zip(members, members[1:], stated, stated[1:]):
@@ -186,6 +181,16 @@ def _camera_matrix(views: xr.Dataset, stack: xr.Dataset, metadata, params: WideS
         raise ValueError("no camera matrix: give metadata.calibration.camera_matrix or params.focal_px")
     _, ny, nx, _ = shape
     return np.array([[params.focal_px, 0, (nx - 1) / 2], [0, params.focal_px, (ny - 1) / 2], [0, 0, 1.0]])
+
+
+def _one_camera(ks: dict, members: list[str], where: str) -> np.ndarray:
+    """The captures' common camera matrix (they must agree within :data:`K_TOLERANCE`)."""
+    ref = ks[members[0]]
+    for m in members[1:]:
+        if np.abs(ks[m] - ref).max() > K_TOLERANCE * ref[0, 0]:
+            raise ValueError(f"{where}: capture {m!r} has another camera than {members[0]!r} "
+                             f"(camera matrices {np.round(ks[m], 2).tolist()} vs {np.round(ref, 2).tolist()})")
+    return ref
 
 
 def _checked_yaw(metadata, member: str, where: str):
