@@ -53,152 +53,153 @@ sources:
 
   # --- synthetic checkerboard poses (pipelines/calibration.yaml) ----------------------------------------
   # 9 × 7 squares (8 × 6 inner corners), 20–80 cm, tilts up to 30°, the main lens distorted with the paper's
-  # Table 1 k1 = −0.34, k2 = 0.64; the square grows with distance (the board spans ≈ 250 px of the 370 × 240 px
-  # central view of a 240 × 320-lenslet crop); offsets spread the corners over the frame. Truth: attrs ground_truth.
+  # Table 1 k1 = −0.34, k2 = 0.64; full-sensor captures (the 624 × 433 central view: on a crop the principal point
+  # and k1 are weakly observable); the square grows with distance (the board spans ≈ 60 % of the view's width) and
+  # offsets spread the corners over the frame. Truth: attrs ground_truth.
   calib-pose-01:
-    description: Synthetic checkerboard pose 1 at 20 cm, tilt [25, 0, 5]°, 4 mm squares
+    description: Synthetic checkerboard pose 1 at 20 cm, tilt [25, 0, 5]°, 6.5 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 1
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.2, centre_m: [0.0083, 0.005],
-              rotation_deg: [25, 0, 5], texture: {kind: checkerboard, feature_m: 0.004, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 4.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.2, centre_m: [0.014, 0.0084],
+              rotation_deg: [25, 0, 5], texture: {kind: checkerboard, feature_m: 0.0065, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 6.5}}
   calib-pose-02:
-    description: Synthetic checkerboard pose 2 at 25 cm, tilt [0, 28, -4]°, 5 mm squares
+    description: Synthetic checkerboard pose 2 at 25 cm, tilt [0, 28, -4]°, 8.5 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 2
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.25, centre_m: [-0.0117, 0.0064],
-              rotation_deg: [0, 28, -4], texture: {kind: checkerboard, feature_m: 0.005, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 5.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.25, centre_m: [-0.0197, 0.0108],
+              rotation_deg: [0, 28, -4], texture: {kind: checkerboard, feature_m: 0.0085, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 8.5}}
   calib-pose-03:
-    description: Synthetic checkerboard pose 3 at 30 cm, tilt [-20, -15, 8]°, 6 mm squares
+    description: Synthetic checkerboard pose 3 at 30 cm, tilt [-20, -15, 8]°, 10 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 3
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.3, centre_m: [0.0155, -0.0091],
-              rotation_deg: [-20, -15, 8], texture: {kind: checkerboard, feature_m: 0.006, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 6.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.3, centre_m: [0.0261, -0.0153],
+              rotation_deg: [-20, -15, 8], texture: {kind: checkerboard, feature_m: 0.01, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 10}}
   calib-pose-04:
-    description: Synthetic checkerboard pose 4 at 35 cm, tilt [15, 20, 0]°, 7 mm squares
+    description: Synthetic checkerboard pose 4 at 35 cm, tilt [15, 20, 0]°, 12 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 4
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.35, centre_m: [-0.0183, -0.0107],
-              rotation_deg: [15, 20, 0], texture: {kind: checkerboard, feature_m: 0.007, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 7.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.35, centre_m: [-0.0309, -0.018],
+              rotation_deg: [15, 20, 0], texture: {kind: checkerboard, feature_m: 0.012, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 12}}
   calib-pose-05:
-    description: Synthetic checkerboard pose 5 at 40 cm, tilt [0, 0, 0]°, 8 mm squares
+    description: Synthetic checkerboard pose 5 at 40 cm, tilt [0, 0, 0]°, 13.5 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 5
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.4, centre_m: [0.0, 0.0],
-              rotation_deg: [0, 0, 0], texture: {kind: checkerboard, feature_m: 0.008, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 8.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.4, centre_m: [0, 0],
+              rotation_deg: [0, 0, 0], texture: {kind: checkerboard, feature_m: 0.0135, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 13.5}}
   calib-pose-06:
-    description: Synthetic checkerboard pose 6 at 45 cm, tilt [-28, 5, 3]°, 9 mm squares
+    description: Synthetic checkerboard pose 6 at 45 cm, tilt [-28, 5, 3]°, 15 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 6
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.45, centre_m: [0.0258, 0.0139],
-              rotation_deg: [-28, 5, 3], texture: {kind: checkerboard, feature_m: 0.009, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 9.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.45, centre_m: [0.0435, 0.0234],
+              rotation_deg: [-28, 5, 3], texture: {kind: checkerboard, feature_m: 0.015, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 15}}
   calib-pose-07:
-    description: Synthetic checkerboard pose 7 at 50 cm, tilt [10, -28, -6]°, 10 mm squares
+    description: Synthetic checkerboard pose 7 at 50 cm, tilt [10, -28, -6]°, 17 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 7
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.5, centre_m: [-0.0288, 0.0155],
-              rotation_deg: [10, -28, -6], texture: {kind: checkerboard, feature_m: 0.01, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 10.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.5, centre_m: [-0.0486, 0.0261],
+              rotation_deg: [10, -28, -6], texture: {kind: checkerboard, feature_m: 0.017, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 17}}
   calib-pose-08:
-    description: Synthetic checkerboard pose 8 at 55 cm, tilt [20, 20, 10]°, 11 mm squares
+    description: Synthetic checkerboard pose 8 at 55 cm, tilt [20, 20, 10]°, 18.5 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 8
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.55, centre_m: [0.0318, -0.0171],
-              rotation_deg: [20, 20, 10], texture: {kind: checkerboard, feature_m: 0.011, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 11.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.55, centre_m: [0.0536, -0.0288],
+              rotation_deg: [20, 20, 10], texture: {kind: checkerboard, feature_m: 0.0185, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 18.5}}
   calib-pose-09:
-    description: Synthetic checkerboard pose 9 at 60 cm, tilt [-15, 25, -8]°, 12 mm squares
+    description: Synthetic checkerboard pose 9 at 60 cm, tilt [-15, 25, -8]°, 20 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 9
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.6, centre_m: [-0.0348, -0.0187],
-              rotation_deg: [-15, 25, -8], texture: {kind: checkerboard, feature_m: 0.012, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 12.0}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.6, centre_m: [-0.0587, -0.0315],
+              rotation_deg: [-15, 25, -8], texture: {kind: checkerboard, feature_m: 0.02, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 20}}
   calib-pose-10:
-    description: Synthetic checkerboard pose 10 at 65 cm, tilt [30, 0, 0]°, 13.5 mm squares
+    description: Synthetic checkerboard pose 10 at 65 cm, tilt [30, 0, 0]°, 23 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 10
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.65, centre_m: [0.0, 0.0233],
-              rotation_deg: [30, 0, 0], texture: {kind: checkerboard, feature_m: 0.0135, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 13.5}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.65, centre_m: [0, 0.0393],
+              rotation_deg: [30, 0, 0], texture: {kind: checkerboard, feature_m: 0.023, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 23}}
   calib-pose-11:
-    description: Synthetic checkerboard pose 11 at 70 cm, tilt [0, -30, 4]°, 14.5 mm squares
+    description: Synthetic checkerboard pose 11 at 70 cm, tilt [0, -30, 4]°, 24.5 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 11
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.7, centre_m: [0.0439, 0.0],
-              rotation_deg: [0, -30, 4], texture: {kind: checkerboard, feature_m: 0.0145, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 14.5}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.7, centre_m: [0.074, 0],
+              rotation_deg: [0, -30, 4], texture: {kind: checkerboard, feature_m: 0.0245, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 24.5}}
   calib-pose-12:
-    description: Synthetic checkerboard pose 12 at 80 cm, tilt [-22, -18, 12]°, 16.5 mm squares
+    description: Synthetic checkerboard pose 12 at 80 cm, tilt [-22, -18, 12]°, 28 mm squares
     driver: synthetic-lytro
     args:
-      size: [240, 320]
+      size: full
       true_grid: true
       ideal_lf: false
       seed: 12
       camera: {distortion: [-0.34, 0.64], supersample: 1}
-      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.8, centre_m: [-0.0504, 0.0],
-              rotation_deg: [-22, -18, 12], texture: {kind: checkerboard, feature_m: 0.0165, contrast: 0.9}}]}
-    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 16.5}}
+      scene: {background: {distance_m: 1.5}, objects: [{name: board, distance_m: 0.8, centre_m: [-0.085, 0],
+              rotation_deg: [-22, -18, 12], texture: {kind: checkerboard, feature_m: 0.028, contrast: 0.9}}]}
+    metadata: {calibration_set: synthetic, board: {pattern: [8, 6], square_mm: 28}}
 
   # --- pixel size and FOV (pipelines/depth-calibration.yaml): per Illum zoom of Table 5, a fronto-parallel
   # board at 40 cm (fov_board) and three tilted poses calibrate the camera (the board's distance comes from the

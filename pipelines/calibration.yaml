@@ -1,7 +1,8 @@
 # Camera calibration (paper §3.1, Tables 1–3):
-#   (a) 12 synthetic checkerboard poses, 20–80 cm, tilts ≤ 30°, a main lens with known k1, k2: raw Illum
-#       captures → decode (true lenslet grid) → corners on the central view → Zhang's calibration → the
-#       figures against the closed-form truth;
+#   (a) 12 synthetic checkerboard poses, 20–80 cm, tilts ≤ 30°, a main lens with known k1, k2: full-sensor raw
+#       Illum captures → decode (true lenslet grid) → corners on the full central view → Zhang's calibration →
+#       the figures against the closed-form truth, each with its target (vs-truth: fx, fy ≤ 1 %, principal
+#       point ≤ 2 px, k1 ≤ 10 %, RMS ≤ 0.3 px — the benchmark's);
 #   (b) the real Lytro F01 checkerboard poses: corners on the central view → Zhang's calibration →
 #       per-pose distance and tilt against the LFToolbox v0.5.1 result in CalInfo.json.
 #   lfgraph run pipelines/calibration.yaml
@@ -16,6 +17,7 @@ stages:
     plugin: lenslet-decode
     members_of: synthetic
     inputs: {raw: source}
+    params: {n_views: 3}        # calibration reads the central view alone (the same pixels as with 15 views)
   corners:
     plugin: checkerboard-corners
     members_of: synthetic

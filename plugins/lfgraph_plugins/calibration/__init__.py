@@ -10,8 +10,8 @@ def lfgraph_register_stages(register):
     from lfgraph_plugins.calibration.depth_stage import DepthCalibration
     from lfgraph_plugins.calibration.fov_stage import PixelSizeFov
     from lfgraph_plugins.calibration.keyparams_stage import KeyParameters
-    from lfgraph_plugins.calibration.stage import (CalibrationVsTruth, CameraCalibration, CheckerboardCorners,
-                                                   LFToolboxPoseComparison)
+    from lfgraph_plugins.calibration.stage import CameraCalibration, CheckerboardCorners, LFToolboxPoseComparison
+    from lfgraph_plugins.calibration.vs_truth_stage import CalibrationVsTruth
 
     register(CheckerboardCorners)
     register(CameraCalibration)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 import numpy as np
@@ -229,65 +228,3 @@ def _resolve(path: str, ctx):
 
     p = Path(path).expanduser()
     return p if p.is_absolute() else Path(ctx.catalog_dir) / p
-
-
-class CalibrationVsTruth(Stage):
-    id = "calibration-vs-truth"
-    version = "1"
-    description = ("A calibration against the synthetic camera's closed-form truth (attrs ground_truth.central_view and "
-                   "each pose's board): errors of fx, fy, cx, cy, k1, k2 and per pose of the board centre and tilt.")
-    metadata_keys = ()
-    inputs = ("calibration", "truth")
-    group_stage = True
-    group_kinds = (POSES_KIND,)
-
-    def run(self, inputs, params, ctx):
-        from lfgraph.model import ATTR_GROUND_TRUTH
-
-        cal = inputs["calibration"]
-        truths = {}
-        for p, ds in inputs["truth"].items():
-            gt = ds.attrs.get(ATTR_GROUND_TRUTH)
-            gt = json.loads(gt) if isinstance(gt, str) else gt
-            if not gt or "central_view" not in gt:
-                raise ValueError(f"capture {p}: no synthetic ground truth (attrs ground_truth.central_view)")
-            truths[p] = gt
-        poses = [str(p) for p in cal["pose"].values]
-        cv = truths[poses[0]]["central_view"]
-        k = cal["camera_matrix"].values
-        k1, k2 = (float(v) for v in cal["distortion"].values)
-        est = {"fx": k[0, 0], "fy": k[1, 1], "cx": k[0, 2], "cy": k[1, 2], "k1": k1, "k2": k2}
-        names = list(est)
-        true = np.array([float(cv[n]) for n in names])
-        estv = np.array([float(est[n]) for n in names])
-        centre_true = np.array([_board(truths[p])["centre_mm"] for p in poses])
-        tilt_true = np.array([truths[p]["objects"][_board_name(truths[p])]["pose"]["tilt_deg"] for p in poses])
-        centre_est = np.asarray(cal["board_centre_mm"].values)
-        rel = np.where(true != 0, (estv - true) / np.where(true != 0, true, 1), np.nan)
-        return xr.Dataset(
-            {"estimate": ("parameter", estv), "truth": ("parameter", true), "error": ("parameter", estv - true),
-             "relative_error": ("parameter", rel),
-             "centre_error_mm": ("pose", np.linalg.norm(centre_est - centre_true, axis=1)),
-             "distance_error_mm": ("pose", np.linalg.norm(centre_est, axis=1) - np.linalg.norm(centre_true, axis=1)),
-             "tilt_error_deg": ("pose", np.asarray(cal["tilt_deg"].values) - tilt_true),
-             "rms": ((), float(cal["rms"]))},
-            coords={"parameter": names, "pose": poses},
-            attrs={"truth": "ground_truth.central_view (closed form, synthetic_camera/pinhole.py) and each pose's board"})
-
-    def summarize(self, ds, ctx):
-        e = {str(n): float(v) for n, v in zip(ds["parameter"].values, ds["relative_error"].values)}
-        d = {str(n): float(v) for n, v in zip(ds["parameter"].values, ds["error"].values)}
-        return [f"vs truth: fx {100 * e['fx']:+.2f} %, fy {100 * e['fy']:+.2f} %, cx {d['cx']:+.2f} px, cy {d['cy']:+.2f} px, "
-                f"k1 {100 * e['k1']:+.1f} %, k2 {100 * e['k2']:+.1f} %; RMS {float(ds['rms']):.3f} px; board centres within "
-                f"{float(ds['centre_error_mm'].max()):.2f} mm, tilts within {float(np.abs(ds['tilt_error_deg']).max()):.2f}°"]
-
-
-def _board_name(truth: dict) -> str:
-    for name, obj in truth["objects"].items():
-        if "board" in obj.get("pose", {}):
-            return name
-    raise ValueError("the capture's ground truth has no checkerboard object")
-
-
-def _board(truth: dict) -> dict:
-    return truth["objects"][_board_name(truth)]["pose"]["board"]

@@ -123,7 +123,7 @@ def test_a_duplicate_among_distinct_poses_is_named(f01):
 @pytest.fixture(scope="module")
 def synthetic():
     """Six of the calibration catalog's synthetic poses (20–80 cm, tilts ≤ 30°, k1 −0.34, k2 0.64),
-    rendered as the camera's ideal 3 × 3-view light field (no raw/decode: fast), and the closed-form K;
+    rendered as the camera's ideal central view (no raw/decode: fast), and the closed-form K;
     plus three low-tilt poses of the same camera (2–4°)."""
     from pathlib import Path
 
@@ -135,11 +135,11 @@ def synthetic():
     sources = yaml.safe_load((root / "calibration-catalog.yaml").read_text())["sources"]
     chosen = ["calib-pose-01", "calib-pose-03", "calib-pose-05", "calib-pose-07", "calib-pose-09", "calib-pose-11"]
     args = sources[chosen[0]]["args"]
-    cam = camera_for_lenslets(*args["size"], CameraParams(distortion=tuple(args["camera"]["distortion"]), noise=False,
-                                                          decode=DecodeGrid(n_views=3)))
+    base = CameraParams(distortion=tuple(args["camera"]["distortion"]), noise=False, decode=DecodeGrid(n_views=1))
+    cam = base if args["size"] == "full" else camera_for_lenslets(*args["size"], base)  # the central view alone
     scenes = {n: sources[n]["args"]["scene"] for n in chosen}
     squares = {n: sources[n]["metadata"]["board"]["square_mm"] for n in chosen}
-    flat = yaml.safe_load(yaml.safe_dump(scenes["calib-pose-05"]))  # 40 cm, 8 mm squares, fronto-parallel
+    flat = yaml.safe_load(yaml.safe_dump(scenes["calib-pose-05"]))  # 40 cm, fronto-parallel
     for i, (rot, centre) in enumerate((([2, 0, 0], [0.01, 0.005]), ([0, 3, 0], [-0.01, 0.0]),
                                        ([-2, -3, 0], [0.0, -0.008]))):
         flat["objects"][0].update(rotation_deg=rot, centre_m=centre)
@@ -149,7 +149,7 @@ def synthetic():
     for name, scene in scenes.items():
         scene = SceneParams.model_validate(scene)
         truth = ground_truth(cam, scene)["central_view"]
-        corners[name], _ = find_corners(ideal_light_field(cam, scene)[1, 1], (8, 6))
+        corners[name], _ = find_corners(ideal_light_field(cam, scene)[0, 0], (8, 6))
     boards = {n: board_points((8, 6), (sq, sq)) for n, sq in squares.items()}
     return {"corners": corners, "boards": boards, "truth": truth, "size": tuple(truth["image_size"]), "chosen": chosen}
 
