@@ -34,14 +34,9 @@ def _write(root, size):
 
 @pytest.fixture(scope="module")
 def capture(tmp_path_factory):
-    """The synthetic Illum's LFR (a 60 × 80-lenslet crop, no white image passed to decode)."""
-    return _write(tmp_path_factory.mktemp("nowhite"), (60, 80))
-
-
-@pytest.fixture(scope="module")
-def demo_capture(tmp_path_factory):
-    """The demo's crop (120 × 170 lenslets), where the unseeded estimate locks onto the scene."""
-    return _write(tmp_path_factory.mktemp("nowhite-demo"), (120, 170))
+    """The demo's synthetic Illum capture (the 120 × 170-lenslet crop of data-catalog.yaml's
+    synthetic-illum), decoded without its white image: there the unseeded estimate locks onto the scene."""
+    return _write(tmp_path_factory.mktemp("nowhite"), (120, 170))
 
 
 def _grid_attrs(store):
@@ -53,7 +48,7 @@ def test_decode_without_white_uses_the_metadata_grid(capture, capsys):
     """No --white: the grid is the camera's (pitch within 0.1 %, rotation within 0.05°), views written."""
     out = capture["root"] / "out-ok"
     code = main(["decode", str(capture["lfr"]), "--out", str(out), "--no-progress"])
-    assert code == 0, capsys.readouterr().err
+    assert code == 0, capsys.readouterr().err  # before: pitch 8.9 px at 30°, 21.6 px residual, 225 garbage views
     cam = capture["camera"]
     grid = _grid_attrs(out / "capture" / "grid.zarr")
     true_pitch = cam["lens_pitch_m"] / cam["pixel_pitch_m"]
@@ -94,12 +89,11 @@ def test_estimate_disagreeing_with_metadata_is_refused(capture, capsys):
     assert not is_complete(out / "wrong-pitch" / "decode.zarr")
 
 
-def test_bad_fit_without_metadata_is_refused(demo_capture):
+def test_bad_fit_without_metadata_is_refused(capture):
     """No lenslet hint (a camera without metadata): the scene-locked fit (residual ≫ pitch) is refused."""
     from lfgraph_plugins.lenslet.stage import LensletGrid
     from lfgraph_plugins.lytro.capture import load_lfr
 
-    capture = demo_capture
     ds = load_lfr(capture["lfr"])
     ds.attrs.pop("lenslet_hint")
     stage = LensletGrid()
