@@ -9,7 +9,7 @@ A plugin also contributes commands (:func:`lfgraph_add_commands`, as pytest's
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import pluggy
@@ -67,11 +67,14 @@ class CommandContext:
     plugins : callable
         ``plugins()`` returns the loaded plugins (``.registry`` is the filled
         :class:`lfgraph.plugins.registry.Registry`); their load warnings were printed once already.
+    commands : dict
+        Filled by the CLI: plugin name → ``[(command, help)]`` it added (``lfgraph plugins`` lists them).
     """
 
     formatter_class: type
     epilog: str
     plugins: Callable[[], Any]
+    commands: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -126,6 +126,11 @@ def add_plugin_commands(sub, context: CommandContext) -> None:
                 _drop_command(sub, added)
             print(f"warning: lfgraph plugin {name!r}: its commands are not available: "
                   f"{type(exc).__name__}: {exc}", file=sys.stderr)
+            continue
+        helps = {a.dest: a.help or "" for a in sub._choices_actions}
+        added = [(c, helps.get(c, "")) for c in sub.choices if c not in before]
+        if added:
+            context.commands[name] = added
 
 
 def _drop_command(sub, name: str) -> None:

@@ -51,6 +51,8 @@ def _cmd_plugins(args, *, context: CommandContext) -> int:
                     if getattr(args, "params", False) and hasattr(cls, "Params"):
                         for line in _param_lines(cls.Params):
                             print(f"        {line}")
+        for command, text in context.commands.get(info.name, []):
+            print(f"    command {command}: {text}")
     for problem in reg.errors:
         print(f"registration error: {problem}")
     return 0

@@ -68,6 +68,10 @@ def test_a_plugin_adds_a_command_with_the_shared_help(install_plugin, capsys):
     with pytest.raises(SystemExit):
         main(["hello", "--help"])
     assert "exit codes: 0 ok" in capsys.readouterr().out  # context.epilog
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "greet (greetplug) [greetplug 0.1]: loaded\n    command hello: say hello\n" in out
+    assert "    command decode: decode captures to views" in out  # the recipes plugin's
 
 
 def test_a_failing_or_greedy_plugin_is_named_and_the_rest_works(install_plugin, capsys, tmp_path):
