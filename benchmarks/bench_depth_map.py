@@ -1,54 +1,73 @@
-"""Benchmark: per-pixel α maps on the real HCI 4D ``antinous`` scene (9×9×512×512×3).
+"""Benchmark: ``depth-map`` on its validation scenes and on the scoring scene, HCI antinous.
 
-    python benchmarks/bench_depth_map.py [--runs 3] [--no-buddha]
+    python benchmarks/bench_depth_map.py [--runs 3] [--cache DIR] [--scenes slanted,curved,...]
 
-Both methods get the same input: the light field and its focal stack at α = −3.2 : 0.1 : 3.4
-(the scene's range, ground-truth α = −HCI disparity from −2.69 to 3.13).
+The defaults of :class:`lfgraph_plugins.depth.settings.DepthSettings` were chosen on the
+**validation set** — the four ray-traced scenes of
+:mod:`lfgraph_plugins.synthetic_scene.validation` (exact per-pixel α from the geometry) and HCI
+2013 ``buddha`` — and are **scored** on HCI 4D ``antinous`` (float ground truth), which took no
+part in choosing them. Every scene gets the same settings.
 
-* ``depth-map``: :func:`lfgraph_plugins.depth.estimate.estimate_alpha_map` — angular variance
-  (occlusion-aware) + defocus cost, semi-global aggregation, sub-step parabola, weighted median;
-* ``dff``: the plain per-pixel depth from focus — argmax over α of the focal stack's Tenengrad
+Per scene, three methods on the same light field and focal stack (α grid of the scene: antinous
+−3.2 : 0.1 : 3.4, buddha −1.9 : 0.1 : 1.2, a synthetic scene its truth's range ± 0.4 in steps
+of 0.1):
+
+* ``depth-map``: :func:`lfgraph_plugins.depth.estimate.estimate_alpha_map` with the defaults;
+* ``previous``: the same with the defaults before this validation set (``PREVIOUS``), timed
+  interleaved with ``depth-map`` in the same run (the ratio is the figure to read on a shared
+  machine);
+* ``dff``: plain per-pixel depth from focus — argmax over α of the focal stack's Tenengrad
   (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
 
 Printed, as the HCI 4D toolkit computes them (15-pixel border left out): BadPix0.07 (% of pixels
-with |α − α_gt| > 0.07), BadPix0.03, MSE × 100; median wall time of ``--runs`` runs (the focal
-stack not included: it is an input), the CPU time of all threads (on a shared machine the wall
-time is inflated by other jobs; CPU time / 2 is what 2 idle cores would take) with the load
-average, and the peak RSS above the loaded light field + stack.
+with |α − α_gt| > 0.07), BadPix0.03, MSE × 100, and the median wall time of ``--runs`` runs (the
+focal stack not included: it is an input), with the load average. Buddha's ground truth is only
+an 8-bit half-resolution rendering of the disparity with undocumented scale and offset
+(SOURCES.md): each α map is area-averaged 2×2 to 384×384 and an affine map grey level → α is
+fitted per method (robust refit), an 8-px border left out; its scores are those of the residual.
 
-Second scene (``--no-buddha`` skips it), so that the defaults are not fitted to one scene: HCI
-2013 ``buddha`` (9×9×768×768, α −1.9 : 0.1 : 1.2). Its ground truth (SOURCES.md) is only an
-8-bit, half-resolution rendering of the disparity with undocumented scale and offset, so each
-method's α map is area-averaged 2×2 to 384×384 and an affine map grey level → α is fitted to it
-by least squares (refitted 5 times on the pixels within max(0.07, 3 × median |residual|) of the
-line: 2 parameters over ~136,000 pixels, each method gets its own best fit); BadPix and MSE are
-those of the residual, an 8-pixel (half-resolution) border left out. One run, accuracy only.
+The synthetic scenes are rendered once (ray-traced, about 1–2 CPU-minutes each at 512×512) and
+kept in ``--cache`` (default ``~/.cache/lfgraph/depth-scenes``), keyed by the scene's definition.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import resource
 import sys
 import time
+import zlib
+from pathlib import Path
 
 import numpy as np
 
 BORDER = 15
-ALPHA = (-3.2, 3.4, 0.1)
-BUDDHA_ALPHA = (-1.9, 1.2, 0.1)
 BUDDHA_BORDER = 8  # of the half-resolution ground truth
+ANTINOUS_ALPHA = (-3.2, 3.4)
+BUDDHA_ALPHA = (-1.9, 1.2)
+STEP = 0.1
+MARGIN = 0.4  # the synthetic scenes' α grid: truth range ± this
 
 
-def scores(est: np.ndarray, gt: np.ndarray, *, rows: slice = slice(None)) -> dict[str, float]:
+def previous_settings():
+    """The defaults before the validation set (chosen on antinous, checked on buddha)."""
+    from lfgraph_plugins.depth.settings import DepthSettings
+
+    return DepthSettings(data_cost="gradient", half_sets=16, focus_weight=0.3, focus_window=3, cost_window=1,
+                         p1=0.15, p2=1.5, edge=0.05, median_radius=2, median_sigma=0.05)
+
+
+def alpha_grid(lo: float, hi: float) -> np.ndarray:
+    """α from ``lo`` to ``hi`` in steps of :data:`STEP` (rounded onto the step)."""
+    lo, hi = np.floor(lo / STEP + 1e-9) * STEP, np.ceil(hi / STEP - 1e-9) * STEP
+    return np.round(np.arange(lo, hi + STEP / 2, STEP), 6)
+
+
+def scores(est: np.ndarray, gt: np.ndarray) -> dict[str, float]:
     """BadPix0.07, BadPix0.03 (%) and MSE×100 of ``est`` against ``gt`` without the border."""
-    err = (est - gt)[BORDER:-BORDER, BORDER:-BORDER][rows]
-    return {
-        "badpix007": float((np.abs(err) > 0.07).mean() * 100),
-        "badpix003": float((np.abs(err) > 0.03).mean() * 100),
-        "mse100": float((err**2).mean() * 100),
-    }
+    err = (est - gt)[BORDER:-BORDER, BORDER:-BORDER]
+    return {"badpix007": float((np.abs(err) > 0.07).mean() * 100), "badpix003": float((np.abs(err) > 0.03).mean() * 100),
+            "mse100": float((err**2).mean() * 100)}
 
 
 def affine_fit_scores(est: np.ndarray, grey: np.ndarray) -> dict[str, float]:
@@ -69,118 +88,139 @@ def affine_fit_scores(est: np.ndarray, grey: np.ndarray) -> dict[str, float]:
         coef, *_ = np.linalg.lstsq(design[keep], y[keep], rcond=None)
         res = y - design @ coef
         keep = np.abs(res) < max(0.07, 3 * np.median(np.abs(res)))
-    return {
-        "badpix007": float((np.abs(res) > 0.07).mean() * 100),
-        "badpix003": float((np.abs(res) > 0.03).mean() * 100),
-        "mse100": float((res**2).mean() * 100),
-        "slope": float(coef[0]),
-    }
+    return {"badpix007": float((np.abs(res) > 0.07).mean() * 100), "badpix003": float((np.abs(res) > 0.03).mean() * 100),
+            "mse100": float((res**2).mean() * 100)}
 
 
-def buddha() -> None:
-    """Print the second scene's figures (see the module docstring)."""
-    from pathlib import Path
+def synthetic(name: str, cache: Path):
+    """``(lf, gt_alpha, u, v)`` of validation scene ``name`` (rendered once into ``cache``)."""
+    from lfgraph_plugins.synthetic_scene import raytrace
+    from lfgraph_plugins.synthetic_scene.validation import validation_scene
 
+    scene = validation_scene(name)
+    key = zlib.crc32(f"{scene!r} {raytrace.RENDER_VERSION}".encode())
+    path = cache / f"{name}_{scene.camera.size[0]}_{key:08x}.npz"
+    if not path.exists():
+        t = time.perf_counter()
+        lf, gt, u, v = raytrace.render_light_field(scene)
+        cache.mkdir(parents=True, exist_ok=True)
+        np.savez(path.with_suffix(".tmp.npz"), lf=lf, gt=gt, u=u, v=v)
+        path.with_suffix(".tmp.npz").rename(path)
+        print(f"  rendered {name} in {time.perf_counter() - t:.0f} s → {path}", flush=True)
+    z = np.load(path)
+    return z["lf"], z["gt"], z["u"], z["v"]
+
+
+def real(name: str):
+    """``(lf, truth, u, v, alphas)`` of a shared HCI scene, or ``None`` when absent."""
+    from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
+
+    os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+    root = shared_data_root()
+    if name == "antinous":
+        from lfgraph_plugins.readers.hci4d import load_hci4d
+
+        if not (root / "hci4d_antinous").exists():
+            return None
+        ds = load_hci4d(root / "hci4d_antinous")
+        return ds["lf"].values, ds["gt_alpha"].values, ds["u"].values, ds["v"].values, alpha_grid(*ANTINOUS_ALPHA)
     import cv2
 
     from lfgraph.plugins.stage import StageContext
-    from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
-
-    os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
-    from lfgraph_plugins.depth.estimate import estimate_alpha_map
-    from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
     from lfgraph_plugins.readers.stage import ViewFolderReader
-    from lfgraph_plugins.refocus.shift_sum import focal_stack
 
-    folder = shared_data_root() / "hci2013_buddha"
+    folder = root / "hci2013_buddha"
     if not folder.exists():
-        print(f"buddha skipped: {folder} not found")
-        return
+        return None
     reader = ViewFolderReader()
     params = reader.Params(path=str(folder), pattern="{row}_{col}.png", views=[9, 9])
     ds = reader.run({}, params, StageContext(capture="buddha", node="source", artifact_dir=Path("unused")))
-    lf = ds["lf"].values.astype(np.float32)
-    u, v = ds["u"].values, ds["v"].values
     grey = cv2.imread(str(folder / "buddha_gt.png"), cv2.IMREAD_UNCHANGED)
-    alphas = np.round(np.arange(BUDDHA_ALPHA[0], BUDDHA_ALPHA[1] + BUDDHA_ALPHA[2] / 2, BUDDHA_ALPHA[2]), 6)
+    return ds["lf"].values.astype(np.float32), grey, ds["u"].values, ds["v"].values, alpha_grid(*BUDDHA_ALPHA)
+
+
+def run_scene(name: str, data, runs: int) -> dict[str, dict[str, float]]:
+    """Scores and median times of the three methods on one scene (timed interleaved)."""
+    from lfgraph_plugins.depth.estimate import estimate_alpha_map
+    from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
+    from lfgraph_plugins.depth.settings import DepthSettings
+    from lfgraph_plugins.refocus.shift_sum import focal_stack
+
+    lf, truth, u, v, alphas = data
     stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
-    ours, _ = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
-    results = {"depth-map": affine_fit_scores(ours, grey), "dff": affine_fit_scores(tenengrad_argmax_depth(stack, alphas), grey)}
-    print(f"\nHCI 2013 buddha {lf.shape}, α {BUDDHA_ALPHA[0]}:{BUDDHA_ALPHA[2]}:{BUDDHA_ALPHA[1]} ({alphas.size}); "
-          f"against the 8-bit half-resolution ground truth after a per-method affine fit, {BUDDHA_BORDER}-px border")
-    print(f"{'method':<11}{'BadPix0.07 %':>14}{'BadPix0.03 %':>14}{'MSE×100':>10}{'α per grey level':>18}")
-    for name, r in results.items():
-        print(f"{name:<11}{r['badpix007']:>14.2f}{r['badpix003']:>14.2f}{r['mse100']:>10.3f}{r['slope']:>18.5f}")
-
-
-def _rss() -> int:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    methods = {
+        "depth-map": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=DepthSettings())[0],
+        "previous": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=previous_settings())[0],
+        "dff": lambda: tenengrad_argmax_depth(stack, alphas),
+    }
+    times: dict[str, list[float]] = {m: [] for m in methods}
+    out: dict[str, np.ndarray] = {}
+    for _ in range(runs):
+        for m, fn in methods.items():
+            t = time.perf_counter()
+            out[m] = fn()
+            times[m].append(time.perf_counter() - t)
+    score = affine_fit_scores if name == "buddha" else scores
+    return {m: {**score(out[m], truth), "seconds": float(np.median(times[m]))} for m in methods}
 
 
 def main(argv: list[str] | None = None) -> int:
+    from lfgraph_plugins.synthetic_scene.validation import SCENE_NAMES
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--no-buddha", action="store_true", help="skip the second scene (HCI 2013 buddha)")
+    ap.add_argument("--runs", type=int, default=3, help="timed runs per method and scene (median)")
+    ap.add_argument("--cache", type=Path, default=Path.home() / ".cache" / "lfgraph" / "depth-scenes")
+    ap.add_argument("--scenes", default=",".join((*SCENE_NAMES, "buddha", "antinous")))
     args = ap.parse_args(argv)
+    wanted = [s for s in args.scenes.split(",") if s]
+    unknown = sorted(set(wanted) - {*SCENE_NAMES, "buddha", "antinous"})
+    if unknown:
+        print(f"unknown scenes {unknown}; choose from {(*SCENE_NAMES, 'buddha', 'antinous')}", file=sys.stderr)
+        return 2
+    _warm()
+    rows = []
+    for name in wanted:
+        if name in SCENE_NAMES:
+            lf, gt, u, v = synthetic(name, args.cache)
+            data = (lf, gt, u, v, alpha_grid(float(gt.min()) - MARGIN, float(gt.max()) + MARGIN))
+        else:
+            data = real(name)
+            if data is None:
+                print(f"{name} skipped: not in the shared data")
+                continue
+        load0 = os.getloadavg()[0]
+        result = run_scene(name, data, args.runs)
+        rows.append((name, "scoring" if name == "antinous" else "validation", result, (load0, os.getloadavg()[0])))
+        _print_rows(rows[-1:], header=len(rows) == 1)
+    worst = max((r[2]["depth-map"]["badpix007"] for r in rows if r[1] == "validation"), default=float("nan"))
+    print(f"\nworst validation scene BadPix0.07 {worst:.2f} % (goal ≤ 6 %); "
+          + "; ".join(f"{r[0]} {r[2]['depth-map']['badpix007']:.2f} % (goal ≤ 5 %)" for r in rows if r[1] == "scoring"))
+    print(f"cores {os.cpu_count()}; times are wall seconds at the load shown (other jobs share the cores)")
+    return 0
 
-    from pathlib import Path
 
-    from lfgraph.testing import SHARED_DATA_ENV, shared_data_root
-
-    os.environ.setdefault(SHARED_DATA_ENV, str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+def _warm() -> None:
+    """Compile the numba kernels on a tiny input so compile time is not timed."""
     from lfgraph_plugins.depth.estimate import estimate_alpha_map
-    from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
-    from lfgraph_plugins.readers.hci4d import load_hci4d
     from lfgraph_plugins.refocus.shift_sum import focal_stack
 
-    folder = shared_data_root() / "hci4d_antinous"
-    if not folder.exists():
-        print(f"skipped: {folder} not found", file=sys.stderr)
-        return 1
-    ds = load_hci4d(folder)
-    lf = ds["lf"].values
-    gt = ds["gt_alpha"].values
-    u, v = ds["u"].values, ds["v"].values
-    alphas = np.round(np.arange(ALPHA[0], ALPHA[1] + ALPHA[2] / 2, ALPHA[2]), 6)
+    rng = np.random.default_rng(0)
+    lf = rng.random((3, 3, 24, 24, 3), dtype=np.float32)
+    u = v = np.array([-1.0, 0.0, 1.0])
+    alphas = alpha_grid(-1.0, 1.0)
     stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
-    # warm the numba caches on a crop so compile time is not timed
-    estimate_alpha_map(lf[:, :, :24, :24], stack[:, :24, :24], alphas=alphas, u=u, v=v)
-    base_rss = _rss()
+    estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
 
-    times = {"depth-map": [], "dff": []}
-    cpu = []
-    for _ in range(args.runs):
-        t, c = time.perf_counter(), time.process_time()
-        ours, conf = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
-        times["depth-map"].append(time.perf_counter() - t)
-        cpu.append(time.process_time() - c)
-        t = time.perf_counter()
-        dff = tenengrad_argmax_depth(stack, alphas)
-        times["dff"].append(time.perf_counter() - t)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base_rss
 
-    print(f"HCI antinous {lf.shape}, α {ALPHA[0]}:{ALPHA[2]}:{ALPHA[1]} ({alphas.size}), {BORDER}-px border left out")
-    print(f"{'method':<11}{'BadPix0.07 %':>14}{'BadPix0.03 %':>14}{'MSE×100':>10}{'median s':>10}")
-    results = {"depth-map": scores(ours, gt), "dff": scores(dff, gt)}
-    for name, r in results.items():
-        print(f"{name:<11}{r['badpix007']:>14.2f}{r['badpix003']:>14.2f}{r['mse100']:>10.2f}{np.median(times[name]):>10.2f}")
-    ratio = results["dff"]["badpix007"] / results["depth-map"]["badpix007"]
-    print(f"BadPix0.07 of dff / depth-map: ×{ratio:.2f}; MSE×100 ratio ×{results['dff']['mse100'] / results['depth-map']['mse100']:.2f}")
-    floor = scores(ours, gt, rows=slice(0, 440 - BORDER))
-    print(f"depth-map without the glossy floor (rows ≥ 440): BadPix0.07 {floor['badpix007']:.2f} %, MSE×100 {floor['mse100']:.2f}")
-    err = np.abs(ours - gt)[BORDER:-BORDER, BORDER:-BORDER]
-    c = conf[BORDER:-BORDER, BORDER:-BORDER]
-    high = c >= np.median(c)
-    print(f"confidence: BadPix0.07 in the more confident half {(err[high] > 0.07).mean() * 100:.2f} %, "
-          f"in the other half {(err[~high] > 0.07).mean() * 100:.2f} %")
-    load = os.getloadavg()[0]
-    print(f"depth-map CPU time (all threads) median {np.median(cpu):.2f} s = {np.median(cpu) / 2:.2f} s per core of 2 "
-          f"(wall on 2 idle cores ≈ that); load average during the run {load:.1f}")
-    print(f"peak RSS above light field + stack: {peak / 2**30:.2f} GiB; cores: {os.cpu_count()}")
-    if not args.no_buddha:
-        buddha()
-    return 0
+def _print_rows(rows, *, header: bool) -> None:
+    if header:
+        print(f"{'scene':<10}{'set':<12}{'method':<11}{'BadPix0.07 %':>13}{'BadPix0.03 %':>13}{'MSE×100':>9}"
+              f"{'seconds':>9}{'× previous':>11}  load")
+    for name, role, result, load in rows:
+        for m, r in result.items():
+            ratio = r["seconds"] / result["previous"]["seconds"]
+            print(f"{name:<10}{role:<12}{m:<11}{r['badpix007']:>13.2f}{r['badpix003']:>13.2f}{r['mse100']:>9.3f}"
+                  f"{r['seconds']:>9.2f}{ratio:>11.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
 
 
 if __name__ == "__main__":

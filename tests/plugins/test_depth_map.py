@@ -110,7 +110,7 @@ def test_mismatched_stack_and_short_grid_are_errors(tmp_path):
     with pytest.raises(ValueError, match=r"capture 'scene'.*focal stack .* does not match light field"):
         DepthMap().run({"lf": lf_ds, "stack": stack_ds.isel(x=slice(0, 50))}, DepthMap.Params(), _ctx(tmp_path))
     _, short = _scene_inputs(alphas=[0.0, 0.5])
-    with pytest.raises(ValueError, match=r"at least 3 α values"):
+    with pytest.raises(ValueError, match=r"at least 5 α values"):
         DepthMap().run({"lf": lf_ds, "stack": short}, DepthMap.Params(), _ctx(tmp_path))
     lf_empty = lf_ds.isel(y=slice(0, 0))
     with pytest.raises(ValueError, match=r"capture 'scene': empty input"):
@@ -235,3 +235,37 @@ def test_angular_cost_volume_matches_a_direct_formula(directions):
             per_half.append(samples[members].var(axis=0).sum(axis=0))  # population variance, summed over channels
         want[ia] = np.min(per_half, axis=0)
     np.testing.assert_allclose(got, want, rtol=2e-4, atol=1e-6)
+
+
+def test_validation_scene_window_within_its_truth():
+    """A window of the ray-traced ``curved`` validation scene (sphere silhouette, an 11-px pole,
+    the wall): truth from the scene's geometry, not from any estimator."""
+    from lfgraph_plugins.synthetic_scene.raytrace import render_light_field
+    from lfgraph_plugins.synthetic_scene.validation import validation_scene
+
+    lf, gt, u, v = render_light_field(validation_scene("curved"), crop=(200, 296, 176, 304))
+    alphas = np.round(np.arange(-2.4, 2.45, 0.1), 6)
+    stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
+    alpha, _ = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v)
+    err = np.abs(alpha - gt)[8:-8, 8:-8]
+    dff = np.abs(tenengrad_argmax_depth(stack, alphas) - gt)[8:-8, 8:-8]
+    bad, dff_bad = (err > 0.07).mean() * 100, (dff > 0.07).mean() * 100
+    # measured: 3.6 % (plain depth from focus 31.9 %); the pole and the silhouette are the errors
+    assert bad < 6.0 and bad < 0.3 * dff_bad, (bad, dff_bad)
+    assert np.median(err) < 0.03, np.median(err)
+
+
+def test_input_too_small_for_the_settings_is_an_error(tmp_path):
+    lf_ds, stack_ds = _scene_inputs()
+    small_lf, small_stack = lf_ds.isel(y=slice(0, 4), x=slice(0, 40)), stack_ds.isel(y=slice(0, 4), x=slice(0, 40))
+    with pytest.raises(ValueError, match=r"capture 'scene'.*views of 4×40 px are smaller than the settings' largest "
+                                         r"window \(weighted median, 5×5 px"):
+        DepthMap().run({"lf": small_lf, "stack": small_stack}, DepthMap.Params(), _ctx(tmp_path))
+    DepthMap().run({"lf": small_lf, "stack": small_stack}, DepthMap.Params(median_radius=1), _ctx(tmp_path / "ok"))  # 3×3 fits
+    one = lf_ds.isel(u=slice(4, 5), v=slice(3, 5))
+    with pytest.raises(ValueError, match=r"capture 'scene'.*at least 3 views for the angular cost, got 1×2"):
+        DepthMap().run({"lf": one, "stack": stack_ds}, DepthMap.Params(), _ctx(tmp_path))
+    _, four = _scene_inputs(alphas=[-0.3, -0.1, 0.1, 0.3])
+    with pytest.raises(ValueError, match=r"capture 'scene'.*at least 5 α values for a depth map, got 4"):
+        DepthMap().run({"lf": lf_ds, "stack": four}, DepthMap.Params(), _ctx(tmp_path))
+    assert not (tmp_path / "depth.files" / "alpha_map.png").exists()  # nothing written for the failures

@@ -31,8 +31,28 @@ from lfgraph_plugins.depth.aggregate import semi_global
 from lfgraph_plugins.depth.confidence import peak_ratio_confidence
 from lfgraph_plugins.depth.cost_volume import angular_cost_volume, view_gradients
 from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
+from lfgraph_plugins.depth.guided import guided_cost_filter
 from lfgraph_plugins.depth.regularise import weighted_median
 from lfgraph_plugins.depth.settings import DATA_COSTS, DepthSettings
+
+
+MIN_ALPHAS = 5  # the 5-point parabola, and a rival minimum > 2 steps away for the confidence
+
+
+def _check_inputs(lf: np.ndarray, alphas: np.ndarray, s: DepthSettings) -> None:
+    """Raise ValueError when the input is too small for the settings (or the settings are bad)."""
+    if s.data_cost not in DATA_COSTS:
+        raise ValueError(f"data_cost must be one of {DATA_COSTS}, got {s.data_cost!r}")
+    if alphas.size < MIN_ALPHAS:
+        raise ValueError(f"need at least {MIN_ALPHAS} α values for a depth map, got {alphas.size}")
+    if lf.shape[0] * lf.shape[1] < 3:
+        raise ValueError(f"need at least 3 views for the angular cost, got {lf.shape[0]}×{lf.shape[1]}")
+    windows = {"weighted median": 2 * s.median_radius + 1, "Tenengrad": s.focus_window, "cost box": s.cost_window,
+               "guided filter": 2 * s.guided_radius + 1}
+    name, side = max(windows.items(), key=lambda kv: kv[1])
+    if min(lf.shape[2:4]) < max(side, 3):
+        raise ValueError(f"views of {lf.shape[2]}×{lf.shape[3]} px are smaller than the settings' largest window "
+                         f"({name}, {side}×{side} px; at least 3×3)")
 
 
 def estimate_alpha_map(
@@ -53,7 +73,7 @@ def estimate_alpha_map(
     stack : numpy.ndarray
         ``(alpha, y, x, channel)`` focal stack of ``lf`` at ``alphas``.
     alphas : numpy.ndarray, keyword-only
-        The stack's α grid (ascending, equal steps, ≥ 3 values).
+        The stack's α grid (ascending, equal steps, ≥ 5 values).
     u, v : numpy.ndarray, keyword-only
         View offsets of ``lf``.
     settings : DepthSettings, keyword-only
@@ -62,7 +82,8 @@ def estimate_alpha_map(
     Raises
     ------
     ValueError
-        On mismatched shapes, a bad α grid or non-finite input.
+        On mismatched shapes, a bad α grid, non-finite input, or views too few or too small for
+        the settings' windows.
     """
     lf = np.asarray(lf, dtype=np.float32)
     stack = np.asarray(stack, dtype=np.float32)
@@ -71,14 +92,11 @@ def estimate_alpha_map(
         raise ValueError(f"need lf (u, v, y, x, channel) and stack (alpha, y, x, channel), got {lf.shape}, {stack.shape}")
     if stack.shape[1:3] != lf.shape[2:4] or stack.shape[0] != alphas.size:
         raise ValueError(f"focal stack {stack.shape} does not match light field {lf.shape} and {alphas.size} α")
-    if alphas.size < 3:
-        raise ValueError(f"need at least 3 α values for a depth map, got {alphas.size}")
+    _check_inputs(lf, alphas, settings)
     for name, arr in (("light field", lf), ("focal stack", stack)):
         if not np.isfinite(arr).all():
             raise ValueError(f"{name} holds NaN/inf values")
     s = settings
-    if s.data_cost not in DATA_COSTS:
-        raise ValueError(f"data_cost must be one of {DATA_COSTS}, got {s.data_cost!r}")
     # the views' luma gradients, not their colour: shading and smooth reflections do not match
     # (BadPix0.07 on HCI antinous 14.3 % with RGB → 6.7 % with gradients; see README)
     matched = view_gradients(lf) if s.data_cost == "gradient" else lf
@@ -95,7 +113,9 @@ def estimate_alpha_map(
     mean = cost.mean(axis=0)
     distinct = np.clip(1 - cost.min(axis=0) / np.maximum(mean, 1e-12), 0, 1).astype(np.float32)
     centre = lf[lf.shape[0] // 2, lf.shape[1] // 2]
-    aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge)
+    if s.guided_radius > 0:
+        cost = guided_cost_filter(cost, guide=luma(centre), radius=s.guided_radius, eps=s.guided_eps)
+    aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge, paths=s.paths)
     del cost
     alpha = subsample_extremum(aggregated, alphas, minimum=True, points=5)
     confidence = peak_ratio_confidence(aggregated, exclude=2)

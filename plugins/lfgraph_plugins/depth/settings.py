@@ -25,3 +25,6 @@ class DepthSettings:
     edge: float = 0.05
     median_radius: int = 2
     median_sigma: float = 0.05
+    paths: int = 4
+    guided_radius: int = 0
+    guided_eps: float = 1e-4

@@ -36,6 +36,8 @@ import numpy as np
 
 from lfgraph.model import view_offsets
 
+#: Bump when the rendered pixels of a given scene change (caches key on it and the scene).
+RENDER_VERSION = 1
 QUAD_FIELDS = 18  # p0, e1, e2, unit normal, e1/|e1|², e2/|e2|²
 MAT_FIELDS = 7  # r, g, b, texture amplitude, reflect, specular, shininess
 
@@ -293,19 +295,30 @@ def _tables(scene: RayScene, n_waves: int):
     return quads, spheres, prim_mat, mats, waves
 
 
-def centre_alpha(scene: RayScene) -> np.ndarray:
-    """The exact α of every centre-view pixel centre (the truth map), float64 ``(y, x)``."""
+def _window(cam: ArrayCamera, crop) -> tuple[tuple[int, int], np.ndarray]:
+    """``(shape, centre)`` of the rendered window: the whole view or ``crop = (y0, y1, x0, x1)``."""
+    ny, nx = cam.size
+    y0, y1, x0, x1 = (0, ny, 0, nx) if crop is None else (int(c) for c in crop)
+    if not (0 <= y0 < y1 <= ny and 0 <= x0 < x1 <= nx):
+        raise ValueError(f"crop {crop} is not a window of the {ny}×{nx} view")
+    return (y1 - y0, x1 - x0), np.array([(ny - 1) / 2 - y0, (nx - 1) / 2 - x0])
+
+
+def centre_alpha(scene: RayScene, *, crop=None) -> np.ndarray:
+    """The exact α of every centre-view pixel centre (the truth map), float64 ``(y, x)``, of the
+    whole view or of the window ``crop = (y0, y1, x0, x1)``."""
     cam = scene.camera
     quads, spheres, *_ = _tables(scene, 1)
-    depth = np.empty(cam.size, np.float64)
-    centre = np.array([(cam.size[0] - 1) / 2, (cam.size[1] - 1) / 2])
+    shape, centre = _window(cam, crop)
+    depth = np.empty(shape, np.float64)
     _centre_depth(float(cam.f), centre, quads, spheres, depth)
     if not np.isfinite(depth).all():
         raise ValueError(f"scene {scene.name!r}: {int((~np.isfinite(depth)).sum())} centre-view pixels see no surface")
     return alpha_of_depth(depth, cam)
 
 
-def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_waves: int = 16, seed: int = 0):
+def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_waves: int = 16, seed: int = 0,
+                       crop=None):
     """Ray-trace every view; return ``(lf, gt_alpha, u, v)``.
 
     Parameters
@@ -319,6 +332,8 @@ def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_wa
         Cosines per solid texture.
     seed : int, keyword-only
         Noise seed.
+    crop : (y0, y1, x0, x1), keyword-only
+        Render only this window of every view (same camera, same pixels as the whole view's).
 
     Returns
     -------
@@ -335,10 +350,10 @@ def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_wa
     light /= np.linalg.norm(light)
     shading = np.array([scene.ambient, scene.sky])
     offs = view_offsets(cam.views)
-    centre = np.array([(cam.size[0] - 1) / 2, (cam.size[1] - 1) / 2])
+    shape, centre = _window(cam, crop)
     rng = np.random.default_rng(seed)
-    lf = np.empty((cam.views, cam.views, *cam.size, 3), np.float32)
-    view = np.empty((*cam.size, 3), np.float64)
+    lf = np.empty((cam.views, cam.views, *shape, 3), np.float32)
+    view = np.empty((*shape, 3), np.float64)
     fb = cam.f * cam.baseline
     for i, du in enumerate(offs):
         for j, dv in enumerate(offs):
@@ -348,4 +363,4 @@ def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_wa
                          shading, view)
             levels = view * 255 + rng.normal(0, noise, view.shape) if noise > 0 else view * 255
             lf[i, j] = np.clip(np.round(levels), 0, 255) / 255
-    return lf, centre_alpha(scene).astype(np.float32), offs, offs.copy()
+    return lf, centre_alpha(scene, crop=crop).astype(np.float32), offs, offs.copy()
