@@ -15,13 +15,17 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 import threading
+import time
 from pathlib import Path, PurePath
 from typing import Any, Iterable
 
 import numpy as np
 
 CHUNK = 1 << 20  # bytes read at a time while hashing a file
+ANNOUNCE_BYTES = 512 << 20  # a file at least this large is announced on stderr while it is hashed
+ANNOUNCE_EVERY = 5.0  # seconds between its progress lines
 
 
 class FingerprintError(ValueError):
@@ -96,9 +100,17 @@ def file_sha256(path: Path) -> str:
     if hit is not None:
         return hit
     h = hashlib.sha256()
+    loud, done, shown = st.st_size >= ANNOUNCE_BYTES, 0, time.monotonic()
+    if loud:
+        size = f"{st.st_size / 1024**3:.1f} GiB" if st.st_size >= 1 << 30 else f"{st.st_size / 1024**2:.0f} MiB"
+        print(f"lfgraph: hashing {path} ({size}) for the cache key", file=sys.stderr, flush=True)
     with open(path, "rb") as fh:
         while chunk := fh.read(CHUNK):
             h.update(chunk)
+            done += len(chunk)
+            if loud and time.monotonic() - shown >= ANNOUNCE_EVERY:
+                shown = time.monotonic()
+                print(f"lfgraph: hashing {path}: {100 * done / st.st_size:.0f} %", file=sys.stderr, flush=True)
     digest = h.hexdigest()
     with _digests_lock:
         _digests[key] = digest

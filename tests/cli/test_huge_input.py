@@ -41,3 +41,21 @@ def test_run_fails_the_capture_at_once_naming_the_file_and_the_readers_bound(tmp
     assert f"warning: huge/source will fail: InputError: {message}" in capsys.readouterr().err
     assert main(["run", str(tmp_path / "pipeline.yaml"), "--no-progress"]) == 1
     assert f"FAILED huge/source: InputError: {message}" in capsys.readouterr().out
+
+
+def test_hashing_a_large_input_says_so_on_stderr(tmp_path, monkeypatch, capsys):
+    from lfgraph.core import fingerprint
+
+    monkeypatch.setattr(fingerprint, "ANNOUNCE_BYTES", 2 << 20)
+    monkeypatch.setattr(fingerprint, "ANNOUNCE_EVERY", 0.0)  # a progress line per MiB read
+    big = tmp_path / "big.dng"
+    big.write_bytes(bytes(3 << 20))
+    small = tmp_path / "small.dng"
+    small.write_bytes(bytes(1 << 20))
+    import hashlib
+
+    assert fingerprint.file_sha256(big) == hashlib.sha256(big.read_bytes()).hexdigest()
+    fingerprint.file_sha256(small)
+    err = capsys.readouterr().err
+    assert f"lfgraph: hashing {big} (3 MiB) for the cache key" in err
+    assert f"lfgraph: hashing {big}: 100 %" in err and str(small) not in err
