@@ -26,4 +26,4 @@ def test_the_tutorial_plugin_passes_its_own_tests(tmp_path):
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "tests"], cwd=TUTORIAL,
                           capture_output=True, text=True, env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"})
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "5 passed" in done.stdout, done.stdout
+    assert "6 passed" in done.stdout, done.stdout

@@ -11,12 +11,19 @@ from lfgraph.errors import InputError
 from lfgraph.model import LF_DIMS, LF_VAR, centre_view, make_light_field
 
 
+Count = Annotated[int, Field(ge=1)]
+
+
 class MosaicParams(Params):
+    """The catalog entry's ``args`` of a mosaic capture (unknown keys are errors)."""
+
     path: Annotated[str, Field(description="the mosaic image (8- or 16-bit PNG or TIFF)")]
-    views: Annotated[tuple[int, int], Field(description="views along u (tile rows) and v (tile columns)")]
+    views: Annotated[tuple[Count, Count], Field(description="views along u (tile rows) and v (tile columns)")]
 
 
 class MosaicReader(Reader):
+    """Catalog ``driver: mosaic``: one image file → the light field ``lf(u, v, y, x, channel)``."""
+
     id = "mosaic"
     version = "1"
     description = "A camera that writes all its views tiled row by row in one image (view (0, 0) top left)."
@@ -54,10 +61,14 @@ class MosaicReader(Reader):
 
 
 class EpiParams(Params):
+    """The pipeline's ``params`` of an ``epi`` stage."""
+
     row: Annotated[int | None, Field(ge=0, description="pixel row of the EPI; null: the middle row")] = None
 
 
 class EpiStage(Stage):
+    """Pipeline ``plugin: epi``: a light field in, its horizontal EPI out."""
+
     id = "epi"
     version = "1"
     description = "The horizontal epipolar-plane image epi(v, x, channel) of the centre view row."

@@ -50,16 +50,17 @@ def test_the_epi_line_has_the_dot_s_disparity_as_slope():
     assert list(columns) == [X0 + 4 + D * v for v in range(-(NV // 2), NV // 2 + 1)]
 
 
-def write_project(tmp_path, image):
+def write_project(tmp_path, image, *, views=(NU, NV), command="run"):
     cv2.imwrite(str(tmp_path / "capture.png"), image)
     (tmp_path / "catalog.yaml").write_text(
         "sources:\n  dots:\n    driver: mosaic\n"
-        f"    args: {{path: capture.png, views: [{NU}, {NV}]}}\n")
+        f"    args: {{path: capture.png, views: [{views[0]}, {views[1]}]}}\n")
     (tmp_path / "pipeline.yaml").write_text(
         "catalog: catalog.yaml\nworkdir: work\nstages:\n"
         f"  epi:\n    plugin: epi\n    inputs: {{lf: source}}\n    params: {{row: {Y0}}}\n")
-    return subprocess.run([sys.executable, "-m", "lfgraph", "run", str(tmp_path / "pipeline.yaml"),
-                           "--no-progress"], capture_output=True, text=True, cwd=tmp_path)
+    extra = ["--no-progress"] if command == "run" else []
+    return subprocess.run([sys.executable, "-m", "lfgraph", command, str(tmp_path / "pipeline.yaml"), *extra],
+                          capture_output=True, text=True, cwd=tmp_path)
 
 
 def test_lfgraph_run_reads_the_mosaic_and_writes_the_epi(tmp_path):
@@ -76,3 +77,9 @@ def test_a_bad_mosaic_is_one_error_naming_the_file(tmp_path):
     assert done.returncode == 1
     assert "capture.png: a 17×12 image does not divide into 5×3 equal views" in done.stdout + done.stderr
     assert not (tmp_path / "work" / "dots" / "epi.zarr").exists()
+
+
+def test_a_bad_catalog_entry_is_a_located_config_error(tmp_path):
+    done = write_project(tmp_path, np.zeros((12, 16, 3), np.uint8), views=(0, NV), command="validate")
+    assert done.returncode == 2
+    assert "catalog.yaml:4:" in done.stderr and "views" in done.stderr and "greater than or equal to 1" in done.stderr
