@@ -9,7 +9,7 @@ import pytest
 from lfgraph.cli import main
 from lfgraph.store.integrity import MARKER
 from lfgraph.params import MAX_ABS_ALPHA, MAX_ALPHAS
-from lfgraph_plugins.recipes.decode_inputs import name_captures
+from lfgraph_plugins.recipes.decode_inputs import decoded_before, name_captures
 
 
 def _refused(argv, capsys) -> str:
@@ -64,6 +64,17 @@ def test_a_capture_keeps_its_name_and_another_with_its_stem_gets_its_own(tmp_pat
     assert [c.name for c in name_captures([(day2, "r")], {**taken, "IMG_0001-2": "/elsewhere/IMG_0001.LFR"})] \
         == ["IMG_0001-3"]
     assert [c.name for c in name_captures([(day1, "r"), (day2, "r")], {})] == ["IMG_0001", "IMG_0001-2"]
+
+
+def test_an_unrecorded_capture_folder_in_out_is_never_taken(tmp_path):
+    out = tmp_path / "out"
+    (out / "IMG_0001").mkdir(parents=True)  # e.g. left by lfgraph run of another pipeline in this workdir
+    (out / "_groups").mkdir()
+    taken = decoded_before(out)
+    assert taken == {"IMG_0001": ""}
+    capture = tmp_path / "IMG_0001.LFR"
+    capture.write_bytes(b"x")
+    assert [c.name for c in name_captures([(capture, "r")], taken)] == ["IMG_0001-2"]
 
 
 def test_decode_into_an_out_holding_another_capture_of_that_name(decoded, capture, tmp_path, capsys):

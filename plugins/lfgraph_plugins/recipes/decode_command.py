@@ -139,12 +139,14 @@ def _decode(args, registry) -> int:
     before = decoded_before(out)
     captures = resolve_captures(args.paths, registry, reader=args.reader, taken=before)
     texts = _documents(args, captures, registry, out=out, refocus=refocus, rois=rois)
-    texts[RECORD_NAME] = json.dumps({**before, **{c.name: str(c.path) for c in captures}}, indent=1) + "\n"
+    record = {name: path for name, path in before.items() if path} | {c.name: str(c.path) for c in captures}
+    texts[RECORD_NAME] = json.dumps(record, indent=1) + "\n"
     for cap in captures:
         base = stem_name(cap.path)
         if cap.name != base and base in before:  # the same stem: another capture holds that folder
-            print(f"note: {cap.path} is decoded into {out / cap.name}/: {out / base}/ holds another capture with "
-                  f"the same name, {before[base]}", file=sys.stderr)
+            other = f"another capture with the same name, {before[base]}" if before[base] else \
+                "results of a capture lfgraph decode has no record of"
+            print(f"note: {cap.path} is decoded into {out / cap.name}/: {out / base}/ holds {other}", file=sys.stderr)
     if args.print_pipeline:
         print(f"# --- {out / PIPELINE_NAME}\n{texts[PIPELINE_NAME]}\n# --- {out / CATALOG_NAME}\n{texts[CATALOG_NAME]}",
               end="")

@@ -194,22 +194,24 @@ def check_out_dir(out: Path) -> Path:
 
 def decoded_before(out: Path) -> dict[str, str]:
     """Capture name → capture path of everything decoded into ``out`` before (:data:`RECORD_NAME`,
-    or the catalog an earlier ``lfgraph decode`` wrote), so a new capture never takes another's folder."""
+    or the catalog an earlier ``lfgraph decode`` wrote), so a new capture never takes another's
+    folder; a capture folder in ``out`` with no record maps to ``""`` (taken by a capture unknown)."""
     import yaml
 
-    record = out / RECORD_NAME
+    record, recorded = out / RECORD_NAME, {}
     try:
         if record.is_file():
             doc = json.loads(record.read_text(encoding="utf-8"))
-            return {str(k): str(v) for k, v in doc.items()} if isinstance(doc, dict) else {}
-        catalog = out / CATALOG_NAME
-        if catalog.is_file():
-            sources = (yaml.safe_load(catalog.read_text(encoding="utf-8")) or {}).get("sources") or {}
-            return {str(n): str(s["args"]["path"]) for n, s in sources.items()
-                    if isinstance(s, dict) and isinstance(s.get("args"), dict) and "path" in s["args"]}
+            recorded = {str(k): str(v) for k, v in doc.items()} if isinstance(doc, dict) else {}
+        elif (out / CATALOG_NAME).is_file():
+            sources = (yaml.safe_load((out / CATALOG_NAME).read_text(encoding="utf-8")) or {}).get("sources") or {}
+            recorded = {str(n): str(s["args"]["path"]) for n, s in sources.items()
+                        if isinstance(s, dict) and isinstance(s.get("args"), dict) and "path" in s["args"]}
+        folders = [d.name for d in out.iterdir() if d.is_dir() and not d.name.startswith((".", "_"))] \
+            if out.is_dir() else []
     except (OSError, ValueError, yaml.YAMLError) as exc:
         raise DecodeError(f"--out {out}: cannot read what was decoded there before ({record.name}): {exc}") from None
-    return {}
+    return {**{name: "" for name in folders}, **recorded}
 
 
 def load_rois(path: Path) -> dict[str, list[int]]:
