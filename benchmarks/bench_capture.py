@@ -18,6 +18,14 @@ start without the white image's grid in the workdir's grid database, ``warm`` on
 (every capture after the first of a camera setting). The ratio is to the paper's 148 s per
 capture (MATLAB).
 
+Baseline, in the same run: a plain OpenCV pipeline (``capture_reference.py``: demosaic, one
+bilinear ``cv2.remap`` of the raw into 15×15 views, one bilinear distortion ``cv2.remap`` of the
+13×13 inner views, ``cv2.warpAffine`` shift-sums of the three ROIs at 23 α), timed in its own
+process once per round, interleaved with lfgraph's runs. Printed: lfgraph's process CPU (imports
+included) ÷ the reference's, cold and warm (goals ≤ 1.3× / ≤ 1.0×), the per-node CPU, and the
+source node's wall (the render, first run) ÷ the reference's wall. The first run stores every
+node (the reference reads the decode's grid from it); the timed runs do not.
+
 ``--batch N`` renders N captures (seeds 0…N−1: one camera setting, hence one noise-free white
 image), then runs them on a fresh ``LocalCluster`` of ``--workers`` processes: captures per minute
 (sources reused), peak RSS per worker (``client.run``), and how many grids were estimated.
@@ -39,7 +47,12 @@ import textwrap
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import capture_reference as reference  # noqa: E402
+
 PAPER_SECONDS = 148.0
+#: The distortion node's coefficients (pipeline below), for the reference.
+REFERENCE_K = {"k1": -0.02, "k2": 0.004}
 #: What pipelines/full-capture.yaml says of its decode and vignetting nodes.
 IN_MEMORY = "\n    persist: false"
 NODES = ("decode", "vignetting", "corrected", "search", "biqa")
@@ -172,8 +185,20 @@ def child(pipeline: str, out: str) -> None:
     doc = {"times": times, "wall": wall, "wall_with_imports": time.perf_counter() - t0,
            "cpu_with_imports": time.process_time() - c0, "load": os.getloadavg()[0],
            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-           "status": {r.node: r.status for r in results}}
+           "status": {r.node: r.status for r in results}, "alpha": _alphas(plan)}
     Path(out).write_text(json.dumps(doc))
+
+
+def _alphas(plan) -> dict:
+    """α per ROI (grid argmax and refined) from the search store of the (single) capture."""
+    import xarray as xr
+
+    stores = sorted(Path(plan.workdir).glob("*/search.zarr")) if hasattr(plan, "workdir") else []
+    if not stores:
+        return {}
+    ds = xr.open_zarr(stores[0])
+    return {str(r): [float(b), float(a)] for r, b, a in zip(ds["roi"].values, ds["alpha_best"].values,
+                                                            ds["alpha_refined"].values)}
 
 
 def _clear(workdir: Path, captures: list[str], *, grids: bool) -> None:
@@ -295,16 +320,25 @@ def main() -> None:
         work = root / "work"
         pipe = root / "pipeline.yaml"
         pipe.write_text(pipeline_text(cat, work, ["capture-0"], extra))
+        everything = root / "pipeline-stored.yaml"  # the first run stores decode: the reference reads its grid
+        everything.write_text(pipeline_text(cat, work, ["capture-0"], ""))
         t = time.perf_counter()
-        first = timed_run(pipe, work, ["capture-0"], grids=True)  # renders the source, warms the caches
-        print(f"first run (source render + every node, numba caches): {time.perf_counter() - t:.1f} s")
-        modes = args.modes.split(",")
-        runs = {"first": first}
-        for mode, grids, label in (("cold", True, "cold grid database (grid estimated in decode)"),
-                                   ("warm", False, "warm grid database (grid reused by content)")):
+        first = timed_run(everything, work, ["capture-0"], grids=True)  # renders the source, warms the caches
+        print(f"first run (source render + every node stored, numba caches): {time.perf_counter() - t:.1f} s")
+        spec = root / "reference.json"
+        spec.write_text(json.dumps(reference.spec_for(work / "capture-0", **REFERENCE_K)))
+        modes = [m for m in ("cold", "warm") if m in args.modes.split(",")]
+        runs = {"first": first, **{m: [] for m in modes}}
+        refs = []
+        for _ in range(args.runs):  # interleaved: every mode and the reference once per round
+            for mode in modes:
+                runs[mode].append(timed_run(pipe, work, ["capture-0"], grids=mode == "cold"))
+            refs.append(reference.run_reference(spec))
+        for mode, label in (("cold", "cold grid database (grid estimated in decode)"),
+                            ("warm", "warm grid database (grid reused by content)")):
             if mode in modes:
-                runs[mode] = [timed_run(pipe, work, ["capture-0"], grids=grids) for _ in range(args.runs)]
                 table(runs[mode], label)
+        reference.compare(runs, refs)
         (root / "bench-results.json").write_text(json.dumps(runs))
         if args.batch:
             batch(root, args.batch, args.workers, extra)

@@ -259,6 +259,10 @@ def undistort_views(
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Undistort every view of a ``(u, v, y, x, channel)`` light field with one shared map.
 
+    The map's interpolation weights are computed once, from the exact source positions, and
+    applied to all views (:mod:`lfgraph_plugins.aberration.resample`); ``"spline"`` samples
+    each view with scipy's cubic B-spline instead.
+
     Parameters
     ----------
     lf : numpy.ndarray
@@ -266,7 +270,8 @@ def undistort_views(
     model : RadialDistortion
         The distortion of the captured views.
     interpolation : str, keyword-only
-        See :func:`remap`.
+        ``"lanczos"`` (Lanczos-4, 8×8 taps), ``"cubic"`` (Keys a = −0.75, as ``cv2.INTER_CUBIC``),
+        ``"catmull-rom"`` (Keys a = −0.5), ``"linear"`` or ``"spline"`` (see :func:`remap`).
     weight : numpy.ndarray, keyword-only, optional
         ``(u, v, y, x)`` confidence; resampled bilinearly and set to 0 where the source position
         falls outside the captured image (those pixels are border-replicated).
@@ -276,23 +281,27 @@ def undistort_views(
     (numpy.ndarray, numpy.ndarray or None)
         The corrected views and weight.
     """
-    nu, nv, ny, nx, _ = lf.shape
+    from lfgraph_plugins.aberration.resample import KERNELS, apply_weights, sparse_weights
+
+    nu, nv, ny, nx, nc = lf.shape
     map_y, map_x = undistortion_maps(model, (ny, nx))
-    if interpolation != "spline":  # convert once for all views
-        map_y, map_x = map_y.astype(np.float32), map_x.astype(np.float32)
-    out = np.empty(lf.shape, dtype=np.float32)
-    for iu in range(nu):
-        for iv in range(nv):
-            remap(lf[iu, iv], map_y, map_x, interpolation=interpolation, out=out[iu, iv])
-    out_w = None
-    if weight is not None:
-        inside = ((map_y >= -0.5) & (map_y <= ny - 0.5) & (map_x >= -0.5) & (map_x <= nx - 0.5)).astype(np.float32)
-        out_w = np.empty(weight.shape, dtype=np.float32)
+    if interpolation == "spline":
+        out = np.empty(lf.shape, dtype=np.float32)
         for iu in range(nu):
             for iv in range(nv):
-                w = remap(weight[iu, iv], map_y, map_x, interpolation="linear", out=out_w[iu, iv])
-                np.clip(w, 0, 1, out=w)
-                w *= inside
+                remap(lf[iu, iv], map_y, map_x, interpolation="spline", out=out[iu, iv])
+    elif interpolation in KERNELS:
+        views = np.ascontiguousarray(lf, dtype=np.float32).reshape(nu * nv, ny, nx, nc)
+        out = apply_weights(views, sparse_weights(map_y, map_x, (ny, nx), kernel=interpolation)).reshape(lf.shape)
+    else:
+        raise ValueError(f"unknown interpolation {interpolation!r} (choose from {sorted(KERNELS) + ['spline']})")
+    out_w = None
+    if weight is not None:
+        w = np.ascontiguousarray(weight, dtype=np.float32).reshape(nu * nv, ny, nx, 1)
+        out_w = apply_weights(w, sparse_weights(map_y, map_x, (ny, nx), kernel="linear")).reshape(weight.shape)
+        inside = ((map_y >= -0.5) & (map_y <= ny - 0.5) & (map_x >= -0.5) & (map_x <= nx - 0.5)).astype(np.float32)
+        np.clip(out_w, 0, 1, out=out_w)
+        out_w *= inside
     return out, out_w
 
 

@@ -22,7 +22,7 @@ class DistortionParams(Params):
     norm_radius: Annotated[
         float | None, Field(gt=0, description="radius unit R in pixels; null: half the image diagonal")
     ] = None
-    interpolation: Literal["linear", "cubic", "lanczos", "spline"] = "lanczos"
+    interpolation: Literal["linear", "catmull-rom", "cubic", "lanczos", "spline"] = "lanczos"
 
 
 def _calibration(metadata) -> dict:
@@ -56,7 +56,7 @@ def distortion_model(params: DistortionParams, metadata, shape: tuple[int, int])
 
 class DistortionCorrection(Stage):
     id = "distortion-correction"
-    version = "1"
+    version = "2"
     metadata_keys = ("calibration",)
     description = (
         "Undistort every view with the radial model of eq. 4 (exact inverse resampling, one map for all "
