@@ -11,8 +11,9 @@ run once more in its own subprocess for its ``ru_maxrss`` peak):
 * ``scipy``: the same loop with ``scipy.ndimage.shift`` (order=1, mode='nearest'). It is slow, so
   it is timed on ``--scipy-alphas`` slices only and its per-slice time is extrapolated to 20.
 
-Then the kernel and the cv2 loop once more with one busy loop ``python3 -c 'while True: pass'``
-beside them (the issue's loaded condition). Also printed: the memory-bandwidth bound — bytes
+Then the kernel and the cv2 loop again with one and with two busy loops ``python3 -c 'while
+True: pass'`` beside them (started and killed by the benchmark; each also ends itself after
+:data:`BUSY_LIMIT_S`); a summary line gives the three ratios with the load average of each. Also printed: the memory-bandwidth bound — bytes
 the workload must move (the light field read once, the stack written once) ÷ the read bandwidth
 measured in the same process (``np.sum`` over the light field on as many threads) — and how far
 the kernel is from it.
@@ -165,6 +166,7 @@ def timing_worker(runs: int, n_scipy: int, out_dir: str) -> None:
     for m, st in stacks.items():
         np.save(Path(out_dir) / f"{m}.npy", st)
     print(json.dumps({"times": times, "alphas": {m: a.tolist() for m, a in sets.items()}, "warmup": warmup,
+                      "load": os.getloadavg()[0],
                       "bandwidth": bandwidth,
                       "lf_bytes": lf.nbytes, "numba_threads": numba.get_num_threads(),
                       "numba_layer": numba.threading_layer(), "cv2_threads": cv2.getNumThreads()}))
@@ -196,7 +198,7 @@ def main() -> None:
     ap.add_argument("--scipy-alphas", type=int, default=2, help="slices the slow scipy loop is timed on")
     ap.add_argument("--timing-worker", metavar="DIR", help=argparse.SUPPRESS)
     ap.add_argument("--memory-worker", choices=sorted(METHODS), help=argparse.SUPPRESS)
-    ap.add_argument("--no-loaded", action="store_true", help="skip the run with one busy loop beside it")
+    ap.add_argument("--no-loaded", action="store_true", help="skip the runs with one and two busy loops beside")
     args = ap.parse_args()
     if args.timing_worker:
         timing_worker(args.runs, args.scipy_alphas, args.timing_worker)
@@ -214,24 +216,42 @@ def main() -> None:
         print(f"peak memory of {m} (own process) …", flush=True)
         extra[m] = _run(["--memory-worker", m, "--scipy-alphas", str(args.scipy_alphas)])["extra_bytes"]
     report(rec, stacks, extra, runs)
+    rows = [{"busy": 0, "ratio": float(np.median(rec["times"]["cv2"]) / np.median(rec["times"]["kernel"])),
+             "load": rec["load"]}]
     if not args.no_loaded:
-        loaded(runs)
+        rows += [loaded(runs, n) for n in (1, 2)]
+    print("\nsummary — 20-slice focal stack, cv2 loop ÷ kernel (median wall), goal ≥ 4× with 1 and 2 busy loops:")
+    print("  " + "; ".join(f"{r['busy']} busy loop(s): {r['ratio']:.2f}× (load {r['load']:.1f})" for r in rows))
 
 
-def loaded(runs: int) -> None:
-    """The kernel against the cv2 loop again, with one busy loop ``python3 -c 'while True: pass'`` beside."""
-    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+#: A busy loop (``python3 -c 'while True: pass'``) that ends itself after this many seconds
+#: should the benchmark die without stopping it.
+BUSY_LIMIT_S = 900
+
+
+def busy_loops(n: int) -> list[subprocess.Popen]:
+    """Start ``n`` busy loops, each ending itself after :data:`BUSY_LIMIT_S` (SIGALRM)."""
+    code = f"import signal\nsignal.alarm({BUSY_LIMIT_S})\nwhile True: pass"
+    return [subprocess.Popen([sys.executable, "-c", code]) for _ in range(n)]
+
+
+def loaded(runs: int, n_busy: int) -> dict:
+    """The kernel against the cv2 loop again, with ``n_busy`` busy loops beside them."""
+    busy = busy_loops(n_busy)
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            print(f"\nwith one busy loop beside (pid {busy.pid}): kernel and cv2, {runs} interleaved runs …", flush=True)
+            print(f"\nwith {n_busy} busy loop(s) beside (pids {', '.join(str(b.pid) for b in busy)}): kernel and "
+                  f"cv2, {runs} interleaved runs …", flush=True)
             rec = _run(["--timing-worker", tmp, "--runs", str(runs), "--scipy-alphas", "0"])
     finally:
-        busy.kill()
-        busy.wait()
+        for b in busy:
+            b.kill()
+            b.wait()
     med = {m: float(np.median(t)) for m, t in rec["times"].items()}
-    print(f"loaded: kernel {med['kernel']:.3f} s, cv2 {med['cv2']:.3f} s — {med['cv2'] / med['kernel']:.2f}× "
-          f"(per run: kernel {', '.join(f'{t:.3f}' for t in rec['times']['kernel'])}; "
+    print(f"{n_busy} busy: kernel {med['kernel']:.3f} s, cv2 {med['cv2']:.3f} s — {med['cv2'] / med['kernel']:.2f}× "
+          f"(load {rec['load']:.1f}; per run: kernel {', '.join(f'{t:.3f}' for t in rec['times']['kernel'])}; "
           f"cv2 {', '.join(f'{t:.3f}' for t in rec['times']['cv2'])})")
+    return {"busy": n_busy, "ratio": med["cv2"] / med["kernel"], "load": rec["load"], **med}
 
 
 def report(rec: dict, stacks: dict, extra: dict, runs: int) -> None:
