@@ -185,7 +185,7 @@ def test_dim_views_are_dehazed_and_gain_matched():
     lf = np.broadcast_to(base, (7, 7, 64, 80, 3)).copy()
     for iu, iv in ((0, 0), (0, 6), (6, 0), (6, 6), (1, 1)):
         lf[iu, iv] *= 0.55
-    out = VignettingCorrection().run({"lf": make_light_field(lf)}, VignettingCorrection.Params(n_keep=2), ctx())
+    out = VignettingCorrection().run({"lf": make_light_field(lf)}, VignettingCorrection.Params(n_keep=2, dehaze=True), ctx())
     # 7×7 → 5×5: the four dim corners are dropped, view (1, 1) → (-2, -2) remains dim.
     assert out["dehazed"].values.sum() == 1 and bool(out["dehazed"].sel(u=-2, v=-2))
     assert out.attrs["vignetting"]["dehazed_views"] == [[-2.0, -2.0]]
@@ -241,7 +241,7 @@ def _vignetted(truth):
 def test_known_cos4_falloff_on_a_known_scene_is_undone(dehaze, worst_after):
     """Measured: 40 of 49 views below the 0.9 threshold, relative RMS error vs the un-vignetted
     views 0.32 median (0.49 worst) before; after: gain only 0.0017 median (0.0039 worst), every
-    view closer; with the dark-channel dehaze (the default) 0.178 median (0.181 worst): the
+    view closer; with the dark-channel dehaze (dehaze: true, the paper's step) 0.178 median (0.181 worst): the
     strongly dimmed views get closer, the ones dimmed by less than ≈ 18 % end further away."""
     scene = SyntheticScene()
     params = scene.Params.model_validate({"views": 7, "size": [64, 96], "seed": 4, "objects": [
@@ -286,8 +286,8 @@ def test_epinet_views_with_a_known_cos4_falloff_against_the_views_as_captured(ep
     """The real 7×7 central views are the truth; a stated cos⁴ fall-off (ρ = 0.15) dims them.
 
     Measured: relative RMS error vs the views as captured 0.32 median (0.49 worst) over the 40
-    dim views before; gain matching alone brings them to 0.016 median (0.035 worst). The default
-    dark-channel dehaze moves them *further* from the truth (0.39 median, 0.42 worst): the
+    dim views before; gain matching alone (the default) brings them to 0.016 median (0.035 worst). The
+    paper's dark-channel dehaze moves them *further* from the truth (0.39 median, 0.42 worst): the
     paper's dehaze step does not restore a real view's content, it changes it.
     """
     print("EPINET 9×9 corner/centre mean (linear):",
@@ -300,7 +300,7 @@ def test_epinet_views_with_a_known_cos4_falloff_against_the_views_as_captured(ep
     gain_only = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None, dehaze=False), ctx())
     after = _rel_error(gain_only["lf"].values, truth, axes=(2, 3, 4))
     assert np.median(before[dim]) > 0.3 and np.all(after[dim] < before[dim]) and after[dim].max() <= 0.05
-    dehazed = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None), ctx())
+    dehazed = stage.run({"lf": make_light_field(vig)}, stage.Params(n_keep=None, dehaze=True), ctx())
     assert int(dehazed["dehazed"].sum()) == int(dim.sum())
     after_dehaze = _rel_error(dehazed["lf"].values, truth, axes=(2, 3, 4))
     print(f"EPINET known fall-off: rel. error before {np.median(before[dim]):.3f}, gain only "
@@ -321,3 +321,38 @@ def test_distortion_weight_is_zero_where_the_source_leaves_the_image():
     src = model.distort_points(np.array([[0.0, 0.0]]))[0]
     assert src[0] < -0.5 and src[1] < -0.5
     np.testing.assert_allclose(out["lf"].values[0, 0, 30, 40], lf[0, 0, 30, 40], atol=1e-6)
+
+
+def test_the_default_correction_brings_the_synthetic_cameras_dim_views_closer_to_the_truth(tmp_path):
+    """Decoded without the white image, a synthetic capture's outer views keep the micro-images' fall-off;
+    the truth is the camera's ideal (un-vignetted) light field, scaled per channel by the centre view (the
+    stage's reference). Measured (40 × 60 lenslets): dim views 0.159 → 0.114 median relative RMS error with the
+    default (gain only), 0.193 with the paper's dehaze — further than uncorrected."""
+    import xarray as xr
+
+    from lfgraph_plugins.decode.stage import LensletDecode
+    from lfgraph_plugins.synthetic_camera.reader import SyntheticLytro
+
+    reader = SyntheticLytro()
+    c = StageContext(capture="synthetic", node="source", artifact_dir=tmp_path / "capture")
+    raw = reader.run({}, reader.Params(size=(40, 60), seed=3), c)
+    grid = xr.Dataset(attrs={"lenslet_grid": raw.attrs["ground_truth"]["optics"]["lenslet_grid"]})
+    dec = LensletDecode().run({"raw": raw, "grid": grid}, LensletDecode.Params(contact_sheet=False, devignette=False), c)
+    ideal = np.load(raw.attrs["synthetic_files"]["ideal_lf"])[1:14, 1:14]
+    stage = VignettingCorrection()
+    gain = stage.run({"lf": dec}, stage.Params(), ctx())
+    paper = stage.run({"lf": dec}, stage.Params(dehaze=True), ctx())
+    lf0, w = gain["lf"].values, dec["weight"].values[1:14, 1:14] > 0
+    before = dec["lf"].values[1:14, 1:14]
+    scale = before[6, 6][w[6, 6]].mean(axis=0) / ideal[6, 6][w[6, 6]].mean(axis=0)
+    truth = ideal * scale.astype(np.float32)
+
+    def err(lf):
+        num = (((lf - truth) ** 2) * w[..., None]).sum(axis=(2, 3, 4))
+        return np.sqrt(num / np.maximum(((truth ** 2) * w[..., None]).sum(axis=(2, 3, 4)), 1e-12))
+
+    dim = (gain["mean_ratio_before"].values < 0.9) & w.any(axis=(2, 3))
+    assert dim.sum() >= 8 and not gain["dehazed"].values.any()
+    e_before, e_gain, e_paper = (np.median(err(x)[dim]) for x in (before, lf0, paper["lf"].values))
+    print(f"dim views: before {e_before:.3f}, default (gain) {e_gain:.3f}, paper's dehaze {e_paper:.3f}")
+    assert e_gain < 0.75 * e_before and e_gain < e_paper

@@ -128,7 +128,9 @@ class VignettingParams(Params):
                                            "overrides n_keep")
     ] = None
     threshold: Annotated[float, Field(gt=0, le=1, description="dim if mean / centre mean is below this")] = 0.9
-    dehaze: bool = True
+    dehaze: Annotated[bool, Field(description="dark-channel dehaze before the gain (the paper's §2.2 step). Off by "
+        "default: on the synthetic camera's dim views gain matching alone leaves 0.087 relative RMS error against "
+        "the un-vignetted truth, the dehaze 0.20 (0.16 uncorrected; benchmarks/bench_dehaze.py)")] = False
     gain: Annotated[bool, Field(description="match a corrected view's mean luma to the centre view's")] = True
     patch: Annotated[int, Field(ge=1, description="dark-channel patch (odd)")] = 15
     omega: Annotated[float, Field(gt=0, le=1)] = 0.95
@@ -143,8 +145,8 @@ class VignettingCorrection(Stage):
     version = "1"
     metadata_keys = ()
     description = (
-        "Drop the border views (eq. 6), then dehaze (dark channel prior, ref. 66) and gain-match the views "
-        "still dimmer than the centre view."
+        "Drop the border views (eq. 6), then gain-match the views still dimmer than the centre view (the paper's "
+        "dark-channel dehaze first with dehaze: true)."
     )
     Params = VignettingParams
     inputs = ("lf",)
