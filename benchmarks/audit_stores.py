@@ -362,7 +362,7 @@ def main() -> None:
 
 
 def kill_cases(tmp, site, clean, truth):
-    from lfgraph.store import stores as store_mod
+    from lfgraph.store import replace as store_mod
     from lfgraph.store.ownership import write_marker
 
     out = []
@@ -388,17 +388,17 @@ def kill_cases(tmp, site, clean, truth):
     for pid_name, pid in (("PID 1", 1), ("own PID", os.getpid()), ("dead PID", 999_999)):
         proj = Project(tmp / f"l{pid}", site)
         shutil.copytree(clean.root / "work", proj.root / "work")
-        tmp_dir = proj.cap / f".scaled.zarr.tmp~{store_mod._HOST}~{pid}~0badc0de"
+        tmp_dir = proj.cap / f".scaled.zarr.tmp~{store_mod.HOST}~{pid}~0badc0de"
         tmp_dir.mkdir()
         write_marker(tmp_dir, "store", state="writing")
-        (proj.cap / "scaled.zarr").rename(proj.cap / f".scaled.zarr.old~{store_mod._HOST}~{pid}~0badc0de")
+        (proj.cap / "scaled.zarr").rename(proj.cap / f".scaled.zarr.old~{store_mod.HOST}~{pid}~0badc0de")
         code, _ = proj.run()
         left = [p for p in proj.cap.rglob(".*") if "~" in p.name]
         good = code == 0 and not left and _digest(proj.cap) == truth
         out.append((f"killed writer's temporaries ({pid_name}) + moved-aside store", "handled" if good else "unclear"))
     proj = Project(tmp / "alien", site)
     shutil.copytree(clean.root / "work", proj.root / "work")
-    alien = proj.cap / f".scaled.zarr.tmp~{store_mod._HOST}~999999~00000000"
+    alien = proj.cap / f".scaled.zarr.tmp~{store_mod.HOST}~999999~00000000"
     alien.mkdir()
     (alien / "mine.txt").write_text("mine")
     before = _user_files([alien])

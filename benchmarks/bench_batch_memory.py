@@ -123,7 +123,7 @@ def child_run(scheduler: str, n: int, views: int, size: tuple[int, int]) -> dict
 def child_compile(n: int) -> dict:
     """Compile the pipeline over ``n`` captures and build its graph; wall time and peak RSS."""
     from lfgraph.plan.compile import compile_pipeline
-    from lfgraph.run.execute import build_graph
+    from lfgraph.run.graph import build_graph
 
     registry = _registry()
     with tempfile.TemporaryDirectory() as tmp:

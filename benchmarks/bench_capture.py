@@ -108,7 +108,9 @@ def _instrument() -> dict:
     """Patch the engine and the kernels to time store reads / writes and kernels per node."""
     import importlib
 
-    import lfgraph.run.execute as ex
+    import lfgraph.run.compute as compute
+    import lfgraph.run.graph as graph
+    import lfgraph.run.node as node
 
     times: dict[str, dict[str, float]] = {}
     state = {"node": None}
@@ -119,8 +121,7 @@ def _instrument() -> dict:
         if cpu is not None:
             node[col + "_cpu"] = node.get(col + "_cpu", 0.0) + cpu
 
-    loader = "open_input" if hasattr(ex, "open_input") else "_load_input"  # the engine before the checksums
-    real_exec, real_load, real_write = ex.execute_node, getattr(ex, loader), ex.write_store
+    real_exec, real_load, real_write = graph.execute_node, compute.open_input, node.write_store
 
     def execute_node(task, *a, **k):
         state["node"] = task.node
@@ -142,8 +143,7 @@ def _instrument() -> dict:
         add("write", time.perf_counter() - t)
         return out
 
-    ex.execute_node, ex.write_store = execute_node, write_store
-    setattr(ex, loader, load_input)
+    graph.execute_node, node.write_store, compute.open_input = execute_node, write_store, load_input
     depth = {"n": 0}
     for mod_name, attr in KERNELS:
         mod = importlib.import_module(mod_name)

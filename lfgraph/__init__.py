@@ -1,9 +1,19 @@
 """lfgraph: a batch engine for plenoptic captures.
 
-The engine (this package) knows no particular stage: it defines the hooks, the stage contract,
-config models, the compiler from pipeline YAML to a Dask graph, zarr stores and the CLI. The
-built-in stages live in the ``lfgraph_plugins`` distribution folder ``plugins/`` and register
-through the ``lfgraph`` entry-point group, as any third-party plugin does.
+The engine (this package) knows no particular stage. It is built in layers, each a folder that
+imports only the layers below it (``tests/engine/test_layers.py`` holds the list and checks it):
+
+* ``core`` — error vocabulary, fingerprints, file locks, progress, deprecated aliases;
+* ``config`` — YAML with source positions, the pipeline and catalog models;
+* ``plugins`` — the stage and reader contract, recipes, the registry, plugin loading (with
+  ``hookspecs``, ``params`` and the shared data model ``model``);
+* ``store`` — zarr stores written atomically and read verified, which files are lfgraph's;
+* ``plan`` — a pipeline and catalog compiled into (capture × node) tasks with their cache keys;
+* ``run`` — the tasks run on dask: each node reused or computed, results.csv, the summary;
+* ``cli`` and :func:`open` on top.
+
+The built-in stages live in the ``lfgraph_plugins`` distribution folder ``plugins/`` and
+register through the ``lfgraph`` entry-point group, as any third-party plugin does.
 """
 
 from lfgraph.core import deprecation

@@ -92,7 +92,7 @@ def _param_lines(model) -> list[str]:
 
 
 def _cmd_catalog(args, *, context: CommandContext) -> int:
-    from lfgraph.plan.compile import check_readers, load_catalog
+    from lfgraph.plan.catalog import check_readers, load_catalog
     from lfgraph.config.models import template_catalog_dir
 
     errors: list = []

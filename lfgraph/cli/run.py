@@ -99,7 +99,7 @@ def _cmd_validate(args, *, context: CommandContext) -> int:
 
 def _scheduler_of(args) -> tuple[str, Path | None]:
     """The scheduler and the performance-report file asked for; ``ValueError`` naming the flag."""
-    from lfgraph.run.execute import check_scheduler
+    from lfgraph.run.schedulers import check_scheduler
 
     wants_cluster = args.workers or args.dashboard or args.performance_report
     scheduler = args.scheduler or ("distributed" if wants_cluster else "threads")
@@ -124,6 +124,7 @@ def _cmd_run(args, *, context: CommandContext) -> int:
     from lfgraph.plan.compile import compile_pipeline
     from lfgraph.run.execute import run_plan
     from lfgraph.run.outcomes import NodeFailed
+    from lfgraph.run.schedulers import ClusterOptions
     from lfgraph.store.integrity import StoreError
     from lfgraph.run.summary import one_line
 
@@ -146,7 +147,8 @@ def _cmd_run(args, *, context: CommandContext) -> int:
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
                            fail_fast=args.fail_fast, progress=False if args.no_progress else None,
-                           dashboard=args.dashboard, performance_report=report_file, on_client=on_client,
+                           cluster=ClusterOptions(dashboard=args.dashboard, performance_report=report_file,
+                                                  on_client=on_client),
                            claim_workdir=args.claim_workdir)
     except StoreError as exc:  # workdir refused or a path lfgraph did not write: nothing was run
         print(f"error: {exc}\nnothing was run.", file=sys.stderr)

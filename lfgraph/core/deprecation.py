@@ -25,7 +25,8 @@ MOVED: dict[str, tuple[str, ...]] = {
     "lfgraph.progress": ("lfgraph.core.progress",),
     "lfgraph.compile": ("lfgraph.plan.compile",),
     "lfgraph.results": ("lfgraph.run.results", "lfgraph.plugins.stage"),
-    "lfgraph.execute": ("lfgraph.run.outcomes", "lfgraph.run.execute", "lfgraph.run.schedulers"),
+    "lfgraph.execute": ("lfgraph.run.outcomes", "lfgraph.run.execute", "lfgraph.run.node", "lfgraph.run.graph",
+                        "lfgraph.run.reuse", "lfgraph.run.schedulers"),
 }
 
 

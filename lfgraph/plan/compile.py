@@ -10,17 +10,16 @@ import dataclasses
 import graphlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from lfgraph.config.errors import ConfigError, ConfigErrors
-from lfgraph.config.models import (SOURCE_NODE, CatalogSpec, PipelineSpec, StageSpec, name_problem,
-                                   template_catalog_dir, validate_model)
+from lfgraph.config.models import SOURCE_NODE, PipelineSpec, StageSpec, name_problem, validate_model
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
-from lfgraph.plan.codeid import code_identity
-from lfgraph.core.fingerprint import (FingerprintError, json_value, named_paths, node_fingerprint, select_metadata,
-                                      size_problem)
-from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.core.errors import did_you_mean
+from lfgraph.core.fingerprint import FingerprintError, named_paths, node_fingerprint, select_metadata, size_problem
+from lfgraph.plan.catalog import (check_metadata_values, check_per_source_names, check_readers, display_path,
+                                  load_catalog, select_sources)
+from lfgraph.plan.codeid import code_identity
+from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.plugins.registry import Registry
 from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
 
@@ -80,14 +79,6 @@ class Plan:
     codes: dict[type, dict] = field(default_factory=dict)
 
 
-def display_path(path: Path) -> str:
-    """A path relative to the working directory when possible (for messages)."""
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
-
-
 def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
                      sources: list[str] | None = None, workdir: str | Path | None = None) -> Plan:
     """Load, validate and compile a pipeline file.
@@ -125,11 +116,11 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     stages = _check_stages(spec, doc, registry, errors)
     order = _toposort(spec, doc, errors)
     members = resolve_members(spec, doc, catalog, errors)
-    selected = _select_sources(spec, doc, catalog, sources, catalog_file, errors,
+    selected = select_sources(spec, doc, catalog, sources, catalog_file, errors,
                                default=_union(members) if spec.groups else None)
     readers = check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
-    _check_per_source_names(spec, doc, catalog, errors)
-    _check_metadata_values(selected, catalog, cat_doc, errors)
+    check_per_source_names(spec, doc, catalog, errors)
+    check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     _check_persist(spec, doc, errors)
     if errors:
@@ -187,26 +178,6 @@ def _link_consumers(plan: Plan) -> None:
 
 def _union(members: dict[str, list[str]]) -> list[str]:
     return list(dict.fromkeys(m for group in members.values() for m in group))
-
-
-def load_catalog(catalog_file: Path, errors: list[ConfigError]) -> tuple[PositionedYaml | None, CatalogSpec | None]:
-    """Load and validate a data catalog, appending located errors.
-
-    Returns ``(document, catalog)``; the document is ``None`` when the file cannot be read or
-    parsed, the catalog ``None`` when it does not validate.
-    """
-    try:
-        cat_doc = load_yaml(catalog_file, display=display_path(catalog_file))
-    except ConfigErrors as exc:
-        errors.extend(exc.errors)
-        return None, None
-    catalog = validate_model(CatalogSpec, cat_doc.data, cat_doc, (), errors)
-    if catalog is not None:
-        for name in catalog.sources:
-            problem = name_problem(name)
-            if problem:
-                errors.append(cat_doc.error(("sources", name), problem))
-    return cat_doc, catalog
 
 
 def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
@@ -278,89 +249,6 @@ def _toposort(spec: PipelineSpec, doc: PositionedYaml, errors: list[ConfigError]
         return []
 
 
-def _select_sources(spec, doc, catalog, override, catalog_file, errors, *, default=None) -> list[str]:
-    """The selected catalog sources, in order, without duplicates.
-
-    A selection given on the command line (``--sources``) is reported as such, not as a
-    position in the pipeline file. Without either, every catalog source is selected — or, when
-    the pipeline declares groups, ``default``: the members of its groups, in catalog order.
-    """
-    if catalog is None:
-        return []
-    if override is None and spec.sources is None:
-        if default is not None:
-            return [s for s in catalog.sources if s in set(default)]
-        return list(catalog.sources)
-    out: list[str] = []
-    n_errors = len(errors)
-    for i, name in enumerate(override if override is not None else spec.sources):
-        if name in out:
-            if override is None:
-                errors.append(doc.error(("sources", i), f"source {name!r} is listed twice"))
-            continue
-        if name in catalog.sources:
-            out.append(name)
-            continue
-        message = f"no source {name!r} in the catalog{did_you_mean(name, catalog.sources)}"
-        if override is not None:
-            errors.append(ConfigError("command line", 0, 0, "--sources",
-                                      f"{message} ({display_path(catalog_file)})"))
-        else:
-            errors.append(doc.error(("sources", i), message))
-    if not out and len(errors) == n_errors:
-        if override is not None:
-            errors.append(ConfigError("command line", 0, 0, "--sources", "no sources selected"))
-        else:
-            errors.append(doc.error(("sources",), "no sources selected"))
-    return out
-
-
-def _check_per_source_names(spec, doc, catalog, errors) -> None:
-    if catalog is None:
-        return
-    for name, stage_spec in spec.stages.items():
-        for source in stage_spec.per_source:
-            if source not in catalog.sources:
-                errors.append(doc.error(("stages", name, "per_source", source),
-                                        f"no source {source!r} in the catalog{did_you_mean(source, catalog.sources)}"))
-
-
-def check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors) -> dict:
-    """Resolve each selected source's driver and validate its templated ``args``.
-
-    Returns ``{source: (reader, params)}`` for the sources that are fine; problems are appended
-    to ``errors``, located in the catalog file.
-    """
-    out = {}
-    for name in selected:
-        source = catalog.sources[name]
-        path = ("sources", name)
-        try:
-            cls = registry.reader(source.driver)
-        except KeyError as exc:
-            errors.append(cat_doc.error(path + ("driver",), exc.args[0]))
-            continue
-        args = template_catalog_dir(source.args, catalog_dir)
-        params = validate_model(cls.Params, args, cat_doc, path + ("args",), errors)
-        if params is None:
-            continue
-        try:
-            out[name] = (cls(), params)
-        except Exception as exc:  # noqa: BLE001 - a plugin bug is reported, not a traceback
-            errors.append(cat_doc.error(path + ("driver",), f"reader {cls.id!r} cannot be created: "
-                                                            f"{type(exc).__name__}: {exc}"))
-    return out
-
-
-def _check_metadata_values(selected, catalog, cat_doc, errors) -> None:
-    """Capture metadata enters cache keys: only JSON values (a YAML date, say, is refused)."""
-    for name in selected:
-        try:
-            json_value(catalog.sources[name].metadata, path=("sources", name, "metadata"))
-        except FingerprintError as exc:
-            errors.append(cat_doc.error(exc.path, exc.message))
-
-
 def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec, metadata: dict,
                        catalog_dir: Path) -> None:
     """One per-capture task; an input fed by a group node reads that group's store."""
@@ -378,10 +266,10 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
     ctx = StageContext(capture=capture, node=node, metadata=metadata,
                        artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir,
                        cache_dir=plan.workdir / CACHE_DIR)
-    _add_task(plan, (capture, node), stage, params, inputs, ctx,
-              input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
-              input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
-              upstream=tuple(dict.fromkeys(upstream.values())), metadata=metadata, persist=persist)
+    _add_task(plan, (capture, node), stage, params, ctx, _Wiring(
+        inputs, input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
+        input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
+        upstream=tuple(dict.fromkeys(upstream.values())), metadata=metadata, persist=persist))
 
 
 def _upstream_key(plan: Plan, capture: str, node: str) -> tuple[str, str]:
@@ -412,14 +300,27 @@ def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, di
     ctx = StageContext(capture=key, node=node, artifact_dir=plan.workdir / key / f"{node}.files",
                        catalog_dir=catalog_dir, cache_dir=plan.workdir / CACHE_DIR, group=group,
                        members=tuple(members), member_metadata=member_metadata)
-    _add_task(plan, (key, node), stage, params, inputs, ctx, input_fps=input_fps, input_stores=input_stores,
-              upstream=tuple(dict.fromkeys(upstream)), metadata={"members": member_metadata},
-              persist=spec.stages[node].persist)
+    _add_task(plan, (key, node), stage, params, ctx, _Wiring(
+        inputs, input_fps=input_fps, input_stores=input_stores, upstream=tuple(dict.fromkeys(upstream)),
+        metadata={"members": member_metadata}, persist=spec.stages[node].persist))
 
 
-def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, inputs: dict[str, str],
-              ctx: StageContext, *, input_fps: dict[str, str], input_stores: dict, upstream: tuple,
-              metadata: dict, persist: bool = True) -> None:
+@dataclass(frozen=True)
+class _Wiring:
+    """What feeds one node: its inputs (input name → upstream node) with their fingerprints and
+    stores, the task keys it waits for, the metadata that joins its key, whether it is stored."""
+
+    inputs: dict[str, str]
+    input_fps: dict[str, str]
+    input_stores: dict
+    upstream: tuple
+    metadata: dict
+    persist: bool = True
+
+
+def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, ctx: StageContext,
+              wiring: _Wiring) -> None:
+    """Add the node's :class:`NodeTask`, its fingerprint computed (or the error that prevents it)."""
     try:
         files, error = stage.source_files(params, ctx), ""
     except Exception as exc:  # noqa: BLE001 - this capture fails at run time, the others run
@@ -439,11 +340,12 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, in
         files = [] if error else files
     try:
         fp = node_fingerprint(stage_id=f"{dist}:{stage.id}", version=stage.version,
-                              params=params.model_dump(mode="json"), inputs=input_fps, files=files,
-                              metadata=metadata, code={k: code[k] for k in ("distribution", "version", "digest")})
+                              params=params.model_dump(mode="json"), inputs=wiring.input_fps, files=files,
+                              metadata=wiring.metadata, code={k: code[k] for k in ("distribution", "version", "digest")})
     except (FingerprintError, OSError) as exc:
         fp, error = "", error or f"{type(exc).__name__}: {exc}"
     capture, node = key
-    transient = {str(plan.tasks[up].store): plan.tasks[up] for up in upstream if not plan.tasks[up].persist}
-    plan.tasks[key] = NodeTask(capture, node, stage, params, inputs, fp, plan.workdir / capture / f"{node}.zarr",
-                               input_stores, ctx, error, upstream, code, persist=persist, transient=transient)
+    transient = {str(plan.tasks[up].store): plan.tasks[up] for up in wiring.upstream if not plan.tasks[up].persist}
+    plan.tasks[key] = NodeTask(capture, node, stage, params, wiring.inputs, fp, plan.workdir / capture / f"{node}.zarr",
+                               wiring.input_stores, ctx, error, wiring.upstream, code, persist=wiring.persist,
+                               transient=transient)

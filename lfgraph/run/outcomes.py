@@ -6,6 +6,10 @@ schedulers that collect them, ``results.csv`` and the summary that report them.
 
 from __future__ import annotations
 
+import os
+import socket
+import threading
+import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -56,6 +60,37 @@ class InMemory:
 
 class NodeFailed(RuntimeError):
     """Raised (with ``fail_fast``) when a node fails."""
+
+
+class Attempt:
+    """One attempt at a node on this worker: where and since when it runs. Every
+    :class:`NodeResult` of a node that ran is made by :meth:`result`."""
+
+    __slots__ = ("capture", "node", "worker", "start")
+
+    def __init__(self, task):
+        self.capture, self.node = task.capture, task.node
+        self.worker = worker_name()
+        self.start = time.perf_counter()
+
+    def seconds(self) -> float:
+        """Seconds since the attempt began."""
+        return time.perf_counter() - self.start
+
+    def result(self, status: str, error: str = "", detail: str = "", *, ran: bool = True, **figures) -> NodeResult:
+        """The node's result: timed unless it did not run (``ran=False``: blocked, 0 s)."""
+        return NodeResult(self.capture, self.node, status, self.seconds() if ran else 0.0, self.worker,
+                          error, detail, **figures)
+
+
+def worker_name() -> str:
+    """The dask.distributed worker's address, else ``host:pid:thread``."""
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}:{threading.current_thread().name}"
 
 
 def result_of(value: NodeResult | InMemory) -> NodeResult:

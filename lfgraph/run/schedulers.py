@@ -14,7 +14,7 @@ import socket
 import sys
 import threading
 import time
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING, Callable, Iterator
 
 from lfgraph.run.outcomes import FAILED, SKIPPED, NodeResult, result_of, skipped_reason
 
@@ -23,6 +23,26 @@ if TYPE_CHECKING:
 
 #: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
 HARD_STOP = threading.Event()
+
+
+@dataclasses.dataclass(frozen=True)
+class ClusterOptions:
+    """What a dask.distributed run may add (``lfgraph run --dashboard`` / ``--performance-report``).
+
+    Attributes
+    ----------
+    dashboard : bool
+        Serve the dask dashboard of a LocalCluster started here (on a free port).
+    performance_report : path, optional
+        Write dask's HTML performance report of the run there.
+    on_client : callable, optional
+        Called with the ``distributed.Client`` once it is connected (e.g. to print its dashboard).
+    """
+
+    dashboard: bool = False
+    performance_report: str | os.PathLike | None = None
+    on_client: Callable | None = None
+
 
 SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
 ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ucx://")

@@ -16,10 +16,10 @@ import time
 
 import pytest
 
-from lfgraph.store import stores as store_mod
+from lfgraph.store import replace as store_mod
 from lfgraph.store.integrity import check_store
 from lfgraph.store.ownership import write_marker
-from lfgraph.store.stores import recover_stale
+from lfgraph.store.replace import recover_stale
 
 GATE_PLUGIN = textwrap.dedent('''
     import os
@@ -159,7 +159,7 @@ with writing(Path(sys.argv[1])):
 
 
 def _leftover(path, pid):
-    tmp = path.with_name(f".{path.name}.tmp~{store_mod._HOST}~{pid}~0badc0de")
+    tmp = path.with_name(f".{path.name}.tmp~{store_mod.HOST}~{pid}~0badc0de")
     tmp.mkdir(parents=True)
     write_marker(tmp, "store", state="writing")
     (tmp / "zarr.json").write_text("{}")
@@ -193,7 +193,7 @@ def test_only_lfgraphs_own_temporaries_are_tidied(tmp_path):
     path = tmp_path / "cap" / "node.zarr"
     gone = subprocess.Popen([sys.executable, "-c", "pass"])
     gone.wait()  # a writer pid that no longer exists: the name alone would call it stale
-    alien = path.with_name(f".{path.name}.tmp~{store_mod._HOST}~{gone.pid}~0000abcd")
+    alien = path.with_name(f".{path.name}.tmp~{store_mod.HOST}~{gone.pid}~0000abcd")
     alien.mkdir(parents=True)
     (alien / "thesis.tex").write_text("not lfgraph's")
     recover_stale(path)

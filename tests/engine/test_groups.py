@@ -16,7 +16,8 @@ import xarray as xr
 from lfgraph.cli import main
 from lfgraph.plan.compile import compile_pipeline
 from lfgraph.config.errors import ConfigErrors
-from lfgraph.run.execute import build_graph, run_plan
+from lfgraph.run.execute import run_plan
+from lfgraph.run.graph import build_graph
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED
 from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.stores import read_attrs

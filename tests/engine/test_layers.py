@@ -41,6 +41,9 @@ KNOWN_PLUGIN_CIRCLES = {frozenset(p) for p in [("decode", "decode_check"), ("dec
 #: Module circles inside one plugin package that exist today, left to the plugin's owner.
 KNOWN_MODULE_CIRCLES = [["lfgraph_plugins.calibration.depth", "lfgraph_plugins.calibration.depth_evidence"]]
 
+#: Private names imported from another package that exist today, left to the plugin's owner.
+KNOWN_PRIVATE_IMPORTS = {("lfgraph_plugins.decode_check.stage", "lfgraph_plugins.decode.stage._parse_grid")}
+
 
 def module_name(path: Path) -> str:
     for top, folder in PACKAGES.items():
@@ -151,6 +154,27 @@ def test_no_module_imports_a_deprecated_path():
     used = [f"{known[name].relative_to(ROOT)}:{line}: {name} imports the deprecated {target}"
             for name, targets in graph.items() for target, line in targets if target in DEPRECATED]
     assert not used, "\n".join(used)
+
+
+def test_private_names_stay_inside_their_package():
+    known = all_modules()
+    found = []
+    for name, path in known.items():
+        if name in MOVED:
+            continue
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.ImportFrom) and node.module and not node.level
+                    and node.module.split(".")[0] in PACKAGES):
+                continue
+            source_package = node.module if node.module in known and known[node.module].name == "__init__.py" \
+                else node.module.rpartition(".")[0]
+            for alias in node.names:
+                private = alias.name.startswith("_") and not alias.name.startswith("__")
+                if private and source_package != package and (name, f"{node.module}.{alias.name}") not in KNOWN_PRIVATE_IMPORTS:
+                    found.append(f"{path.relative_to(ROOT)}:{node.lineno}: {name} imports the private "
+                                 f"{node.module}.{alias.name} of another package")
+    assert not found, "\n".join(found)
 
 
 def test_no_import_circle_between_modules():

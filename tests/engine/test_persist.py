@@ -123,7 +123,7 @@ def test_a_dependent_that_finds_no_memory_input_computes_it(project, registry):
     (so kept nothing), then a reader's store went away before that reader ran."""
     import shutil
 
-    from lfgraph.run.execute import execute_node
+    from lfgraph.run.node import execute_node
     from lfgraph.run.outcomes import InMemory
 
     run(project, registry)

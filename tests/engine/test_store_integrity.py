@@ -17,7 +17,8 @@ import xarray as xr
 
 from lfgraph.cli import main
 from lfgraph.plan.compile import compile_pipeline
-from lfgraph.run.execute import execute_node, run_plan
+from lfgraph.run.execute import run_plan
+from lfgraph.run.node import execute_node
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, NodeResult
 from lfgraph.store.integrity import CorruptStore, UnsafeStore, check_metadata, check_store
 from lfgraph.model import ATTR_FINGERPRINT

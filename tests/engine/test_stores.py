@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 import zarr
 
-from lfgraph.store import stores as store_mod
+from lfgraph.store import replace as store_mod
 from lfgraph.plan.compile import compile_pipeline
 from lfgraph.run.execute import run_plan
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED
@@ -125,7 +125,7 @@ def test_store_folder_without_completion_mark_is_recomputed_not_reused(toy_proje
 def test_leftovers_of_a_killed_writer_are_tidied_and_a_moved_aside_store_restored(toy_project, registry):
     _run(toy_project, registry)
     cap = toy_project / "work" / "cap-a"
-    host, dead = store_mod._HOST, _dead_pid()
+    host, dead = store_mod.HOST, _dead_pid()
     # a temporary of a killed writer, and the previous store it had moved aside before dying
     tmp = cap / f".scaled.zarr.tmp~{host}~{dead}~0badc0de"
     tmp.mkdir()
@@ -167,7 +167,7 @@ def test_killed_side_file_writer_makes_the_node_recompute(toy_project, registry)
     pipeline.write_text(pipeline.read_text() + "  note:\n    plugin: toy-note\n    inputs: {lf: source}\n")
     _run(toy_project, registry)
     cap = toy_project / "work" / "cap-a"
-    mark = cap / f".note.files.pending~{store_mod._HOST}~{_dead_pid()}~0badc0de"
+    mark = cap / f".note.files.pending~{store_mod.HOST}~{_dead_pid()}~0badc0de"
     mark.write_text(json.dumps({"written_by": "lfgraph", "kind": "pending"}))  # a killed writer's
     s = _run(toy_project, registry)
     assert s[("cap-a", "note")].status == COMPUTED and s[("cap-a", "scaled")].status == REUSED

@@ -122,7 +122,7 @@ def cmd_decode(args, *, context) -> int:
 
 
 def _decode(args, registry) -> int:
-    from lfgraph.run.execute import check_scheduler
+    from lfgraph.run.schedulers import check_scheduler
 
     scheduler = args.scheduler or ("distributed" if args.workers else "threads")
     try:

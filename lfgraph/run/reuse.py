@@ -1,0 +1,43 @@
+"""Whether a node's store may be reused: complete with the node's fingerprint, every chunk's
+checksum verified, no interrupted write of its side files pending (and, under ``--force``,
+written by a concurrent run since this run started)."""
+
+from __future__ import annotations
+
+import time
+
+from lfgraph.store.integrity import StoreError, check_store
+from lfgraph.store.replace import artifacts_pending
+from lfgraph.store.stores import is_complete, written_at
+
+#: Start of the ``detail`` of a node recomputed because its store failed verification.
+CORRUPT_NOTE = "recomputed: its store failed verification: "
+
+
+def forced_since(force: bool | float) -> float | None:
+    """``None`` without ``force``; else the time after which a store counts as this run's (the
+    run's start, set by :func:`lfgraph.run.execute.run_plan`; now, for a task called with
+    ``force=True``)."""
+    if force is False or force is None:
+        return None
+    return time.time() if force is True else float(force)
+
+
+def reusable(task, *, since: float | None = None) -> str | None:
+    """``None`` when the store of ``task`` (a :class:`~lfgraph.plan.compile.NodeTask`) can be
+    reused; else why not (see :func:`up_to_date`)."""
+    return up_to_date(task.store, task.fingerprint, task.context.artifact_dir, since=since)
+
+
+def up_to_date(store, fingerprint: str, artifact_dir, *, since: float | None = None) -> str | None:
+    """``None`` when the store is complete with this fingerprint (written after ``since`` if
+    given), every chunk's checksum verified and no side-file write pending; else why not."""
+    if not is_complete(store, fingerprint) or artifacts_pending(artifact_dir):
+        return "not complete"
+    if since is not None and written_at(store) < since:
+        return "forced"
+    try:
+        check_store(store, chunks=True)
+    except StoreError as exc:
+        return CORRUPT_NOTE + str(exc)
+    return None
