@@ -6,7 +6,7 @@ The files are sparse (``truncate``): 100 GiB long, a few bytes on disk; hashing 
 """
 
 from lfgraph.cli import main
-from lfgraph.stage import Reader
+from lfgraph.plugins.stage import Reader
 from lfgraph_plugins.lytro.bounds import MAX_CONTAINER_BYTES
 
 HUGE = 100 * 1024**3

@@ -24,8 +24,8 @@ import xarray as xr
 
 from lfgraph.cli import main
 from lfgraph.model import STACK_VAR, make_light_field
-from lfgraph.stage import StageContext
-from lfgraph.store import open_input
+from lfgraph.plugins.stage import StageContext
+from lfgraph.store.stores import open_input
 from lfgraph_plugins.calibration.corners import find_corners
 from lfgraph_plugins.panorama.stage import WideScene
 from lfgraph_plugins.synthetic_camera.ideal import ideal_light_field

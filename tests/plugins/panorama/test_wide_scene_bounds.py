@@ -16,7 +16,7 @@ import xarray as xr
 from pydantic import ValidationError
 
 from lfgraph.model import FOCAL_STACK_VAR, make_light_field
-from lfgraph.stage import StageContext
+from lfgraph.plugins.stage import StageContext
 from lfgraph_plugins.panorama.stage import WideScene
 
 FX, W, H = 300.0, 64, 48
