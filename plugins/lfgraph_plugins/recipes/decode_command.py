@@ -1,12 +1,14 @@
 """``lfgraph decode``: captures → views, refocused images and GIFs, with no YAML from the user.
 
-The command resolves PATHs (files, folders, globs) to captures (:mod:`.decode_inputs`: each one's
-reader guessed as ``lfgraph.open`` guesses it, ``--reader`` overrides; each one's name its file stem
-unless ``--out`` holds another capture of that name), asks the
-registered recipe ``decode`` for the pipeline's stages, writes that pipeline and a catalog of the
-captures as YAML into ``--out`` (``decode.pipeline.yaml``, ``decode.catalog.yaml``: ``lfgraph run``
-runs them again; ``decode.captures.json`` names every capture decoded there) and runs it on the engine exactly as ``lfgraph run`` would. Every problem with the
-input (nothing matches, no reader, no white image, a corrupt archive, an unwritable ``--out``) is
+The recipes plugin contributes the command (hook ``lfgraph_add_commands``). It resolves PATHs
+(files, folders, globs) to captures (:mod:`.decode_inputs`: each one's reader guessed as
+``lfgraph.open`` guesses it, ``--reader`` overrides; each one's name its file stem unless ``--out``
+holds another capture of that name), asks the registered recipe ``decode`` for the pipeline's
+stages, writes that pipeline and a catalog of the captures as YAML into ``--out``
+(``decode.pipeline.yaml``, ``decode.catalog.yaml``: ``lfgraph run`` runs them again;
+``decode.captures.json`` names every capture decoded there) and runs it on the engine exactly as
+``lfgraph run`` would. Every problem with the input (nothing matches, no reader, no white image, a
+corrupt archive, an unwritable ``--out`` or one holding the user's files, a bad ``--refocus``) is
 found before anything is written into ``--out``.
 """
 
