@@ -51,7 +51,8 @@ def add_parsers(sub, context: CommandContext) -> None:
     run.add_argument("--fail-fast", action="store_true", help="stop at the first failing node")
     run.add_argument("--sources", default=None, metavar="A,B",
                      help="comma-separated catalog sources (overrides the pipeline's selection)")
-    run.add_argument("--workdir", type=Path, default=None, help="override the pipeline's workdir")
+    run.add_argument("--workdir", default=None,
+                     help="override the pipeline's workdir (a folder or file:// URL; other URLs are refused)")
     run.add_argument("--claim-workdir", action="store_true",
                      help="use a non-empty workdir without lfgraph's marker (e.g. one written by an older "
                           "lfgraph); lfgraph marks it and still never replaces a path it did not write")
@@ -142,7 +143,11 @@ def _cmd_run(args, *, context: CommandContext) -> int:
     sources = None
     if args.sources is not None:
         sources = [s.strip() for s in args.sources.split(",") if s.strip()]
-    plan = compile_pipeline(args.pipeline, context.plugins().registry, sources=sources, workdir=args.workdir)
+    try:
+        plan = compile_pipeline(args.pipeline, context.plugins().registry, sources=sources, workdir=args.workdir)
+    except StoreError as exc:  # --workdir a URL lfgraph cannot run in
+        print(f"error: --workdir {exc}\nnothing was run.", file=sys.stderr)
+        return 2
     start = time.perf_counter()
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,

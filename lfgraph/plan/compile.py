@@ -22,6 +22,7 @@ from lfgraph.plan.codeid import code_identity
 from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.plugins.registry import Registry
 from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
+from lfgraph.store.location import UnsupportedWorkdir, resolve_workdir
 
 #: The workdir's folder of content-addressed caches shared by all nodes (``StageContext.cache_dir``);
 #: a leading dot, so no capture (names never start with '.') can collide with it.
@@ -79,6 +80,16 @@ class Plan:
     codes: dict[type, dict] = field(default_factory=dict)
 
 
+def _spec_workdir(spec: PipelineSpec, doc, base: Path, errors: list[ConfigError]) -> Path | None:
+    """The pipeline's own ``workdir:`` as a local folder; a URL lfgraph cannot run in is an error
+    located at the key (see :func:`lfgraph.store.location.resolve_workdir`)."""
+    try:
+        return resolve_workdir(spec.workdir, base)
+    except UnsupportedWorkdir as exc:
+        errors.append(doc.error(("workdir",), str(exc)))
+        return None
+
+
 def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
                      sources: list[str] | None = None, workdir: str | Path | None = None) -> Plan:
     """Load, validate and compile a pipeline file.
@@ -123,10 +134,11 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     _check_persist(spec, doc, errors)
+    workdir = resolve_workdir(workdir, Path.cwd()) if workdir else _spec_workdir(spec, doc, base, errors)
     if errors:
         raise ConfigErrors(errors)
 
-    plan = Plan(pipeline_file, Path(workdir).resolve() if workdir else (base / spec.workdir).resolve(),
+    plan = Plan(pipeline_file, workdir,
                 selected, order, groups=layout,
                 distributions={cls: dist for known in registry.providers.values() for dist, _, cls in known})
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
