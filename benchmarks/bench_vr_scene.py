@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -38,11 +39,13 @@ def main(argv=None) -> int:
     done = subprocess.run([sys.executable, "-m", "lfgraph", "run", str(ROOT / "pipelines" / "vr-scene.yaml"),
                            "--workdir", str(work), "--no-progress"], capture_output=True, text=True)
     wall = time.perf_counter() - t
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the CLI and its Dask workers, once reaped
     if done.returncode:
         print(done.stdout[-3000:], done.stderr[-3000:], sep="\n")
         return done.returncode
     load1 = os.getloadavg()
-    print(f"vr-scene pipeline from scratch: {wall:.1f} s wall (3 captures × 8 nodes + group merge + viewer); "
+    print(f"vr-scene pipeline from scratch: {wall:.1f} s wall, {kids.ru_utime + kids.ru_stime:.1f} s CPU "
+          "(3 captures × 8 nodes + group merge + viewer); "
           f"load (1/5/15 min) before {load0[0]:.1f}/{load0[1]:.1f}/{load0[2]:.1f}, after {load1[0]:.1f}/{load1[1]:.1f}/{load1[2]:.1f}")
     wide = xr.open_zarr(work / "_groups" / "directions" / "wide.zarr")
     for pair, src in zip(wide.attrs["yaw_pairs"], wide.attrs["yaw_sources"]):

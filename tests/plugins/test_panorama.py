@@ -170,7 +170,7 @@ def _dot_search(yaws):
 
 
 def test_wide_scene_in_the_viewer_and_a_vr_select_on_the_cylinder(chromium, tmp_path):
-    from test_viewer import _iwer_bundle, _quat_from_minus_z
+    from viewer_screen import iwer_bundle as _iwer_bundle, quat_from_minus_z as _quat_from_minus_z
 
     from browser import open_offline
     from lfgraph_plugins.viewer.stage import VrViewer

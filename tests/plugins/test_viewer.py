@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -15,6 +13,8 @@ import pytest
 import xarray as xr
 
 from browser import open_offline
+from viewer_screen import (XR_DEVICE, XR_FOVY, boxes, click_scene_pixel, client_point, display, iwer_bundle,
+                           level_errors, quat_from_minus_z, xr_framebuffer, xr_scene_coordinates)
 from lfgraph.cli import main
 from lfgraph.model import FOCAL_STACK_VAR
 from lfgraph.plugins.stage import StageContext
@@ -47,8 +47,6 @@ stages:
   depth: {plugin: depth-map, inputs: {lf: source, stack: stack}}
   viewer: {plugin: vr-viewer, inputs: {images: stack, depth: depth, search: search}, params: {quality: 100}}
 """
-IWER_ENV = "LFGRAPH_IWER"
-IWER_DEFAULT = Path.home() / ".cache" / "lfgraph-npm" / "node_modules" / "iwer" / "build" / "iwer.js"
 
 
 @pytest.fixture(scope="module")
@@ -68,90 +66,27 @@ def _open(chromium, page_path, **kw):
     return page
 
 
-# ---- what is on screen, from the page's geometry alone (never the page's own pan / scale state)
-
-def _boxes(page) -> dict:
-    """CSS boxes of the canvas (the whole scaled scene) and of the stage that clips it."""
-    return page.page.evaluate("""() => {
-        const c = document.getElementById('view').getBoundingClientRect();
-        const s = document.getElementById('stage').getBoundingClientRect();
-        return {canvas: [c.left, c.top, c.width, c.height], stage: [s.left, s.top, s.width, s.height],
-                dpr: window.devicePixelRatio};
-    }""")
-
-
-def _client_point(page, x: float, y: float, size) -> tuple[float, float]:
-    """Client (CSS) position of scene point ``(x, y)`` (scene ``size = (h, w)``) via the canvas's box."""
-    left, top, width, height = _boxes(page)["canvas"]
-    return left + x * width / size[1], top + y * height / size[0]
-
-
-def _click_scene_pixel(page, x: int, y: int, size) -> None:
-    """Click the centre of scene pixel ``(x, y)``; it must be inside the visible stage."""
-    cx, cy = _client_point(page, x + 0.5, y + 0.5, size)
-    sl, st, sw, sh = _boxes(page)["stage"]
-    assert sl <= cx < sl + sw and st <= cy < st + sh, f"scene pixel {(x, y)} is not on screen"
-    page.page.mouse.click(cx, cy)
-
-
-def _visible_scene(page, size):
-    """Screenshot of the stage (device pixels) and the scene pixel each device pixel shows."""
-    boxes = _boxes(page)
-    png = page.page.locator("#stage").screenshot(type="png")
-    shot = cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-    sl, st, _, _ = boxes["stage"]
-    cl, ct, cw, ch = boxes["canvas"]
-    dpr = boxes["dpr"]
-    iy, ix = np.mgrid[0 : shot.shape[0], 0 : shot.shape[1]]
-    sx = (sl + (ix + 0.5) / dpr - cl) * size[1] / cw  # scene coordinates of each device pixel's centre
-    sy = (st + (iy + 0.5) / dpr - ct) * size[0] / ch
-    # away from scene-pixel borders, where rounding of the backing store may pick either neighbour
-    inside = ((sx >= 0) & (sx < size[1]) & (sy >= 0) & (sy < size[0])
-              & (np.abs(sx - np.round(sx)) > 0.1) & (np.abs(sy - np.round(sy)) > 0.1))
-    return shot, np.floor(sx).astype(int), np.floor(sy).astype(int), inside
-
-
-def _level_errors(page, levels, size, rect=None) -> np.ndarray:
-    """Mean |displayed − level| over the visible scene (or its part in ``rect`` = ``[y0, y1, x0, x1]``)
-    for each candidate level image ``(y, x, 3)`` uint8."""
-    shot, xs, ys, inside = _visible_scene(page, size)
-    if rect is not None:
-        y0, y1, x0, x1 = rect
-        inside &= (ys >= y0) & (ys < y1) & (xs >= x0) & (xs < x1)
-    assert inside.sum() > 1000, "too little of the scene on screen to tell the depth images apart"
-    xi, yi = xs[inside], ys[inside]
-    got = shot[inside].astype(np.float64)
-    return np.array([np.abs(got - lv[yi, xi].astype(np.float64)).mean() for lv in levels])
-
-
-def _display(img: np.ndarray) -> np.ndarray:
-    from lfgraph_plugins.export.png import encode
-
-    out = encode(np.asarray(img, np.float32))
-    return np.repeat(out[..., None], 3, -1) if out.ndim == 2 else out[..., :3]
-
-
 def _stack_levels(root) -> tuple[np.ndarray, list[np.ndarray]]:
     """The focal-stack store's slices (the viewer's input, upstream of it) as display images."""
     stack = xr.open_zarr(root / "work" / "scene" / "stack.zarr")
-    return np.asarray(stack["alpha"].values, float), [_display(s) for s in stack[FOCAL_STACK_VAR].values]
+    return np.asarray(stack["alpha"].values, float), [display(s) for s in stack[FOCAL_STACK_VAR].values]
 
 
 def test_click_each_object_displays_its_own_depth_image(chromium, viewer_page):
     alphas, levels = _stack_levels(viewer_page.parents[3])
     page = _open(chromium, viewer_page, width=900, height=520)
-    boxes = _boxes(page)
+    b = boxes(page)
     # scaled to the window: the scene fills the stage's height, not its native 110 px
-    assert boxes["canvas"][3] == pytest.approx(boxes["stage"][3], abs=0.5)
-    assert boxes["canvas"][3] > 2 * SIZE[0]
-    assert boxes["canvas"][2] / boxes["canvas"][3] == pytest.approx(SIZE[1] / SIZE[0], rel=1e-3)
+    assert b["canvas"][3] == pytest.approx(b["stage"][3], abs=0.5)
+    assert b["canvas"][3] > 2 * SIZE[0]
+    assert b["canvas"][2] / b["canvas"][3] == pytest.approx(SIZE[1] / SIZE[0], rel=1e-3)
     for name, alpha, (y0, y1, x0, x1) in OBJECTS:
-        _click_scene_pixel(page, (x0 + x1) // 2, (y0 + y1) // 2, SIZE)
+        click_scene_pixel(page, (x0 + x1) // 2, (y0 + y1) // 2, SIZE)
         status = page.page.inner_text("#status")
         assert status.startswith(f"{name}: α"), status
-        err = _level_errors(page, levels, SIZE)
+        err = level_errors(page, levels, SIZE)
         best = int(np.argmin(err))
-        own = _level_errors(page, levels, SIZE, rect=[y0 + 4, y1 - 4, x0 + 4, x1 - 4])  # where focus differs most
+        own = level_errors(page, levels, SIZE, rect=[y0 + 4, y1 - 4, x0 + 4, x1 - 4])  # where focus differs most
         print(f"{name}: displayed ≈ stack slice α {alphas[best]:+.1f}; |err| whole {np.round(np.sort(err)[:3], 2)},"
               f" on the object {np.round(np.sort(own)[:3], 2)} (best, next, third)")
         # the displayed image is the slice at the object's true α (the scene's parameter), on the
@@ -160,12 +95,12 @@ def test_click_each_object_displays_its_own_depth_image(chromium, viewer_page):
         assert abs(alphas[int(np.argmin(own))] - alpha) < 1e-6, (name, np.round(own, 2))
         assert own.min() < 0.8 * np.sort(own)[1], np.round(own, 2)
     # off the objects the per-pixel α map decides: the background's α 1.4, its slice displayed
-    _click_scene_pixel(page, 100, 100, SIZE)
-    err = _level_errors(page, levels, SIZE)
+    click_scene_pixel(page, 100, 100, SIZE)
+    err = level_errors(page, levels, SIZE)
     assert abs(alphas[int(np.argmin(err))] - BACKGROUND_ALPHA) < 1e-6, np.round(err, 2)
     # +/- step through the depth images: the displayed image follows
     page.page.keyboard.press("-")
-    err = _level_errors(page, levels, SIZE)
+    err = level_errors(page, levels, SIZE)
     assert abs(alphas[int(np.argmin(err))] - (BACKGROUND_ALPHA - 0.2)) < 1e-6, np.round(err, 2)
     assert page.problems() == []  # no console error, no request outside file://
 
@@ -189,11 +124,11 @@ def test_the_alpha_map_is_probed_on_textured_regions(chromium, viewer_page, tmp_
     probes += [(x0 - m, 100, BACKGROUND_ALPHA) for _, _, (_, _, x0, _) in OBJECTS[1:]]
     n = len(probes)
     for _ in range(20):  # pan right until every probe has been clicked
-        sl, _, sw, _ = _boxes(page)["stage"]
+        sl, _, sw, _ = boxes(page)["stage"]
         for x, y, truth in list(probes):
-            cx, _ = _client_point(page, x + 0.5, y + 0.5, SIZE)
+            cx, _ = client_point(page, x + 0.5, y + 0.5, SIZE)
             if sl + 2 <= cx < sl + sw - 2:
-                _click_scene_pixel(page, x, y, SIZE)
+                click_scene_pixel(page, x, y, SIZE)
                 state = page.page.evaluate("() => lfgraphViewer.state")
                 assert state["object"] is None and abs(state["alpha"] - truth) < 0.15, ((x, y), truth, state)
                 probes.remove((x, y, truth))
@@ -221,27 +156,27 @@ def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_pat
     depth = xr.Dataset({"alpha_map": (("y", "x"), amap)}, attrs={"lfgraph:stage": "depth-map"})
     ctx = StageContext(capture="pan", node="viewer", artifact_dir=tmp_path / "viewer.files")
     VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(quality=100), ctx)
-    levels = [_display(img) for img in linear]
+    levels = [display(img) for img in linear]
     page = _open(chromium, tmp_path / "viewer.files" / "index.html", width=430, height=330, device_scale_factor=2)
     step = float(amap.max() - amap.min()) / 65534  # the page's uint16 quantisation of the α map
 
     def probe(points):
         for x, y in points:
-            _click_scene_pixel(page, x, y, size)
+            click_scene_pixel(page, x, y, size)
             got = page.page.evaluate("() => lfgraphViewer.state.alpha")
             assert got == pytest.approx(float(amap[y, x]), abs=step), ((x, y), got, float(amap[y, x]))
         # the displayed image is the level nearest the last α (every pixel of it, at this scale)
-        err = _level_errors(page, levels, size)
+        err = level_errors(page, levels, size)
         want = int(np.argmin([abs(a - float(amap[y, x])) for a in alphas]))
         assert int(np.argmin(err)) == want and err[want] < 0.3 * np.sort(err)[1], np.round(err, 1)
 
     def visible_columns():
-        b = _boxes(page)
+        b = boxes(page)
         (cl, _, cw, _), (sl, _, sw, _) = b["canvas"], b["stage"]
         k = size[1] / cw
         return max(0, int(np.ceil((sl - cl) * k))), min(size[1], int(np.floor((sl + sw - cl) * k))) - 1
 
-    b0 = _boxes(page)
+    b0 = boxes(page)
     scale = b0["canvas"][3] / size[0]
     assert b0["canvas"][2] > b0["stage"][2] + 100 and abs(scale - round(scale)) > 0.05, b0  # pans; a fractional scale
     lo, hi = visible_columns()
@@ -249,7 +184,7 @@ def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_pat
     # keys: the canvas moves left on screen; the clicks follow it
     page.page.keyboard.press("ArrowRight")
     page.page.keyboard.press("ArrowRight")
-    b1 = _boxes(page)
+    b1 = boxes(page)
     assert b1["canvas"][0] < b0["canvas"][0] - 20
     lo, hi = visible_columns()
     probe([(lo, 3), (hi, 40), ((lo + hi) // 2, 25)])
@@ -260,7 +195,7 @@ def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_pat
     page.page.mouse.down()
     page.page.mouse.move(sl + 90, st + sh / 2, steps=5)
     page.page.mouse.up()
-    b2 = _boxes(page)
+    b2 = boxes(page)
     assert b2["canvas"][0] == pytest.approx(b1["canvas"][0] + 60, abs=1.0)  # dragged right: back by 60 px
     assert page.page.evaluate("() => lfgraphViewer.state.alpha") == before
     lo, hi = visible_columns()
@@ -278,63 +213,10 @@ def test_click_after_panning_hits_the_scene_pixel_at_any_scale(chromium, tmp_pat
     assert page.problems() == []
 
 
-def _iwer_bundle() -> Path:
-    path = Path(os.environ.get(IWER_ENV, IWER_DEFAULT))
-    if not path.exists():
-        msg = f"iwer WebXR emulator not found at {path} (npm install iwer; set {IWER_ENV})"
-        if os.environ.get("CI"):
-            pytest.fail(msg)
-        pytest.skip(msg)
-    return path
-
-
-def _quat_from_minus_z(d):
-    """Unit quaternion (x, y, z, w) turning the −z axis onto direction ``d`` (independent formula)."""
-    a = np.array([0.0, 0.0, -1.0])
-    d = np.asarray(d, float) / np.linalg.norm(d)
-    axis = np.cross(a, d)
-    s = np.linalg.norm(axis)
-    angle = math.atan2(s, float(a @ d))
-    axis = axis / s if s > 1e-12 else np.array([0.0, 1.0, 0.0])
-    return [*(axis * math.sin(angle / 2)), math.cos(angle / 2)]
-
-
-XR_FOVY = math.radians(40)  # the emulated headset's vertical FOV: the scene spans many framebuffer pixels
-XR_DEVICE = ("window.__xrdevice = new IWER.XRDevice(IWER.metaQuest3, {stereoEnabled: false, visibilityMask: null,"
-             f" fovy: {XR_FOVY}}}); window.__xrdevice.installRuntime({{forceInstall: true}});")
-
-
-def _xr_framebuffer(page) -> np.ndarray:
-    """The emulated headset's framebuffer as presented (the XR layer's canvas), ``(h, w, 3)`` RGB."""
-    canvas = page.page.locator("[data-webxr_runtime] canvas").first
-    png = canvas.screenshot(type="png")
-    return cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-
-
-def _xr_scene_coordinates(shape, *, eye_x, fovy, f, cx, cy, radius):
-    """Pinhole-scene pixel (index coordinates) seen by each framebuffer pixel of a mono view.
-
-    Independent of the page: the eye, ``eye_x`` to the right of the head (the left eye's
-    −ipd/2: a mono view shows it), looks along −z (identity orientation) with a perspective of
-    vertical FOV ``fovy`` over the framebuffer; each pixel's ray meets the cylinder of
-    ``radius`` about the head's vertical axis at azimuth θ, height Y; the pinhole scene has
-    column ``cx + f·tan θ`` and row ``cy − Y·f / (R·cos θ)`` there.
-    """
-    h, w = shape
-    iy, ix = np.mgrid[0:h, 0:w].astype(np.float64)
-    t = math.tan(fovy / 2)
-    dx, dy, dz = (2 * (ix + 0.5) / w - 1) * t * w / h, (1 - 2 * (iy + 0.5) / h) * t, -np.ones_like(ix)
-    a, b, c = dx**2 + dz**2, 2 * eye_x * dx, eye_x**2 - radius**2  # |(eye_x, 0) + s·(dx, dz)| = R
-    s = (-b + np.sqrt(b * b - 4 * a * c)) / (2 * a)
-    px, height, pz = eye_x + s * dx, s * dy, s * dz
-    theta = np.arctan2(px, -pz)
-    return cx + f * np.tan(theta), cy - height * f / (radius * np.cos(theta))
-
-
 def test_webxr_select_refocuses_and_the_headset_shows_that_depth_image(chromium, viewer_page):
     alphas, levels = _stack_levels(viewer_page.parents[3])
     page = _open(chromium, viewer_page, width=960, height=640)
-    page.page.add_init_script(path=str(_iwer_bundle()))
+    page.page.add_init_script(path=str(iwer_bundle()))
     page.page.add_init_script(XR_DEVICE)
     page.page.reload(wait_until="load")
     page.page.wait_for_selector("body[data-ready='1']", timeout=30_000)
@@ -348,8 +230,8 @@ def test_webxr_select_refocuses_and_the_headset_shows_that_depth_image(chromium,
     # the single capture is a pinhole image: column x is at azimuth atan((x − cx)/f) (30.4° FOV)
     f, cx, cy = (SIZE[1] / 2) / math.tan(math.radians(30.4) / 2), (SIZE[1] - 1) / 2, (SIZE[0] - 1) / 2
     radius = page.page.evaluate("() => lfgraphViewer.radius")
-    fb = _xr_framebuffer(page)
-    mx, my = (a.astype(np.float32) for a in _xr_scene_coordinates(fb.shape[:2], eye_x=-dev["ipd"] / 2, fovy=XR_FOVY,
+    fb = xr_framebuffer(page)
+    mx, my = (a.astype(np.float32) for a in xr_scene_coordinates(fb.shape[:2], eye_x=-dev["ipd"] / 2, fovy=XR_FOVY,
                                                                   f=f, cx=cx, cy=cy, radius=radius))
     seen = (mx > 1) & (mx < SIZE[1] - 2) & (my > 1) & (my < SIZE[0] - 2)
     print(f"framebuffer {fb.shape[1]}×{fb.shape[0]}: the scene covers {seen.sum()} px "
@@ -360,7 +242,7 @@ def test_webxr_select_refocuses_and_the_headset_shows_that_depth_image(chromium,
 
     def shown(images, rect=None) -> np.ndarray:
         """Mean |framebuffer − image| where the scene is seen, per candidate image (bilinear, as textures are)."""
-        fb = _xr_framebuffer(page).astype(np.float64)
+        fb = xr_framebuffer(page).astype(np.float64)
         mask = seen.copy()
         if rect is not None:
             y0, y1, x0, x1 = rect
@@ -372,7 +254,7 @@ def test_webxr_select_refocuses_and_the_headset_shows_that_depth_image(chromium,
         x, y = (x0 + x1) / 2, (y0 + y1) / 2
         theta = math.atan((x - cx) / f)
         height = -(y - cy) * math.cos(theta) / f  # per unit radius
-        q = _quat_from_minus_z([math.sin(theta), height, -math.cos(theta)])
+        q = quat_from_minus_z([math.sin(theta), height, -math.cos(theta)])
         before = page.page.evaluate("() => lfgraphViewer.state.selects")
         page.page.evaluate(
             "([c, q]) => { const r = __xrdevice.controllers.right; r.position.set(c[0], c[1], c[2]);"
@@ -451,7 +333,7 @@ def test_distance_from_a_depth_calibration_is_shown(chromium, tmp_path):
     VrViewer().run({"images": stack, "depth": depth}, VrViewer.Params(), ctx)
     page = _open(chromium, tmp_path / "viewer.files" / "index.html")
     for x, alpha in ((10, -0.5), (50, 0.5)):
-        _click_scene_pixel(page, x, 20, (40, 60))
+        click_scene_pixel(page, x, 20, (40, 60))
         state = page.page.evaluate("() => lfgraphViewer.state")
         assert state["alpha"] == pytest.approx(alpha, abs=1e-4)
         z = z0 + b / (a - alpha)  # the inverse, written here
