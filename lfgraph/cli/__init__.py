@@ -30,7 +30,10 @@ def main(argv: list[str] | None = None) -> int:
     (every problem listed with ``file:line:col``) or a workdir / path lfgraph will not write
     (named), 130 interrupted.
     """
-    parser = build_parser(CommandContext(argparse.RawDescriptionHelpFormatter, EPILOG, _PluginsOnce()))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    context = CommandContext(argparse.RawDescriptionHelpFormatter, EPILOG, _PluginsOnce())
+    parser = build_parser(context, plugin_commands=command not in ENGINE_COMMANDS)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
@@ -90,8 +93,13 @@ def _version() -> str:
         return __version__
 
 
-def build_parser(context: CommandContext) -> argparse.ArgumentParser:
-    """The ``lfgraph`` parser: the engine's commands, then each plugin's (:func:`add_plugin_commands`)."""
+#: Engine commands that need no plugin's command in the parser (``plugins`` lists them, ``--help`` too).
+ENGINE_COMMANDS = frozenset({"run", "validate", "catalog", "inspect"})
+
+
+def build_parser(context: CommandContext, *, plugin_commands: bool = True) -> argparse.ArgumentParser:
+    """The ``lfgraph`` parser: the engine's commands, then each plugin's (:func:`add_plugin_commands`;
+    skipped with ``plugin_commands=False``, so ``lfgraph inspect`` loads no plugin it does not use)."""
     from lfgraph.cli import inspect, listing, run
 
     p = argparse.ArgumentParser(
@@ -103,7 +111,8 @@ def build_parser(context: CommandContext) -> argparse.ArgumentParser:
     run.add_parsers(sub, context)
     listing.add_parsers(sub, context)
     inspect.add_parsers(sub, context)
-    add_plugin_commands(sub, context)
+    if plugin_commands:
+        add_plugin_commands(sub, context)
     return p
 
 

@@ -77,12 +77,16 @@ def test_a_plugin_adds_a_command_with_the_shared_help(install_plugin, capsys):
 def test_a_failing_or_greedy_plugin_is_named_and_the_rest_works(install_plugin, capsys, tmp_path):
     install_plugin("brokencmd", {"brokencmd": "brokencmd"}, {"brokencmd": BROKEN})
     install_plugin("greedy", {"greedy": "greedy"}, {"greedy": GREEDY})
-    assert main(["validate", str(tmp_path / "missing.yaml")]) == 2  # the engine's validate, not a plugin's
+    assert main(["plugins"]) == 0
     err = capsys.readouterr().err
     assert ("warning: lfgraph plugin 'brokencmd': its commands are not available: "
             "RuntimeError: needs a terminal with colours") in err
     assert "warning: lfgraph plugin 'greedy': its commands are not available: ArgumentError" in err
     assert "conflicting subparser: run" in err
+    assert main(["validate", str(tmp_path / "missing.yaml")]) == 2  # the engine's validate, not a plugin's
+    assert "missing.yaml file not found" in capsys.readouterr().err
+    assert main(["inspect", str(_store(tmp_path / "s.zarr", counts=[1]))]) == 0
+    assert "warning: lfgraph plugin" not in capsys.readouterr().err  # inspect loads no plugin (no --check)
     with pytest.raises(SystemExit) as exc:
         main(["half-made"])  # taken back with its plugin
     assert exc.value.code == 2
