@@ -90,10 +90,16 @@ def open_verified(path: Path):
         Naming the store (and the chunk or array) and the cause.
     """
     from lfgraph.store.integrity import check_metadata
-    from lfgraph.store.stores import open_input
+    from lfgraph.store.stores import locate_corruption, open_input
 
     check_metadata(path)  # first: a zarr v2 store or a codec outside the allow-list is never decoded
-    ds = open_input(path)
+    try:
+        ds = open_input(path)
+    except ValueError as exc:  # zarr's checksum codec while decoding a coordinate: name store and chunk
+        found = locate_corruption(exc, [path])
+        if found is None:
+            raise
+        raise found from None
     sizes: dict[str, int] = {}
     for var in ds.variables.values():
         for dim, size in (var.encoding.get("preferred_chunks") or {}).items():

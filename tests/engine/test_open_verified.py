@@ -51,6 +51,15 @@ def test_a_corrupt_chunk_is_an_error_naming_store_and_chunk(store):
         ds["lf"][1, 2].values
 
 
+def test_a_corrupt_coordinate_chunk_is_an_error_naming_store_and_chunk(store):
+    path, _ = store
+    data = bytearray((path / "channel" / "c" / "0").read_bytes())  # the labels R, G, B (zarr's own codecs)
+    data[len(data) // 2] ^= 0x10
+    (path / "channel" / "c" / "0").write_bytes(bytes(data))
+    with pytest.raises(CorruptStore, match=rf"{path}: array 'channel' chunk c/0: checksum mismatch"):
+        lfgraph.open(path)
+
+
 def test_a_store_lfgraph_did_not_write_is_refused_naming_it(store):
     path, _ = store
     (path / ".lfgraph-owner.json").unlink()
