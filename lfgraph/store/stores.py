@@ -231,18 +231,7 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
         try:
             tmp.mkdir()
             write_marker(tmp, "store", state="writing")
-            ds = ds.copy()
-            _check_json_attrs(ds)
-            for name in list(ds.data_vars) + list(ds.coords):
-                ds[name].encoding = {}
-                if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
-                    ds[name] = ds[name].astype(object)
-            encoding = {name: codec_encoding(ds[name].variable) for name in ds.variables}
-            for name in ds.data_vars:
-                if ds[name].ndim:
-                    encoding[name]["chunks"] = chunk_plan(ds[name])
-            # engine attrs of the inputs never leak into an output: provenance is written afresh
-            ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
+            ds, encoding = prepare_for_zarr(ds)
             ds, raw = _raw_placeholders(ds, encoding)
             with _quiet():
                 ds.to_zarr(str(tmp), mode="a", encoding=encoding, consolidated=False, compute=not raw,
@@ -258,6 +247,24 @@ def write_store(ds: xr.Dataset, path: Path, *, provenance: dict[str, Any]) -> No
         except BaseException:
             remove(tmp)
             raise
+
+
+def prepare_for_zarr(ds: xr.Dataset) -> tuple[xr.Dataset, dict[str, dict]]:
+    """A copy of ``ds`` ready for ``to_zarr`` and its encoding (codecs, chunks): the same on disk
+    and on object storage (:mod:`lfgraph.store.remote`). Input engine attrs are dropped."""
+    ds = ds.copy()
+    _check_json_attrs(ds)
+    for name in list(ds.data_vars) + list(ds.coords):
+        ds[name].encoding = {}
+        if ds[name].dtype.kind == "U":  # variable-length strings have a Zarr v3 spec
+            ds[name] = ds[name].astype(object)
+    encoding = {name: codec_encoding(ds[name].variable) for name in ds.variables}
+    for name in ds.data_vars:
+        if ds[name].ndim:
+            encoding[name]["chunks"] = chunk_plan(ds[name])
+    # engine attrs of the inputs never leak into an output: provenance is written afresh
+    ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("lfgraph:")}
+    return ds, encoding
 
 
 def _raw_placeholders(ds: xr.Dataset, encoding: dict) -> tuple[xr.Dataset, dict[str, np.ndarray]]:
