@@ -9,7 +9,7 @@ import xarray as xr
 from lfgraph.cli import main
 from lfgraph.plugins.loading import DISABLE_ENV
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 GREET = '''
 from lfgraph import hookimpl

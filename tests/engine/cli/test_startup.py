@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 HEAVY = ["numba", "cv2", "scipy", "skimage", "distributed", "matplotlib"]
 
 PROBE = """
