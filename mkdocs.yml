@@ -67,6 +67,7 @@ nav:
       - Viewer and VR: guide/viewer.md
       - Wide scene (three directions): guide/wide-scene.md
       - Raw lenslet captures: guide/raw-decode.md
+      - "Performance: the per-node profile": guide/performance.md
   - Reproducing the paper: paper.md
   - Calibration: calibration.md
   - Conventions: conventions.md

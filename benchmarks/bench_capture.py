@@ -326,9 +326,10 @@ def main() -> None:
         first = timed_run(everything, work, ["capture-0"], grids=True)  # renders the source, warms the caches
         print(f"first run (source render + every node stored, numba caches): {time.perf_counter() - t:.1f} s")
         spec = root / "reference.json"
-        spec.write_text(json.dumps(reference.spec_for(work / "capture-0", **REFERENCE_K)))
+        spec_doc = reference.spec_for(work / "capture-0", **REFERENCE_K)
+        spec.write_text(json.dumps(spec_doc))
         modes = [m for m in ("cold", "warm") if m in args.modes.split(",")]
-        runs = {"first": first, **{m: [] for m in modes}}
+        runs = {"first": first, "source_seconds": spec_doc["source_seconds"], **{m: [] for m in modes}}
         refs = []
         for _ in range(args.runs):  # interleaved: every mode and the reference once per round
             for mode in modes:
@@ -338,7 +339,7 @@ def main() -> None:
                             ("warm", "warm grid database (grid reused by content)")):
             if mode in modes:
                 table(runs[mode], label)
-        reference.compare(runs, refs)
+        reference.compare(runs, refs, spec_doc)
         (root / "bench-results.json").write_text(json.dumps(runs))
         if args.batch:
             batch(root, args.batch, args.workers, extra)

@@ -1,4 +1,4 @@
-"""Benchmark: distortion-correction (Lanczos-4 remap of every view and its weight) on a full-size capture, new vs old.
+"""Benchmark: distortion-correction (Lanczos-4, one map for every view and its weight), full size, new vs old.
 
     python benchmarks/bench_distortion.py [--runs 3] [--data DIR] [--baseline COMMIT]
 

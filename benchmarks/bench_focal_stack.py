@@ -13,7 +13,8 @@ run once more in its own subprocess for its ``ru_maxrss`` peak):
 
 Then the kernel and the cv2 loop again with one and with two busy loops ``python3 -c 'while
 True: pass'`` beside them (started and killed by the benchmark; each also ends itself after
-:data:`BUSY_LIMIT_S`); a summary line gives the three ratios with the load average of each. Also printed: the memory-bandwidth bound — bytes
+:data:`BUSY_LIMIT_S`); a summary line gives the three ratios with the load average of each.
+Also printed: the memory-bandwidth bound — bytes
 the workload must move (the light field read once, the stack written once) ÷ the read bandwidth
 measured in the same process (``np.sum`` over the light field on as many threads) — and how far
 the kernel is from it.

@@ -150,7 +150,8 @@ def spec_for(capture: Path, *, k1: float, k2: float, n_alphas: int = 23) -> dict
     from lfgraph.params import PAPER_ALPHA
 
     src, dec = xr.open_zarr(capture / "source.zarr"), xr.open_zarr(capture / "decode.zarr")
-    return {"source_store": str(capture / "source.zarr"), "grid": dec.attrs["lenslet_grid"],
+    return {"source_store": str(capture / "source.zarr"), "source_seconds": src.attrs.get("lfgraph:seconds"),
+            "grid": dec.attrs["lenslet_grid"],
             "decode": dec.attrs["decode"], "n_views": int(dec.sizes["u"]),
             "black": float(np.mean(src.attrs["black"])), "white": float(np.mean(src.attrs["white"])),
             "k1": k1, "k2": k2, "rois": src.attrs["rois"],
@@ -166,7 +167,55 @@ def run_reference(spec_file: Path) -> dict:
     return json.loads(out.read_text())
 
 
-def compare(runs: dict, refs: list[dict]) -> None:
+def copy_bandwidth(threads: int = 2, nbytes: int = 256 << 20, repeats: int = 3) -> float:
+    """Bytes moved (read + written) per second by ``threads`` threads copying ``nbytes``, best of ``repeats``."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numpy as np
+
+    src = np.ones(nbytes // 4, np.float32)
+    dst = np.empty_like(src)
+    parts = list(zip(np.array_split(src, threads), np.array_split(dst, threads)))
+    best = float("inf")
+    with ThreadPoolExecutor(threads) as pool:
+        for _ in range(repeats):
+            t = time.perf_counter()
+            list(pool.map(lambda p: np.copyto(p[1], p[0]), parts))
+            best = min(best, time.perf_counter() - t)
+    return 2 * nbytes / best
+
+
+def node_bytes(spec: dict) -> dict:
+    """The bytes each node must at least move once (read its input, write its output), from the shapes."""
+    import numpy as np
+
+    ny = int(spec["grid"]["n_rows"])
+    nx = int(np.ceil(int(spec["grid"]["n_cols"]) * float(spec["decode"]["x_scale"]) - 1e-6))
+    n, k = int(spec["n_views"]), int(spec["n_views"]) - 2
+    raw = 7728 * 5368 * 2
+    lf = lambda views: views * ny * nx * (3 + 1) * 4  # noqa: E731 — float32 RGB + weight
+    reach = int(np.ceil(np.max(np.abs(spec["alphas"])) * (k - 1) / 2)) + 1
+    windows = sum((r[1] - r[0] + 2 * reach) * (r[3] - r[2] + 2 * reach) for r in spec["rois"].values())
+    return {"decode": raw + lf(n * n), "vignetting": 2 * lf(k * k), "corrected": 2 * lf(k * k),
+            "search": k * k * windows * 4 * 4}
+
+
+def floors(spec: dict, runs: list[dict], label: str, threads: int = 2) -> None:
+    """Print each node's median CPU against its memory floor: the bytes it must move ÷ the copy
+    bandwidth measured now with ``threads`` threads, as CPU seconds (× ``threads``)."""
+    from statistics import median
+
+    bw = copy_bandwidth(threads)
+    parts = []
+    for node, nbytes in node_bytes(spec).items():
+        cpu = median(r["times"].get(node, {}).get("total_cpu", 0.0) for r in runs)
+        floor = threads * nbytes / bw
+        parts.append(f"{node} {cpu:.2f} vs {floor:.2f} ({cpu / floor:.0f}×)")
+    print(f"{label}: node CPU s vs memory floor CPU s (bytes moved once ÷ {bw / 1e9:.1f} GB/s copy bandwidth "
+          f"measured now, {threads} threads): " + "; ".join(parts))
+
+
+def compare(runs: dict, refs: list[dict], spec: dict | None = None) -> None:
     """Print lfgraph's whole-capture CPU and wall against the reference's (medians, same run)."""
     from statistics import median
 
@@ -182,9 +231,13 @@ def compare(runs: dict, refs: list[dict]) -> None:
         wall = median(r["wall_with_imports"] for r in runs[mode])
         print(f"lfgraph {mode}: CPU {cpu:.1f} s = {cpu / ref_cpu:.2f}× the reference's (goal ≤ {goal:.1f}×); "
               f"wall {wall:.1f} s = {wall / ref_wall:.2f}×; α per ROI (grid, refined) {runs[mode][-1].get('alpha')}")
-    src = runs["first"]["times"].get("source", {}).get("total")
+        if spec is not None:
+            floors(spec, runs[mode], f"lfgraph {mode}")
+    src, when = runs["first"]["times"].get("source", {}).get("total"), "first run"
+    if not src and runs.get("source_seconds"):  # reused from an earlier render: its recorded wall
+        src, when = runs["source_seconds"], "when it was rendered, as recorded in its store"
     if src:
-        print(f"source node (render, first run) wall {src:.1f} s = {src / ref_wall:.2f}× the reference's wall "
+        print(f"source node (render, {when}) wall {src:.1f} s = {src / ref_wall:.2f}× the reference's wall "
               f"(goal ≤ 1.0×)")
 
 

@@ -113,7 +113,8 @@ def test_lanczos_weights_equal_the_dense_formula():
 
 def test_bad_inputs_say_what_is_wrong():
     w = sparse_weights(np.zeros((4, 5)), np.zeros((4, 5)), (4, 5), kernel="linear")
-    with pytest.raises(ValueError, match=r"images of shape \(2, 4, 6, 1\) do not match the map's source shape \(4, 5\)"):
+    shapes = r"images of shape \(2, 4, 6, 1\) do not match the map's source shape \(4, 5\)"
+    with pytest.raises(ValueError, match=shapes):
         apply_weights(np.zeros((2, 4, 6, 1), np.float32), w)
     with pytest.raises(ValueError, match="unknown resampling kernel 'sinc'"):
         sparse_weights(np.zeros((4, 5)), np.zeros((4, 5)), (4, 5), kernel="sinc")
