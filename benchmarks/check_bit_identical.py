@@ -11,6 +11,7 @@ identical, 1 when anything differs (each difference is printed), 2 when a run fa
 
     python benchmarks/check_bit_identical.py --base main
     python benchmarks/check_bit_identical.py --base 22270fb --pipelines pipelines/demo.yaml
+    python benchmarks/check_bit_identical.py --base COMMIT~1 --head COMMIT   # one commit's effect
 
 Run it niced on a shared machine; the three pipelines take minutes per side.
 """
@@ -85,22 +86,30 @@ def compare_workdirs(base: Path, work: Path) -> tuple[list[str], int, int]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", default="main", help="git revision to compare against (default main)")
+    parser.add_argument("--head", default=None, help="git revision to compare (default: this working tree)")
     parser.add_argument("--pipelines", nargs="+", default=list(DEFAULT_PIPELINES), help="pipeline files, relative to the repository")
     parser.add_argument("--keep", action="store_true", help="keep the temporary folder (printed)")
     args = parser.parse_args(argv)
     revision = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.base], check=True,
                               capture_output=True, text=True).stdout.strip()
     tmp = Path(tempfile.mkdtemp(prefix="lfgraph-bit-identical-"))
-    checkout = tmp / "base"
-    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "--quiet", str(checkout), revision], check=True)
+    checkout, head = tmp / "base", REPO
+    checkouts = [(checkout, revision)]
+    if args.head is not None:
+        head = tmp / "head"
+        checkouts.append((head, subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.head], check=True,
+                                               capture_output=True, text=True).stdout.strip()))
+    for folder, rev in checkouts:
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "--quiet", str(folder), rev], check=True)
     status = 0
     try:
-        print(f"base {args.base} ({revision}) vs working tree {REPO}; load {os.getloadavg()[0]:.1f}")
+        against = f"{args.head} ({checkouts[1][1]})" if args.head is not None else f"working tree {REPO}"
+        print(f"base {args.base} ({revision}) vs {against}; load {os.getloadavg()[0]:.1f}")
         for pipeline in args.pipelines:
             name = Path(pipeline).stem
             try:
                 t_base = run_side(checkout, pipeline, tmp / "runs-base" / name)
-                t_work = run_side(REPO, pipeline, tmp / "runs-work" / name)
+                t_work = run_side(head, pipeline, tmp / "runs-work" / name)
             except RuntimeError as exc:
                 print(f"{pipeline}: RUN FAILED\n{exc}")
                 status = 2
@@ -108,12 +117,13 @@ def main(argv: list[str] | None = None) -> int:
             problems, n_stores, n_arrays = compare_workdirs(tmp / "runs-base" / name, tmp / "runs-work" / name)
             verdict = "bit-identical" if not problems else f"{len(problems)} difference(s)"
             print(f"{pipeline}: {n_stores} stores, {n_arrays} arrays: {verdict} "
-                  f"(base {t_base:.0f} s, working tree {t_work:.0f} s)")
+                  f"(base {t_base:.0f} s, other side {t_work:.0f} s)")
             for line in problems:
                 print(f"  {line}")
             status = max(status, 1 if problems else 0)
     finally:
-        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(checkout)], check=False)
+        for folder, _ in checkouts:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(folder)], check=False)
         if args.keep:
             print(f"kept {tmp}")
         else:
