@@ -20,7 +20,8 @@ from lfgraph.plan.compile import NodeTask
 from lfgraph.run.compute import computing, in_memory_output, provenance
 from lfgraph.run.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, Attempt, InMemory, NodeFailed,
                                   NodeResult, skipped_reason)
-from lfgraph.run.reuse import CORRUPT_NOTE, forced_since, reusable, up_to_date
+from lfgraph.run.reuse import (CORRUPT_NOTE, SIDE_FILES_NOTE, forced_since, reusable, say_recomputing,
+                               side_files_note, up_to_date)
 from lfgraph.run.schedulers import HARD_STOP
 from lfgraph.store.ownership import check_replaceable
 from lfgraph.store.replace import recover_stale
@@ -116,19 +117,22 @@ def _stored(task: NodeTask, force, memory: dict, now: Attempt) -> NodeResult:
         if again is None:
             return now.result(REUSED)
         note = note if since is None else again
+        say_recomputing(task, note)
         check_replaceable(task.store, "store")
         check_replaceable(task.context.artifact_dir, "files")
         with computing(task, memory, force) as out:
             write_store(out, task.store, provenance=provenance(task, now.seconds()))
-    return now.result(COMPUTED, detail=note if note and note.startswith(CORRUPT_NOTE) else "")
+    return now.result(COMPUTED, detail=note if note and note.startswith((CORRUPT_NOTE, SIDE_FILES_NOTE)) else "")
 
 
 def _in_memory(task: NodeTask, force, memory: dict, now: Attempt) -> NodeResult | InMemory:
     """A node that is not persisted: computed only when a stored node reading it is not up to
     date (or with ``force``), its output handed on in memory; never stored."""
-    if forced_since(force) is None and all(up_to_date(c.store, c.fingerprint, c.artifact_dir) is None
-                                           for c in task.consumers):
+    own = None if forced_since(force) is not None else side_files_note(task.context.artifact_dir)
+    if forced_since(force) is None and own is None and all(
+            up_to_date(c.store, c.fingerprint, c.artifact_dir) is None for c in task.consumers):
         return now.result(REUSED, detail=NOT_NEEDED)
+    say_recomputing(task, own)
     check_replaceable(task.context.artifact_dir, "files")
     out = in_memory_output(task, memory, force, now)
     table, lines = _figures(task, out)

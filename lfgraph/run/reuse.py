@@ -1,17 +1,22 @@
 """Whether a node's store may be reused: complete with the node's fingerprint, every chunk's
-checksum verified, no interrupted write of its side files pending (and, under ``--force``,
-written by a concurrent run since this run started)."""
+checksum verified, no interrupted write of its side files pending, every side file the marker
+of ``{node}.files`` records present with its size and CRC-32C (:mod:`lfgraph.store.sidefiles`)
+(and, under ``--force``, written by a concurrent run since this run started)."""
 
 from __future__ import annotations
 
+import sys
 import time
 
 from lfgraph.store.integrity import StoreError, check_store
 from lfgraph.store.replace import artifacts_pending
+from lfgraph.store.sidefiles import verify_files
 from lfgraph.store.stores import is_complete, written_at
 
 #: Start of the ``detail`` of a node recomputed because its store failed verification.
 CORRUPT_NOTE = "recomputed: its store failed verification: "
+#: Start of the ``detail`` of a node recomputed because a side file is missing or changed.
+SIDE_FILES_NOTE = "side files failed verification: "
 
 
 def forced_since(force: bool | float) -> float | None:
@@ -31,7 +36,8 @@ def reusable(task, *, since: float | None = None) -> str | None:
 
 def up_to_date(store, fingerprint: str, artifact_dir, *, since: float | None = None) -> str | None:
     """``None`` when the store is complete with this fingerprint (written after ``since`` if
-    given), every chunk's checksum verified and no side-file write pending; else why not."""
+    given), every chunk's checksum verified, no side-file write pending and every recorded side
+    file intact (:func:`lfgraph.store.sidefiles.verify_files`); else why not."""
     if not is_complete(store, fingerprint) or artifacts_pending(artifact_dir):
         return "not complete"
     if since is not None and written_at(store) < since:
@@ -40,4 +46,18 @@ def up_to_date(store, fingerprint: str, artifact_dir, *, since: float | None = N
         check_store(store, chunks=True)
     except StoreError as exc:
         return CORRUPT_NOTE + str(exc)
-    return None
+    return side_files_note(artifact_dir)
+
+
+def side_files_note(artifact_dir) -> str | None:
+    """``None`` when every side file recorded in ``artifact_dir``'s marker is intact, else
+    :data:`SIDE_FILES_NOTE` and which file is missing or changed."""
+    problem = verify_files(artifact_dir)
+    return None if problem is None else SIDE_FILES_NOTE + problem
+
+
+def say_recomputing(task, note: str | None) -> None:
+    """Print one line on stderr when ``note`` says a side file is missing or changed."""
+    if note and note.startswith(SIDE_FILES_NOTE):
+        print(f"recomputing {task.node} of {task.capture}: {note[len(SIDE_FILES_NOTE):]}",
+              file=sys.stderr, flush=True)

@@ -6,8 +6,9 @@ lfgraph writes a marker file (:data:`lfgraph.store.integrity.MARKER`) in every f
   ``claim=True`` (``lfgraph run --claim-workdir``), and never uses ``/`` or a system folder;
 * every **store** ``{node}.zarr`` (``kind: store``) and its temporaries: the manifest of every
   file written;
-* every **side-file folder** ``{node}.files`` (``kind: files``): the list of files the stage
-  wrote (``state: writing`` while the stage runs).
+* every **side-file folder** ``{node}.files`` (``kind: files``): every file the stage wrote
+  with its size and CRC-32C (``state: writing`` while the stage runs; verified on reuse by
+  :mod:`lfgraph.store.sidefiles`).
 
 :func:`check_replaceable` is asked before anything at a node's paths is moved, replaced or
 removed: a path without lfgraph's marker (a user's file or folder, a plain file named
@@ -25,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from lfgraph.store.integrity import MARKER, StoreError, list_files, read_marker
+from lfgraph.store.sidefiles import files_manifest
 
 #: Folders that are never a workdir (and whose insides are never one either).
 SYSTEM_TREES = ("/bin", "/boot", "/dev", "/etc", "/lib", "/lib32", "/lib64", "/libx32", "/proc",
@@ -155,8 +157,10 @@ def check_replaceable(path: Path, kind: str) -> None:
 
 
 def finish_files_folder(path: Path) -> None:
-    """Record the side files a stage wrote in ``path``'s marker; remove ``path`` if it holds none."""
-    files = sorted(list_files(path))
+    """Record the side files a stage wrote in ``path``'s marker, each with its size and CRC-32C
+    (:func:`lfgraph.store.sidefiles.files_manifest`, checked on reuse); remove ``path`` if it
+    holds none."""
+    files = files_manifest(path)
     if not files and not any(p.name != MARKER for p in path.iterdir()):
         (path / MARKER).unlink()
         path.rmdir()
