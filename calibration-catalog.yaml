@@ -53,7 +53,7 @@ sources:
 
   # --- synthetic checkerboard poses (pipelines/calibration.yaml) ----------------------------------------
   # 9 × 7 squares (8 × 6 inner corners), 20–80 cm, tilts up to 30°, the main lens distorted with the paper's
-  # Table 1 k1 = −0.34, k2 = 0.64; full-sensor captures (the 624 × 433 central view: on a crop the principal point
+  # Table 1 k1 = −0.34, k2 = 0.64; full-sensor captures (the 625 × 434 central view: on a crop the principal point
   # and k1 are weakly observable); the square grows with distance (the board spans ≈ 60 % of the view's width) and
   # offsets spread the corners over the frame. Truth: attrs ground_truth.
   calib-pose-01:
@@ -203,7 +203,7 @@ sources:
 
   # --- pixel size and FOV (pipelines/depth-calibration.yaml): per Illum zoom of Table 5, a fronto-parallel
   # board at 40 cm (fov_board) and three tilted poses calibrate the camera (the board's distance comes from the
-  # calibration's extrinsics, as §3.4 says); 240 × 320-lenslet crop, the FOV scaled to the full 624 × 433 view.
+  # calibration's extrinsics, as §3.4 says); 240 × 320-lenslet crop, the FOV scaled to the full 625 × 434 view.
   fov-940-1:
     description: f_M 9.40mm board at 40 cm, tilt [0, 0, 0]°, 20.5 mm squares
     driver: synthetic-lytro

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_alpha_search.py [--runs 3] [--data DIR] [--baseline COMMIT]
 
-Input: the 13×13×435×626×3 float32 output of distortion-correction of the full-size synthetic
+Input: the 13×13×434×625×3 float32 output of distortion-correction of the full-size synthetic
 Illum capture (``node_bench.py``) and its three ROIs (lion, rhino, bear), in memory; the
 paper's α grid. Timed interleaved, medians of ``--runs``: the kernel (``search_alpha``) and the
 stage (``AlphaSearch.run``: the kernel + the whole image refocused at each refined α), today's

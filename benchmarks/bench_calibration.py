@@ -142,7 +142,11 @@ def main(argv=None) -> int:
     from lfgraph.plugins.loading import load_plugins
 
     size = "full" if args.size == "full" else [int(v) for v in args.size.split(",")]
-    width, height = (624, 433) if size == "full" else (int(size[1] / 0.866), size[0])
+    from lfgraph_plugins.synthetic_camera.optics import camera_for_lenslets, optics
+    from lfgraph_plugins.synthetic_camera.params import CameraParams
+
+    cam = CameraParams() if size == "full" else camera_for_lenslets(int(size[0]), int(size[1]))
+    height, width = optics(cam).decoded_shape  # the central view's pixels
     poses = random_poses(args.seed, args.poses, width, height)
     if args.path == "ideal":
         start = time.perf_counter()

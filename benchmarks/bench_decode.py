@@ -57,10 +57,14 @@ DISPARITY = 0.5  # output px per view of the synthetic scene
 
 
 def illum_grid():
-    from lfgraph_plugins.lenslet.grid_model import GridModel
+    """The lattice through (7.6, 8.3) counted as LFToolbox counts it (434 × 541 on this sensor)."""
+    from lfgraph_plugins.lenslet.grid_model import GridModel, lftoolbox_block
 
-    return GridModel(kind="hex", pitch_x=PITCH, pitch_y=PITCH * math.sqrt(3) / 2, rotation=ROTATION, offset_x=8.3,
-                     offset_y=7.6, hex_shift=0.5, n_rows=N_ROWS, n_cols=N_COLS)
+    lattice = GridModel(kind="hex", pitch_x=PITCH, pitch_y=PITCH * math.sqrt(3) / 2, rotation=ROTATION, offset_x=8.3,
+                        offset_y=7.6, hex_shift=0.5, n_rows=1, n_cols=1)
+    grid = lftoolbox_block(lattice, (HEIGHT, WIDTH))
+    assert (grid.n_rows, grid.n_cols) == (N_ROWS, N_COLS), grid
+    return grid
 
 
 def build_capture(folder: Path) -> None:

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_distortion.py [--runs 3] [--data DIR] [--baseline COMMIT]
 
-Input: the 13×13×435×626×3 float32 output of vignetting-correction of the full-size synthetic
+Input: the 13×13×434×625×3 float32 output of vignetting-correction of the full-size synthetic
 Illum capture (``node_bench.py``), in memory; ``k1 = −0.02, k2 = 0.004`` (``bench_capture.py``).
 Timed interleaved, medians of ``--runs``: the kernel (``undistort_views``) and the stage
 (``DistortionCorrection.run``), today's and the baseline commit's, in one process. Printed:

@@ -84,7 +84,7 @@ def main() -> None:
     print(f"full-frame render peak RSS: {rss:.0f} MB")
     if args.ideal:
         w, c = timed(lambda: ideal_light_field(full, scene), 1)
-        print(f"full ideal_light_field 15×15×433×624×3 (1.1 GB): {w:.1f} s wall, {c:.1f} s CPU (1 run)")
+        print(f"full ideal_light_field 15×15×434×625×3 (1.1 GB): {w:.1f} s wall, {c:.1f} s CPU (1 run)")
 
 
 if __name__ == "__main__":

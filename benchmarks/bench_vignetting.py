@@ -2,7 +2,7 @@
 
     python benchmarks/bench_vignetting.py [--runs 3] [--data DIR] [--baseline COMMIT]
 
-Input: the decoded 15×15×435×626×3 float32 light field of the full-size synthetic Illum capture
+Input: the decoded 15×15×434×625×3 float32 light field of the full-size synthetic Illum capture
 (``node_bench.py``: built once with ``lfgraph run``, then reused), in memory; the node's params of
 ``bench_capture.py`` (``drop_border: 1`` → 13×13 views, ``threshold: 0.97``: the 12 dim corner
 views are dehazed). Timed interleaved, medians of ``--runs``: the kernel

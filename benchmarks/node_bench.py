@@ -3,7 +3,7 @@
 imported from git, and interleaved timing with process CPU, wall and load average.
 
 * **Data**: the capture of ``bench_capture.py`` (synthetic-lytro ``size: full``, 7728×5368
-  raw → 15×15 views of 435×626×3 float32) run once through ``lenslet-decode →
+  raw → 15×15 views of 434×625×3 float32) run once through ``lenslet-decode →
   vignetting-correction → distortion-correction`` by ``lfgraph run`` into ``--data``
   (default ``$TMPDIR/lfgraph-bench-nodes``), then reused; a node's input store is loaded into
   memory before timing (store reads are not the node's cost).

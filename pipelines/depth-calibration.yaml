@@ -51,17 +51,17 @@ stages:
     plugin: pixel-size-fov
     group: fov-940
     inputs: {corners: corners, calibration: calibration-940}
-    params: {frame_size: [624, 433]}
+    params: {frame_size: [625, 434]}
   fov-1880:
     plugin: pixel-size-fov
     group: fov-1880
     inputs: {corners: corners, calibration: calibration-1880}
-    params: {frame_size: [624, 433]}
+    params: {frame_size: [625, 434]}
   fov-2821:
     plugin: pixel-size-fov
     group: fov-2821
     inputs: {corners: corners, calibration: calibration-2821}
-    params: {frame_size: [624, 433]}
+    params: {frame_size: [625, 434]}
   report:                                     # the depth-calibration tables and Figs. 11–13 (paper §3.3)
     plugin: html-report
     members_of: report

@@ -262,7 +262,9 @@ def test_deterministic_for_a_seed_and_rows_are_a_crop():
 NUMPY_RENDER_SHA256 = {
     "checker": ("1d152302bb7dd660", "0f1c7d0556392de7"),
     "ss3rows": ("42b2b8d3ce851fb1", "a752174c59c3eb9e"),
-    "ideal": ("98c42d25e2365b2f", "b542ac8c08d23ac5"),
+    # the ideal light field is laid on the camera's counted lenslet grid: re-recorded when the grid took
+    # LFToolbox's count (the raw frames above still match the numpy implementation's bit for bit)
+    "ideal": ("07e3e2b55fe9e23a", "499dccaa8cc6e4a8"),
 }
 
 
@@ -275,7 +277,9 @@ def _sha(a: np.ndarray) -> str:
 def test_compiled_render_is_bit_identical_to_the_numpy_render():
     # non-telecentric (exit pupil 46 mm: g ≠ 1), checker / dot / text textures, 3×3 sub-samples,
     # a rows crop with noise: every branch of the kernels against the recorded numpy frames
-    cam = camera_for_lenslets(20, 30).model_copy(update={"exit_pupil_distance_m": 0.046})
+    # the 432 × 254 sensor camera_for_lenslets(20, 30) gave when the hashes were recorded (the raw frame does
+    # not depend on how the lenslets are counted; the ideal light field, laid on the counted grid, does)
+    cam = CameraParams(width=432, height=254, exit_pupil_distance_m=0.046)
     scene = SceneParams(objects=[
         PlaneObject(name="a", distance_m=0.22, size_m=(0.01, 0.008), texture=TextureSpec(kind="checker")),
         PlaneObject(name="b", distance_m=0.3, centre_m=(0.002, 0.001), texture=TextureSpec(kind="dot", feature_m=0.001))],

@@ -13,7 +13,12 @@ import numpy as np
 from scipy import optimize
 from scipy.spatial import cKDTree
 
-from lfgraph_plugins.lenslet.grid_model import GridModel
+from lfgraph_plugins.lenslet.grid_model import GridModel, lftoolbox_block
+
+
+#: Rotation (rad) up to which grids get LFToolbox's block (beyond it LFToolbox's count along the image axes
+#: would leave the turned lattice's corners out).
+LFTOOLBOX_MAX_ROTATION = 0.05
 
 
 def index_points(
@@ -211,21 +216,40 @@ def fit_regular(
     return q, h, inlier
 
 
-def build_model(
-    q: np.ndarray, h: float, kind: str, shape: tuple[int, int], *, extra: np.ndarray | None = None
-) -> tuple[GridModel, tuple[int, int, int]]:
-    """Turn a fitted lattice into a :class:`GridModel` covering the image.
+def build_model(q: np.ndarray, h: float, kind: str, shape: tuple[int, int]) -> tuple[GridModel, tuple[int, int, int]]:
+    """Turn a fitted lattice into a :class:`GridModel` of the lenslets on the image.
 
-    Rows / columns are numbered so that every lattice point whose centre lies in the image
-    (``-0.5 ≤ y < H - 0.5``, same for x) has ``0 ≤ r < n_rows``, ``0 ≤ c < n_cols``; on a rotated
-    grid some model centres near the corners fall outside the image. ``extra`` oblique indices
-    ``(i, j)`` (detected lenslets of a distorted grid) are covered too.
+    The block is LFToolbox's (:func:`~lfgraph_plugins.lenslet.grid_model.lftoolbox_block`: its
+    first row / column and its counts — 434 × 541 on the full Illum sensor), not every lattice
+    point with a centre on the image; detected lenslets outside it keep indices outside
+    ``[0, n_rows) × [0, n_cols)``. LFToolbox counts along the image axes, which is meant for
+    grids turned by at most :data:`LFTOOLBOX_MAX_ROTATION` (Lytro MLAs: ~1e-3 rad); a grid turned
+    further gets the block of every lattice point with a centre on the image.
 
     Returns
     -------
     (GridModel, (j_min, k2_ref, parity))
         The model and what :func:`to_model_index` needs to map oblique indices onto it.
     """
+    oy, ox, theta, px, py = q
+    if abs(theta) > LFTOOLBOX_MAX_ROTATION:
+        return _covering_model(q, kind, shape)
+    lattice = GridModel(kind=kind, pitch_x=float(px), pitch_y=float(py), rotation=float(theta), offset_x=float(ox),
+                        offset_y=float(oy), hex_shift=0.5 if kind == "hex" else 0.0, n_rows=1, n_cols=1)
+    try:
+        model = lftoolbox_block(lattice, shape)
+    except ValueError:
+        raise ValueError("no lenslet grid could be found: the fitted grid has no lenslet inside the image") from None
+    # the block's lenslet (0, 0) in the oblique indices of q: row j, doubled column k2 (2k ≡ j mod 2 on a hex grid)
+    j_min, c = (int(v) for v in lattice.nearest_index(np.array([model.offset_y, model.offset_x])))
+    k2_ref = 2 * c + (j_min % 2 if kind == "hex" else 0)
+    return model, (j_min, k2_ref, int(round(2 * model.hex_shift)))
+
+
+def _covering_model(q: np.ndarray, kind: str, shape: tuple[int, int]) -> tuple[GridModel, tuple[int, int, int]]:
+    """A strongly rotated lattice's block: every lattice point whose centre lies in the image
+    (``-0.5 ≤ y < H - 0.5``, same for x) has ``0 ≤ r < n_rows``, ``0 ≤ c < n_cols`` (some model
+    centres near the corners fall outside the image)."""
     hh, ww = shape
     oy, ox, theta, px, py = q
     cos, sin = np.cos(theta), np.sin(theta)
@@ -242,10 +266,6 @@ def build_model(
     if not inside.any():
         raise ValueError("no lenslet grid could be found: the fitted grid has no lenslet inside the image")
     j_in, k2_in = jj[inside].astype(np.int64), k2[inside].astype(np.int64)
-    if extra is not None and len(extra):
-        ex = np.asarray(extra, dtype=np.int64)
-        j_in = np.concatenate([j_in, ex[:, 1]])
-        k2_in = np.concatenate([k2_in, 2 * ex[:, 0] + (ex[:, 1] if kind == "hex" else 0)])
     j_min, j_max = int(j_in.min()), int(j_in.max())
     even = (j_in - j_min) % 2 == 0
     k2_even = int(k2_in[even].min())

@@ -118,3 +118,56 @@ class GridModel:
             best_d = np.where(better, d, best_d)
             best[better] = np.stack([r, c], axis=-1)[better]
         return best
+
+
+def lftoolbox_block(lattice: GridModel, shape: tuple[int, int]) -> GridModel:
+    """The lenslets of ``lattice`` on a ``shape = (H, W)`` sensor, counted as LFToolbox counts them.
+
+    LFToolbox's ``LFBuildLensletGridModel`` projects the lattice onto its own (rotated) axes from
+    MATLAB's pixel origin — 1-based, so the 0-based pixel ``(−1, −1)`` — giving each row one
+    coordinate ``v`` and each lenslet ``u``; its first row is the one with the smallest ``v ≥ 0``,
+    its first column the lenslet (of either row parity) with the smallest ``u ≥ 0``, and it keeps
+    ``floor((H − v₀)/pitch_y) + 1`` rows and ``floor((W − u₀)/pitch_x) + 1`` columns. Rows or
+    columns whose micro-images the sensor edge cuts are kept on one side and not on the other:
+    on the full Illum sensor that is 434 × 541 lenslets, decoded to 434 × 625 views.
+
+    Parameters
+    ----------
+    lattice : GridModel
+        Any model of the lattice (its ``n_rows`` / ``n_cols`` are ignored; rows beyond them
+        extend it as :meth:`GridModel.centre_at` does).
+    shape : (int, int)
+        Sensor ``(H, W)`` in pixels.
+
+    Returns
+    -------
+    GridModel
+        The same lattice, its row 0 / column 0 LFToolbox's first lenslet, ``hex_shift`` ±0.5 so
+        that the other row parity's first lenslet lies half a pitch to the right.
+    """
+    h, w = shape
+    g = lattice
+    cos, sin = np.cos(g.rotation), np.sin(g.rotation)
+    u0 = cos * (g.offset_x + 1) + sin * (g.offset_y + 1)  # lattice (0, 0) on LFToolbox's axes
+    v0 = -sin * (g.offset_x + 1) + cos * (g.offset_y + 1)
+    r_first, r_last = int(np.ceil(-v0 / g.pitch_y - 1e-9)), int(np.floor((h - v0) / g.pitch_y + 1e-9))
+    if r_last < r_first:
+        raise ValueError(f"the lenslet lattice has no row on the {w}×{h} sensor")
+    firsts = {}  # row parity → (u of its first lenslet with u ≥ 0, its column)
+    for r in range(r_first, min(r_first + 2, r_last + 1)):
+        s = g.hex_shift if r % 2 else 0.0
+        c = int(np.ceil(-u0 / g.pitch_x - s - 1e-9))
+        firsts[r % 2] = (u0 + (c + s) * g.pitch_x, c)
+    parity = min(firsts, key=lambda p: firsts[p][0])
+    u_first, c_first = firsts[parity]
+    n_cols = int(np.floor((w - u_first) / g.pitch_x + 1e-9)) + 1
+    if g.kind == "square":
+        shift, col = 0.0, c_first
+    elif r_first % 2 == parity:  # row 0 holds the first lenslet; the other rows start half a pitch right
+        shift, col = 0.5, c_first
+    else:  # the odd rows hold it; row 0 starts half a pitch to its right
+        s0 = g.hex_shift if r_first % 2 else 0.0
+        shift, col = -0.5, int(round((u_first + 0.5 * g.pitch_x - u0) / g.pitch_x - s0))
+    oy, ox = g.centre_at(r_first, col)
+    return GridModel(kind=g.kind, pitch_x=g.pitch_x, pitch_y=g.pitch_y, rotation=g.rotation, offset_x=float(ox),
+                     offset_y=float(oy), hex_shift=shift, n_rows=r_last - r_first + 1, n_cols=n_cols)

@@ -48,7 +48,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from lfgraph_plugins.lenslet.grid_model import GridModel
+from lfgraph_plugins.lenslet.grid_model import GridModel, lftoolbox_block
 from lfgraph_plugins.synthetic_camera.params import CameraParams
 
 HEX_Y = math.sqrt(3.0) / 2.0
@@ -176,11 +176,14 @@ def optics(camera: CameraParams) -> Optics:
 
 
 def micro_image_grid(cam: CameraParams, *, g: float, pp: tuple[float, float]) -> GridModel:
-    """The lattice of micro-image centres that lie on the sensor (≥ 1 px from its edges).
+    """The lattice of micro-image centres on the sensor, counted as LFToolbox counts them.
 
     The physical MLA has its lenslet (0, 0) of the reference at the frame centre plus
     ``mla_offset_m``; micro-image centres are the lenslet centres scaled by ``1/g`` about the
-    principal point. Row 0 of the returned model is an unshifted row of the reference lattice.
+    principal point. The block is :func:`~lfgraph_plugins.lenslet.grid_model.lftoolbox_block`'s
+    (``LFBuildLensletGridModel``'s first row / column and counts; the full Illum sensor: 434 × 541
+    lenslets, 434 × 625 decoded views), so the camera's grid and an estimated one number the
+    lenslets alike.
     """
     pix = cam.pixel_pitch_m
     pitch = cam.lens_pitch_m / pix / g
@@ -190,43 +193,10 @@ def micro_image_grid(cam: CameraParams, *, g: float, pp: tuple[float, float]) ->
     ref_x, ref_y = pp[1] + (ref_x - pp[1]) / g, pp[0] + (ref_y - pp[0]) / g
     base = GridModel(kind="hex", pitch_x=pitch, pitch_y=pitch_y, rotation=cam.mla_rotation,
                      offset_x=ref_x, offset_y=ref_y, hex_shift=cam.hex_shift, n_rows=1, n_cols=1)
-    nr = int(cam.height / pitch_y / 2) + 3
-    nc = int(cam.width / pitch / 2) + 3
-    rows, cols = np.arange(-nr, nr + 1), np.arange(-nc, nc + 1)
-    yx = base.centre_at(rows[:, None], cols[None, :])
-    m = 1.0
-    inside = ((yx[..., 0] >= m) & (yx[..., 0] <= cam.height - 1 - m)
-              & (yx[..., 1] >= m) & (yx[..., 1] <= cam.width - 1 - m))
-    # start from the rows / columns through the reference lenslet, then peel the border
-    # row or column with the most centres off the sensor until the block is wholly inside
-    r_in, c_in = np.flatnonzero(inside[:, nc]), np.flatnonzero(inside[nr, :])
-    if r_in.size < 2 or c_in.size < 2:
+    block = lftoolbox_block(base, (cam.height, cam.width))
+    if block.n_rows < 2 or block.n_cols < 2:
         raise ValueError(f"sensor {cam.width}×{cam.height} px holds fewer than 2×2 {pitch:.2f}-px lenslets")
-    r0, r1, c0, c1 = int(r_in[0]), int(r_in[-1]) + 1, int(c_in[0]), int(c_in[-1]) + 1
-    if (rows[r0] % 2) != 0:
-        r0 += 1
-    while r1 - r0 >= 2 and c1 - c0 >= 2:
-        block = ~inside[r0:r1, c0:c1]
-        if not block.any():
-            break
-        bad = {"top": block[0].sum(), "bottom": block[-1].sum(), "left": block[:, 0].sum(),
-               "right": block[:, -1].sum()}
-        side = max(bad, key=bad.get)
-        if side == "top":
-            r0 += 2  # keep row 0 an unshifted row
-        elif side == "bottom":
-            r1 -= 1
-        elif side == "left":
-            c0 += 1
-        else:
-            c1 -= 1
-    if r1 - r0 < 2 or c1 - c0 < 2:
-        raise ValueError(f"sensor {cam.width}×{cam.height} px holds fewer than 2×2 whole "
-                         f"{pitch:.2f}-px micro-images")
-    oy, ox = base.centre_at(rows[r0], cols[c0])
-    return GridModel(kind="hex", pitch_x=pitch, pitch_y=pitch_y, rotation=cam.mla_rotation,
-                     offset_x=float(ox), offset_y=float(oy), hex_shift=cam.hex_shift,
-                     n_rows=r1 - r0, n_cols=int(c1 - c0))
+    return block
 
 
 def camera_for_lenslets(n_rows: int, n_cols: int, base: CameraParams | None = None) -> CameraParams:
