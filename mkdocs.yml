@@ -67,6 +67,7 @@ nav:
       - Viewer and VR: guide/viewer.md
       - Wide scene (three directions): guide/wide-scene.md
       - Raw lenslet captures: guide/raw-decode.md
+      - Calibration pipeline report: guide/calibration.md
       - "Performance: the per-node profile": guide/performance.md
   - Reproducing the paper: paper.md
   - Calibration: calibration.md
@@ -88,6 +89,7 @@ nav:
       - bench_capture: benchmarks/bench_capture.md
       - bench_decode: benchmarks/bench_decode.md
       - bench_decode_command: benchmarks/bench_decode_command.md
+      - bench_dehaze: benchmarks/bench_dehaze.md
       - bench_depth_calibration: benchmarks/bench_depth_calibration.md
       - bench_depth_map: benchmarks/bench_depth_map.md
       - bench_distortion: benchmarks/bench_distortion.md
