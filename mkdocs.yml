@@ -59,6 +59,7 @@ nav:
       - Notebooks (the ds.lf accessor): guide/notebooks.md
       - napari plugin: guide/napari.md
       - Stores: guide/stores.md
+      - "A workdir at a glance: lfgraph inspect": guide/inspect.md
       - Faults and hostile input: guide/robustness.md
       - "Reliability: bad evidence refused": guide/reliability.md
       - Groups: guide/groups.md

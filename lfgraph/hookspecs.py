@@ -130,3 +130,23 @@ def lfgraph_check_store(dataset, store) -> "StoreCheck | None":
         ``None`` when the check does not apply to this store (e.g. no light field in it); raise
         ``ValueError`` naming the cause when it applies but cannot be measured.
     """
+
+
+@hookspec(firstresult=True)
+def lfgraph_store_thumbnail(dataset, store) -> "Any | None":
+    """Draw a store's thumbnail for ``lfgraph inspect STORE --png OUT.png`` (the first answer wins).
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        The store, opened lazily.
+    store : pathlib.Path
+        Its folder (for messages).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        An RGB image, ``uint8`` of shape ``(y, x, 3)``; ``None`` when the plugin does not know
+        this kind of store. Raise ``ValueError`` naming the cause when it knows the kind but
+        cannot draw it.
+    """

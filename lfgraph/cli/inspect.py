@@ -1,5 +1,7 @@
-"""``lfgraph inspect``: a store's state, dims, variables, attrs; ``--verify`` its chunks and
-``--check`` what the plugins check in it (:func:`lfgraph.hookspecs.lfgraph_check_store`)."""
+"""``lfgraph inspect``: a store's state, dims, variables, attrs; ``--verify`` its chunks,
+``--check`` what the plugins check in it (:func:`lfgraph.hookspecs.lfgraph_check_store`) and
+``--png`` its thumbnail (:func:`lfgraph.hookspecs.lfgraph_store_thumbnail`); a workdir's
+captures × nodes with their state (:mod:`lfgraph.run.workdir_scan`)."""
 
 from __future__ import annotations
 
@@ -23,7 +25,15 @@ def add_parsers(sub, context: CommandContext) -> None:
                     "(lfgraph:stage, params, fingerprint, inputs). The metadata is checked first:\n"
                     "a store asking for a data type or codec outside lfgraph's allow-list (object\n"
                     "dtypes, pickle, zarr v2) is refused, naming the array and codec; exit code 1.")
-    ins.add_argument("store", type=Path, help="a store folder, e.g. work/demo/<capture>/<node>.zarr")
+    ins.add_argument("store", type=Path, metavar="STORE_OR_WORKDIR",
+                     help="a store folder, e.g. work/demo/<capture>/<node>.zarr, or a workdir: its "
+                          "captures × nodes with state, size and age")
+    ins.add_argument("--pipeline", type=Path, metavar="P.yaml",
+                     help="with a workdir: compile this pipeline and tell which stores are stale "
+                          "(params, inputs or code changed), missing, failed last run or not persisted")
+    ins.add_argument("--png", type=Path, metavar="OUT.png",
+                     help="with a store: write a thumbnail drawn by the plugin that knows the store's "
+                          "kind (central view, focal-stack slice, α map)")
     ins.add_argument("--verify", action="store_true",
                      help="also check the manifest and every chunk's crc32c checksum; exit code 1 "
                           "naming the first corrupt chunk or file")
@@ -39,6 +49,12 @@ def _cmd_inspect(args, *, context: CommandContext) -> int:
 
     from lfgraph.core.locks import lock_path, reading
 
+    from lfgraph.cli.inspect_workdir import inspect_workdir, is_workdir, write_thumbnail
+
+    if args.pipeline is not None or is_workdir(args.store):
+        return inspect_workdir(args, context)
+    if args.png is not None:
+        return write_thumbnail(args.store, args.png, context)
     lock = reading([args.store]) if args.store.parent.is_dir() and os.access(args.store.parent, os.W_OK) \
         and not lock_path(args.store).is_symlink() else contextlib.nullcontext()
     with lock:

@@ -39,3 +39,32 @@ def write_depth_png(path: Path, alpha_map: np.ndarray, *, title: str = "", label
     path = Path(path)
     fig.savefig(path)
     return path
+
+
+def alpha_map_rgb(alpha_map: np.ndarray) -> np.ndarray:
+    """An α map as 8-bit RGB through viridis over its 1st–99th percentile (as :func:`write_depth_png`),
+    NaN black: the thumbnail of a depth store (``lfgraph inspect STORE --png``).
+
+    Parameters
+    ----------
+    alpha_map : numpy.ndarray
+        ``(y, x)`` values.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``uint8`` of shape ``(y, x, 3)``.
+    """
+    from matplotlib import colormaps
+
+    alpha_map = np.asarray(alpha_map, dtype=float)
+    finite = np.isfinite(alpha_map)
+    if not finite.any():
+        raise ValueError("the α map has no finite value")
+    lo, hi = np.percentile(alpha_map[finite], [1, 99])
+    if hi <= lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    scaled = np.clip((np.where(finite, alpha_map, lo) - lo) / (hi - lo), 0.0, 1.0)
+    rgb = colormaps["viridis"](scaled)[..., :3]
+    rgb[~finite] = 0.0
+    return np.round(rgb * 255.0).astype(np.uint8)

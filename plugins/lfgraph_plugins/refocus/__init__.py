@@ -9,3 +9,11 @@ from lfgraph_plugins.refocus.stage import FocalStack
 def lfgraph_register_stages(register):
     register(FocalStack)
     register(RefocusRois)
+
+
+@hookimpl
+def lfgraph_store_thumbnail(dataset, store):
+    """The slice at the α nearest 0 of a store holding a focal stack (``None`` for any other store)."""
+    from lfgraph_plugins.refocus.thumbnail import focal_stack_thumbnail
+
+    return focal_stack_thumbnail(dataset)

@@ -27,3 +27,11 @@ def lfgraph_check_store(dataset, store):
     except ValueError as exc:
         raise ValueError(f"cannot check the view orientation: {exc}") from None
     return StoreCheck("orientation", found.verdict != "swapped", found.describe(), FIX)
+
+
+@hookimpl
+def lfgraph_store_thumbnail(dataset, store):
+    """The centre view of a store holding a light field (``None`` for any other store)."""
+    from lfgraph_plugins.views.thumbnail import light_field_thumbnail
+
+    return light_field_thumbnail(dataset)
