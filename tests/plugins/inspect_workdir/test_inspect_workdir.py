@@ -196,7 +196,11 @@ def test_png_of_the_alpha_map_is_coloured(ran, tmp_path, capsys):
     code, _, err = _inspect(capsys, ran / "work" / "scene" / "depth.zarr", "--png", out)
     assert code == 0, err
     got = np.asarray(Image.open(out).convert("RGB"))
-    assert got.shape == (SCENE["size"][0], SCENE["size"][1], 3) and len(np.unique(got.reshape(-1, 3), axis=0)) > 8
+    assert got.shape == (SCENE["size"][0], SCENE["size"][1], 3)
+    # viridis runs dark blue → yellow as α grows: the nearer object (larger α) is the brighter one
+    near, far = got[10:26, 8:24].astype(float), got[14:36, 40:56].astype(float)
+    assert OBJECTS[0]["alpha"] > OBJECTS[1]["alpha"]
+    assert near[..., :2].sum(-1).mean() > far[..., :2].sum(-1).mean() + 100
 
 
 def test_png_of_a_store_no_plugin_draws_names_its_variables(ran, tmp_path, capsys):
@@ -204,3 +208,20 @@ def test_png_of_a_store_no_plugin_draws_names_its_variables(ran, tmp_path, capsy
     code, _, err = _inspect(capsys, ran / "work" / "scene" / "search.zarr", "--png", out)
     assert code == 1 and not out.exists()
     assert "no installed plugin draws a thumbnail" in err and "alpha" in err
+
+
+def test_a_flipped_chunk_byte_is_corrupt_as_a_run_would_find_it(project, capsys):
+    chunk = next(p for p in sorted((project / "work" / "scene" / "stack.zarr" / "focal_stack").rglob("*"))
+                 if p.is_file() and p.name != "zarr.json")
+    data = bytearray(chunk.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    chunk.write_bytes(bytes(data))
+    code, out, err = _inspect(capsys, project / "work", "--pipeline", project / "pipeline.yaml")
+    assert code == 0, err
+    state, line = _table(out)["stack"]
+    assert state == "corrupt" and "stack.zarr" in line
+
+
+def test_store_flags_on_a_workdir_are_refused(ran, tmp_path, capsys):
+    code, out, err = _inspect(capsys, ran / "work", "--png", tmp_path / "w.png")
+    assert code == 2 and "--png applies to one store" in err and not (tmp_path / "w.png").exists()
