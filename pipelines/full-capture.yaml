@@ -1,7 +1,7 @@
 # One full-size synthetic Illum capture (7728×5368 raw, 15×15 views) through the paper's chain:
 # decode (lenslet grid estimated from the white image once, then reused from the workdir's grid
 # database for every capture with that white image) → vignetting correction (border views
-# dropped, dim views dehazed) → distortion correction → α search per object → BIQA.
+# dropped, dim views gain-matched) → distortion correction → α search per object → BIQA.
 # The decoded and the vignetting-corrected light fields (≈ 0.6 GB each) are intermediates: they
 # are passed on in memory (`persist: false`), never written; the distortion-corrected light field
 # (the calibrated result) and the α / quality figures are stored. Delete the two `persist` lines

@@ -29,7 +29,7 @@ stages:
   corrected_vignetting:
     plugin: vignetting-correction
     inputs: {lf: decode}
-    params: {drop_border: 1, threshold: 0.97}
+    params: {drop_border: 1, threshold: 0.97, dehaze: true}   # the paper's step (off by default: docs/benchmarks/bench_dehaze.md)
     per_source: {epinet-illum-2067: {drop_border: null, n_keep: null}}
   corrected:
     plugin: distortion-correction
