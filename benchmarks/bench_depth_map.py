@@ -2,20 +2,21 @@
 
     python benchmarks/bench_depth_map.py [--runs 3] [--cache DIR] [--scenes slanted,curved,...]
 
-The defaults of :class:`lfgraph_plugins.depth.settings.DepthSettings` were chosen on the
+The defaults of :class:`lfgraph_plugins.depth.settings.DepthSettings` are checked on the
 **validation set** — the four ray-traced scenes of
 :mod:`lfgraph_plugins.synthetic_scene.validation` (exact per-pixel α from the geometry) and HCI
-2013 ``buddha`` — and are **scored** on HCI 4D ``antinous`` (float ground truth), which took no
-part in choosing them. Every scene gets the same settings.
+2013 ``buddha`` — where a change is kept only if every validation scene improves, and
+**scored** on HCI 4D ``antinous`` (float ground truth). Every scene gets the same settings.
 
 Per scene, three methods on the same light field and focal stack (α grid of the scene: antinous
 −3.2 : 0.1 : 3.4, buddha −1.9 : 0.1 : 1.2, a synthetic scene its truth's range ± 0.4 in steps
 of 0.1):
 
 * ``depth-map``: :func:`lfgraph_plugins.depth.estimate.estimate_alpha_map` with the defaults;
-* ``previous``: the same with the defaults before this validation set (``PREVIOUS``), timed
-  interleaved with ``depth-map`` in the same run (the ratio is the figure to read on a shared
-  machine);
+* ``candidate``: the best settings on the four synthetic scenes (:func:`candidate_settings`:
+  SGM penalties ×2 and the nearest-minimum rule), rejected because buddha got worse; timed
+  interleaved with ``depth-map`` in the same run (the time ratio is the figure to read on a
+  shared machine);
 * ``dff``: plain per-pixel depth from focus — argmax over α of the focal stack's Tenengrad
   (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
 
@@ -49,12 +50,11 @@ STEP = 0.1
 MARGIN = 0.4  # the synthetic scenes' α grid: truth range ± this
 
 
-def previous_settings():
-    """The defaults before the validation set (chosen on antinous, checked on buddha)."""
+def candidate_settings():
+    """The best settings on the four synthetic scenes (worst 7.31 %), worse on buddha: rejected."""
     from lfgraph_plugins.depth.settings import DepthSettings
 
-    return DepthSettings(data_cost="gradient", half_sets=16, focus_weight=0.3, focus_window=3, cost_window=1,
-                         p1=0.15, p2=1.5, edge=0.05, median_radius=2, median_sigma=0.05)
+    return DepthSettings(p1=0.3, p2=3.0, nearest_tolerance=0.6)
 
 
 def alpha_grid(lo: float, hi: float) -> np.ndarray:
@@ -150,7 +150,7 @@ def run_scene(name: str, data, runs: int) -> dict[str, dict[str, float]]:
     stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
     methods = {
         "depth-map": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=DepthSettings())[0],
-        "previous": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=previous_settings())[0],
+        "candidate": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=candidate_settings())[0],
         "dff": lambda: tenengrad_argmax_depth(stack, alphas),
     }
     times: dict[str, list[float]] = {m: [] for m in methods}
@@ -215,12 +215,12 @@ def _warm() -> None:
 def _print_rows(rows, *, header: bool) -> None:
     if header:
         print(f"{'scene':<10}{'set':<12}{'method':<11}{'BadPix0.07 %':>13}{'BadPix0.03 %':>13}{'MSE×100':>9}"
-              f"{'seconds':>9}{'× previous':>11}  load")
+              f"{'seconds':>9}{'× depth-map':>12}  load")
     for name, role, result, load in rows:
         for m, r in result.items():
-            ratio = r["seconds"] / result["previous"]["seconds"]
+            ratio = r["seconds"] / result["depth-map"]["seconds"]
             print(f"{name:<10}{role:<12}{m:<11}{r['badpix007']:>13.2f}{r['badpix003']:>13.2f}{r['mse100']:>9.3f}"
-                  f"{r['seconds']:>9.2f}{ratio:>11.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
+                  f"{r['seconds']:>9.2f}{ratio:>12.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -269,3 +269,20 @@ def test_input_too_small_for_the_settings_is_an_error(tmp_path):
     with pytest.raises(ValueError, match=r"capture 'scene'.*at least 5 α values for a depth map, got 4"):
         DepthMap().run({"lf": lf_ds, "stack": four}, DepthMap.Params(), _ctx(tmp_path))
     assert not (tmp_path / "depth.files" / "alpha_map.png").exists()  # nothing written for the failures
+
+
+def test_nearest_minimum_prefers_the_nearer_of_nearly_equal_minima():
+    from lfgraph_plugins.depth.layers import nearest_minimum_index
+
+    # hand-made curves over 9 α (index 0 = nearest): minima at 2 (cost 1.2) and 6 (cost 1.0)
+    curve = np.array([3.0, 2.0, 1.2, 2.0, 3.0, 2.0, 1.0, 2.0, 3.0], np.float32)
+    cost = np.stack([curve, curve, curve[::-1]], axis=1)[:, :, None]  # (alpha, 3, 1)
+    cost[:, 1, 0] = [3.0, 2.0, 1.6, 2.0, 3.0, 2.0, 1.0, 2.0, 3.0]  # the nearer minimum 60 % higher
+    assert nearest_minimum_index(cost, tolerance=0.3)[:, 0].tolist() == [2, 6, 2]
+    assert nearest_minimum_index(cost, tolerance=0.0)[:, 0].tolist() == [6, 6, 2]  # the global arg-min
+    assert nearest_minimum_index(cost, tolerance=0.7)[:, 0].tolist() == [2, 2, 2]
+    # a slope (no local minimum) is no rival: a monotone curve keeps its arg-min at the end
+    mono = np.linspace(1.0, 2.0, 9, dtype=np.float32)[:, None, None]
+    assert nearest_minimum_index(mono, tolerance=5.0)[0, 0] == 0
+    with pytest.raises(ValueError, match=r"tolerance must be ≥ 0"):
+        nearest_minimum_index(cost, tolerance=-0.1)

@@ -3,8 +3,7 @@
 Window aggregation alone leaves weakly textured regions (a plain wall, a marble bust) to noise.
 Semi-global matching adds, along each scan line, a penalty ``p1`` for a change of one α step
 between neighbouring pixels and ``p2`` for a larger jump, and sums the path costs of the four
-directions (left→right, right→left, top→bottom, bottom→top; ``paths=8`` adds both ways along
-the two diagonals). The penalty ``p2`` is divided by
+directions (left→right, right→left, top→bottom, bottom→top). The penalty ``p2`` is divided by
 ``1 + |ΔI|/edge`` of the guide image, so depth may jump where the image has an edge.
 """
 
@@ -74,35 +73,8 @@ def _sgm_cols(cost, guide, p1, p2, edge, reverse, total):
             prev[:] = cur
 
 
-@numba.njit(cache=True, parallel=True)
-def _sgm_diagonal(cost, guide, p1, p2, edge, up, left, total):
-    """Paths along a diagonal: from ``(y ∓ 1, x ∓ 1)`` to ``(y, x)``, row by row (``up``: from
-    the bottom; ``left``: from the right)."""
-    na, ny, nx = cost.shape
-    prev = np.empty((nx, na), np.float32)
-    cur = np.empty((nx, na), np.float32)
-    for k in range(ny):
-        y = ny - 1 - k if up else k
-        yp = y + 1 if up else y - 1
-        for x in numba.prange(nx):
-            xp = x + 1 if left else x - 1
-            here = np.empty(na, np.float32)
-            for a in range(na):
-                here[a] = cost[a, y, x]
-            if k == 0 or xp < 0 or xp >= nx:
-                cur[x] = here
-            else:
-                q2 = p2 / (1.0 + abs(guide[y, x] - guide[yp, xp]) / edge)
-                _step(prev[xp], here, p1, max(q2, p1), cur[x])
-            for a in range(na):
-                total[a, y, x] += cur[x, a]
-        prev, cur = cur, prev
-
-
-def semi_global(
-    cost: np.ndarray, *, guide: np.ndarray, p1: float, p2: float, edge: float = 0.05, paths: int = 4
-) -> np.ndarray:
-    """Return the sum of the SGM path costs of ``cost`` (same shape) over 4 or 8 directions.
+def semi_global(cost: np.ndarray, *, guide: np.ndarray, p1: float, p2: float, edge: float = 0.05) -> np.ndarray:
+    """Return the sum of the four SGM path costs of ``cost`` (same shape).
 
     Parameters
     ----------
@@ -114,22 +86,14 @@ def semi_global(
         Penalty for a change of one α step between neighbours / for any larger jump.
     edge : float, keyword-only
         Guide-intensity difference at which the jump penalty is halved.
-    paths : int, keyword-only
-        4 (rows and columns, both ways) or 8 (and the two diagonals, both ways).
     """
     cost = np.ascontiguousarray(cost, dtype=np.float32)
     guide = np.ascontiguousarray(guide, dtype=np.float32)
     if guide.shape != cost.shape[1:]:
         raise ValueError(f"guide shape {guide.shape} does not match the cost volume {cost.shape[1:]}")
-    if paths not in (4, 8):
-        raise ValueError(f"paths must be 4 or 8, got {paths}")
     total = np.zeros_like(cost)
     p1, p2, edge = np.float32(p1), np.float32(p2), np.float32(edge)
     for reverse in (False, True):
         _sgm_rows(cost, guide, p1, p2, edge, reverse, total)
         _sgm_cols(cost, guide, p1, p2, edge, reverse, total)
-    if paths == 8:
-        for up in (False, True):
-            for left in (False, True):
-                _sgm_diagonal(cost, guide, p1, p2, edge, up, left, total)
     return total

@@ -31,7 +31,7 @@ from lfgraph_plugins.depth.aggregate import semi_global
 from lfgraph_plugins.depth.confidence import peak_ratio_confidence
 from lfgraph_plugins.depth.cost_volume import angular_cost_volume, view_gradients
 from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
-from lfgraph_plugins.depth.guided import guided_cost_filter
+from lfgraph_plugins.depth.layers import nearest_minimum_index
 from lfgraph_plugins.depth.regularise import weighted_median
 from lfgraph_plugins.depth.settings import DATA_COSTS, DepthSettings
 
@@ -47,8 +47,7 @@ def _check_inputs(lf: np.ndarray, alphas: np.ndarray, s: DepthSettings) -> None:
         raise ValueError(f"need at least {MIN_ALPHAS} α values for a depth map, got {alphas.size}")
     if lf.shape[0] * lf.shape[1] < 3:
         raise ValueError(f"need at least 3 views for the angular cost, got {lf.shape[0]}×{lf.shape[1]}")
-    windows = {"weighted median": 2 * s.median_radius + 1, "Tenengrad": s.focus_window, "cost box": s.cost_window,
-               "guided filter": 2 * s.guided_radius + 1}
+    windows = {"weighted median": 2 * s.median_radius + 1, "Tenengrad": s.focus_window, "cost box": s.cost_window}
     name, side = max(windows.items(), key=lambda kv: kv[1])
     if min(lf.shape[2:4]) < max(side, 3):
         raise ValueError(f"views of {lf.shape[2]}×{lf.shape[3]} px are smaller than the settings' largest window "
@@ -113,11 +112,10 @@ def estimate_alpha_map(
     mean = cost.mean(axis=0)
     distinct = np.clip(1 - cost.min(axis=0) / np.maximum(mean, 1e-12), 0, 1).astype(np.float32)
     centre = lf[lf.shape[0] // 2, lf.shape[1] // 2]
-    if s.guided_radius > 0:
-        cost = guided_cost_filter(cost, guide=luma(centre), radius=s.guided_radius, eps=s.guided_eps)
-    aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge, paths=s.paths)
+    aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge)
     del cost
-    alpha = subsample_extremum(aggregated, alphas, minimum=True, points=5)
+    index = nearest_minimum_index(aggregated, tolerance=s.nearest_tolerance) if s.nearest_tolerance > 0 else None
+    alpha = subsample_extremum(aggregated, alphas, minimum=True, points=5, index=index)
     confidence = peak_ratio_confidence(aggregated, exclude=2)
     del aggregated
     alpha = weighted_median(alpha, confidence=distinct, guide=centre, radius=s.median_radius, sigma=s.median_sigma)

@@ -46,7 +46,9 @@ def focus_volume(stack: np.ndarray, *, window: int = 7) -> np.ndarray:
     return out
 
 
-def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool, points: int = 3) -> np.ndarray:
+def subsample_extremum(
+    volume: np.ndarray, alphas: np.ndarray, *, minimum: bool, points: int = 3, index: np.ndarray | None = None
+) -> np.ndarray:
     """Per pixel the α of the volume's arg-extremum refined by a parabola through 3 samples.
 
     With ``points=5`` the parabola is the least-squares fit to the 5 samples around the
@@ -63,6 +65,8 @@ def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool,
         Find the minimum (a cost) rather than the maximum (a focus measure).
     points : int, keyword-only
         3 (interpolating parabola) or 5 (least-squares parabola).
+    index : numpy.ndarray, optional, keyword-only
+        ``(y, x)`` grid index of the extremum to refine (default: the arg-extremum).
 
     Returns
     -------
@@ -77,7 +81,7 @@ def subsample_extremum(volume: np.ndarray, alphas: np.ndarray, *, minimum: bool,
     if not np.allclose(step, step[0], rtol=1e-6, atol=1e-9) or step[0] <= 0:
         raise ValueError("the α grid must be ascending in equal steps")
     vol = volume if minimum else -volume
-    idx = np.argmin(vol, axis=0)
+    idx = np.argmin(vol, axis=0) if index is None else np.asarray(index)
     mid = np.clip(idx, 1, na - 2)
     cm = np.take_along_axis(vol, (mid - 1)[None], 0)[0]
     c0 = np.take_along_axis(vol, mid[None], 0)[0]

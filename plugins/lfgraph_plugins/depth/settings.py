@@ -12,7 +12,10 @@ DATA_COSTS = ("gradient", "colour")
 class DepthSettings:
     """Tuning of :func:`estimate_alpha_map`.
 
-    Defaults measured on HCI antinous and checked on HCI 2013 buddha (see README).
+    Defaults checked on the validation set — the ray-traced scenes of
+    :mod:`lfgraph_plugins.synthetic_scene.validation` and HCI 2013 buddha — where a change is
+    kept only if every validation scene improves, and scored on HCI antinous
+    (``benchmarks/bench_depth_map.py``, docs/guide/depth.md).
     """
 
     data_cost: Literal["gradient", "colour"] = "gradient"
@@ -25,6 +28,4 @@ class DepthSettings:
     edge: float = 0.05
     median_radius: int = 2
     median_sigma: float = 0.05
-    paths: int = 4
-    guided_radius: int = 0
-    guided_eps: float = 1e-4
+    nearest_tolerance: float = 0.0

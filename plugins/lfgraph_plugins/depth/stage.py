@@ -37,6 +37,11 @@ class DepthMapParams(Params):
     median_radius: Annotated[int, Field(ge=0)] = Field(
         default=_D.median_radius, description="weighted-median window half-side (0 = off)"
     )
+    nearest_tolerance: Annotated[float, Field(ge=0)] = Field(
+        default=_D.nearest_tolerance,
+        description="prefer the nearest local cost minimum within this factor of the best (a surface before its "
+                    "reflection; 0 = the best)",
+    )
     png: bool = Field(default=True, description="write the colour-mapped alpha_map.png with a legend")
 
 
@@ -76,6 +81,7 @@ class DepthMap(Stage):
             p1=params.p1,
             p2=params.p2,
             median_radius=params.median_radius,
+            nearest_tolerance=params.nearest_tolerance,
         )
         try:
             alpha, conf = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=settings)

@@ -99,9 +99,11 @@ def _normal(p, d, kind, idx, quads, spheres, n):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _local(o, d, quads, spheres, prim_mat, mats, waves, light, shading, out, p, n, q):
+def _local(o, d, tab, out, p, n, q):
     """Diffuse colour seen along ray ``o + t·d`` into ``out`` (3,); hit point / normal into
-    ``p`` / ``n`` (``q``: scratch). Returns the material hit (−1: the sky)."""
+    ``p`` / ``n`` (``q``: scratch; ``tab``: the scene tables, :func:`_tables`). Returns the
+    material hit (−1: the sky)."""
+    quads, spheres, prim_mat, mats, waves, light, shading = tab
     t, kind, idx = _first_hit(o, d, quads, spheres, 1e-6)
     if kind < 0:
         out[0], out[1], out[2] = shading[1], shading[1], shading[1]
@@ -128,11 +130,12 @@ def _local(o, d, quads, spheres, prim_mat, mats, waves, light, shading, out, p, 
 
 
 @numba.njit(cache=True, fastmath=True)
-def _shade(o, d, quads, spheres, prim_mat, mats, waves, light, shading, out, w):
+def _shade(o, d, tab, out, w):
     """Colour seen along ray ``o + t·d`` with one mirror bounce on glossy materials (``w``:
     ``(7, 3)`` scratch)."""
+    mats, light = tab[3], tab[5]
     p, n, q, r, refl, p2, n2 = w[0], w[1], w[2], w[3], w[4], w[5], w[6]
-    m = _local(o, d, quads, spheres, prim_mat, mats, waves, light, shading, out, p, n, q)
+    m = _local(o, d, tab, out, p, n, q)
     if m < 0 or mats[m, 4] <= 0:
         return
     k = mats[m, 4]
@@ -143,14 +146,14 @@ def _shade(o, d, quads, spheres, prim_mat, mats, waves, light, shading, out, w):
     for c in range(3):
         r[c] /= rn
         q[c] = p[c] + 1e-4 * n[c]
-    _local(q, r, quads, spheres, prim_mat, mats, waves, light, shading, refl, p2, n2, p)
+    _local(q, r, tab, refl, p2, n2, p)
     hl = mats[m, 5] * max(r[0] * light[0] + r[1] * light[1] + r[2] * light[2], 0.0) ** mats[m, 6]
     for c in range(3):
         out[c] = (1 - k) * out[c] + k * refl[c] + hl
 
 
 @numba.njit(cache=True, parallel=True, fastmath=True)
-def _render_view(cam, shift, f, centre, ss, quads, spheres, prim_mat, mats, waves, light, shading, out):
+def _render_view(cam, shift, f, centre, ss, tab, out):
     ny, nx = out.shape[:2]
     for y in numba.prange(ny):
         o = np.empty(3)
@@ -167,7 +170,7 @@ def _render_view(cam, shift, f, centre, ss, quads, spheres, prim_mat, mats, wave
                     d[0] = (x + (sx + 0.5) / ss - 0.5 - centre[1] - shift[1]) / f
                     d[1] = (y + (sy + 0.5) / ss - 0.5 - centre[0] - shift[0]) / f
                     d[2] = 1.0
-                    _shade(o, d, quads, spheres, prim_mat, mats, waves, light, shading, col, w)
+                    _shade(o, d, tab, col, w)
                     acc0 += col[0]
                     acc1 += col[1]
                     acc2 += col[2]
@@ -349,6 +352,7 @@ def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_wa
     light = np.asarray(scene.light, float)
     light /= np.linalg.norm(light)
     shading = np.array([scene.ambient, scene.sky])
+    tab = (quads, spheres, prim_mat, mats, waves, light, shading)
     offs = view_offsets(cam.views)
     shape, centre = _window(cam, crop)
     rng = np.random.default_rng(seed)
@@ -359,8 +363,7 @@ def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_wa
         for j, dv in enumerate(offs):
             pos = np.array([cam.baseline * dv, cam.baseline * du])
             shift = np.array([fb * du / cam.focus_depth, fb * dv / cam.focus_depth])
-            _render_view(pos, shift, float(cam.f), centre, int(ss), quads, spheres, prim_mat, mats, waves, light,
-                         shading, view)
+            _render_view(pos, shift, float(cam.f), centre, int(ss), tab, view)
             levels = view * 255 + rng.normal(0, noise, view.shape) if noise > 0 else view * 255
             lf[i, j] = np.clip(np.round(levels), 0, 255) / 255
     return lf, centre_alpha(scene, crop=crop).astype(np.float32), offs, offs.copy()
