@@ -21,8 +21,8 @@ of 0.1):
   (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
 
 Printed, as the HCI 4D toolkit computes them (15-pixel border left out): BadPix0.07 (% of pixels
-with |α − α_gt| > 0.07), BadPix0.03, MSE × 100, and the median wall time of ``--runs`` runs (the
-focal stack not included: it is an input), with the load average. Buddha's ground truth is only
+with |α − α_gt| > 0.07), BadPix0.03, MSE × 100, and the median wall and CPU time (all threads) of
+``--runs`` runs (the focal stack not included: it is an input), with the load average. Buddha's ground truth is only
 an 8-bit half-resolution rendering of the disparity with undocumented scale and offset
 (SOURCES.md): each α map is area-averaged 2×2 to 384×384 and an affine map grey level → α is
 fitted per method (robust refit), an 8-px border left out; its scores are those of the residual.
@@ -154,14 +154,17 @@ def run_scene(name: str, data, runs: int) -> dict[str, dict[str, float]]:
         "dff": lambda: tenengrad_argmax_depth(stack, alphas),
     }
     times: dict[str, list[float]] = {m: [] for m in methods}
+    cpu: dict[str, list[float]] = {m: [] for m in methods}
     out: dict[str, np.ndarray] = {}
     for _ in range(runs):
         for m, fn in methods.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out[m] = fn()
             times[m].append(time.perf_counter() - t)
+            cpu[m].append(time.process_time() - c)
     score = affine_fit_scores if name == "buddha" else scores
-    return {m: {**score(out[m], truth), "seconds": float(np.median(times[m]))} for m in methods}
+    return {m: {**score(out[m], truth), "seconds": float(np.median(times[m])), "cpu": float(np.median(cpu[m]))}
+            for m in methods}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -192,10 +195,13 @@ def main(argv: list[str] | None = None) -> int:
         result = run_scene(name, data, args.runs)
         rows.append((name, "scoring" if name == "antinous" else "validation", result, (load0, os.getloadavg()[0])))
         _print_rows(rows[-1:], header=len(rows) == 1)
-    worst = max((r[2]["depth-map"]["badpix007"] for r in rows if r[1] == "validation"), default=float("nan"))
-    print(f"\nworst validation scene BadPix0.07 {worst:.2f} % (goal ≤ 6 %); "
-          + "; ".join(f"{r[0]} {r[2]['depth-map']['badpix007']:.2f} % (goal ≤ 5 %)" for r in rows if r[1] == "scoring"))
-    print(f"cores {os.cpu_count()}; times are wall seconds at the load shown (other jobs share the cores)")
+    summary = [f"{r[0]} {r[2]['depth-map']['badpix007']:.2f} % (goal ≤ 5 %)" for r in rows if r[1] == "scoring"]
+    validation = [(r[2]["depth-map"]["badpix007"], r[0]) for r in rows if r[1] == "validation"]
+    if validation:
+        summary.insert(0, "worst validation scene {1} {0:.2f} % (goal ≤ 6 %)".format(*max(validation)))
+    print("\ndepth-map BadPix0.07: " + "; ".join(summary))
+    print(f"cores {os.cpu_count()}; seconds = wall at the load shown (other jobs share the cores); CPU s = all "
+          "threads' CPU time (÷ 2 ≈ wall on 2 idle cores when both are busy throughout)")
     return 0
 
 
@@ -215,12 +221,12 @@ def _warm() -> None:
 def _print_rows(rows, *, header: bool) -> None:
     if header:
         print(f"{'scene':<10}{'set':<12}{'method':<11}{'BadPix0.07 %':>13}{'BadPix0.03 %':>13}{'MSE×100':>9}"
-              f"{'seconds':>9}{'× depth-map':>12}  load")
+              f"{'seconds':>9}{'× depth-map':>12}{'CPU s':>8}  load")
     for name, role, result, load in rows:
         for m, r in result.items():
             ratio = r["seconds"] / result["depth-map"]["seconds"]
             print(f"{name:<10}{role:<12}{m:<11}{r['badpix007']:>13.2f}{r['badpix003']:>13.2f}{r['mse100']:>9.3f}"
-                  f"{r['seconds']:>9.2f}{ratio:>12.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
+                  f"{r['seconds']:>9.2f}{ratio:>12.2f}{r['cpu']:>8.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
 
 
 if __name__ == "__main__":
