@@ -89,6 +89,7 @@ ATTR_INPUTS = "lfgraph:inputs"
 ATTR_COMPLETE = "lfgraph:complete"
 ATTR_CAPTURE = "lfgraph:capture"
 ATTR_SECONDS = "lfgraph:seconds"
+ATTR_SIDE_FILES = "lfgraph:side_files"  # how many files the stage wrote in {node}.files (checked on reuse)
 ATTR_STORE_BYTES = "lfgraph:store_bytes"  # set on inputs handed to a stage
 ATTR_CODE = "lfgraph:code"  # {"distribution", "version", "digest", "files"} of the stage's code
 ATTR_GROUP = "lfgraph:group"  # a group node's group (its capture is "_groups/{group}")

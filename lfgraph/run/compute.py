@@ -14,9 +14,10 @@ from lfgraph.core import progress
 from lfgraph.core.fingerprint import canonical_json
 from lfgraph.core.locks import reading
 from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
-                           ATTR_PARAMS, ATTR_SECONDS, ATTR_STAGE, ATTR_STAGE_VERSION)
+                           ATTR_PARAMS, ATTR_SECONDS, ATTR_SIDE_FILES, ATTR_STAGE, ATTR_STAGE_VERSION)
 from lfgraph.plan.compile import NodeTask
 from lfgraph.run.outcomes import Attempt
+from lfgraph.store.integrity import list_files
 from lfgraph.store.replace import replacing_folder
 from lfgraph.store.stores import locate_corruption, open_input
 
@@ -96,7 +97,8 @@ def input_paths(task: NodeTask) -> list:
 
 def provenance(task: NodeTask, seconds: float) -> dict:
     """The engine's attrs of a node's output: stage, version, code, params, fingerprint, inputs,
-    capture (and group), seconds."""
+    capture (and group), seconds, and how many side files the stage wrote (so a reuse notices
+    their folder removed whole)."""
     extra = {ATTR_GROUP: task.context.group, ATTR_MEMBERS: list(task.context.members)} if task.context.group else {}
     return {
         **extra,
@@ -109,6 +111,7 @@ def provenance(task: NodeTask, seconds: float) -> dict:
                       for name, node in task.inputs.items()},
         ATTR_CAPTURE: task.capture,
         ATTR_SECONDS: round(seconds, 4),
+        ATTR_SIDE_FILES: len(list_files(task.context.artifact_dir)),
     }
 
 

@@ -1,7 +1,8 @@
 """One node of a run: blocked, reused or computed, and whatever happens, its :class:`NodeResult`.
 
 A node is reused when its store is complete with the same fingerprint, every chunk's checksum
-verifies and no interrupted write of its side files is pending (:mod:`lfgraph.run.reuse`);
+verifies, no interrupted write of its side files is pending and every side file is as recorded
+(:mod:`lfgraph.run.reuse`);
 otherwise it is computed (:mod:`lfgraph.run.compute`) and its store written. Every node runs
 inside :func:`attempt`, which times it and turns whatever it raises into its ``failed`` result.
 """

@@ -5,9 +5,12 @@ of ``{node}.files`` records present with its size and CRC-32C (:mod:`lfgraph.sto
 
 from __future__ import annotations
 
+import json
 import sys
 import time
+from pathlib import Path
 
+from lfgraph.model import ATTR_SIDE_FILES
 from lfgraph.store.integrity import StoreError, check_store
 from lfgraph.store.replace import artifacts_pending
 from lfgraph.store.sidefiles import verify_files
@@ -46,14 +49,25 @@ def up_to_date(store, fingerprint: str, artifact_dir, *, since: float | None = N
         check_store(store, chunks=True)
     except StoreError as exc:
         return CORRUPT_NOTE + str(exc)
-    return side_files_note(artifact_dir)
+    return side_files_note(artifact_dir, side_files_written(store))
 
 
-def side_files_note(artifact_dir) -> str | None:
-    """``None`` when every side file recorded in ``artifact_dir``'s marker is intact, else
-    :data:`SIDE_FILES_NOTE` and which file is missing or changed."""
-    problem = verify_files(artifact_dir)
+def side_files_note(artifact_dir, written: int = 0) -> str | None:
+    """``None`` when every side file recorded in ``artifact_dir``'s marker is intact (and the
+    folder is there if ``written`` says the stage wrote files), else :data:`SIDE_FILES_NOTE`
+    and which file is missing or changed."""
+    problem = verify_files(artifact_dir, written)
     return None if problem is None else SIDE_FILES_NOTE + problem
+
+
+def side_files_written(store) -> int:
+    """How many side files the store's provenance says its stage wrote (0 when not recorded:
+    a store of an older lfgraph, or not a local folder)."""
+    try:
+        attrs = json.loads((Path(store) / "zarr.json").read_text()).get("attributes") or {}
+        return int(attrs.get(ATTR_SIDE_FILES) or 0)
+    except (OSError, TypeError, ValueError, AttributeError):
+        return 0
 
 
 def say_recomputing(task, note: str | None) -> None:

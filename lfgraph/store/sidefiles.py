@@ -44,11 +44,13 @@ def files_manifest(folder: Path) -> dict[str, list[int]]:
     return {rel: [size, file_crc32c(folder / rel)] for rel, size in sorted(list_files(folder).items())}
 
 
-def verify_files(folder: Path) -> str | None:
+def verify_files(folder: Path, written: int = 0) -> str | None:
     """``None`` when the side files ``folder``'s marker records are all intact; else why not.
 
     A folder that does not exist, or has no lfgraph marker, records nothing (the stage wrote no
-    side files, or the folder is checked as not lfgraph's before a run writes anything).
+    side files, or the folder is checked as not lfgraph's before a run writes anything) — unless
+    ``written`` (the count the node's store records, ``lfgraph:side_files``) says the stage
+    wrote files there: then the folder is reported missing.
 
     Returns
     -------
@@ -59,6 +61,8 @@ def verify_files(folder: Path) -> str | None:
     """
     folder = Path(folder)
     marker = read_marker(folder)
+    if marker is None and written > 0 and not os.path.lexists(folder):
+        return f"{folder.name}/ missing (the stage wrote {written:,} file{'s' if written != 1 else ''} there)"
     if marker is None or marker.get("kind") != "files":
         return None
     if marker.get("state") == "writing":

@@ -122,3 +122,9 @@ def test_a_marker_of_an_older_lfgraph_recomputes_once_then_is_reused(project, ca
     assert _pngs(project["folder"]) == project["first"]
     again, err = _run(project["proj"], capsys)
     assert set(again.values()) == {"reused"} and "recomputing" not in err
+def test_a_whole_side_file_folder_deleted_recomputes_its_node(project, capsys):
+    shutil.rmtree(project["folder"])
+    status, err = _run(project["proj"], capsys)
+    assert status[("scene", "png")] == "computed"
+    assert "recomputing png of scene: png.files/ missing" in err
+    assert _pngs(project["folder"]) == project["first"]
