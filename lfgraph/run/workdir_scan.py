@@ -31,7 +31,7 @@ from pathlib import Path
 from lfgraph.model import ATTR_FINGERPRINT
 from lfgraph.run.outcomes import FAILED, SKIPPED
 from lfgraph.run.results import RESULTS_CSV
-from lfgraph.run.reuse import CORRUPT_NOTE, up_to_date
+from lfgraph.run.reuse import CORRUPT_NOTE, SIDE_FILES_NOTE, up_to_date
 from lfgraph.store.integrity import MARKER, StoreError, read_marker
 from lfgraph.store.ownership import WorkdirRefused
 from lfgraph.store.stores import is_complete, read_attrs, store_bytes, written_at
@@ -218,6 +218,8 @@ def _stored_state(task, store: Path) -> tuple[str, str]:
         return COMPLETE, ""
     if reason.startswith(CORRUPT_NOTE):
         return CORRUPT, reason[len(CORRUPT_NOTE):]
+    if reason.startswith(SIDE_FILES_NOTE):  # a side file missing or changed
+        return CORRUPT, reason[len(SIDE_FILES_NOTE):]
     stored = (read_attrs(store) or {}).get(ATTR_FINGERPRINT)
     if stored != task.fingerprint:
         return STALE, "its params, inputs or code changed since it was written (fingerprint differs)"
