@@ -60,6 +60,7 @@ nav:
       - napari plugin: guide/napari.md
       - Stores: guide/stores.md
       - "A workdir at a glance: lfgraph inspect": guide/inspect.md
+      - Workdirs on object storage (S3): guide/object-storage.md
       - Faults and hostile input: guide/robustness.md
       - "Reliability: bad evidence refused": guide/reliability.md
       - Groups: guide/groups.md
@@ -98,6 +99,7 @@ nav:
       - bench_focal_stack: benchmarks/bench_focal_stack.md
       - bench_lenslet: benchmarks/bench_lenslet.md
       - bench_startup: benchmarks/bench_startup.md
+      - bench_s3_store: benchmarks/bench_s3_store.md
       - bench_store: benchmarks/bench_store.md
       - bench_store_verify: benchmarks/bench_store_verify.md
       - bench_synthetic_camera: benchmarks/bench_synthetic_camera.md

@@ -52,7 +52,8 @@ def add_parsers(sub, context: CommandContext) -> None:
     run.add_argument("--sources", default=None, metavar="A,B",
                      help="comma-separated catalog sources (overrides the pipeline's selection)")
     run.add_argument("--workdir", default=None,
-                     help="override the pipeline's workdir (a folder or file:// URL; other URLs are refused)")
+                     help="override the pipeline's workdir: a folder, a file:// URL or object storage "
+                          "(s3://bucket/prefix, memory://…; endpoint and keys from the AWS_* environment)")
     run.add_argument("--claim-workdir", action="store_true",
                      help="use a non-empty workdir without lfgraph's marker (e.g. one written by an older "
                           "lfgraph); lfgraph marks it and still never replaces a path it did not write")
@@ -221,7 +222,7 @@ def _write_results(plan, results):
 def _print_results(plan, results) -> None:
     """The stages' own result lines, before the summary (which stays on the last screen)."""
     from lfgraph.run.outcomes import COMPUTED, REUSED
-    from lfgraph.store.stores import open_store
+    from lfgraph.store.remote import open_any_store as open_store  # a local folder or object storage
 
     ok = {(r.capture, r.node): r for r in results if r.status in (COMPUTED, REUSED)}
     lines = []

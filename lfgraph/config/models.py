@@ -59,6 +59,8 @@ class PipelineSpec(_Strict):
     catalog: str = "data-catalog.yaml"
     sources: list[str] | None = None
     workdir: str = "work"
+    #: fsspec options of a workdir on object storage (endpoint, region …); never stored or shown
+    storage_options: dict[str, Any] = Field(default_factory=dict)
     description: str = ""
     groups: dict[str, GroupSpec] = Field(default_factory=dict)
     stages: dict[str, StageSpec]

@@ -80,11 +80,11 @@ class Plan:
     codes: dict[type, dict] = field(default_factory=dict)
 
 
-def _spec_workdir(spec: PipelineSpec, doc, base: Path, errors: list[ConfigError]) -> Path | None:
-    """The pipeline's own ``workdir:`` as a local folder; a URL lfgraph cannot run in is an error
+def _spec_workdir(spec: PipelineSpec, doc, base: Path, errors: list[ConfigError]):
+    """The pipeline's own ``workdir:`` (a folder or a location on object storage); a URL lfgraph cannot use is an error
     located at the key (see :func:`lfgraph.store.location.resolve_workdir`)."""
     try:
-        return resolve_workdir(spec.workdir, base)
+        return resolve_workdir(spec.workdir, base, spec.storage_options)
     except UnsupportedWorkdir as exc:
         errors.append(doc.error(("workdir",), str(exc)))
         return None
@@ -134,7 +134,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     _check_persist(spec, doc, errors)
-    workdir = resolve_workdir(workdir, Path.cwd()) if workdir else _spec_workdir(spec, doc, base, errors)
+    workdir = resolve_workdir(workdir, Path.cwd(), spec.storage_options) if workdir else _spec_workdir(spec, doc, base, errors)
     if errors:
         raise ConfigErrors(errors)
 

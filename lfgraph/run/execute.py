@@ -28,6 +28,7 @@ from lfgraph.run.graph import build_graph
 from lfgraph.run.outcomes import NodeResult
 from lfgraph.run.schedulers import (ClusterOptions, check_scheduler, interruptible, local_progress, run_distributed,
                                     scheduler_context)
+from lfgraph.run.remote import is_remote, prepare_remote_run
 from lfgraph.store.ownership import check_plan_paths, prepare_workdir
 
 
@@ -66,9 +67,13 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     dependents ``skipped``; the other captures carry on.
     """
     check_scheduler(scheduler)
-    prepare_workdir(plan.workdir, claim=claim_workdir)
-    check_plan_paths(plan.tasks.values())
-    with interruptible(plan.workdir) as interrupt_file:
+    if is_remote(plan.workdir):  # object storage: lfgraph.run.remote
+        flag_dir = prepare_remote_run(plan, claim=claim_workdir)
+    else:
+        prepare_workdir(plan.workdir, claim=claim_workdir)
+        check_plan_paths(plan.tasks.values())
+        flag_dir = plan.workdir
+    with interruptible(flag_dir) as interrupt_file:
         # --force: recompute every store not written since this run started (by a concurrent run)
         work_keys: dict = {}
         graph = build_graph(plan, force=time.time() if force else False, fail_fast=fail_fast,

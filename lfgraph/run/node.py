@@ -21,6 +21,7 @@ from lfgraph.plan.compile import NodeTask
 from lfgraph.run.compute import computing, in_memory_output, provenance
 from lfgraph.run.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, Attempt, InMemory, NodeFailed,
                                   NodeResult, skipped_reason)
+from lfgraph.run.remote import is_remote, stored_remote
 from lfgraph.run.reuse import (CORRUPT_NOTE, SIDE_FILES_NOTE, forced_since, reusable, say_recomputing,
                                side_files_note, up_to_date)
 from lfgraph.run.schedulers import HARD_STOP
@@ -55,6 +56,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     # an in-memory upstream also arrives as its result (see lfgraph.run.graph): count it once
     results = tuple(u.result if isinstance(u, InMemory) else u for u in upstream
                     if isinstance(u, InMemory) or (u.capture, u.node) not in held)
+    if is_remote(task.store):  # a store on object storage: lfgraph.run.remote
+        return attempt(task, fail_fast, interrupt_file, results, lambda now: stored_remote(task, force, now))
     if not task.persist:
         out = attempt(task, fail_fast, interrupt_file, results, lambda now: _in_memory(task, force, memory, now))
         return out if isinstance(out, InMemory) else InMemory(out, str(task.store))

@@ -77,6 +77,10 @@ def open_unchunked(path: Path):
 
     from lfgraph.store.stores import is_complete
 
+    if not isinstance(path, (str, os.PathLike)):  # a store on object storage
+        from lfgraph.store.remote import open_remote_store
+
+        return open_remote_store(path)
     if not is_complete(Path(path)):
         raise FileNotFoundError(f"{path}: no complete lfgraph store here")
     return xr.open_zarr(str(path), chunks=None)
@@ -112,6 +116,10 @@ def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
     A file whose content is already exactly this is left untouched (a rerun that reuses every
     node rewrites nothing on disk).
     """
+    if not isinstance(workdir, (str, os.PathLike)):  # a workdir on object storage
+        from lfgraph.store.remote_workdir import write_remote_text
+
+        return write_remote_text(workdir, RESULTS_CSV, format_csv(rows))
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / RESULTS_CSV

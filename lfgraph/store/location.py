@@ -3,37 +3,19 @@
 A workdir given as text — ``workdir:`` in the pipeline YAML or ``lfgraph run --workdir`` — is a
 URL when it starts with ``scheme://`` (RFC 3986 scheme letters). ``file://`` URLs name a local
 folder (``file:///data/work`` is ``/data/work``; ``file://localhost/…`` too). Every other scheme
-is refused by :func:`resolve_workdir` with :class:`UnsupportedWorkdir` naming the URL and what
-is not supported, before anything is written: ``lfgraph run`` cannot yet keep its stores, locks,
-side files and ``results.csv`` on object storage (issue 19; the store layer's object-storage
-writer is :mod:`lfgraph.store.remote`). It never becomes a local folder named after the scheme
+is a location on object storage (:class:`lfgraph.store.objectfs.RemoteLocation`) when fsspec has
+a backend for it, else refused by :func:`resolve_workdir` with :class:`UnsupportedWorkdir` naming
+the URL and what is missing, before anything is written. It never becomes a local folder named after the scheme
 (``./s3:/bucket/…``), which is what ``pathlib.Path("s3://bucket/x")`` would silently make of it.
 """
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-from lfgraph.store.integrity import StoreError
+from lfgraph.store.objectfs import URL_SCHEME, RemoteLocation, UnsupportedWorkdir, filesystem_class, url_scheme
 
-#: ``scheme://`` at the start of a text (RFC 3986: a letter, then letters, digits, ``+ - .``).
-URL_SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*)://")
-
-
-class UnsupportedWorkdir(StoreError):
-    """A workdir URL lfgraph cannot run in (an unknown or not yet supported scheme)."""
-
-
-def url_scheme(text: str | Path) -> str | None:
-    """The lower-case scheme of ``text`` when it is a URL (``s3`` for ``s3://b/x``), else ``None``.
-
-    A :class:`pathlib.Path` is never a URL (``Path`` folds ``//``, so a URL must arrive as text).
-    """
-    if not isinstance(text, str):
-        return None
-    match = URL_SCHEME.match(text)
-    return match.group(1).lower() if match else None
+__all__ = ["URL_SCHEME", "UnsupportedWorkdir", "file_url_path", "resolve_workdir", "url_scheme"]
 
 
 def file_url_path(url: str) -> str:
@@ -47,7 +29,7 @@ def file_url_path(url: str) -> str:
     return rest
 
 
-def resolve_workdir(text: str | Path, base: Path) -> Path:
+def resolve_workdir(text: str | Path, base: Path, storage_options: dict | None = None):
     """The local folder a workdir text names, resolved against ``base`` when relative.
 
     Parameters
@@ -57,21 +39,24 @@ def resolve_workdir(text: str | Path, base: Path) -> Path:
     base : pathlib.Path
         The folder a relative path is taken from (the pipeline file's, or the current one).
 
+    storage_options : dict, optional
+        fsspec options of an object-storage URL (the pipeline's ``storage_options:``).
+
+    Returns
+    -------
+    pathlib.Path or lfgraph.store.objectfs.RemoteLocation
+        The folder, or the location on object storage (any protocol fsspec has a backend for).
+
     Raises
     ------
     UnsupportedWorkdir
-        ``text`` is a URL of another scheme than ``file``: named, with why it is refused.
+        An unknown protocol or one whose fsspec backend is not installed (naming the package).
     """
     scheme = url_scheme(text)
     if scheme is None:
         return (Path(base) / Path(text)).resolve()
     if scheme == "file":
         return (Path(base) / file_url_path(str(text))).resolve()
-    raise UnsupportedWorkdir(text, unsupported_reason(scheme))
-
-
-def unsupported_reason(scheme: str) -> str:
-    """Why ``lfgraph run`` refuses a workdir URL of ``scheme`` (the error's text after the URL)."""
-    return (f"a workdir on {scheme}:// is not supported by lfgraph run yet: its stores, locks, side "
-            "files and results.csv are written only to a local or shared folder (a path or file:// "
-            "URL); nothing was written, and no local folder named after the URL was made")
+    location = RemoteLocation(str(text).rstrip("/"), dict(storage_options or {}))
+    filesystem_class(location)
+    return location

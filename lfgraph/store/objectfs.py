@@ -8,7 +8,7 @@ are never part of the location's text (:func:`str`, ``repr``), so they never rea
 attrs, a marker, a log line or ``results.csv``.
 
 :func:`connect` opens the filesystem and checks, before any work starts, that the location can
-be used; each problem is one :class:`~lfgraph.store.location.UnsupportedWorkdir` naming the URL:
+be used; each problem is one :class:`UnsupportedWorkdir` naming the URL:
 an unknown protocol, a protocol whose fsspec backend is not installed (naming the package), a
 bucket that does not exist, credentials that are refused.
 """
@@ -16,10 +16,29 @@ bucket that does not exist, credentials that are refused.
 from __future__ import annotations
 
 import posixpath
+import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from lfgraph.store.location import UnsupportedWorkdir, url_scheme
+from lfgraph.store.integrity import StoreError
+
+#: ``scheme://`` at the start of a text (RFC 3986: a letter, then letters, digits, ``+ - .``).
+URL_SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*)://")
+
+
+class UnsupportedWorkdir(StoreError):
+    """A workdir URL lfgraph cannot run in (an unknown or not yet supported scheme)."""
+
+
+def url_scheme(text: str | Path) -> str | None:
+    """The lower-case scheme of ``text`` when it is a URL (``s3`` for ``s3://b/x``), else ``None``.
+
+    A :class:`pathlib.Path` is never a URL (``Path`` folds ``//``, so a URL must arrive as text).
+    """
+    if not isinstance(text, str):
+        return None
+    match = URL_SCHEME.match(text)
+    return match.group(1).lower() if match else None
 
 #: The pip package of each object-storage protocol's fsspec backend (named when it is missing).
 BACKEND_PACKAGES = {"s3": "s3fs", "s3a": "s3fs", "gs": "gcsfs", "gcs": "gcsfs", "az": "adlfs", "abfs": "adlfs",

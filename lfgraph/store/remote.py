@@ -78,7 +78,9 @@ def zarr_store(location: RemoteLocation, *, read_only: bool):
     """zarr's own :class:`zarr.storage.FsspecStore` on the location (no hand-written client)."""
     from zarr.storage import FsspecStore
 
-    return FsspecStore.from_url(location.url, storage_options=dict(location.storage_options), read_only=read_only)
+    # a fresh filesystem, as connect(): the endpoint and keys of the environment are read now
+    options = {**dict(location.storage_options), "skip_instance_cache": True}
+    return FsspecStore.from_url(location.url, storage_options=options, read_only=read_only)
 
 
 def write_remote_store(ds: xr.Dataset, location: RemoteLocation, *, provenance: dict[str, Any]) -> None:
@@ -196,3 +198,13 @@ def open_remote_store(location: RemoteLocation, *, verify: bool = False) -> xr.D
     """Open a complete store on object storage lazily (``xarray.open_zarr``), checked first."""
     check_remote_store(location, chunks=verify)
     return xr.open_zarr(zarr_store(location, read_only=True), chunks=None, zarr_format=3, consolidated=True)
+
+
+def open_any_store(path, *, verify: bool = False) -> xr.Dataset:
+    """:func:`open_remote_store` for a location on object storage, else
+    :func:`lfgraph.store.stores.open_store` (a local folder)."""
+    if isinstance(path, RemoteLocation):
+        return open_remote_store(path, verify=verify)
+    from lfgraph.store.stores import open_store
+
+    return open_store(path, verify=verify)

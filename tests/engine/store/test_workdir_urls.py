@@ -1,8 +1,9 @@
 """A workdir given as a URL (``scheme://…``) is a URL, never a local folder named after its scheme.
 
-The truth: the text the user typed. ``file://`` names a local folder; every other scheme that
-``lfgraph run`` cannot run in yet is refused naming the URL, with exit 2 and nothing written —
-above all no ``s3:`` folder in the current directory (what ``pathlib.Path`` makes of the URL).
+The truth: the text the user typed. ``file://`` names a local folder; object storage is a
+location (see tests/engine/store/); a scheme fsspec has no backend for is refused naming the URL,
+with exit 2 and nothing written — above all no ``nosuch:`` folder in the current directory (what
+``pathlib.Path`` makes of the URL).
 """
 
 from __future__ import annotations
@@ -26,19 +27,22 @@ def test_file_urls_name_the_local_folder(tmp_path):
     assert resolve_workdir("rel/w", tmp_path) == tmp_path / "rel" / "w"
 
 
-def test_other_schemes_are_refused_naming_the_url(tmp_path):
-    with pytest.raises(UnsupportedWorkdir, match=r"^s3://bucket/demo: a workdir on s3:// is not supported"):
-        resolve_workdir("s3://bucket/demo", tmp_path)
+def test_object_storage_urls_are_locations_and_unknown_schemes_are_refused(tmp_path):
+    from lfgraph.store.objectfs import RemoteLocation
+
+    assert resolve_workdir("memory://b/demo/", tmp_path) == RemoteLocation("memory://b/demo")
+    with pytest.raises(UnsupportedWorkdir, match=r"^nosuch://bucket/demo: unknown protocol nosuch://"):
+        resolve_workdir("nosuch://bucket/demo", tmp_path)
 
 
-def test_run_with_an_s3_workdir_fails_at_once_and_writes_nothing(toy_project, monkeypatch, capsys):
+def test_run_with_an_unknown_scheme_fails_at_once_and_writes_nothing(toy_project, monkeypatch, capsys):
     monkeypatch.chdir(toy_project)
     before = sorted(p.name for p in toy_project.iterdir())
-    code = main(["run", str(toy_project / "pipeline.yaml"), "--workdir", "s3://bucket/demo", "--no-progress"])
+    code = main(["run", str(toy_project / "pipeline.yaml"), "--workdir", "nosuch://bucket/demo", "--no-progress"])
     err = capsys.readouterr().err
     assert code == 2
-    assert "--workdir s3://bucket/demo: a workdir on s3:// is not supported" in err and "nothing was run" in err
-    assert sorted(p.name for p in toy_project.iterdir()) == before  # no s3: folder, no work/
+    assert "--workdir nosuch://bucket/demo: unknown protocol nosuch://" in err and "nothing was run" in err
+    assert sorted(p.name for p in toy_project.iterdir()) == before  # no nosuch: folder, no work/
 
 
 def test_run_with_a_file_url_workdir_writes_there(toy_project, tmp_path, monkeypatch):
@@ -54,9 +58,9 @@ def test_a_url_workdir_in_the_yaml_is_a_located_error(toy_project, monkeypatch, 
     pipeline = toy_project / "pipeline.yaml"
     text = pipeline.read_text()
     assert "workdir: work" in text
-    pipeline.write_text(text.replace("workdir: work", "workdir: gs://bucket/prefix"))
+    pipeline.write_text(text.replace("workdir: work", "workdir: nosuch://bucket/prefix"))
     assert main(["validate", str(pipeline)]) == 2
     err = capsys.readouterr().err
     line = 1 + [i for i, l in enumerate(text.splitlines()) if l.startswith("workdir:")][0]
-    assert f"pipeline.yaml:{line}:" in err and "workdir: gs://bucket/prefix: a workdir on gs:// is not supported" in err
-    assert not (toy_project / "gs:").exists()
+    assert f"pipeline.yaml:{line}:" in err and "workdir: nosuch://bucket/prefix: unknown protocol nosuch://" in err
+    assert not (toy_project / "nosuch:").exists()

@@ -1,0 +1,135 @@
+"""``lfgraph run`` with its workdir on S3 (moto's server on loopback, the standard AWS_* environment).
+
+Truths from outside the code under test: a run of the same pipeline into a local folder (its
+stores read with plain ``xarray.open_zarr``), and the objects the S3 server lists (boto3).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lfgraph.cli import main
+from lfgraph.store.integrity import MARKER
+
+pytest.importorskip("s3fs", reason="s3fs is in the test extra: pip install -e '.[test]'")
+moto_server = pytest.importorskip("moto.server", reason="moto[server] is in the test extra")
+
+NODES = ("source", "scaled", "mean")
+
+
+@pytest.fixture(scope="module")
+def s3_endpoint():
+    """moto's standalone S3 server on 127.0.0.1 and a free port."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    server = moto_server.ThreadedMotoServer(ip_address="127.0.0.1", port=port, verbose=False)
+    server.start()
+    yield f"http://127.0.0.1:{port}"
+    server.stop()
+
+
+@pytest.fixture
+def bucket(s3_endpoint, monkeypatch):
+    import boto3
+
+    for name, value in {"AWS_ENDPOINT_URL": s3_endpoint, "AWS_ACCESS_KEY_ID": "testing",
+                        "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
+        monkeypatch.setenv(name, value)
+    client = boto3.client("s3")
+    name = f"lfgraph-run-{np.random.default_rng().integers(1 << 40):x}"
+    client.create_bucket(Bucket=name)
+    return client, name
+
+
+def keys(client, bucket) -> set[str]:
+    pages = client.get_paginator("list_objects_v2").paginate(Bucket=bucket)
+    return {o["Key"] for page in pages for o in page.get("Contents", [])}
+
+
+def run(toy_project, workdir, *extra) -> int:
+    return main(["run", str(toy_project / "pipeline.yaml"), "--workdir", workdir, "--no-progress",
+                 "--sources", "cap-a,cap-b", *extra])
+
+
+def test_a_run_on_s3_gives_the_local_arrays_and_a_rerun_computes_nothing(toy_project, bucket, monkeypatch, capsys):
+    client, name = bucket
+    monkeypatch.chdir(toy_project)
+    assert run(toy_project, str(toy_project / "local")) == 0
+    capsys.readouterr()
+    assert run(toy_project, f"s3://{name}/demo", "--json") == 0
+    out = capsys.readouterr()
+    assert "concurrent lfgraph runs on one prefix are unsupported" in out.err
+    summary = json.loads(out.out)
+    assert summary["counts"]["computed"] == 6 and summary["workdir"] == f"s3://{name}/demo"
+    assert summary["results_csv"] == f"s3://{name}/demo/results.csv"
+    found = keys(client, name)
+    assert "demo/results.csv" in found and f"demo/{MARKER}" in found
+    local_csv = (toy_project / "local" / "results.csv").read_text()
+    assert client.get_object(Bucket=name, Key="demo/results.csv")["Body"].read().decode() == local_csv
+    from zarr.storage import FsspecStore
+
+    for capture in ("cap-a", "cap-b"):
+        for node in NODES:
+            assert f"demo/{capture}/{node}.zarr/{MARKER}" in found
+            local = xr.open_zarr(toy_project / "local" / capture / f"{node}.zarr")
+            remote = xr.open_zarr(FsspecStore.from_url(f"s3://{name}/demo/{capture}/{node}.zarr", read_only=True))
+            for var in local.variables:
+                np.testing.assert_array_equal(remote[var].values, local[var].values)
+    assert not (toy_project / "s3:").exists()
+    before = {k: client.head_object(Bucket=name, Key=k)["ETag"] for k in found}
+    assert run(toy_project, f"s3://{name}/demo", "--json") == 0
+    again = json.loads(capsys.readouterr().out)["counts"]
+    assert again["reused"] == 6 and again["computed"] == 0
+    assert {k: client.head_object(Bucket=name, Key=k)["ETag"] for k in keys(client, name)} == before
+
+
+def test_a_missing_bucket_fails_before_any_work(toy_project, bucket, monkeypatch, capsys):
+    client, name = bucket
+    monkeypatch.chdir(toy_project)
+    assert run(toy_project, "s3://no-such-bucket-lfgraph/demo") == 2
+    err = capsys.readouterr().err
+    assert "s3://no-such-bucket-lfgraph/demo: no such bucket 'no-such-bucket-lfgraph'" in err
+    assert "nothing was run" in err and keys(client, name) == set()
+
+
+def test_objects_lfgraph_did_not_write_refuse_the_run(toy_project, bucket, monkeypatch, capsys):
+    client, name = bucket
+    monkeypatch.chdir(toy_project)
+    client.put_object(Bucket=name, Key="theirs/data.csv", Body=b"a,b\n")
+    assert run(toy_project, f"s3://{name}/theirs") == 2
+    err = capsys.readouterr().err
+    assert f"s3://{name}/theirs: a prefix holding objects without lfgraph's workdir marker" in err
+    assert keys(client, name) == {"theirs/data.csv"}
+
+
+def test_unknown_protocol_and_missing_backend_fail_at_once(toy_project, monkeypatch, capsys):
+    monkeypatch.chdir(toy_project)
+    assert run(toy_project, "nosuch://b/demo") == 2
+    assert "--workdir nosuch://b/demo: unknown protocol nosuch://" in capsys.readouterr().err
+    try:
+        import gcsfs  # noqa: F401
+    except ImportError:
+        assert run(toy_project, "gs://b/demo") == 2
+        assert "gs://b/demo: the fsspec backend for gs:// is not installed (pip install gcsfs" in capsys.readouterr().err
+    assert sorted(p.name for p in toy_project.iterdir() if p.name.endswith(":")) == []
+
+
+def test_wrong_credentials_fail_before_any_work_naming_the_url(toy_project, bucket, monkeypatch, capsys):
+    from moto import settings
+
+    client, name = bucket
+    monkeypatch.chdir(toy_project)
+    monkeypatch.setattr(settings, "INITIAL_NO_AUTH_ACTION_COUNT", 0)  # the server now checks every key
+    monkeypatch.setenv("AWS_ACCESS_KEY_ID", "AKIAWRONGKEY")
+    assert run(toy_project, f"s3://{name}/demo") == 2
+    err = capsys.readouterr().err
+    assert f"s3://{name}/demo: access to bucket '{name}' refused (check the credentials" in err
+    assert "nothing was run" in err and "AKIAWRONGKEY" not in err and "testing" not in err
+    monkeypatch.setattr(settings, "INITIAL_NO_AUTH_ACTION_COUNT", float("inf"))
+    assert keys(client, name) == set()
