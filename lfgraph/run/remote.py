@@ -84,7 +84,8 @@ def stored_remote(task, force, now: Attempt) -> NodeResult:
             raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
         if files.is_dir():  # side files before the store: a committed store has its files
             upload_files(files, task.context.artifact_dir)
-        write_remote_store(out, task.store, provenance=provenance(task, now.seconds()))
+        staged = dataclasses.replace(task, context=ctx)  # side files counted in the local scratch
+        write_remote_store(out, task.store, provenance=provenance(staged, now.seconds()))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return now.result(COMPUTED)

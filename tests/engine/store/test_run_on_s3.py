@@ -133,3 +133,49 @@ def test_wrong_credentials_fail_before_any_work_naming_the_url(toy_project, buck
     assert "nothing was run" in err and "AKIAWRONGKEY" not in err and "testing" not in err
     monkeypatch.setattr(settings, "INITIAL_NO_AUTH_ACTION_COUNT", float("inf"))
     assert keys(client, name) == set()
+
+
+SCENE_CATALOG = """\
+sources:
+  scene:
+    driver: synthetic-scene
+    args: {seed: 1, views: 5, size: [40, 64],
+           objects: [{name: near, alpha: 0.8, rect: [6, 34, 4, 30]}, {name: far, alpha: -0.6, rect: [6, 34, 34, 60]}]}
+  broken:
+    driver: view-folder
+    args: {path: does-not-exist, pattern: "v_{row}_{col}.png"}
+"""
+SCENE_PIPELINE = """\
+catalog: catalog.yaml
+workdir: work
+stages:
+  stack: {plugin: focal-stack, inputs: {lf: source}, params: {alpha: {start: -1.2, stop: 1.2, step: 0.2}}}
+  search: {plugin: alpha-search, inputs: {lf: source}, params: {alpha: {start: -1.2, stop: 1.2, step: 0.2}}}
+"""
+
+
+def test_the_layered_scene_pipeline_on_s3_equals_the_local_run(tmp_path, bucket, monkeypatch, capsys):
+    """Real stages (synthetic-scene reader → focal-stack, alpha-search): the same arrays as a local
+    run, the α found per object is the scene's own, a failing capture leaves nothing complete."""
+    from zarr.storage import FsspecStore
+
+    client, name = bucket
+    (tmp_path / "catalog.yaml").write_text(SCENE_CATALOG)
+    (tmp_path / "pipeline.yaml").write_text(SCENE_PIPELINE)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "pipeline.yaml", "--no-progress"]) == 1  # broken fails, scene runs
+    assert main(["run", "pipeline.yaml", "--no-progress", "--workdir", f"s3://{name}/w"]) == 1
+    capsys.readouterr()
+    found = keys(client, name)
+    assert not [k for k in found if k.startswith("w/broken/")]  # nothing of the failed capture
+    for node in ("source", "stack", "search"):
+        local = xr.open_zarr(tmp_path / "work" / "scene" / f"{node}.zarr")
+        remote = xr.open_zarr(FsspecStore.from_url(f"s3://{name}/w/scene/{node}.zarr", read_only=True))
+        assert set(remote.variables) == set(local.variables)
+        for var in local.variables:
+            np.testing.assert_array_equal(remote[var].values, local[var].values)
+    rows = client.get_object(Bucket=name, Key="w/results.csv")["Body"].read().decode()
+    assert rows == (tmp_path / "work" / "results.csv").read_text()
+    search = xr.open_zarr(FsspecStore.from_url(f"s3://{name}/w/scene/search.zarr", read_only=True))
+    found_alpha = dict(zip(search["roi"].values.tolist(), search["alpha_refined"].values.tolist()))
+    assert found_alpha == pytest.approx({"near": 0.8, "far": -0.6}, abs=0.05)  # the scene's own α
