@@ -39,7 +39,7 @@ KNOWN_PLUGIN_CIRCLES = {frozenset(p) for p in [("decode", "decode_check"), ("dec
                                                ("refocus", "alpha_search")]}
 
 #: Module circles inside one plugin package that exist today, left to the plugin's owner.
-KNOWN_MODULE_CIRCLES = [["lfgraph_plugins.calibration.depth", "lfgraph_plugins.calibration.depth_evidence"]]
+KNOWN_MODULE_CIRCLES: list[list[str]] = []
 
 #: Private names imported from another package that exist today, left to the plugin's owner.
 KNOWN_PRIVATE_IMPORTS = {("lfgraph_plugins.decode_check.stage", "lfgraph_plugins.decode.stage._parse_grid")}

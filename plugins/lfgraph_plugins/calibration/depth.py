@@ -24,9 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-class DepthCalibrationError(ValueError):
-    """The sweep cannot determine α(z) (too few distances, NaN or non-monotonic α)."""
+from lfgraph_plugins.calibration.depth_evidence import DepthCalibrationError, check_alpha_changes
 
 
 @dataclass(frozen=True)
@@ -89,8 +87,6 @@ def fit_alpha_distance(z_mm: np.ndarray, alpha: np.ndarray, *, names: list[str] 
     if len(np.unique(z)) < need:
         raise DepthCalibrationError(f"{len(np.unique(z))} distinct distance(s) ({', '.join(names)}): fitting "
                                     f"α(z) = a − b/(z − z0) needs at least {need}")
-    from lfgraph_plugins.calibration.depth_evidence import check_alpha_changes
-
     check_alpha_changes(z, al, names)  # before curve_fit, which would fail naming neither
     order = np.argsort(z)
     steps = np.diff(al[order])

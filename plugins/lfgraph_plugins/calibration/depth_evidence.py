@@ -18,7 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfgraph_plugins.calibration.depth import DepthCalibrationError
+
+class DepthCalibrationError(ValueError):
+    """The sweep cannot determine α(z) (too few distances, NaN or non-monotonic α)."""
+
 
 #: Distances below ``range_mm[0] / UNIT_FACTOR`` are taken for a unit slip (metres for millimetres).
 UNIT_FACTOR = 100.0
