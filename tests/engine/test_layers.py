@@ -35,14 +35,13 @@ DEPRECATED = set(MOVED)
 
 #: Circles between plugin packages that exist today, left to the plugins' owners: a pair listed
 #: here may import each other; any other circle fails.
-KNOWN_PLUGIN_CIRCLES = {frozenset(p) for p in [("decode", "decode_check"), ("decode", "lytro"),
-                                               ("refocus", "alpha_search")]}
+KNOWN_PLUGIN_CIRCLES: set[frozenset[str]] = set()
 
 #: Module circles inside one plugin package that exist today, left to the plugin's owner.
 KNOWN_MODULE_CIRCLES: list[list[str]] = []
 
 #: Private names imported from another package that exist today, left to the plugin's owner.
-KNOWN_PRIVATE_IMPORTS = {("lfgraph_plugins.decode_check.stage", "lfgraph_plugins.decode.stage._parse_grid")}
+KNOWN_PRIVATE_IMPORTS: set[tuple[str, str]] = set()
 
 
 def module_name(path: Path) -> str:

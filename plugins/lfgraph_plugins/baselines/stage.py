@@ -23,7 +23,7 @@ from pydantic import Field, model_validator
 from lfgraph import Params, Stage
 from lfgraph.model import (IMAGE_DIMS, LF_DIMS, LF_VAR, WEIGHT_DIMS, WEIGHT_VAR, centre_view_index,
                            check_light_field, json_attr)
-from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
+from lfgraph_plugins.refocus.per_roi import per_roi_images, refined_alphas
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, slope_from_alpha
 from lfgraph_plugins.baselines.freq_grid import MIN_WEIGHT  # numpy only: kernels load when a filter runs
 

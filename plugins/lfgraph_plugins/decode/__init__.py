@@ -11,9 +11,9 @@ Kernels, one algorithm per module (all pure numpy / OpenCV):
 * :mod:`.contact` — :func:`contact_sheet` PNGs of the views;
 * :mod:`.synthetic` — synthetic lenslet images with known views (tests, benchmarks).
 
-Stage ``lenslet-decode`` (:mod:`.stage`) and reader ``lenslet-camera`` (:mod:`.camera`). This
-plugin also registers the decode checks of :mod:`lfgraph_plugins.decode_check` (stages
-``lenslet-naive-compare`` and ``contact-sheet``), which have no entry point of their own.
+Stage ``lenslet-decode`` (:mod:`.stage`) and reader ``lenslet-camera`` (:mod:`.camera`). The
+decode checks (stages ``lenslet-naive-compare`` and ``contact-sheet``) are the
+:mod:`lfgraph_plugins.decode_check` plugin, which builds on this one.
 
 Orientation and sign
 --------------------
@@ -55,11 +55,8 @@ def __getattr__(name):
 @hookimpl
 def lfgraph_register_stages(register):
     from lfgraph_plugins.decode.stage import LensletDecode
-    from lfgraph_plugins.decode_check.stage import ContactSheet, LensletNaiveCompare
 
     register(LensletDecode)
-    register(LensletNaiveCompare)  # lfgraph_plugins.decode_check has no entry point of its own
-    register(ContactSheet)
 
 
 @hookimpl

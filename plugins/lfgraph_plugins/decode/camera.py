@@ -18,7 +18,7 @@ Catalog example::
         pitch: 48.2
         n_views: 15
 
-The output is the raw dataset of :func:`lfgraph_plugins.lytro.generic.load_raw_image` (``raw``,
+The output is the raw dataset of :func:`lfgraph_plugins.readers.raw_images.load_raw_image` (``raw``,
 ``white``, ``dark`` with dims ``(row, col)``; attrs ``bayer_pattern``, ``black``, ``white``,
 ``bit_depth``) plus attrs ``lenslet_hint = {"kind", "pitch"[, "n_views"]}`` and, when ``grid`` is
 given, ``lenslet_grid`` (a :class:`~lfgraph_plugins.lenslet.grid_model.GridModel` dict).
@@ -40,7 +40,7 @@ from pydantic import Field
 from lfgraph import Params, Reader
 from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_RAW_DRIVER, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR,
                            json_attr)
-from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, Level, _parse_grid
+from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, Level, parse_grid
 
 
 def _path(ctx, value: str | None) -> Path | None:
@@ -76,7 +76,7 @@ class LensletCamera(Reader):
     patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 
     def run(self, inputs, params: LensletCameraParams, ctx):
-        from lfgraph_plugins.lytro.generic import load_raw_image
+        from lfgraph_plugins.readers.raw_images import load_raw_image
 
         ds = load_raw_image(
             _path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
@@ -89,7 +89,7 @@ class LensletCamera(Reader):
         ds.attrs[ATTR_RAW_DRIVER] = self.id
         ds.attrs[ATTR_CAMERA] = {"driver": self.id}
         if params.grid is not None:
-            ds.attrs[ATTR_GRID] = _parse_grid(params.grid, what=f"{ctx.capture}: args.grid").to_attrs()
+            ds.attrs[ATTR_GRID] = parse_grid(params.grid, what=f"{ctx.capture}: args.grid").to_attrs()
         return ds
 
     def source_files(self, params, ctx):

@@ -160,9 +160,9 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
     if grid_ds is not None:
         if ATTR_GRID not in grid_ds.attrs:
             raise ValueError(f"input 'grid': no {ATTR_GRID!r} attr (expected the output of stage lenslet-grid)")
-        return _parse_grid(grid_ds.attrs[ATTR_GRID], what="input 'grid'"), "input 'grid'"
+        return parse_grid(grid_ds.attrs[ATTR_GRID], what="input 'grid'"), "input 'grid'"
     if ATTR_GRID in raw_ds.attrs:
-        return _parse_grid(raw_ds.attrs[ATTR_GRID], what="input 'raw'"), "input 'raw' attrs"
+        return parse_grid(raw_ds.attrs[ATTR_GRID], what="input 'raw'"), "input 'raw' attrs"
     from lfgraph_plugins.lenslet.grid_cache import cached_estimate
 
     hint = dict(raw_ds.attrs.get(ATTR_LENSLET_HINT) or {})
@@ -177,7 +177,7 @@ def resolve_grid(raw_ds: xr.Dataset, grid_ds: xr.Dataset | None, *,
     return est.model, f"{'grid cache' if reused else 'estimated'} from {name!r}"
 
 
-def _parse_grid(attrs: Any, *, what: str) -> GridModel:
+def parse_grid(attrs: Any, *, what: str) -> GridModel:
     try:
         return GridModel.from_attrs(dict(attrs))
     except (KeyError, TypeError, ValueError) as exc:

@@ -10,11 +10,13 @@ Kernels (pure numpy / OpenCV, one algorithm per module):
 
 Stages (:mod:`.stage`): ``lenslet-naive-compare`` (inputs ``raw`` = the capture, ``lf`` = the
 ``lenslet-decode`` output) and ``contact-sheet`` (input ``lf``, optional ``compare`` and
-``search`` = an ``alpha-search`` output). This package has no entry point of its own: the
-``decode`` plugin registers its stages (``lfgraph_plugins.decode.lfgraph_register_stages``).
+``search`` = an ``alpha-search`` output), registered through this package's own ``lfgraph``
+entry point (``decode_check``), above the ``decode`` plugin whose kernels it reuses.
 """
 
 import importlib
+
+from lfgraph import hookimpl
 
 __all__ = ["compare_sharpness", "lenslet_means", "naive_lenslet_image", "relative_tenengrad", "sensor_image"]
 
@@ -27,3 +29,11 @@ def __getattr__(name):
     if name in _HOME:
         return getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+@hookimpl
+def lfgraph_register_stages(register):
+    from lfgraph_plugins.decode_check.stage import ContactSheet, LensletNaiveCompare
+
+    register(LensletNaiveCompare)
+    register(ContactSheet)

@@ -12,7 +12,7 @@ from lfgraph import Params, Stage
 from lfgraph.model import (ATTR_GRID, ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, DARK_VAR, IMAGE_DIMS,
                            RAW_VAR, WHITE_VAR, centre_view_index, json_attr, lf_arrays)
 from lfgraph.params import ROI
-from lfgraph_plugins.decode.stage import Level, _parse_grid
+from lfgraph_plugins.decode.stage import Level, parse_grid
 
 
 KINDS = ("central", "naive", "views_mean")
@@ -57,7 +57,7 @@ class LensletNaiveCompare(Stage):
             raise ValueError(f"input 'raw': no variable {RAW_VAR!r} (has {sorted(raw_ds.data_vars)})")
         if ATTR_GRID not in lf_ds.attrs:
             raise ValueError(f"input 'lf': no {ATTR_GRID!r} attr (expected the output of stage lenslet-decode)")
-        grid = _parse_grid(lf_ds.attrs[ATTR_GRID], what="input 'lf'")
+        grid = parse_grid(lf_ds.attrs[ATTR_GRID], what="input 'lf'")
         lf, weight, _, _ = lf_arrays(lf_ds)
         info = dict(lf_ds.attrs.get("decode") or {})
         ny, nx = lf.shape[2:4]

@@ -1,7 +1,7 @@
 """Kernel of the ``lytro-lfr`` reader: a Lytro capture (Illum ``.LFR`` / F01 raw ``.lfp``) as a
 raw dataset, optionally with its white image from a white-image database.
 
-Output (see :mod:`lfgraph_plugins.lytro.generic` for the shared raw-dataset attrs):
+Output (see :mod:`lfgraph_plugins.readers.raw_images` for the shared raw-dataset attrs):
 ``raw`` uint16 ``(row, col)`` unpacked from ``frame.imageRef`` with the packing, mosaic and
 levels of ``frame.metadataRef``; attrs add ``camera`` (make, model, firmware, serial),
 ``lens`` (zoomStep, focusStep, focalLength, fNumber), ``camera_metadata`` /
@@ -21,7 +21,7 @@ import xarray as xr
 from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVER, ATTR_RAW_LENSLET_HINT,
                            ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE_IMAGE, WHITE_VAR)
 from lfgraph_plugins.lytro.container import LytroContainer, LytroFormatError, read_container
-from lfgraph_plugins.lytro.generic import raw_dataset
+from lfgraph_plugins.readers.raw_images import raw_dataset
 from lfgraph_plugins.lytro.raw import _real, decode_payload, lookup
 from lfgraph_plugins.lytro.white_db import WhiteEntry, capture_keys, load_white_image, select_white_image
 

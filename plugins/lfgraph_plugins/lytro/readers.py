@@ -1,8 +1,8 @@
 """The readers (catalog drivers) of this package: thin :class:`lfgraph.Reader` wrappers.
 
 * ``lytro-lfr`` — :func:`lfgraph_plugins.lytro.capture.load_lfr`
-* ``raw-image`` — :func:`lfgraph_plugins.lytro.generic.load_raw_image`
-* ``rawpy`` — :func:`lfgraph_plugins.lytro.generic.load_rawpy`
+* ``raw-image`` — :func:`lfgraph_plugins.readers.raw_images.load_raw_image`
+* ``rawpy`` — :func:`lfgraph_plugins.readers.raw_images.load_rawpy`
 
 Relative paths in ``args`` are taken relative to the catalog's folder.
 """
@@ -19,7 +19,7 @@ from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
 from lfgraph.plugins.stage import read_magic
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
-from lfgraph_plugins.lytro.generic import load_raw_image, load_rawpy
+from lfgraph_plugins.readers.raw_images import load_raw_image, load_rawpy
 
 #: The first bytes of every Lytro LFP / LFR container.
 LFP_MAGIC = b"\x89LFP\r\n\x1a\n"

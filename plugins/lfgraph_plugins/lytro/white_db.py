@@ -29,6 +29,7 @@ import numpy as np
 from lfgraph.model import ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_WHITE_METADATA
 from lfgraph_plugins.lytro.caldata import read_member, scan_caldata
 from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, pack_raw, raw_format, unpack_raw
+from lfgraph_plugins.readers.raw_images import read_plain_image
 
 RAW_SUFFIXES = (".raw",)
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
@@ -218,29 +219,6 @@ def load_white_image(entry: WhiteEntry, *, shape: tuple[int, int] | None = None)
                 attrs[key] = entry.metadata[key]
     attrs[ATTR_RAW_WHITE_METADATA] = json.dumps(entry.metadata)
     return image, attrs
-
-
-def read_plain_image(path: str | Path) -> np.ndarray:
-    """Read a PNG / TIFF / JPEG as stored (2-D, or 3-D with channels last)."""
-    import cv2
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such file")
-    if path.suffix.lower() in (".tif", ".tiff"):
-        import tifffile
-
-        try:
-            image = tifffile.imread(path)
-        except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad file
-            raise ValueError(f"{path}: cannot decode TIFF ({exc})") from None
-    else:
-        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-        if image is None:
-            raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")
-        if image.ndim == 3 and image.shape[2] in (3, 4):  # OpenCV's BGR(A) → RGB
-            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB if image.shape[2] == 3 else cv2.COLOR_BGRA2RGB)
-    return np.ascontiguousarray(image)
 
 
 def write_white_image(folder: str | Path, name: str, *, image: np.ndarray, metadata: dict) -> Path:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from lfgraph import Stage
 from lfgraph.model import IMAGE_DIMS, lf_arrays
-from lfgraph_plugins.alpha_search.per_roi import per_roi_images, refined_alphas
+from lfgraph_plugins.refocus.per_roi import per_roi_images, refined_alphas
 
 
 class RefocusRois(Stage):

@@ -1,5 +1,8 @@
 """Raw datasets from generic cameras: plain lenslet images and LibRaw-readable raw files.
 
+(Moved from ``lfgraph_plugins.readers.raw_images``: nothing here is Lytro-specific, and the lenslet
+decoder's generic camera reads through it, so it sits below both.)
+
 Every raw reader of this package returns the same dataset shape (``lfgraph.model`` raw
 convention): variable ``raw`` with dims ``("row", "col")``, integers as stored, optional
 ``white`` / ``dark`` frames of the same dims, and attrs
@@ -24,7 +27,29 @@ import xarray as xr
 from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK,
                            ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVER, ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE,
                            ATTR_RAW_WHITE_BALANCE, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr)
-from lfgraph_plugins.lytro.white_db import read_plain_image
+
+def read_plain_image(path: str | Path) -> np.ndarray:
+    """Read a PNG / TIFF / JPEG as stored (2-D, or 3-D with channels last)."""
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    if path.suffix.lower() in (".tif", ".tiff"):
+        import tifffile
+
+        try:
+            image = tifffile.imread(path)
+        except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad file
+            raise ValueError(f"{path}: cannot decode TIFF ({exc})") from None
+    else:
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")
+        if image.ndim == 3 and image.shape[2] in (3, 4):  # OpenCV's BGR(A) → RGB
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB if image.shape[2] == 3 else cv2.COLOR_BGRA2RGB)
+    return np.ascontiguousarray(image)
+
 
 PATTERNS = ("RGGB", "GRBG", "GBRG", "BGGR")
 
