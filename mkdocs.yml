@@ -105,3 +105,4 @@ nav:
       - bench_synthetic_camera: benchmarks/bench_synthetic_camera.md
       - bench_vignetting: benchmarks/bench_vignetting.md
       - bench_vr_scene: benchmarks/bench_vr_scene.md
+      - check_bit_identical: benchmarks/check_bit_identical.md
