@@ -74,7 +74,7 @@ def build_capture(folder: Path) -> None:
     from lfgraph_plugins.decode.demosaic import bayer_masks
     from lfgraph_plugins.decode.resample import view_steps
     from lfgraph_plugins.decode.synthetic import nearest_lenslet
-    from lfgraph_plugins.lytro.raw import pack_10bit
+    from lfgraph_plugins.lytro.bitpack import pack_10bit
 
     grid = illum_grid()
     step_y, step_x = view_steps(grid, n_views=N_VIEWS)

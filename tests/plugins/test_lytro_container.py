@@ -15,7 +15,7 @@ from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.container import (LytroFormatError, read_container, sha1_ref, write_container,
                                              write_lfr)
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata, illum_private_metadata
-from lfgraph_plugins.lytro.raw import pack_10bit, unpack_10bit
+from lfgraph_plugins.lytro.bitpack import pack_10bit, unpack_10bit
 
 LFP = "lytro_lfp_containers_python-lfp-reader"
 
@@ -126,7 +126,7 @@ def test_sections_in_shuffled_order_still_resolve(tmp_path):
 
 
 def test_f01_layout_toc_first(tmp_path):
-    from lfgraph_plugins.lytro.raw import pack_12bit, unpack_12bit
+    from lfgraph_plugins.lytro.bitpack import pack_12bit, unpack_12bit
 
     img = np.random.default_rng(1).integers(0, 4096, (6, 8), dtype=np.uint16)
     md, raw = {"image": {"width": 8, "height": 6}}, pack_12bit(img)

@@ -10,8 +10,8 @@ import pytest
 
 from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata
-from lfgraph_plugins.lytro.raw import (bayer_pattern, pack_10bit, pack_raw, raw_format,
-                                       unpack_10bit, unpack_12bit, unpack_raw)
+from lfgraph_plugins.lytro.bitpack import pack_10bit, pack_raw, unpack_10bit, unpack_12bit, unpack_raw
+from lfgraph_plugins.lytro.raw import bayer_pattern, raw_format
 
 WHITE_TXT = ("lytro_illum_whiteimage_metadata_imageio", "lenslet_whiteimage.TXT")
 

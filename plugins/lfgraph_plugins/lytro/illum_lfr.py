@@ -22,7 +22,8 @@ import numpy as np
 
 from lfgraph_plugins.lytro.sections import (ILLUM_CONTENT_SECTIONS, ILLUM_TOC_SCHEMA, encode_payload,
                                             sha1_ref, write_container)
-from lfgraph_plugins.lytro.raw import pack_raw, raw_format, unpack_raw
+from lfgraph_plugins.lytro.bitpack import pack_raw, unpack_raw
+from lfgraph_plugins.lytro.raw import raw_format
 
 
 def write_lfr(path: str | Path, *, metadata: dict, raw, private_metadata: dict | None = None,

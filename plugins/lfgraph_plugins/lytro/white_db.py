@@ -28,7 +28,8 @@ import numpy as np
 
 from lfgraph.model import ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_WHITE_METADATA
 from lfgraph_plugins.lytro.caldata import read_member, scan_caldata
-from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, pack_raw, raw_format, unpack_raw
+from lfgraph_plugins.lytro.bitpack import pack_raw, unpack_raw
+from lfgraph_plugins.lytro.raw import RawFormat, frame_metadata, lookup, raw_format
 from lfgraph_plugins.readers.raw_images import read_plain_image
 
 RAW_SUFFIXES = (".raw",)

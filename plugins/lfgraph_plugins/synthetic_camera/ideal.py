@@ -89,7 +89,7 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
         out = np.empty(shape, np.float32)
     elif out.shape != shape or out.dtype != np.float32:
         raise ValueError(f"out must be float32 of shape {shape}, got {out.dtype} {out.shape}")
-    from lfgraph_plugins.synthetic_camera import kernels
+    from lfgraph_plugins.synthetic_camera import ideal_kernels, kernels
 
     my, mx = _decoded_centres(opt)
     g = opt.g
@@ -99,7 +99,7 @@ def ideal_light_field(camera: CameraParams, scene: SceneParams, *, out: np.ndarr
     d = np.array([opt.view_offset_raw(offs[i], offs[j]) for i, j in ij]).reshape(-1, 2) * opt.pix
     scene = pack_scene(planes, optics(camera))
     if len(scene.p):
-        ideal_views = kernels.ideal_views_general if kernels.is_general(scene.lens) else kernels.ideal_views
+        ideal_views = ideal_kernels.ideal_views_general if kernels.is_general(scene.lens) else ideal_kernels.ideal_views
         args = (*scene, cx, cy, np.ascontiguousarray(d[:, 1]), np.ascontiguousarray(d[:, 0]),
                 np.ascontiguousarray(mx * (1 - g)), np.ascontiguousarray(my * (1 - g)),
                 ij[:, 0].copy(), ij[:, 1].copy())
@@ -127,7 +127,7 @@ def ideal_weight(camera: CameraParams, *, grid: GridModel | None = None) -> np.n
     n = camera.decode.n_views
     my, mx = _decoded_centres(opt)
     offs = view_offsets(n)
-    from lfgraph_plugins.synthetic_camera.kernels import stop_weight
+    from lfgraph_plugins.synthetic_camera.sensor_kernels import stop_weight
 
     out = np.zeros((n * n,) + opt.decoded_shape, np.float32)
     # Voronoi cell of the lattice: |δ·a| ≤ |a|²/2 for the three neighbour vectors a (grid frame)

@@ -1,4 +1,6 @@
-"""Compiled (numba) kernels of the synthetic camera: ray shading and the sensor integration.
+"""Compiled (numba) kernels of the synthetic camera: ray shading and the sensor integration
+(the sensor's exposure and digitisation: :mod:`.sensor_kernels`; the ideal views:
+:mod:`.ideal_kernels`).
 
 One implementation of each step, used by the full-sensor render (:mod:`.render`) and by the
 ideal light field (:mod:`.ideal`, through :func:`.scene.shade`):
@@ -356,80 +358,3 @@ def render_band_general(r0, n_rows, width, sub, geo, chan_sites, skip, shade_sce
     """:func:`render_band` with :func:`ray_hit_general`."""
     _render_band(ray_hit_general, r0, n_rows, width, sub, geo, chan_sites, skip, shade_scene, p, b, has_rect, rect,
                  tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data, posed, pose, zmin, lens, e_scene, e_white)
-
-
-@numba.njit(**_JIT)
-def exposure_levels(irradiance, exposure, resp, chan_sites, row0, out):
-    """``out = float64(irradiance · exposure · resp[colour])`` (float32 products, as numpy did)."""
-    for i in range(irradiance.shape[0]):
-        r = (row0 + i) % 2
-        for j in range(irradiance.shape[1]):
-            out[i, j] = np.float64(irradiance[i, j] * exposure * resp[chan_sites[r, j % 2]])
-
-
-@numba.njit(**_JIT)
-def digital_numbers(level, scale, black, span, top, out):
-    """``out = uint16(clip(rint(black + span · level / scale), 0, top))`` (float64)."""
-    for i in range(level.shape[0]):
-        for j in range(level.shape[1]):
-            v = level[i, j]
-            if scale != 1.0:
-                v = v / scale
-            dn = np.rint(black + span * v)
-            out[i, j] = np.uint16(min(max(dn, 0.0), top))
-
-
-@numba.njit(**_JIT)
-def stop_weight(ddx_pix, ddy_pix, mx_tail, my_tail, lm2, out):
-    """``out[k] = 1 / (1 + (dx² + dy²) / lm2)²`` with ``dx = ddx_pix[k] + mx_tail`` (float64, then float32)."""
-    ny, nx = mx_tail.shape
-    for k in range(ddx_pix.shape[0]):
-        for y in range(ny):
-            for x in range(nx):
-                dx = ddx_pix[k] + mx_tail[y, x]
-                dy = ddy_pix[k] + my_tail[y, x]
-                q = 1.0 + (dx * dx + dy * dy) / lm2
-                out[k, y, x] = np.float32(1.0 / (q * q))
-
-
-@numba.njit(inline="always", **_JIT)
-def _ideal_views(hit, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
-    ny, nx = cx.shape
-    skip = np.zeros(p.shape[0], np.bool_)
-    for t in range(t0, t1):
-        k, y = t // ny, t % ny
-        i, j = view_i[k], view_j[k]
-        for x in range(nx):
-            dx = np.float32(ddx_pix[k] + mx_tail[y, x])
-            dy = np.float32(ddy_pix[k] + my_tail[y, x])
-            h, xw, yw = hit(p, b, has_rect, rect, posed, pose, zmin, lens, cx[y, x], cy[y, x], dx, dy, skip)
-            for c in range(3):
-                if h < 0:
-                    out[i, j, y, x, c] = 0
-                else:
-                    out[i, j, y, x, c] = texture_sample(tex_data, tex_off[h], tex_h[h], tex_w[h], tex_x0[h],
-                                                        tex_y0[h], tex_texel[h], xw, yw, c)
-
-
-@numba.njit(**_JIT)
-def ideal_views(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
-    """RGB radiance of views ``(view_i[k], view_j[k])`` into ``out[i, j, y, x, :]``, image rows ``t0 … t1 − 1``.
-
-    Row ``t`` is row ``t % ny`` of view ``t // ny``. The ray of decoded pixel ``(y, x)`` in view
-    ``k`` has lenslet centre ``(cx, cy)[y, x]`` (float32) and offset
-    ``δ = float32(ddx_pix[k] + mx_tail[y, x])`` (likewise ``y``). Serial (``nogil``): the caller
-    runs bands of rows on a thread pool (:func:`.ideal.ideal_light_field`). Planar scenes;
-    :func:`ideal_views_general` otherwise.
-    """
-    _ideal_views(ray_hit_planar, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out)
-
-
-@numba.njit(**_JIT)
-def ideal_views_general(p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                        posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out):
-    """:func:`ideal_views` with :func:`ray_hit_general`."""
-    _ideal_views(ray_hit_general, p, b, has_rect, rect, tex_off, tex_h, tex_w, tex_x0, tex_y0, tex_texel, tex_data,
-                 posed, pose, zmin, lens, cx, cy, ddx_pix, ddy_pix, mx_tail, my_tail, view_i, view_j, t0, t1, out)

@@ -178,7 +178,7 @@ def to_digital(camera: CameraParams, irradiance: np.ndarray, *, exposure: float,
     """
     if int(seed) < 0:
         raise ValueError(f"seed must be ≥ 0, got {seed}")
-    from lfgraph_plugins.synthetic_camera.kernels import digital_numbers, exposure_levels
+    from lfgraph_plugins.synthetic_camera.sensor_kernels import digital_numbers, exposure_levels
 
     resp = np.asarray(camera.channel_response, np.float32)
     sites = np.asarray(BAYER_SITES[camera.bayer], np.int64)
