@@ -23,8 +23,8 @@ from lfgraph.store.ownership import NotOwned
 from lfgraph.store.remote import check_remote_store, is_remote_complete, open_remote_store, write_remote_store
 from lfgraph.store.stores import open_store, write_store
 
-pytest.importorskip("s3fs", reason="s3fs is in the test extra: pip install -e '.[test]'")
-moto_server = pytest.importorskip("moto.server", reason="moto[server] is in the test extra")
+import moto.server as moto_server  # noqa: E402  (moto[server] and s3fs are in the test extra: never skipped)
+import s3fs  # noqa: E402,F401
 
 PROVENANCE = {"lfgraph:fingerprint": "f1", "lfgraph:stage": "toy"}
 

@@ -16,8 +16,8 @@ import xarray as xr
 from lfgraph.cli import main
 from lfgraph.store.integrity import MARKER
 
-pytest.importorskip("s3fs", reason="s3fs is in the test extra: pip install -e '.[test]'")
-moto_server = pytest.importorskip("moto.server", reason="moto[server] is in the test extra")
+import moto.server as moto_server  # noqa: E402  (moto[server] and s3fs are in the test extra: never skipped)
+import s3fs  # noqa: E402,F401
 
 NODES = ("source", "scaled", "mean")
 
