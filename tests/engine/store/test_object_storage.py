@@ -9,7 +9,6 @@ objects the S3 server itself lists (boto3, not fsspec).
 from __future__ import annotations
 
 import json
-import socket
 
 import numpy as np
 import pytest
@@ -23,37 +22,9 @@ from lfgraph.store.ownership import NotOwned
 from lfgraph.store.remote import check_remote_store, is_remote_complete, open_remote_store, write_remote_store
 from lfgraph.store.stores import open_store, write_store
 
-import moto.server as moto_server  # noqa: E402  (moto[server] and s3fs are in the test extra: never skipped)
-import s3fs  # noqa: E402,F401
+import s3fs  # noqa: F401  (s3fs and moto[server] are in the test extra: never skipped; the server: conftest.py)
 
 PROVENANCE = {"lfgraph:fingerprint": "f1", "lfgraph:stage": "toy"}
-
-
-@pytest.fixture(scope="module")
-def s3_endpoint():
-    """moto's standalone S3 server on 127.0.0.1 and a free port (no internet, no real keys)."""
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    server = moto_server.ThreadedMotoServer(ip_address="127.0.0.1", port=port, verbose=False)
-    server.start()
-    yield f"http://127.0.0.1:{port}"
-    server.stop()
-
-
-@pytest.fixture
-def s3(s3_endpoint, monkeypatch):
-    """The standard AWS_* environment pointing at the server, and a fresh bucket."""
-    import boto3
-
-    for name, value in {"AWS_ENDPOINT_URL": s3_endpoint, "AWS_ACCESS_KEY_ID": "testing",
-                        "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
-        monkeypatch.setenv(name, value)
-    client = boto3.client("s3")
-    bucket = f"lfgraph-{np.random.default_rng().integers(1 << 40):x}"
-    client.create_bucket(Bucket=bucket)
-    return client, bucket
-
 
 def light_field(seed: int = 3) -> xr.Dataset:
     rng = np.random.default_rng(seed)

@@ -7,7 +7,6 @@ stores read with plain ``xarray.open_zarr``), and the objects the S3 server list
 from __future__ import annotations
 
 import json
-import socket
 
 import numpy as np
 import pytest
@@ -16,35 +15,15 @@ import xarray as xr
 from lfgraph.cli import main
 from lfgraph.store.integrity import MARKER
 
-import moto.server as moto_server  # noqa: E402  (moto[server] and s3fs are in the test extra: never skipped)
-import s3fs  # noqa: E402,F401
+import s3fs  # noqa: F401  (s3fs and moto[server] are in the test extra: never skipped; the server: conftest.py)
 
 NODES = ("source", "scaled", "mean")
 
 
-@pytest.fixture(scope="module")
-def s3_endpoint():
-    """moto's standalone S3 server on 127.0.0.1 and a free port."""
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    server = moto_server.ThreadedMotoServer(ip_address="127.0.0.1", port=port, verbose=False)
-    server.start()
-    yield f"http://127.0.0.1:{port}"
-    server.stop()
-
-
 @pytest.fixture
-def bucket(s3_endpoint, monkeypatch):
-    import boto3
-
-    for name, value in {"AWS_ENDPOINT_URL": s3_endpoint, "AWS_ACCESS_KEY_ID": "testing",
-                        "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
-        monkeypatch.setenv(name, value)
-    client = boto3.client("s3")
-    name = f"lfgraph-run-{np.random.default_rng().integers(1 << 40):x}"
-    client.create_bucket(Bucket=name)
-    return client, name
+def bucket(s3):
+    """A fresh bucket on the conftest's moto server: ``(client, name)``."""
+    return s3
 
 
 def keys(client, bucket) -> set[str]:
