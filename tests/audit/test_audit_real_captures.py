@@ -98,6 +98,6 @@ def test_epinet_vignetting_correction_moves_every_corrected_view_towards_the_cen
     # which views count as dim is the input's property (its own means), not the gain's result
     np.testing.assert_array_equal(dehazed, before < params.threshold)
     # (after ≈ 1 is what gain matching sets by construction: the fidelity of the correction is
-    # measured against a known fall-off in tests/plugins/test_aberration.py)
+    # measured against a known fall-off in tests/plugins/aberration/test_aberration.py)
     np.testing.assert_array_equal(out["lf"].values[~dehazed], lf["lf"].values[~dehazed])  # the others untouched
     assert np.all(np.abs(after[corners] - 1) <= 0.10)

@@ -4,7 +4,7 @@ Pattern names give the colours of the **top-left 2×2 block** of the sensor, row
 means pixel (0, 0) is green, (0, 1) red, (1, 0) blue and (1, 1) green. OpenCV names its
 ``COLOR_Bayer??2RGB`` codes after the second and third pixel of the *second* row instead, which
 swaps the pattern's name; :data:`OPENCV_CODES` holds the right code for each pattern (checked by
-``tests/plugins/test_decode.py`` on synthetic mosaics).
+``tests/plugins/decode/test_decode.py`` on synthetic mosaics).
 
 OpenCV demosaics integer images only; float input in [0, 1] is quantised to 16 bits (as
 LFToolbox does before MATLAB's ``demosaic``) and the result is returned as float32 in [0, 1].

@@ -23,7 +23,7 @@ fronto-parallel scene — the demo's — never compiles the general path.
 The arithmetic is that of the earlier numpy formulation, operation for operation, in the same
 precision (float32 geometry; float64 bilinear weights; sub-sample sums in numpy's order:
 sequential below 8 terms, 8 pairwise accumulators from 8 on), so the raw and white images are
-bit-identical to it (``tests/plugins/test_synthetic_camera.py`` pins their hashes). Keep it
+bit-identical to it (``tests/plugins/synthetic_camera/test_synthetic_camera.py`` pins their hashes). Keep it
 so when extending: every constant is a float32 argument (a bare ``1.0`` would promote the
 expression to float64), and no ``fastmath`` (it would fuse multiply-adds).
 

@@ -3,17 +3,13 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from lfgraph.model import view_offsets
 from lfgraph_plugins.refocus.shift_sum import focal_stack
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/plugins: the shared reference
-from shift_sum_reference import shift_sum  # noqa: E402
+from shift_sum_reference import shift_sum  # tests/: on sys.path through its conftest.py
 
 #: α of the paper's grid ends, the centre and fractional steps (every view shifts by a non-integer).
 ALPHAS = np.array([-2.0, -1.37, -0.21, 0.0, 0.5, 1.13, 1.99])

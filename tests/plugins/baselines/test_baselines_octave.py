@@ -16,7 +16,7 @@ import pytest
 from lfgraph_plugins.baselines.filt4d import filt4d_fft
 from lfgraph_plugins.baselines.freq_filters import build_2d_fan, build_hypercone, build_hyperfan, build_plane
 
-FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "lftoolbox" / "lftoolbox_octave.npz"
+FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "lftoolbox" / "lftoolbox_octave.npz"
 H_TOL = 1e-6
 OUT_TOL = 2e-6
 

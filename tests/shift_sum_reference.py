@@ -1,7 +1,7 @@
-"""Test helper shared by the reader tests: an independent bilinear refocus of a ROI.
+"""Test helper shared by the reader, scene and refocus tests: an independent bilinear refocus of a ROI.
 
-Not a test module (pytest collects ``test_*.py`` only); the test modules of this folder import
-it by name, as pytest puts their folder on ``sys.path``.
+Not a test module (pytest collects ``test_*.py`` only); test modules import it by name, as
+``tests/conftest.py`` puts this folder on ``sys.path`` (like ``browser.py`` and ``truth.py``).
 """
 
 from __future__ import annotations

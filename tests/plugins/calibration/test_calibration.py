@@ -209,7 +209,7 @@ def test_the_shipped_pipelines_hand_each_stage_the_metadata_it_reads():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         registry = load_plugins().registry
-    root = Path(__file__).resolve().parents[2] / "pipelines"
+    root = Path(__file__).resolve().parents[3] / "pipelines"
     plan = compile_pipeline(root / "calibration.yaml", registry)
     assert plan.tasks[("calib-pose-01", "corners")].context.metadata["board"] == {"pattern": [8, 6], "square_mm": 6.5}
     assert plan.tasks[("_groups/f01", "f01-vs-lftoolbox")].context.member_metadata["f01-raw10"]["lftoolbox_pose"] == "raw10"

@@ -19,7 +19,7 @@ from lfgraph.testing import shared_data
 from lfgraph_plugins.readers.stage import Hci4dReader, ViewFolderReader
 from lfgraph_plugins.views.orientation_stage import CheckOrientation, OrientationWarning
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 CATALOG = yaml.safe_load((ROOT / "data-catalog.yaml").read_text())["sources"]
 CTX = StageContext(capture="cap", node="check")
 F01_OLD_PATTERN = "IMG_0001_{frame:03d}_{row:02d}_{col:02d}.png"  # the entry before the fix
@@ -109,9 +109,6 @@ def test_f01_alpha_search_puts_the_flowers_before_the_foliage_with_the_fixed_ent
     phase correlation, tests/truth.py: 0.609, 0.613 < 0.631, 0.642). With the old pattern the
     upper flower comes out at −0.57: views loaded transposed give a meaningless α.
     """
-    import sys
-
-    sys.path.insert(0, str(ROOT / "tests"))
     from truth import measured_disparity
 
     from lfgraph_plugins.alpha_search.stage import AlphaSearch
