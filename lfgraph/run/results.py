@@ -4,7 +4,8 @@ The engine knows no stage: it asks each node's stage for its table (:meth:`lfgra
 by default the convention of :func:`lfgraph.plugins.stage.roi_table`) and joins the tables on (capture,
 ROI). ``results.csv`` has one row per capture and ROI — a capture without any ROI figure gets
 one row with an empty ``roi`` — with the columns ``capture, roi, status`` first; ``status`` is
-``ok`` or names the failed / skipped nodes. NaN is written as an empty cell.
+``ok`` or names the failed / skipped nodes. The group nodes' rows follow, ``_groups/{group}`` in
+the ``capture`` column. NaN is written as an empty cell.
 """
 
 from __future__ import annotations
@@ -23,7 +24,14 @@ FIXED_COLUMNS = ("capture", "roi", "status")
 
 
 def gather_rows(plan, results) -> list[dict[str, Any]]:
-    """Rows of ``results.csv``: one per capture × ROI, joined over the plan's nodes.
+    """Rows of ``results.csv``: one per capture × ROI, joined over the plan's nodes, then one per
+    group × ROI of the group nodes.
+
+    A group's rows carry ``_groups/{group}`` in the ``capture`` column — the folder of its stores
+    (``{workdir}/{capture}/{node}.zarr`` holds for both kinds of row) — and come after every
+    capture's, so a reader of the capture rows sees them as before. Their ``roi`` is whatever the
+    group stage's table names (a pose, a member capture …); their ``status`` names the failed or
+    skipped group nodes.
 
     Parameters
     ----------
@@ -39,36 +47,41 @@ def gather_rows(plan, results) -> list[dict[str, Any]]:
     """
     by_key = {(r.capture, r.node): r for r in results}
     rows: list[dict[str, Any]] = []
-    for capture in plan.captures:
-        bad = [by_key[(capture, n)] for n in plan.node_order
-               if (capture, n) in by_key and by_key[(capture, n)].status not in SUCCEEDED]
-        status = "ok" if not bad else "; ".join(f"{r.node} {r.status}: {r.error}" for r in bad)
-        per_roi: dict[str, dict[str, Any]] = {}
-        problems: list[str] = []
-        for node in plan.node_order:
-            result = by_key.get((capture, node))
-            if result is None or result.status not in SUCCEEDED:
-                continue
-            task = plan.tasks[(capture, node)]
-            if not task.persist:  # no store: the figures came with the result (none if not computed)
-                if isinstance(result.table, str):
-                    problems.append(result.table)
-                table = result.table if isinstance(result.table, dict) else {}
-            else:
-                try:
-                    table = task.stage.table(open_unchunked(task.store), task.context)
-                except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
-                    problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
-                    continue
-            for roi, cols in (table or {}).items():
-                per_roi.setdefault(str(roi), {}).update({f"{node}.{k}": v for k, v in cols.items()})
-        if problems:
-            status = "; ".join(([] if status == "ok" else [status]) + problems)
-        if not per_roi:
-            rows.append({"capture": capture, "roi": "", "status": status})
-        for roi, cols in per_roi.items():
-            rows.append({"capture": capture, "roi": roi, "status": status, **cols})
+    # the captures (in the plan's order), then the groups' keys (``_groups/NAME``) of the group nodes
+    for capture in dict.fromkeys([*plan.captures, *(c for c, _ in plan.tasks)]):
+        rows += _rows_of(plan, by_key, capture)
     return rows
+
+
+def _rows_of(plan, by_key: dict, capture: str) -> list[dict[str, Any]]:
+    """The rows of one capture (or group key ``_groups/NAME``): one per ROI of its nodes' tables."""
+    nodes = [n for n in plan.node_order if (capture, n) in by_key]
+    bad = [by_key[(capture, n)] for n in nodes if by_key[(capture, n)].status not in SUCCEEDED]
+    status = "ok" if not bad else "; ".join(f"{r.node} {r.status}: {r.error}" for r in bad)
+    per_roi: dict[str, dict[str, Any]] = {}
+    problems: list[str] = []
+    for node in nodes:
+        result = by_key[(capture, node)]
+        if result.status not in SUCCEEDED:
+            continue
+        task = plan.tasks[(capture, node)]
+        if not task.persist:  # no store: the figures came with the result (none if not computed)
+            if isinstance(result.table, str):
+                problems.append(result.table)
+            table = result.table if isinstance(result.table, dict) else {}
+        else:
+            try:
+                table = task.stage.table(open_unchunked(task.store), task.context)
+            except Exception as exc:  # noqa: BLE001 - a table must never break the run's exit
+                problems.append(f"{node} table failed: {type(exc).__name__}: {exc}")
+                continue
+        for roi, cols in (table or {}).items():
+            per_roi.setdefault(str(roi), {}).update({f"{node}.{k}": v for k, v in cols.items()})
+    if problems:
+        status = "; ".join(([] if status == "ok" else [status]) + problems)
+    if not per_roi:
+        return [{"capture": capture, "roi": "", "status": status}]
+    return [{"capture": capture, "roi": roi, "status": status, **cols} for roi, cols in per_roi.items()]
 
 
 def open_unchunked(path: Path):
