@@ -191,6 +191,7 @@ def baseline_decode(raw, white, grid):
 
 def run_one(method: str, folder: Path, result: Path) -> None:
     from lfgraph_plugins.decode import decode_lenslet
+    from lfgraph_plugins.decode.models import LensletGeometry, RawLevels
 
     t0, c0 = time.perf_counter(), time.process_time()
     raw, white = read_capture(folder)
@@ -198,8 +199,8 @@ def run_one(method: str, folder: Path, result: Path) -> None:
     grid = illum_grid()
     t0, c1 = time.perf_counter(), time.process_time()
     if method == "lfgraph":
-        lf, weight, info = decode_lenslet(raw, grid=grid, white=white, bayer="GRBG", black_level=BLACK, white_level=WHITE,
-                                          n_views=N_VIEWS)
+        lf, weight, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=N_VIEWS), white=white,
+                                          levels=RawLevels(bayer="GRBG", black_level=BLACK, white_level=WHITE))
         steps = {k: v for k, v in info["seconds"].items() if k != "total"}
     else:
         lf, steps = baseline_decode(raw, white, grid)

@@ -83,3 +83,47 @@ def install() -> None:
         sys.modules[old] = alias
         parent, _, child = old.rpartition(".")
         setattr(sys.modules[parent], child, alias)
+
+
+def models_from_keywords(keywords: dict[str, Any], models: tuple[Any, ...], *, what: str, instead: str,
+                         stacklevel: int = 3) -> tuple[Any, ...]:
+    """Frozen dataclasses built from a function's old flat keywords, with a ``DeprecationWarning``.
+
+    For a function whose loose keyword parameters were grouped into models: each keyword goes to
+    the model with a field of that name.
+
+    Parameters
+    ----------
+    keywords : dict
+        The old keywords as passed (each a field name of one of ``models``).
+    models : tuple
+        Per model, its class (built from the keywords it takes) or a default instance (copied
+        with ``dataclasses.replace`` and the keywords it takes).
+    what, instead : str
+        The function's name, and the new call form, for the messages.
+    stacklevel : int
+        Of the warning (3: the caller of the function that calls this).
+
+    Returns
+    -------
+    tuple
+        One instance per entry of ``models``, in order.
+
+    Raises
+    ------
+    TypeError
+        On a keyword that is no field of any model.
+    """
+    import dataclasses
+
+    names = [{f.name for f in dataclasses.fields(m)} for m in models]
+    unknown = sorted(set(keywords).difference(*names))
+    if unknown:
+        raise TypeError(f"{what}() got unexpected keyword argument(s) {', '.join(unknown)}")
+    warnings.warn(f"{what}() with the flat keywords {', '.join(sorted(keywords))} is deprecated (they go in the next "
+                  f"release): pass {instead}", DeprecationWarning, stacklevel=stacklevel)
+    built = []
+    for model, fields in zip(models, names):
+        given = {k: v for k, v in keywords.items() if k in fields}
+        built.append(model(**given) if isinstance(model, type) else dataclasses.replace(model, **given))
+    return tuple(built)

@@ -7,7 +7,8 @@ Kernels, one algorithm per module (all pure numpy / OpenCV):
 * :mod:`.resample` — rotation + scale so lenslet centres fall on an integer grid (one remap);
 * :mod:`.slice` — lenslet mosaic → views, circular aperture mask;
 * :mod:`.dehex` — hexagonal row shift and pixel squaring by 1-D interpolation along rows;
-* :mod:`.pipeline` — :func:`decode_lenslet`, the composition with per-step timings;
+* :mod:`.pipeline` — :func:`decode_lenslet`, the composition with per-step timings, told by the
+  frozen models of :mod:`.models` (``LensletGeometry``, ``RawLevels``, ``DecodeOptions``);
 * :mod:`.contact` — :func:`contact_sheet` PNGs of the views;
 * :mod:`.synthetic` — synthetic lenslet images with known views (tests, benchmarks).
 
@@ -36,7 +37,7 @@ at ``(y + α·u, x + α·v)``, in output pixels):
 
 from lfgraph import hookimpl
 
-__all__ = ["contact_sheet", "decode_lenslet"]
+__all__ = ["DecodeOptions", "LensletGeometry", "RawLevels", "contact_sheet", "decode_lenslet"]
 
 
 def __getattr__(name):
@@ -49,6 +50,10 @@ def __getattr__(name):
         from lfgraph_plugins.decode.pipeline import decode_lenslet
 
         return decode_lenslet
+    if name in ("DecodeOptions", "LensletGeometry", "RawLevels"):
+        from lfgraph_plugins.decode import models
+
+        return getattr(models, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

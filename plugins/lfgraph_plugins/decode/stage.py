@@ -58,6 +58,7 @@ class LensletDecode(Stage):
     def run(self, inputs: Mapping[str, xr.Dataset], params: LensletDecodeParams, ctx) -> xr.Dataset:
         from lfgraph_plugins.decode.contact import contact_sheet  # kernels load when the stage runs
         from lfgraph_plugins.decode.demosaic import normalise_pattern
+        from lfgraph_plugins.decode.models import DecodeOptions, LensletGeometry, RawLevels
         from lfgraph_plugins.decode.pipeline import decode_lenslet
 
         raw_ds = inputs["raw"]
@@ -82,11 +83,11 @@ class LensletDecode(Stage):
         white_levels = ((wattrs[ATTR_RAW_BLACK], wattrs[ATTR_RAW_WHITE])
                         if ATTR_RAW_BLACK in wattrs and ATTR_RAW_WHITE in wattrs else None)
         lf, weight, info = decode_lenslet(
-            raw, grid=grid, white=white, dark=dark, bayer=bayer, black_level=black, white_level=wlevel,
-            white_levels=white_levels,
-            n_views=n_views, view_step=params.view_step, aperture_radius=radius,
-            white_floor=params.white_floor, gain=params.gain, devignetting=params.devignette,
-            interpolation=params.interpolation, edge_aware_demosaic=params.edge_aware_demosaic,
+            raw, white=white, dark=dark,
+            geometry=LensletGeometry(grid=grid, n_views=n_views, view_step=params.view_step, aperture_radius=radius),
+            levels=RawLevels(bayer=bayer, black_level=black, white_level=wlevel, white_levels=white_levels),
+            options=DecodeOptions(white_floor=params.white_floor, gain=params.gain, devignetting=params.devignette,
+                                  interpolation=params.interpolation, edge_aware_demosaic=params.edge_aware_demosaic),
         )
         info["grid_source"] = grid_source
         info["n_views_source"] = n_views_source

@@ -48,7 +48,7 @@ class LensletNaiveCompare(Stage):
     def run(self, inputs, params: NaiveCompareParams, ctx) -> xr.Dataset:
         # kernels load when the stage runs
         from lfgraph_plugins.decode.dehex import output_width
-        from lfgraph_plugins.decode.pipeline import needs_squaring
+        from lfgraph_plugins.decode.models import needs_squaring
         from lfgraph_plugins.decode_check.compare import compare_sharpness, default_region, views_mean
         from lfgraph_plugins.decode_check.naive import naive_lenslet_image, sensor_image
 

@@ -114,7 +114,7 @@ def predicted_shape(grid, *, n_views: int, bayer: str, raw_ndim: int = 2) -> tup
     """``(u, v, y, x, channel)`` of the light field ``lenslet-decode`` makes from this grid."""
     from lfgraph_plugins.decode.dehex import output_width
     from lfgraph_plugins.decode.demosaic import normalise_pattern
-    from lfgraph_plugins.decode.pipeline import needs_squaring
+    from lfgraph_plugins.decode.models import needs_squaring
 
     x_scale = grid.pitch_x / grid.pitch_y
     n_x = output_width(grid.n_cols, x_scale=x_scale) if needs_squaring(grid, x_scale=x_scale) else grid.n_cols

@@ -24,6 +24,7 @@ from lfgraph_plugins.decode import contact_sheet, decode_lenslet
 from lfgraph_plugins.decode.dehex import dehex, output_width
 from lfgraph_plugins.decode.demosaic import PATTERNS, demosaic, mosaic_rgb, normalise_pattern
 from lfgraph_plugins.decode.devignette import devignette, normalise_levels, white_weight
+from lfgraph_plugins.decode.models import DecodeOptions, LensletGeometry, RawLevels
 from lfgraph_plugins.decode.resample import resample_lenslets, view_steps
 from lfgraph_plugins.decode.slice import aperture_mask, slice_lenslets
 from lfgraph_plugins.decode.synthetic import render_lenslet_image
@@ -308,7 +309,7 @@ def test_decode_returns_known_views(kind):
     spatial = lambda lx, ly: 0.6 + 0.002 * lx + 0.0015 * ly  # noqa: E731
     raw = render_lenslet_image(grid, shape=raw_shape(grid), steps=steps, radius=grid.pitch_x * 0.6,
                                fn=lambda u, v, lx, ly: view(u, v) * spatial(lx, ly))
-    lf, w, info = decode_lenslet(raw, grid=grid, n_views=n, white_level=1.0)
+    lf, w, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), levels=RawLevels(white_level=1.0))
     hexagonal = grid.kind == "hex"
     out_pitch = grid.pitch_y if hexagonal else grid.pitch_x
     assert lf.shape[:3] == (n, n, grid.n_rows) and lf.shape[4] == 1
@@ -331,14 +332,32 @@ def test_decode_rejects_bad_inputs():
     grid = square_grid(n_rows=3, n_cols=3)
     raw = np.zeros(raw_shape(grid), np.uint16)
     with pytest.raises(ValueError, match=r"white image shape \(4, 4\) does not match the raw"):
-        decode_lenslet(raw, grid=grid, white=np.zeros((4, 4)))
+        decode_lenslet(raw, geometry=LensletGeometry(grid), white=np.zeros((4, 4)))
     with pytest.raises(ValueError, match="already RGB"):
-        decode_lenslet(np.zeros(raw.shape + (3,)), grid=grid, bayer="GRBG")
+        decode_lenslet(np.zeros(raw.shape + (3,)), geometry=LensletGeometry(grid), levels=RawLevels(bayer="GRBG"))
     with pytest.raises(ValueError, match="n_views must be ≥ 1"):
-        decode_lenslet(raw, grid=grid, n_views=0)
+        LensletGeometry(grid, n_views=0)
     # an odd-sized Bayer raw is cropped to keep the 2×2 phase, not rejected
-    lf, _, _ = decode_lenslet(np.zeros((raw.shape[0] + 1, raw.shape[1] + 1), np.uint16), grid=grid, bayer="RGGB", n_views=5)
+    lf, _, _ = decode_lenslet(np.zeros((raw.shape[0] + 1, raw.shape[1] + 1), np.uint16), geometry=LensletGeometry(grid, n_views=5),
+                              levels=RawLevels(bayer="RGGB"))
     assert lf.shape == (5, 5, 3, 3, 3)
+
+
+def test_decode_old_flat_keywords_still_work_with_a_warning():
+    grid = hex_grid(n_rows=6, n_cols=8)
+    raw = np.random.default_rng(1).integers(0, 1024, raw_shape(grid), dtype=np.uint16)
+    raw = raw[: raw.shape[0] // 2 * 2, : raw.shape[1] // 2 * 2]
+    with pytest.warns(DeprecationWarning, match=r"decode_lenslet\(\) with the flat keywords band_rows, bayer, gain, grid, n_views, white_level is deprecated"):
+        old = decode_lenslet(raw, grid=grid, n_views=5, bayer="GRBG", white_level=1023, gain=2.0, band_rows=2)
+    new = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=5),
+                         levels=RawLevels(bayer="GRBG", white_level=1023), options=DecodeOptions(gain=2.0, band_rows=2))
+    assert np.array_equal(old[0], new[0]) and np.array_equal(old[1], new[1]) and old[2]["gain"] == 2.0
+    with pytest.raises(TypeError, match="not both"):
+        decode_lenslet(raw, geometry=LensletGeometry(grid), n_views=5)
+    with pytest.raises(TypeError, match="unexpected keyword argument.*n_view\\b"):
+        decode_lenslet(raw, grid=grid, n_view=5)
+    with pytest.raises(TypeError, match="needs geometry"):
+        decode_lenslet(raw)
 
 
 def test_decode_bayer_known_colour_views():
@@ -354,7 +373,7 @@ def test_decode_bayer_known_colour_views():
     rgb = np.stack([render_lenslet_image(grid, shape=raw_shape(grid), steps=steps, fn=channel(k), radius=grid.pitch_x * 0.6)
                     for k in range(3)], axis=-1)
     raw = np.round(mosaic_rgb(rgb, pattern="GRBG") * 1023).astype(np.uint16)
-    lf, w, info = decode_lenslet(raw, grid=grid, n_views=n, bayer="GRBG", white_level=1023)
+    lf, w, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), levels=RawLevels(bayer="GRBG", white_level=1023))
     assert lf.shape[-1] == 3 and info["bayer"] == "GRBG" and "demosaic" in info["steps"]
     o = view_offsets(n)
     expect = base + slopes * (o[:, None, None] - 0.5 * o[None, :, None])  # (u, v, channel)
@@ -376,7 +395,7 @@ def test_synthetic_parallax_gives_the_disparity_as_alpha(tmp_path):
 
     raw = render_lenslet_image(grid, shape=raw_shape(grid), steps=steps, radius=grid.pitch_x * 0.6,
                                fn=lambda u, v, lx, ly: texture(ly / p_out - d * u, lx / p_out - d * v))
-    lf, w, _ = decode_lenslet(raw, grid=grid, n_views=n, white_level=1.0)
+    lf, w, _ = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), levels=RawLevels(white_level=1.0))
     sheet(lf, tmp_path, "synthetic_parallax.png")
     o = view_offsets(n)
     ny, nx = lf.shape[2:4]
@@ -513,7 +532,8 @@ def test_real_letters_square_grid_decode(tmp_path):
     assert grid.pitch_x == pytest.approx(48.2, rel=0.01)  # plenoptomos' calibration: 48.2 px
     n = 15
     # the left of the page is brighter than the white image: gain "auto" keeps it unclipped
-    lf, w, info = decode_lenslet(raw, grid=grid, white=white, dark=dark, n_views=n, gain="auto")
+    lf, w, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), white=white, dark=dark,
+                                 options=DecodeOptions(gain="auto"))
     sheet(lf, tmp_path, "letters_views.png")
     assert info["gain"] < 1 and lf.max() < 1
     assert lf.shape == (n, n, grid.n_rows, grid.n_cols, 1) and info["devignetted"]
@@ -547,7 +567,8 @@ def test_real_microscopy_decode(tmp_path, name):
     pitch = {"GUVExperim1": 100 / 6.5, "seaurchin": 17.2}[name]
     grid = square_grid_of(white, pitch=pitch)
     n = 15
-    lf, w, info = decode_lenslet(raw, grid=grid, white=white, dark=dark, n_views=n, gain="auto")
+    lf, w, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), white=white, dark=dark,
+                                 options=DecodeOptions(gain="auto"))
     sheet(lf, tmp_path, f"{name}_views.png")
     assert 0 <= lf.min() and lf.max() <= 1 and np.isfinite(lf).all()
     assert np.percentile(lf[n // 2, n // 2], 99.9) < 1.0  # auto gain keeps the bright sample unclipped
@@ -582,7 +603,7 @@ def test_real_f01_hex_decode_sharpness_and_parallax(tmp_path):
     raw = read(shared_data("raw_tao2013_lytroF01_lenslet_jpeg", "IMG_1.jpg"))
     grid = _f01_grid()
     n = 9
-    lf, w, info = decode_lenslet(raw, grid=grid, bayer="BGGR", n_views=n)
+    lf, w, info = decode_lenslet(raw, geometry=LensletGeometry(grid, n_views=n), levels=RawLevels(bayer="BGGR"))
     sheet(lf, tmp_path, "f01_IMG_1_views.png")
     assert lf.shape == (n, n, 362, output_width(311, x_scale=grid.pitch_x / grid.pitch_y), 3)
     assert info["steps"] == ["normalise", "demosaic", "resample", "slice", "dehex"]
@@ -597,3 +618,10 @@ def test_real_f01_hex_decode_sharpness_and_parallax(tmp_path):
     a_far, a_near = found["trees"][0], found["lily"][0]
     assert alphas[0] < a_near < a_far < alphas[-1], (a_near, a_far)
     assert a_far - a_near >= 0.5
+
+
+def test_needs_squaring_moved_to_the_models_with_a_deprecated_alias():
+    from lfgraph_plugins.decode import models, pipeline
+
+    with pytest.warns(DeprecationWarning, match=r"decode\.pipeline\.needs_squaring moved to lfgraph_plugins\.decode\.models"):
+        assert pipeline.needs_squaring is models.needs_squaring

@@ -437,7 +437,7 @@ def test_a_failing_band_stops_the_render_with_its_error():
 
 @pytest.mark.parametrize("grid_source", ["true", "estimated"])
 def test_lfgraph_decode_of_the_raw_reproduces_the_ideal_light_field(grid_source):
-    from lfgraph_plugins.decode import dehex, pipeline, resample
+    from lfgraph_plugins.decode import dehex, models, pipeline, resample
     from lfgraph_plugins.lenslet import estimate
 
     cam = small(41, 61)
@@ -448,8 +448,8 @@ def test_lfgraph_decode_of_the_raw_reproduces_the_ideal_light_field(grid_source)
     assert (grid.n_rows, dehex.output_width(grid.n_cols, x_scale=grid.pitch_x / grid.pitch_y)) == opt.decoded_shape
     if grid_source == "estimated":  # a decoder's own grid may start at another lenslet
         grid = estimate.estimate_grid(white, kind="hex").model
-    lf, _, _ = pipeline.decode_lenslet(raw, grid=grid, white=white, bayer="GRBG", black_level=BLACK,
-                                       white_level=1023, n_views=15)
+    lf, _, _ = pipeline.decode_lenslet(raw, geometry=models.LensletGeometry(grid, n_views=15), white=white,
+                                       levels=models.RawLevels(bayer="GRBG", black_level=BLACK, white_level=1023))
     ideal = ideal_light_field(cam, SceneParams(), grid=grid)
     assert lf.shape == ideal.shape
     inner = (slice(3, -3), slice(3, -3))
