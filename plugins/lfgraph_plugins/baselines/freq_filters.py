@@ -3,12 +3,13 @@
 Same responses as LFToolbox's ``LFBuild4DFreqPlane`` and ``LFBuild4DFreqHyperfan`` (with
 ``LFBuild4DFreqHypercone``, ``LFBuild4DFreqDualFan``, ``LFBuild2DFreqFan`` and the
 ``LFHelperBuild4DFreq`` / ``LFHelperBuild2DFreq`` machinery) for the same ``LFSize``, slopes, BW
-and options, in the same (``ifftshift``-ed, FFT) index order ``(t, s, v, u)`` = lfgraph
-``(u, v, y, x)``. The filters are real and symmetric under the index reflection over all four
-dims, so only the half spectrum ``u = 0 … N_u//2`` is built and stored (:class:`FreqFilter`);
-:meth:`FreqFilter.full` restores LFToolbox's full array.
+and options (:class:`FilterDesign`), in the same (``ifftshift``-ed, FFT) index order. Axes are
+named as everywhere in lfgraph, ``(u, v, y, x)`` (LFToolbox's ``(t, s, v, u)``, the same array:
+see :mod:`lfgraph_plugins.baselines`). The filters are real and symmetric under the index
+reflection over all four dims, so only the half spectrum ``x = 0 … N_x//2`` is built and stored
+(:class:`FreqFilter`); :meth:`FreqFilter.full` restores LFToolbox's full array.
 
-How the work is cut down: the planar distance is a sum of a (t, v) and an (s, u) term, and the
+How the work is cut down: the planar distance is a sum of a (u, y) and a (v, x) term, and the
 symmetrising group and alias tiles act on the two pairs independently, so the planar filter is
 the rolloff of the sum of two small 2-D tables; the hyperfan is a hypercone (evaluated point
 by point in a Numba kernel, fused with the rolloff) times the two 2-D fans of its dual fan.
@@ -50,7 +51,7 @@ class FreqFilter:
     Attributes
     ----------
     size : tuple of int
-        Full filter size ``(t, s, v, u)``; a light field is zero-padded to it before filtering.
+        Full filter size ``(u, v, y, x)``; a light field is zero-padded to it before filtering.
     half : numpy.ndarray
         ``H[:, :, :, 0 : size[3]//2 + 1]`` in FFT index order.
     """
@@ -60,12 +61,12 @@ class FreqFilter:
 
     def full(self) -> np.ndarray:
         """Return the full ``size`` response (LFToolbox's ``H``), using ``H = H∘R_all``."""
-        nt, ns, nv, nu = self.size
-        nh = nu // 2 + 1
+        nu, nv, ny, nx = self.size
+        nh = nx // 2 + 1
         out = np.empty(self.size, dtype=self.half.dtype)
         out[..., :nh] = self.half
-        if nu > nh:
-            idx = np.ix_(_reverse(nt), _reverse(ns), _reverse(nv), nu - np.arange(nh, nu))
+        if nx > nh:
+            idx = np.ix_(_reverse(nu), _reverse(nv), _reverse(ny), nx - np.arange(nh, nx))
             out[..., nh:] = self.half[idx]
         return out
 
@@ -79,9 +80,9 @@ class FreqFilter:
         h = np.asarray(h)
         if h.ndim != 4 or np.iscomplexobj(h):
             raise ValueError(f"a frequency response must be a real 4-D array, got {h.dtype} of shape {h.shape}")
-        nt, ns, nv, nu = h.shape
-        nh = nu // 2 + 1
-        mirror = h[np.ix_(_reverse(nt), _reverse(ns), _reverse(nv), _reverse(nu)[:nh])]
+        nu, nv, ny, nx = h.shape
+        nh = nx // 2 + 1
+        mirror = h[np.ix_(_reverse(nu), _reverse(nv), _reverse(ny), _reverse(nx)[:nh])]
         half = h[..., :nh]
         if not np.array_equal(half, mirror):
             half = (half + mirror) / 2
@@ -89,7 +90,65 @@ class FreqFilter:
 
 
 @dataclass(frozen=True)
+class FilterDesign:
+    """LFToolbox's design options shared by every frequency-domain filter (its ``FiltOptions``).
+
+    Attributes
+    ----------
+    rolloff : {"gaussian", "butter"}
+        LFToolbox ``Rolloff``.
+    order : float
+        LFToolbox ``Order`` of the Butterworth rolloff.
+    aspect, extent : float or sequence of float
+        LFToolbox ``Aspect4D`` / ``Extent4D`` (``Aspect2D`` / ``Extent2D`` for a 2-D fan): one
+        value for every dimension, or one per dimension in the filter's order (``(u, v, y, x)``;
+        ``(angular, spatial)`` for a 2-D fan).
+    window, include_aliased : bool
+        LFToolbox ``Window`` (a smooth edge beyond ``extent``) and ``IncludeAliased`` (the
+        passband wrapped around).
+    precision : {"single", "double"}
+        LFToolbox ``Precision`` of the response.
+    """
+
+    rolloff: str = "gaussian"
+    order: float = 3.0
+    aspect: float | tuple[float, ...] = 1.0
+    extent: float | tuple[float, ...] = 1.0
+    window: bool = False
+    include_aliased: bool = False
+    precision: str = "single"
+
+
+@dataclass(frozen=True)
+class HyperfanOptions:
+    """How a hyperfan is built (LFToolbox's ``HyperfanMethod`` and the options it takes).
+
+    Attributes
+    ----------
+    hyperfan_method : {"direct", "sweep"}
+        ``'direct'``: hypercone(``hypercone_bw``) × dual fan; ``'sweep'``: the maximum of
+        ``sweep_steps`` planar filters at ``linspace(slope1, slope2, sweep_steps)``.
+    hypercone_bw : float, optional
+        Bandwidth of the hypercone (default the fan's BW).
+    hypercone_method : {"rotated", "direct"}
+        As in :func:`build_hypercone`.
+    sweep_steps : int
+        Planes of the ``'sweep'`` method.
+    slope_method : {"skew", "rotate"}
+        As in :func:`build_plane`; for the ``'sweep'`` planes only (the direct fans are skewed).
+    """
+
+    hyperfan_method: str = "direct"
+    hypercone_bw: float | None = None
+    hypercone_method: str = "rotated"
+    sweep_steps: int = 5
+    slope_method: str = "skew"
+
+
+@dataclass(frozen=True)
 class _Options:
+    """A checked :class:`FilterDesign`, its aspect and extent as 4 floats."""
+
     rolloff: str
     order: float
     precision: str
@@ -109,19 +168,39 @@ class _Options:
                                             bw=float(bw), order=self.order)
         return kind, consts
 
+    def fan_design(self, dims: tuple[int, int]) -> FilterDesign:
+        """The design of the 2-D fan over the dimensions ``dims`` (angular, spatial)."""
+        return FilterDesign(rolloff=self.rolloff, order=self.order, aspect=tuple(self.aspect[d] for d in dims),
+                            extent=tuple(self.extent[d] for d in dims), window=self.window,
+                            include_aliased=self.include_aliased, precision=self.precision)
 
-def _options(bw, rolloff_kind, order, precision, aspect4d, extent4d, window, include_aliased) -> _Options:
-    check_rolloff(bw=bw, kind=rolloff_kind, order=order)
-    if precision not in PRECISIONS:
-        raise ValueError(f"unknown precision {precision!r}; expected 'single' or 'double'")
-    return _Options(rolloff_kind, float(order), precision, check_vector4(aspect4d, name="aspect4d"),
-                    check_vector4(extent4d, name="extent4d"), bool(window), bool(include_aliased))
+
+def _pair(value) -> tuple:
+    return (value, value) if np.ndim(value) == 0 else tuple(value)
+
+
+def _options(bw, design: FilterDesign, *, fan_2d: bool = False) -> _Options:
+    check_rolloff(bw=bw, kind=design.rolloff, order=design.order)
+    if design.precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {design.precision!r}; expected 'single' or 'double'")
+    aspect, extent = design.aspect, design.extent
+    if fan_2d:  # a 2-D fan's two values are checked as the 4-vector (a, x, a, x)
+        aspect, extent = _pair(aspect) * 2, _pair(extent) * 2
+    return _Options(design.rolloff, float(design.order), design.precision, check_vector4(aspect, name="aspect4d"),
+                    check_vector4(extent, name="extent4d"), bool(design.window), bool(design.include_aliased))
 
 
 def _check_slope(value, name: str) -> float:
     if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return float(value)
+
+
+def _check_slope_pair(slope1, slope2, what: str) -> tuple[float, float]:
+    m1, m2 = _check_slope(slope1, "slope1"), _check_slope(slope2, "slope2")
+    if m1 > m2:
+        raise ValueError(f"{what} slopes must be in order slope1 ≤ slope2, got {m1:g} > {m2:g}")
+    return m1, m2
 
 
 def _plane_dist(slope: float, method: str, dtype):
@@ -133,36 +212,23 @@ def _plane_dist(slope: float, method: str, dtype):
     return lambda pa, px: (c * pa - s * px) ** 2
 
 
-def build_plane(
-    size,
-    slope: float,
-    bw: float,
-    *,
-    slope_method: str = "skew",
-    rolloff: str = "gaussian",
-    order: float = 3.0,
-    aspect4d=1.0,
-    extent4d=1.0,
-    window: bool = False,
-    include_aliased: bool = False,
-    precision: str = "single",
-) -> FreqFilter:
+def build_plane(size, slope: float, bw: float, *, slope_method: str = "skew",
+                design: FilterDesign = FilterDesign()) -> FreqFilter:
     """Build LFToolbox's 4-D planar passband ``LFBuild4DFreqPlane(size, slope, bw, options)``.
 
     Parameters
     ----------
     size : sequence of 4 int
-        Filter size ``(t, s, v, u)`` = lfgraph ``(u, v, y, x)``, ≥ the light field's (padding).
+        Filter size ``(u, v, y, x)``, ≥ the light field's (padding).
     slope : float
-        Passband ``(ω_t + m ω_v) = (ω_s + m ω_u) = 0`` per view step; use
+        Passband ``(ω_u + m ω_y) = (ω_v + m ω_x) = 0`` per view step; use
         :func:`~lfgraph_plugins.baselines.alpha.slope_from_alpha` to focus at lfgraph's α.
     bw : float
         3 dB bandwidth (> 0): the response is 1/√2 at distance BW from the plane.
     slope_method : {"skew", "rotate"}, keyword-only
-        ``Dist = (ω_t + m ω_v)² + (ω_s + m ω_u)²`` or the rotated (perpendicular) distance.
-    rolloff, order, aspect4d, extent4d, window, include_aliased, precision : keyword-only
-        LFToolbox's ``Rolloff`` ('gaussian' | 'butter'), ``Order`` (3), ``Aspect4D``,
-        ``Extent4D``, ``Window``, ``IncludeAliased`` and ``Precision`` ('single') options.
+        ``Dist = (ω_u + m ω_y)² + (ω_v + m ω_x)²`` or the rotated (perpendicular) distance.
+    design : FilterDesign, keyword-only
+        LFToolbox's rolloff, aspect, extent, window, aliasing and precision options.
 
     Returns
     -------
@@ -172,48 +238,32 @@ def build_plane(
     slope = _check_slope(slope, "slope")
     if slope_method not in SLOPE_METHODS:
         raise ValueError(f"unknown slope_method {slope_method!r}; expected one of {SLOPE_METHODS}")
-    opt = _options(bw, rolloff, order, precision, aspect4d, extent4d, window, include_aliased)
-    dtype = PRECISIONS[precision]
+    opt = _options(bw, design)
+    dtype = PRECISIONS[opt.precision]
     axes = [opt.axis(size, d) for d in range(4)]
     dist = _plane_dist(slope, slope_method, dtype)
-    etv = pair_min_dist(dist, axes[0], axes[2])
-    esu = pair_min_dist(dist, axes[1], axes[3])
+    e_uy = pair_min_dist(dist, axes[0], axes[2])
+    e_vx = pair_min_dist(dist, axes[1], axes[3])
     half = np.empty(size[:3] + (axes[3].cand.shape[2],), dtype=dtype)
-    _kernels.plane_half(etv, esu, *opt.kernel_rolloff(bw), half)
+    _kernels.plane_half(e_uy, e_vx, *opt.kernel_rolloff(bw), half)
     return FreqFilter(size=size, half=half)
 
 
-def build_2d_fan(
-    size2,
-    slope1: float,
-    slope2: float,
-    bw: float,
-    *,
-    rolloff: str = "gaussian",
-    order: float = 3.0,
-    aspect2d=1.0,
-    extent2d=1.0,
-    window: bool = False,
-    include_aliased: bool = False,
-    precision: str = "single",
-    count: int | None = None,
-) -> np.ndarray:
+def build_2d_fan(size2, slope1: float, slope2: float, bw: float, *, design: FilterDesign = FilterDesign(),
+                 count: int | None = None) -> np.ndarray:
     """Build LFToolbox's 2-D fan ``LFBuild2DFreqFan(size2, slope1, slope2, bw, options)``.
 
     The first dimension is angular (ω_a), the second spatial (ω_x); the passband holds the
-    lines ``ω_a + m ω_x = 0`` for ``slope1 ≤ m ≤ slope2``. ``count`` keeps spatial FFT indices
-    ``0 … count−1`` only. Returns the symmetrised response in FFT order.
+    lines ``ω_a + m ω_x = 0`` for ``slope1 ≤ m ≤ slope2``. ``design`` gives one or two values
+    of aspect and extent. ``count`` keeps spatial FFT indices ``0 … count−1`` only. Returns the
+    symmetrised response in FFT order.
     """
     size2 = tuple(int(s) for s in size2)
-    m1, m2 = _check_slope(slope1, "slope1"), _check_slope(slope2, "slope2")
-    if m1 > m2:
-        raise ValueError(f"fan slopes must be in order slope1 ≤ slope2, got {m1:g} > {m2:g}")
-    vec = lambda v: (v, v) if np.ndim(v) == 0 else tuple(v)  # noqa: E731
-    aspect, extent = vec(aspect2d), vec(extent2d)
-    opt = _options(bw, rolloff, order, precision, aspect + aspect, extent + extent, window, include_aliased)
-    dtype = PRECISIONS[precision]
-    axes = [make_axis(size2[d], aspect=aspect[d], extent=extent[d], window=opt.window,
-                      include_aliased=opt.include_aliased, precision=precision,
+    m1, m2 = _check_slope_pair(slope1, slope2, "fan")
+    opt = _options(bw, design, fan_2d=True)
+    dtype = PRECISIONS[opt.precision]
+    axes = [make_axis(size2[d], aspect=opt.aspect[d], extent=opt.extent[d], window=opt.window,
+                      include_aliased=opt.include_aliased, precision=opt.precision,
                       count=count if d == 1 else None) for d in range(2)]
     a1, a2 = dtype(m1), dtype(m2)
 
@@ -227,16 +277,13 @@ def build_2d_fan(
 
 
 def _dual_fan_tables(size, m1, m2, bw, opt: _Options) -> tuple[np.ndarray, np.ndarray]:
-    kw = dict(rolloff=opt.rolloff, order=opt.order, window=opt.window,
-              include_aliased=opt.include_aliased, precision=opt.precision)
-    hsu = build_2d_fan((size[1], size[3]), m1, m2, bw, aspect2d=(opt.aspect[1], opt.aspect[3]),
-                       extent2d=(opt.extent[1], opt.extent[3]), count=size[3] // 2 + 1, **kw)
-    htv = build_2d_fan((size[0], size[2]), m1, m2, bw, aspect2d=(opt.aspect[0], opt.aspect[2]),
-                       extent2d=(opt.extent[0], opt.extent[2]), **kw)
-    return htv, hsu
+    """The two 2-D fans of the dual fan: over (u, y) and over (v, x) (half spectrum in x)."""
+    h_vx = build_2d_fan((size[1], size[3]), m1, m2, bw, design=opt.fan_design((1, 3)), count=size[3] // 2 + 1)
+    h_uy = build_2d_fan((size[0], size[2]), m1, m2, bw, design=opt.fan_design((0, 2)))
+    return h_uy, h_vx
 
 
-def _cone_times(size, bw, opt: _Options, method: str, htv: np.ndarray, hsu: np.ndarray) -> FreqFilter:
+def _cone_times(size, bw, opt: _Options, method: str, h_uy: np.ndarray, h_vx: np.ndarray) -> FreqFilter:
     if method not in HYPERCONE_METHODS:
         raise ValueError(f"unknown hypercone_method {method!r}; expected one of {HYPERCONE_METHODS}")
     dtype = PRECISIONS[opt.precision]
@@ -247,61 +294,42 @@ def _cone_times(size, bw, opt: _Options, method: str, htv: np.ndarray, hsu: np.n
         args += [ax.cand, ax.extra]
     args += [ax.nyquist for ax in axes]
     _kernels.cone_half(*args, opt.include_aliased, method == "direct", *opt.kernel_rolloff(bw),
-                       htv.astype(dtype, copy=False), hsu.astype(dtype, copy=False), half)
+                       h_uy.astype(dtype, copy=False), h_vx.astype(dtype, copy=False), half)
     return FreqFilter(size=size, half=half)
 
 
-def build_hypercone(size, bw: float, *, hypercone_method: str = "rotated", rolloff: str = "gaussian",
-                    order: float = 3.0, aspect4d=1.0, extent4d=1.0, window: bool = False,
-                    include_aliased: bool = False, precision: str = "single") -> FreqFilter:
+def build_hypercone(size, bw: float, *, hypercone_method: str = "rotated",
+                    design: FilterDesign = FilterDesign()) -> FreqFilter:
     """Build LFToolbox's 4-D hypercone ``LFBuild4DFreqHypercone(size, bw, options)``.
 
     ``'rotated'`` (default): with ``Q = R·P``, R = (1/√2)[1 0 0 1; 0 1 1 0; 0 1 −1 0; 1 0 0 −1],
-    ``Dist = (√(Q1² + Q3²) − √(Q2² + Q4²))² / 2``; ``'direct'``: ``4 (ω_t ω_u − ω_s ω_v)²``.
+    ``Dist = (√(Q1² + Q3²) − √(Q2² + Q4²))² / 2``; ``'direct'``: ``4 (ω_u ω_x − ω_v ω_y)²``.
+    ``P = (ω_u, ω_v, ω_y, ω_x)``; ``design`` as in :func:`build_plane`.
     """
     size = check_size(size)
-    opt = _options(bw, rolloff, order, precision, aspect4d, extent4d, window, include_aliased)
-    ones_tv = np.ones((size[0], size[2]), dtype=PRECISIONS[precision])
-    ones_su = np.ones((size[1], size[3] // 2 + 1), dtype=PRECISIONS[precision])
-    return _cone_times(size, bw, opt, hypercone_method, ones_tv, ones_su)
+    opt = _options(bw, design)
+    ones_uy = np.ones((size[0], size[2]), dtype=PRECISIONS[opt.precision])
+    ones_vx = np.ones((size[1], size[3] // 2 + 1), dtype=PRECISIONS[opt.precision])
+    return _cone_times(size, bw, opt, hypercone_method, ones_uy, ones_vx)
 
 
-def build_hyperfan(
-    size,
-    slope1: float,
-    slope2: float,
-    bw: float,
-    *,
-    hypercone_bw: float | None = None,
-    hypercone_method: str = "rotated",
-    hyperfan_method: str = "direct",
-    sweep_steps: int = 5,
-    slope_method: str = "skew",
-    rolloff: str = "gaussian",
-    order: float = 3.0,
-    aspect4d=1.0,
-    extent4d=1.0,
-    window: bool = False,
-    include_aliased: bool = False,
-    precision: str = "single",
-) -> FreqFilter:
+def build_hyperfan(size, slope1: float, slope2: float, bw: float, *, method: HyperfanOptions = HyperfanOptions(),
+                   design: FilterDesign = FilterDesign()) -> FreqFilter:
     """Build LFToolbox's 4-D hyperfan ``LFBuild4DFreqHyperfan(size, slope1, slope2, bw, options)``.
 
     Parameters
     ----------
     size : sequence of 4 int
-        Filter size ``(t, s, v, u)`` = lfgraph ``(u, v, y, x)``.
+        Filter size ``(u, v, y, x)``.
     slope1, slope2 : float
         Slopes bounding the passed depth range, ``slope1 ≤ slope2`` (LFToolbox swaps them
         silently; here a reversed pair is a ``ValueError``).
     bw : float
-        3 dB bandwidth (> 0) of the dual fan (and of the hypercone unless ``hypercone_bw``).
-    hyperfan_method : {"direct", "sweep"}, keyword-only
-        ``'direct'``: hypercone(hypercone_bw) × dual fan; ``'sweep'``: the maximum of
-        ``sweep_steps`` planar filters at ``linspace(slope1, slope2, sweep_steps)``
-        (``slope_method`` applies to those planes only).
-    hypercone_method, rolloff, order, aspect4d, extent4d, window, include_aliased, precision
-        As in :func:`build_hypercone` / :func:`build_plane`.
+        3 dB bandwidth (> 0) of the dual fan (and of the hypercone unless ``method.hypercone_bw``).
+    method : HyperfanOptions, keyword-only
+        Direct (hypercone × dual fan) or a sweep of planes, and their options.
+    design : FilterDesign, keyword-only
+        As in :func:`build_plane`.
 
     Returns
     -------
@@ -314,22 +342,21 @@ def build_hyperfan(
             f"hyperfan slopes must be in order slope1 ≤ slope2 (alpha1 ≤ alpha2), got {m1:g} > {m2:g}; "
             "LFToolbox would swap them silently"
         )
-    opt = _options(bw, rolloff, order, precision, aspect4d, extent4d, window, include_aliased)
-    if hyperfan_method not in HYPERFAN_METHODS:
-        raise ValueError(f"unknown hyperfan_method {hyperfan_method!r}; expected one of {HYPERFAN_METHODS}")
-    common = dict(rolloff=rolloff, order=order, aspect4d=aspect4d, extent4d=extent4d, window=window,
-                  include_aliased=include_aliased, precision=precision)
-    if hyperfan_method == "sweep":
-        if int(sweep_steps) != sweep_steps or sweep_steps < 1:
-            raise ValueError(f"sweep_steps must be a positive integer, got {sweep_steps!r}")
+    opt = _options(bw, design)
+    if method.hyperfan_method not in HYPERFAN_METHODS:
+        raise ValueError(f"unknown hyperfan_method {method.hyperfan_method!r}; expected one of {HYPERFAN_METHODS}")
+    if method.hyperfan_method == "sweep":
+        steps = method.sweep_steps
+        if int(steps) != steps or steps < 1:
+            raise ValueError(f"sweep_steps must be a positive integer, got {steps!r}")
         half = None
-        for m in np.linspace(m1, m2, int(sweep_steps)):
-            plane = build_plane(size, float(m), bw, slope_method=slope_method, **common).half
+        for m in np.linspace(m1, m2, int(steps)):
+            plane = build_plane(size, float(m), bw, slope_method=method.slope_method, design=design).half
             half = plane if half is None else np.maximum(half, plane, out=half)
         return FreqFilter(size=size, half=half)
-    if slope_method != "skew":
+    if method.slope_method != "skew":
         raise ValueError("the direct hyperfan's 2-D fans support only slope_method='skew' (as in LFToolbox)")
-    cone_bw = bw if hypercone_bw is None else hypercone_bw
-    check_rolloff(bw=cone_bw, kind=rolloff, order=order)
-    htv, hsu = _dual_fan_tables(size, m1, m2, bw, opt)
-    return _cone_times(size, cone_bw, opt, hypercone_method, htv, hsu)
+    cone_bw = bw if method.hypercone_bw is None else method.hypercone_bw
+    check_rolloff(bw=cone_bw, kind=opt.rolloff, order=opt.order)
+    h_uy, h_vx = _dual_fan_tables(size, m1, m2, bw, opt)
+    return _cone_times(size, cone_bw, opt, method.hypercone_method, h_uy, h_vx)

@@ -56,9 +56,12 @@ class _FilterParams(Params):
             raise ValueError(f"pad_to must be 4 positive sizes (u, v, y, x), got {self.pad_to}")
         return self
 
-    def build_options(self) -> dict:
-        return dict(rolloff=self.rolloff, order=self.order, aspect4d=self.aspect4d, extent4d=self.extent4d,
-                    window=self.window, include_aliased=self.include_aliased)
+    def design(self):
+        """The LFToolbox filter design these parameters give (a ``FilterDesign``)."""
+        from lfgraph_plugins.baselines.freq_filters import FilterDesign  # kernels load when a filter runs
+
+        return FilterDesign(rolloff=self.rolloff, order=self.order, aspect=self.aspect4d, extent=self.extent4d,
+                            window=self.window, include_aliased=self.include_aliased)
 
 
 class PlanarFilterParams(_FilterParams):
@@ -83,8 +86,28 @@ class PlanarFilterParams(_FilterParams):
                 raise ValueError(f"{name} must be finite, got {value}")
         return self
 
-    def slope_value(self) -> float:
+    def slopes(self) -> float:
+        """The LFToolbox slope of the plane to pass."""
         return self.slope if self.slope is not None else slope_from_alpha(self.alpha, aspect4d=self.aspect4d)
+
+    def roi_slopes(self, alpha: float) -> float:
+        """The slope of a ROI sharp at ``alpha`` (with ``from_search``)."""
+        return slope_from_alpha(alpha, aspect4d=self.aspect4d)
+
+    def response(self, size, slopes: float):
+        """The planar response (a ``FreqFilter``) of filter size ``size`` at ``slopes``."""
+        from lfgraph_plugins.baselines.freq_filters import build_plane  # kernels load when the stage runs
+
+        return build_plane(size, slopes, self.bw, slope_method=self.slope_method, design=self.design())
+
+    def info(self, slopes: float) -> dict:
+        """The ``baseline`` attr of a light field filtered at ``slopes``."""
+        return {"filter": "planar", "slope": slopes, "alpha": alpha_from_slope(slopes, aspect4d=self.aspect4d),
+                "bw": self.bw, "rolloff": self.rolloff}
+
+    def roi_info(self) -> dict:
+        """The ``baseline`` attr of the per-ROI images (``from_search``)."""
+        return {"filter": "planar", "bw": self.bw, "rolloff": self.rolloff}
 
 
 class HyperfanFilterParams(_FilterParams):
@@ -123,11 +146,34 @@ class HyperfanFilterParams(_FilterParams):
             raise ValueError(f"sweep_steps must be ≥ 1, got {self.sweep_steps}")
         return self
 
-    def slope_values(self) -> tuple[float, float]:
+    def roi_slopes(self, alpha: float) -> tuple[float, float]:
+        """The slopes passing ``alpha ± halfwidth`` for a ROI sharp at ``alpha`` (with ``from_search``)."""
+        return tuple(slope_from_alpha(alpha + d, aspect4d=self.aspect4d) for d in (-self.halfwidth, self.halfwidth))
+
+    def slopes(self) -> tuple[float, float]:
+        """The LFToolbox slopes bounding the depth range to pass."""
         if self.slope1 is not None:
             return self.slope1, self.slope2
         return (slope_from_alpha(self.alpha1, aspect4d=self.aspect4d),
                 slope_from_alpha(self.alpha2, aspect4d=self.aspect4d))
+
+    def response(self, size, slopes: tuple[float, float]):
+        """The hyperfan response (a ``FreqFilter``) of filter size ``size`` between ``slopes``."""
+        from lfgraph_plugins.baselines.freq_filters import HyperfanOptions, build_hyperfan  # kernels load here
+
+        method = HyperfanOptions(hyperfan_method=self.hyperfan_method, hypercone_bw=self.hypercone_bw,
+                                 sweep_steps=self.sweep_steps)
+        return build_hyperfan(size, *slopes, self.bw, method=method, design=self.design())
+
+    def info(self, slopes: tuple[float, float]) -> dict:
+        """The ``baseline`` attr of a light field filtered between ``slopes``."""
+        return {"filter": "hyperfan", "slopes": list(slopes),
+                "alphas": [alpha_from_slope(m, aspect4d=self.aspect4d) for m in slopes],
+                "bw": self.bw, "hypercone_bw": self.hypercone_bw or self.bw, "rolloff": self.rolloff}
+
+    def roi_info(self) -> dict:
+        """The ``baseline`` attr of the per-ROI images (``from_search``)."""
+        return {"filter": "hyperfan", "bw": self.bw, "halfwidth": self.halfwidth, "rolloff": self.rolloff}
 
 
 def checked_light_field(ds: xr.Dataset, *, what: str = "input 'lf'") -> tuple[np.ndarray, np.ndarray | None]:
@@ -178,11 +224,12 @@ class _FrequencyFilter(Stage):
     """The run() both filters share: build the response for the light field's size (or
     ``pad_to``) and filter, once at the params' depth or once per ROI of input ``search``.
 
-    A subclass gives ``slopes(params)`` (the params' depth), ``roi_slopes(alpha, params)`` (a
-    ROI sharp at α), ``build(size, slopes, params)`` (the response) and the ``baseline`` attr:
-    ``info(slopes, params)`` (``filter_size`` is appended) or ``roi_info(params)`` per ROI.
+    The params model names the filter: ``slopes()`` (its depth), ``roi_slopes(alpha)`` (a ROI
+    sharp at α), ``response(size, slopes)`` (the filter) and the ``baseline`` attr,
+    ``info(slopes)`` (``filter_size`` is appended) or ``roi_info()`` per ROI.
     """
 
+    metadata_keys = ()
     inputs = ("lf",)
     optional_inputs = ("search",)
     outputs = {"lf": LF_DIMS, "weight": WEIGHT_DIMS, "image": IMAGE_DIMS, "refocused": ("roi",) + IMAGE_DIMS}
@@ -194,69 +241,25 @@ class _FrequencyFilter(Stage):
         if params.from_search:
             search = inputs.get("search")
             alphas = refined_alphas(search, what=f"capture {ctx.capture!r}: from_search: input 'search'")
-            images = [_filtered_centre(lf, weight, self.build(size, self.roi_slopes(a, params), params), params)
+            images = [_filtered_centre(lf, weight, params.response(size, params.roi_slopes(a)), params)
                       for a in alphas]
-            info = {**self.roi_info(params),
+            info = {**params.roi_info(),
                     "image": "centre view of the light field filtered at each ROI's α (LFDisp)"}
             return per_roi_images(ds, search, images, alphas, attrs={"baseline": info})
-        slopes = self.slopes(params)
-        out, wout = _filter(lf, weight, self.build(size, slopes, params), params)
-        return _output(ds, out, wout, {**self.info(slopes, params), "filter_size": list(size)})
+        slopes = params.slopes()
+        out, wout = _filter(lf, weight, params.response(size, slopes), params)
+        return _output(ds, out, wout, {**params.info(slopes), "filter_size": list(size)})
 
 
 class PlanarFilter(_FrequencyFilter):
     id = "planar-filter"
     version = "1"
-    metadata_keys = ()
     description = "Dansereau's 4-D planar frequency-domain filter (LFToolbox LFBuild4DFreqPlane + LFFilt4DFFT)."
     Params = PlanarFilterParams
-
-    def slopes(self, params):
-        return params.slope_value()
-
-    def roi_slopes(self, alpha, params):
-        return slope_from_alpha(alpha, aspect4d=params.aspect4d)
-
-    def build(self, size, slopes, params):
-        from lfgraph_plugins.baselines.freq_filters import build_plane  # kernels load when the stage runs
-
-        return build_plane(size, slopes, params.bw, slope_method=params.slope_method, **params.build_options())
-
-    def info(self, slopes, params):
-        return {"filter": "planar", "slope": slopes, "alpha": alpha_from_slope(slopes, aspect4d=params.aspect4d),
-                "bw": params.bw, "rolloff": params.rolloff}
-
-    def roi_info(self, params):
-        return {"filter": "planar", "bw": params.bw, "rolloff": params.rolloff}
 
 
 class HyperfanFilter(_FrequencyFilter):
     id = "hyperfan-filter"
     version = "1"
-    metadata_keys = ()
     description = "Dansereau's 4-D hyperfan frequency-domain filter (LFToolbox LFBuild4DFreqHyperfan + LFFilt4DFFT)."
     Params = HyperfanFilterParams
-
-    def slopes(self, params):
-        return params.slope_values()
-
-    def roi_slopes(self, alpha, params):
-        return tuple(slope_from_alpha(alpha + d, aspect4d=params.aspect4d)
-                     for d in (-params.halfwidth, params.halfwidth))
-
-    def build(self, size, slopes, params):
-        from lfgraph_plugins.baselines.freq_filters import build_hyperfan  # kernels load when the stage runs
-
-        m1, m2 = slopes
-        return build_hyperfan(size, m1, m2, params.bw, hypercone_bw=params.hypercone_bw,
-                              hyperfan_method=params.hyperfan_method, sweep_steps=params.sweep_steps,
-                              **params.build_options())
-
-    def info(self, slopes, params):
-        m1, m2 = slopes
-        return {"filter": "hyperfan", "slopes": [m1, m2],
-                "alphas": [alpha_from_slope(m, aspect4d=params.aspect4d) for m in (m1, m2)],
-                "bw": params.bw, "hypercone_bw": params.hypercone_bw or params.bw, "rolloff": params.rolloff}
-
-    def roi_info(self, params):
-        return {"filter": "hyperfan", "bw": params.bw, "halfwidth": params.halfwidth, "rolloff": params.rolloff}

@@ -15,7 +15,7 @@ from lfgraph import StageContext
 from lfgraph.model import centre_view_index, make_light_field
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, lftoolbox_shiftsum_slope_from_alpha, slope_from_alpha
 from lfgraph_plugins.baselines.filt4d import MIN_WEIGHT, filt4d_fft, filt4d_reference
-from lfgraph_plugins.baselines.freq_filters import FreqFilter, build_hyperfan, build_plane
+from lfgraph_plugins.baselines.freq_filters import FilterDesign, FreqFilter, build_hyperfan, build_plane
 from lfgraph_plugins.baselines.stage import (
     HyperfanFilter,
     HyperfanFilterParams,
@@ -54,21 +54,21 @@ def test_response_is_symmetrised_and_bounded(size, kind):
 
 @pytest.mark.parametrize("rolloff", ["gaussian", "butter"])
 def test_response_is_one_over_root2_at_distance_bw(rolloff):
-    bw = 0.125  # = 2/16: the grid point ω_t = 2/16 (index 2) is at distance BW
-    plane = build_plane((16, 16, 8, 8), 0.0, bw, rolloff=rolloff).full()
+    bw = 0.125  # = 2/16: the grid point ω_u = 2/16 (index 2) is at distance BW
+    plane = build_plane((16, 16, 8, 8), 0.0, bw, design=FilterDesign(rolloff=rolloff)).full()
     assert plane[2, 0, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
     assert plane[0, 2, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
     # a sloped plane: distance (ω_t + m ω_v)² + (ω_s + m ω_u)², here ω_v = 0 at index 0
-    sloped = build_plane((16, 16, 8, 8), 0.7, bw, rolloff=rolloff).full()
+    sloped = build_plane((16, 16, 8, 8), 0.7, bw, design=FilterDesign(rolloff=rolloff)).full()
     assert sloped[2, 0, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
-    # hyperfan with m1 = m2 = 0 at ω = (2/16, 0, 0, 0): on the hypercone, fan distance ω_t² = BW²
-    fan = build_hyperfan((16, 16, 8, 8), 0.0, 0.0, bw, rolloff=rolloff).full()
+    # hyperfan with m1 = m2 = 0 at ω = (2/16, 0, 0, 0): on the hypercone, fan distance ω_u² = BW²
+    fan = build_hyperfan((16, 16, 8, 8), 0.0, 0.0, bw, design=FilterDesign(rolloff=rolloff)).full()
     assert fan[2, 0, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
 
 
 def test_butter_order_sharpens_the_transition():
-    h2 = build_plane((16, 16, 8, 8), 0.0, 0.125, rolloff="butter", order=2).full()
-    h8 = build_plane((16, 16, 8, 8), 0.0, 0.125, rolloff="butter", order=8).full()
+    h2 = build_plane((16, 16, 8, 8), 0.0, 0.125, design=FilterDesign(rolloff="butter", order=2)).full()
+    h8 = build_plane((16, 16, 8, 8), 0.0, 0.125, design=FilterDesign(rolloff="butter", order=8)).full()
     assert h8[1, 0, 0, 0] > h2[1, 0, 0, 0] and h8[3, 0, 0, 0] < h2[3, 0, 0, 0]  # inside / outside BW
 
 
@@ -91,7 +91,8 @@ def test_full_and_half_agree():
 def test_float32_filter_matches_complex128_reference(shape, size, with_weight):
     lf, weight = _random_lf(shape)
     w = weight if with_weight else None
-    for h in (build_plane(size, -0.3, 0.1), build_hyperfan(size, -0.3, 0.5, 0.1, rolloff="butter")):
+    butter = FilterDesign(rolloff="butter")
+    for h in (build_plane(size, -0.3, 0.1), build_hyperfan(size, -0.3, 0.5, 0.1, design=butter)):
         out, wout = filt4d_fft(lf, h, weight=w)
         ref, wref = filt4d_reference(lf, h.full(), weight=w)
         assert out.dtype == np.float32 and out.shape == lf.shape and wout.shape == shape
@@ -179,13 +180,13 @@ def test_bad_filter_parameters_raise():
     with pytest.raises(ValueError, match=r"slope1 ≤ slope2.*1 > 0.*swap them silently"):
         build_hyperfan((4, 4, 8, 8), 1.0, 0.0, 0.1)
     with pytest.raises(ValueError, match="unknown rolloff"):
-        build_plane((4, 4, 8, 8), 0.0, 0.1, rolloff="sinc")
+        build_plane((4, 4, 8, 8), 0.0, 0.1, design=FilterDesign(rolloff="sinc"))
     with pytest.raises(ValueError, match="4 positive integers"):
         build_plane((4, 8, 8), 0.0, 0.1)
     with pytest.raises(ValueError, match="slope must be a finite number"):
         build_plane((4, 4, 8, 8), float("nan"), 0.1)
     with pytest.raises(ValueError, match="order must be a finite number > 0"):
-        build_plane((4, 4, 8, 8), 0.0, 0.1, rolloff="butter", order=0)
+        build_plane((4, 4, 8, 8), 0.0, 0.1, design=FilterDesign(rolloff="butter", order=0))
 
 
 def test_bad_light_field_raises():
@@ -355,7 +356,8 @@ def test_hyperfan_stage_without_weight():
     ds = _dataset(weight=False)
     params = HyperfanFilterParams(alpha1=-0.2, alpha2=0.5, bw=0.06, rolloff="butter")
     out = HyperfanFilter().run({"lf": ds}, params, StageContext(capture="c", node="n"))
-    ref, wref = filt4d_fft(ds["lf"].values, build_hyperfan((5, 4, 12, 15), -0.2, 0.5, 0.06, rolloff="butter"))
+    h = build_hyperfan((5, 4, 12, 15), -0.2, 0.5, 0.06, design=FilterDesign(rolloff="butter"))
+    ref, wref = filt4d_fft(ds["lf"].values, h)
     np.testing.assert_array_equal(out["lf"].values, ref)
     np.testing.assert_array_equal(out["weight"].values, wref)
     assert out.attrs["baseline"]["slopes"] == [-0.2, 0.5]

@@ -7,6 +7,7 @@ to float32 rounding: H within 1e-6 absolute (H ≤ 1), outputs within 2e-6 relat
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -14,7 +15,14 @@ import numpy as np
 import pytest
 
 from lfgraph_plugins.baselines.filt4d import filt4d_fft
-from lfgraph_plugins.baselines.freq_filters import build_2d_fan, build_hypercone, build_hyperfan, build_plane
+from lfgraph_plugins.baselines.freq_filters import (
+    FilterDesign,
+    HyperfanOptions,
+    build_2d_fan,
+    build_hypercone,
+    build_hyperfan,
+    build_plane,
+)
 
 FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "lftoolbox" / "lftoolbox_octave.npz"
 H_TOL = 1e-6
@@ -30,13 +38,21 @@ def ref():
 
 
 def _build(kind, size, slopes, bw, options):
+    """The response LFToolbox was asked for; the fixture names options as the stage's params do."""
+    options = dict(options)
+    method = {k: options.pop(k) for k in fields_of(HyperfanOptions) if k in options}
+    design = FilterDesign(aspect=options.pop("aspect4d", 1.0), extent=options.pop("extent4d", 1.0), **options)
     if kind == "plane":
-        return build_plane(size, *slopes, bw, **options)
+        return build_plane(size, *slopes, bw, design=design, **method)
     if kind == "hyperfan":
-        return build_hyperfan(size, *slopes, bw, **options)
+        return build_hyperfan(size, *slopes, bw, method=HyperfanOptions(**method), design=design)
     if kind == "hypercone":
-        return build_hypercone(size, bw, **options)
+        return build_hypercone(size, bw, design=design, **method)
     raise AssertionError(kind)
+
+
+def fields_of(cls) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
 
 
 def _filtered_cases():
