@@ -76,6 +76,42 @@ class CommandContext:
     plugins: Callable[[], Any]
     commands: dict = field(default_factory=dict)
 
+    def add_parser(self, subparsers, name: str, *, help: str, description: str):  # noqa: A002 - argparse's name
+        """Add the subcommand ``name`` with lfgraph's help formatter and epilog.
+
+        Parameters
+        ----------
+        subparsers : argparse._SubParsersAction
+            What :func:`lfgraph_add_commands` receives.
+        name : str
+            The command (``lfgraph NAME``).
+        help : str
+            Its line in ``lfgraph --help``.
+        description : str
+            Its ``lfgraph NAME --help`` text.
+
+        Returns
+        -------
+        argparse.ArgumentParser
+            The command's parser, for its arguments and ``set_defaults(func=...)``.
+        """
+        return subparsers.add_parser(name, help=help, description=description,
+                                     formatter_class=self.formatter_class, epilog=self.epilog)
+
+    @staticmethod
+    def add_switches(parser, switches: dict[str, str]) -> None:
+        """Add on/off options (``action="store_true"``), in order.
+
+        Parameters
+        ----------
+        parser : argparse.ArgumentParser
+            A command's parser.
+        switches : dict
+            Option strings (``"-v --verbose"``: space-separated aliases) → help text.
+        """
+        for flags, text in switches.items():
+            parser.add_argument(*flags.split(), action="store_true", help=text)
+
 
 @dataclass(frozen=True)
 class StoreCheck:
@@ -106,8 +142,8 @@ def lfgraph_add_commands(subparsers, context: CommandContext) -> None:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        Call ``subparsers.add_parser(NAME, ...)`` and ``set_defaults(func=f)``, where ``f(args)``
-        returns the exit code. A name already taken is refused with a warning naming the plugin.
+        Call ``context.add_parser(subparsers, NAME, ...)`` (or ``subparsers.add_parser``) and
+        ``set_defaults(func=f)``, where ``f(args)`` returns the exit code. A name already taken is refused with a warning naming the plugin.
     context : CommandContext
         The shared help formatter and epilog, and the loaded plugins.
     """
@@ -138,10 +174,8 @@ def lfgraph_store_thumbnail(dataset, store) -> "Any | None":
 
     Parameters
     ----------
-    dataset : xarray.Dataset
-        The store, opened lazily.
-    store : pathlib.Path
-        Its folder (for messages).
+    dataset, store
+        As for :func:`lfgraph_check_store`.
 
     Returns
     -------

@@ -140,7 +140,7 @@ def centre_view_index(n: int) -> int:
     Parameters
     ----------
     n : int
-        Number of views (≥ 1).
+        The axis' number of views, as for :func:`view_offsets`.
 
     Returns
     -------

@@ -15,16 +15,19 @@ from pathlib import Path
 from lfgraph.hookspecs import CommandContext
 
 
+DESCRIPTION = """\
+Describe an lfgraph zarr store: whether it is complete, its dims, each variable's
+dims, dtype, shape and chunks, and its attrs including the provenance
+(lfgraph:stage, params, fingerprint, inputs). The metadata is checked first:
+a store asking for a data type or codec outside lfgraph's allow-list (object
+dtypes, pickle, zarr v2) is refused, naming the array and codec; exit code 1.
+Given a workdir, list its captures × nodes with their state."""
+
+
 def add_parsers(sub, context: CommandContext) -> None:
     """Add ``inspect`` to the ``lfgraph`` subparsers."""
-    ins = sub.add_parser(
-        "inspect", help="show a store's dims, shapes, chunks, attrs and provenance",
-        formatter_class=context.formatter_class, epilog=context.epilog,
-        description="Describe an lfgraph zarr store: whether it is complete, its dims, each variable's\n"
-                    "dims, dtype, shape and chunks, and its attrs including the provenance\n"
-                    "(lfgraph:stage, params, fingerprint, inputs). The metadata is checked first:\n"
-                    "a store asking for a data type or codec outside lfgraph's allow-list (object\n"
-                    "dtypes, pickle, zarr v2) is refused, naming the array and codec; exit code 1.")
+    ins = context.add_parser(sub, "inspect", help="show a store's dims, shapes, chunks, attrs and provenance",
+                             description=DESCRIPTION)
     ins.add_argument("store", type=Path, metavar="STORE_OR_WORKDIR",
                      help="a store folder, e.g. work/demo/<capture>/<node>.zarr, or a workdir: its "
                           "captures × nodes with state, size and age")
@@ -34,12 +37,11 @@ def add_parsers(sub, context: CommandContext) -> None:
     ins.add_argument("--png", type=Path, metavar="OUT.png",
                      help="with a store: write a thumbnail drawn by the plugin that knows the store's "
                           "kind (central view, focal-stack slice, α map)")
-    ins.add_argument("--verify", action="store_true",
-                     help="also check the manifest and every chunk's crc32c checksum; exit code 1 "
-                          "naming the first corrupt chunk or file")
-    ins.add_argument("--check", action="store_true",
-                     help="also run the plugins' checks of the store's content (for a light field: that u "
-                          "moves the image in y and v in x); exit code 1 when one fails")
+    context.add_switches(ins, {
+        "--verify": "also check the manifest and every chunk's crc32c checksum; exit code 1 naming the "
+                    "first corrupt chunk or file",
+        "--check": "also run the plugins' checks of the store's content (for a light field: that u moves "
+                   "the image in y and v in x); exit code 1 when one fails"})
     ins.set_defaults(func=partial(_cmd_inspect, context=context))
 
 

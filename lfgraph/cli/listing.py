@@ -12,19 +12,17 @@ from lfgraph.hookspecs import CommandContext
 
 def add_parsers(sub, context: CommandContext) -> None:
     """Add ``plugins`` and ``catalog`` to the ``lfgraph`` subparsers."""
-    plug = sub.add_parser(
-        "plugins", help="list plugins, their stages and readers, and load errors",
-        formatter_class=context.formatter_class, epilog=context.epilog,
+    plug = context.add_parser(
+        sub, "plugins", help="list plugins, their stages and readers, and load errors",
         description="List the plugins discovered through the entry-point group 'lfgraph': version,\n"
                     "status (loaded / disabled / failed, with the error), and the stages and readers\n"
                     "each registered, with their inputs and file patterns.")
-    plug.add_argument("--params", action="store_true",
-                      help="also list each stage's and reader's parameters (type, default, description)")
+    context.add_switches(plug, {"--params": "also list each stage's and reader's parameters (type, default, "
+                                            "description)"})
     plug.set_defaults(func=partial(_cmd_plugins, context=context))
 
-    cat = sub.add_parser(
-        "catalog", help="list (and check) the sources of a data catalog", formatter_class=context.formatter_class,
-        epilog=context.epilog,
+    cat = context.add_parser(
+        sub, "catalog", help="list (and check) the sources of a data catalog",
         description="List the sources of CATALOG: driver, description, templated args and metadata\n"
                     "keys. Each source's driver and args are checked against the plugins; problems\n"
                     "are reported as file:line:col and give exit code 2.")

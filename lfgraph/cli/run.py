@@ -29,9 +29,8 @@ def positive_int(text: str) -> int:
 
 def add_parsers(sub, context: CommandContext) -> None:
     """Add ``run`` and ``validate`` to the ``lfgraph`` subparsers."""
-    run = sub.add_parser(
-        "run", help="run a pipeline over its captures", formatter_class=context.formatter_class,
-        epilog=context.epilog,
+    run = context.add_parser(
+        sub, "run", help="run a pipeline over its captures",
         description="Compile PIPELINE into one Dask graph over all selected captures and run it.\n"
                     "Stores whose fingerprint is unchanged are reused; a failing capture is reported\n"
                     "and the others carry on (unless --fail-fast); the exit code is 1 if any failed.\n"
@@ -47,33 +46,29 @@ def add_parsers(sub, context: CommandContext) -> None:
                           "or a scheduler address tcp://HOST:PORT")
     run.add_argument("--workers", type=positive_int, default=None, metavar="N",
                      help="number of workers; alone it starts a dask.distributed LocalCluster")
-    run.add_argument("--force", action="store_true", help="recompute every node")
-    run.add_argument("--fail-fast", action="store_true", help="stop at the first failing node")
+    context.add_switches(run, {"--force": "recompute every node", "--fail-fast": "stop at the first failing node"})
     run.add_argument("--sources", default=None, metavar="A,B",
                      help="comma-separated catalog sources (overrides the pipeline's selection)")
     run.add_argument("--workdir", default=None,
                      help="override the pipeline's workdir: a folder, a file:// URL or object storage "
                           "(s3://bucket/prefix, memory://…; endpoint and keys from the AWS_* environment)")
-    run.add_argument("--claim-workdir", action="store_true",
-                     help="use a non-empty workdir without lfgraph's marker (e.g. one written by an older "
-                          "lfgraph); lfgraph marks it and still never replaces a path it did not write")
-    run.add_argument("--no-progress", action="store_true",
-                     help="no progress report (default: a status line naming the running stage and capture "
-                          "on a terminal, plain lines when stderr is a file or pipe)")
-    run.add_argument("--dashboard", action="store_true",
-                     help="print the dask dashboard address (a LocalCluster started here serves one; "
-                          "alone it implies --scheduler distributed)")
+    context.add_switches(run, {
+        "--claim-workdir": "use a non-empty workdir without lfgraph's marker (e.g. one written by an older "
+                           "lfgraph); lfgraph marks it and still never replaces a path it did not write",
+        "--no-progress": "no progress report (default: a status line naming the running stage and capture "
+                         "on a terminal, plain lines when stderr is a file or pipe)",
+        "--dashboard": "print the dask dashboard address (a LocalCluster started here serves one; alone it "
+                       "implies --scheduler distributed)"})
     run.add_argument("--performance-report", type=Path, default=None, metavar="FILE",
                      help="write dask's HTML performance report of the run to FILE (a dask.distributed run; "
                           "alone it implies --scheduler distributed)")
-    run.add_argument("-v", "--verbose", action="store_true", help="print tracebacks of failures")
-    run.add_argument("--json", action="store_true",
-                     help="print the summary (per node and the rows of results.csv) as JSON on stdout")
+    context.add_switches(run, {
+        "-v --verbose": "print tracebacks of failures",
+        "--json": "print the summary (per node and the rows of results.csv) as JSON on stdout"})
     run.set_defaults(func=partial(_cmd_run, context=context))
 
-    val = sub.add_parser(
-        "validate", help="check a pipeline and its catalog without running", formatter_class=context.formatter_class,
-        epilog=context.epilog,
+    val = context.add_parser(
+        sub, "validate", help="check a pipeline and its catalog without running",
         description="Check PIPELINE and its data catalog against the plugins without running anything:\n"
                     "every problem is reported at once as file:line:col key.path: message (with a\n"
                     "did-you-mean); exit code 2 if there is any. Captures whose input files cannot be\n"

@@ -31,9 +31,8 @@ RECIPE = "decode"
 
 def add_parser(sub, context) -> None:
     """Add the ``decode`` subcommand to the ``lfgraph`` parser's subparsers (``lfgraph_add_commands``)."""
-    p = sub.add_parser(
-        "decode", help="decode captures to views, refocused images and GIFs (no YAML needed)",
-        formatter_class=context.formatter_class, epilog=context.epilog,
+    p = context.add_parser(
+        sub, "decode", help="decode captures to views, refocused images and GIFs (no YAML needed)",
         description="Decode PATH… (capture files, folders of captures, or globs) into --out: every view as\n"
                     "PNG (8-bit sRGB) or TIFF (16-bit linear) named view_RR_CC (0-based row along u, column\n"
                     "along v), images refocused at the α asked for, GIFs of a refocus sweep and of a circular\n"
