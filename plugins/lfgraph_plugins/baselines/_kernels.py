@@ -26,72 +26,73 @@ def _rolloff(d, kind, k):
 
 
 @numba.njit(cache=True, inline="always")
-def _cone(pt, ps, pv, pu, direct, k):
+def _cone(pu, pv, py, px, direct, k):
     if direct:
-        q = pt * pu - ps * pv
+        q = pu * px - pv * py
         return q * q * k[2]
     c = k[7]
-    q1 = c * pt + c * pu
-    q2 = c * ps + c * pv
-    q3 = c * ps - c * pv
-    q4 = c * pt - c * pu
+    q1 = c * pu + c * px
+    q2 = c * pv + c * py
+    q3 = c * pv - c * py
+    q4 = c * pu - c * px
     r = math.sqrt(q1 * q1 + q3 * q3) - math.sqrt(q2 * q2 + q4 * q4)
     return r * r / k[1]
 
 
 @numba.njit(cache=True, parallel=True)
-def cone_half(ct, et, cs, es, cv, ev, cu, eu, nyq_t, nyq_s, nyq_v, nyq_u, full_group, direct,
-              kind, k, htv, hsu, out):
-    """``out[i,j,k,l] = rolloff(min over group and tiles of Dist_cone) · (hsu[j,l] · htv[i,k])``.
+def cone_half(cu, eu, cv, ev, cy, ey, cx, ex, nyq_u, nyq_v, nyq_y, nyq_x, full_group, direct,
+              kind, k, h_uy, h_vx, out):
+    """``out[i,j,k,l] = rolloff(min over group and tiles of Dist_cone) · (h_vx[j,l] · h_uy[i,k])``.
 
     ``c*``/``e*`` are an :class:`~lfgraph_plugins.baselines.freq_grid.Axis`' ``cand``/``extra``
-    (shape ``(2, tiles+1, count)``). The group element g = (r_tv, r_su) reflects (t, v) and/or
-    (s, u). Away from Nyquist indices and without alias tiles the cone distance is invariant
-    under the group, so only the identity is evaluated there (``full_group`` forces all four).
-    Arithmetic is in the dtype of the inputs, as LFToolbox's ``Precision``.
+    (shape ``(2, tiles+1, count)``) of the dimensions u, v, y, x. The group element
+    g = (r_uy, r_vx) reflects (u, y) and/or (v, x). Away from Nyquist indices and without alias
+    tiles the cone distance is invariant under the group, so only the identity is evaluated
+    there (``full_group`` forces all four). Arithmetic is in the dtype of the inputs, as
+    LFToolbox's ``Precision``.
     """
-    nt, ns, nv, nu = out.shape
-    tt, ts, tv, tu = ct.shape[1], cs.shape[1], cv.shape[1], cu.shape[1]
-    for ij in numba.prange(nt * ns):
-        i = ij // ns
-        j = ij % ns
-        for kk in range(nv):
-            for l in range(nu):
-                groups = 4 if (full_group or nyq_t[i] or nyq_s[j] or nyq_v[kk] or nyq_u[l]) else 1
+    nu, nv, ny, nx = out.shape
+    tiles_u, tiles_v, tiles_y, tiles_x = cu.shape[1], cv.shape[1], cy.shape[1], cx.shape[1]
+    for ij in numba.prange(nu * nv):
+        i = ij // nv
+        j = ij % nv
+        for kk in range(ny):
+            for l in range(nx):
+                groups = 4 if (full_group or nyq_u[i] or nyq_v[j] or nyq_y[kk] or nyq_x[l]) else 1
                 best = k[3]
                 for g in range(groups):
-                    rtv = g & 1
-                    rsu = g >> 1
-                    for mt in range(tt):
-                        pt = ct[rtv, mt, i]
-                        wt = et[rtv, mt, i]
-                        for ms in range(ts):
-                            ps = cs[rsu, ms, j]
-                            ws = wt + es[rsu, ms, j]
-                            for mv in range(tv):
-                                pv = cv[rtv, mv, kk]
-                                wv = ws + ev[rtv, mv, kk]
-                                for mu in range(tu):
-                                    w = wv + eu[rsu, mu, l]
+                    r_uy = g & 1
+                    r_vx = g >> 1
+                    for mu in range(tiles_u):
+                        pu = cu[r_uy, mu, i]
+                        wu = eu[r_uy, mu, i]
+                        for mv in range(tiles_v):
+                            pv = cv[r_vx, mv, j]
+                            wv = wu + ev[r_vx, mv, j]
+                            for my in range(tiles_y):
+                                py = cy[r_uy, my, kk]
+                                wy = wv + ey[r_uy, my, kk]
+                                for mx in range(tiles_x):
+                                    w = wy + ex[r_vx, mx, l]
                                     if w == k[3]:
                                         continue
-                                    d = _cone(pt, ps, pv, cu[rsu, mu, l], direct, k) + w
+                                    d = _cone(pu, pv, py, cx[r_vx, mx, l], direct, k) + w
                                     if d < best:
                                         best = d
-                out[i, j, kk, l] = _rolloff(best, kind, k) * (hsu[j, l] * htv[i, kk])
+                out[i, j, kk, l] = _rolloff(best, kind, k) * (h_vx[j, l] * h_uy[i, kk])
 
 
 @numba.njit(cache=True, parallel=True)
-def plane_half(etv, esu, kind, k, out):
-    """``out[i,j,k,l] = rolloff(esu[j,l] + etv[i,k])`` (separable planar distance)."""
-    nt, ns, nv, nu = out.shape
-    for ij in numba.prange(nt * ns):
-        i = ij // ns
-        j = ij % ns
-        for kk in range(nv):
-            a = etv[i, kk]
-            for l in range(nu):
-                out[i, j, kk, l] = _rolloff(esu[j, l] + a, kind, k)
+def plane_half(e_uy, e_vx, kind, k, out):
+    """``out[i,j,k,l] = rolloff(e_vx[j,l] + e_uy[i,k])`` (separable planar distance)."""
+    nu, nv, ny, nx = out.shape
+    for ij in numba.prange(nu * nv):
+        i = ij // nv
+        j = ij % nv
+        for kk in range(ny):
+            a = e_uy[i, kk]
+            for l in range(nx):
+                out[i, j, kk, l] = _rolloff(e_vx[j, l] + a, kind, k)
 
 
 def rolloff_constants(dtype, *, gauss_c: float, bw: float, order: float) -> np.ndarray:
@@ -102,32 +103,32 @@ def rolloff_constants(dtype, *, gauss_c: float, bw: float, order: float) -> np.n
 @numba.njit(cache=True, nogil=True)
 def multiply_inplace(x, h):
     """``x *= h`` for a complex spectrum and a real filter of the same 4-D shape (``h`` any strides)."""
-    nt, ns, nv, nu = x.shape
-    for i in range(nt):
-        for j in range(ns):
-            for k in range(nv):
-                for l in range(nu):
+    nu, nv, ny, nx = x.shape
+    for i in range(nu):
+        for j in range(nv):
+            for k in range(ny):
+                for l in range(nx):
                     x[i, j, k, l] *= h[i, j, k, l]
 
 
 @numba.njit(cache=True, nogil=True)
-def store_view(y, wf, normalize, min_weight, clamp, out, c):
+def store_view(filtered, wf, normalize, min_weight, clamp, out, c):
     """Crop a filtered view into channel ``c`` of ``out``, dividing by the filtered weight.
 
-    ``out[v, u, c] = y[v, u] / wf[v, u]`` (0 where ``wf ≤ min_weight``) when ``normalize``, else
-    ``y[v, u]``, for the ``(v, u)`` of ``out`` (``y`` may be larger: the padded filter size); then
-    clamped to [0, 1] when ``clamp``. Single precision, as LFToolbox.
+    ``out[y, x, c] = filtered[y, x] / wf[y, x]`` (0 where ``wf ≤ min_weight``) when ``normalize``,
+    else ``filtered[y, x]``, for the ``(y, x)`` of ``out`` (``filtered`` may be larger: the padded
+    filter size); then clamped to [0, 1] when ``clamp``. Single precision, as LFToolbox.
     """
-    nv, nu = out.shape[0], out.shape[1]
+    ny, nx = out.shape[0], out.shape[1]
     zero = np.float32(0.0)
     lo = np.float32(-np.inf)
     hi = np.float32(np.inf)
     if clamp:
         lo, hi = zero, np.float32(1.0)
     minw = np.float32(min_weight)
-    for k in range(nv):
-        for l in range(nu):
-            val = y[k, l]
+    for k in range(ny):
+        for l in range(nx):
+            val = filtered[k, l]
             if normalize:
                 wv = wf[k, l]
                 val = val / wv if wv > minw else zero

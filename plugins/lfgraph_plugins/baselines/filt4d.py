@@ -7,12 +7,12 @@ by the filtered weight; where that weight is ``≤ MinWeight`` (10·eps(single))
 0; everything is clamped to [0, 1] (DoClamp); the filtered weight is returned too.
 
 How it is fast (float32 / complex64 throughout, ``scipy.fft``'s pocketfft): the input is real
-and the response symmetric, so only the half spectrum ``u ≥ 0`` is transformed and stored.
+and the response symmetric, so only the half spectrum ``x ≥ 0`` is transformed and stored.
 The 4-D transform is split into independent pieces that ``workers`` threads take from a shared
 queue (pocketfft and the Numba kernels release the GIL): per channel (1) the 2-D real FFT of
-each view ``(v, u)`` — zero-padded views are never transformed, and a view is premultiplied by
-its weight on the fly; (2) per band of ``v`` frequency rows the 2-D FFT over the views
-``(t, s)``, the multiplication by ``H`` and the inverse, in one task; (3) the inverse 2-D real
+each view ``(y, x)`` — zero-padded views are never transformed, and a view is premultiplied by
+its weight on the fly; (2) per band of ``y`` frequency rows the 2-D FFT over the views
+``(u, v)``, the multiplication by ``H`` and the inverse, in one task; (3) the inverse 2-D real
 FFT of each kept view, divided by the filtered weight, clamped and written into the output by a
 Numba kernel. Each piece fits the cache, there are two barriers per channel instead of one per
 FFT axis, and a thread slowed by another process simply takes fewer pieces: a plain
@@ -78,7 +78,7 @@ def filt4d_fft(
     Parameters
     ----------
     lf : numpy.ndarray
-        ``(u, v, y, x, channel)`` = LFToolbox ``(t, s, v, u, c)``, float32 (converted if not).
+        ``(u, v, y, x, channel)``, float32 (converted if not).
     h : FreqFilter or numpy.ndarray
         The response (from :mod:`~lfgraph_plugins.baselines.freq_filters`) or a real full
         array in FFT order; its size must be ≥ the light field's (the input is zero-padded).
@@ -116,7 +116,7 @@ def filt4d_fft(
         weight = np.ascontiguousarray(weight, dtype=np.float32)
     half = np.ascontiguousarray(filt.half, dtype=np.float32)
     padded = tuple(filt.size) != lf.shape[:4]
-    nv, nu = lf.shape[2:4]
+    ny, nx = lf.shape[2:4]
     out = np.empty(lf.shape, dtype=np.float32)
     wout = np.empty(lf.shape[:4], dtype=np.float32) if normalize or weight is not None else None
     run = _Transform(filt.size, lf.shape[:4], half, _threads(workers))
@@ -125,17 +125,18 @@ def filt4d_fft(
         if const is not None:
             wout.fill(half[0, 0, 0, 0] * np.float32(const))  # filtering a constant: times the DC gain, exactly
         else:
-            run(lambda t, s: weight[t, s] if weight is not None else None,
-                lambda t, s, y: np.copyto(wout[t, s], y[:nv, :nu]))
+            run(lambda u, v: weight[u, v] if weight is not None else None,
+                lambda u, v, filtered: np.copyto(wout[u, v], filtered[:ny, :nx]))
     premultiply = normalize and weight is not None
     none = np.zeros((1, 1), np.float32)
     for c in range(lf.shape[4]):
-        def view(t, s, c=c):
-            x = lf[t, s, :, :, c]  # a strided view: pocketfft gathers its lines
-            return x * weight[t, s] if premultiply else x
+        def view(u, v, c=c):
+            plane = lf[u, v, :, :, c]  # a strided view: pocketfft gathers its lines
+            return plane * weight[u, v] if premultiply else plane
 
-        def store(t, s, y, c=c):
-            _kernels.store_view(y, wout[t, s] if normalize else none, normalize, min_weight, clamp, out[t, s], c)
+        def store(u, v, filtered, c=c):
+            _kernels.store_view(filtered, wout[u, v] if normalize else none, normalize, min_weight, clamp,
+                                out[u, v], c)
 
         run(view, store)
     if wout is not None:
@@ -158,9 +159,9 @@ def _constant(weight: np.ndarray | None) -> float | None:
 class _Transform:
     """One channel's ``real(ifftn(fftn(pad(x))·H))`` on the half spectrum, as queued pieces.
 
-    ``source(t, s)`` gives view ``(t, s)`` of the light field (``(v, u)``, any strides; ``None``
-    for a ones view); ``store(t, s, y)`` receives its filtered ``(V, U)`` view (the filter's
-    size; crop to the light field's). The spectrum buffer is reused across channels.
+    ``source(u, v)`` gives view ``(u, v)`` of the light field (``(y, x)``, any strides; ``None``
+    for a ones view); ``store(u, v, filtered)`` receives its filtered ``(Y, X)`` view (the
+    filter's size; crop to the light field's). The spectrum buffer is reused across channels.
     """
 
     def __init__(self, size, shape, half, threads):
@@ -169,40 +170,40 @@ class _Transform:
         self.half = half
         self.threads = threads
         self.spec = np.empty(half.shape, dtype=np.complex64)
-        pv = self.size[2]
-        self.band = max(1, -(-pv // (8 * threads)))  # ≥ 8 pieces per thread for the shared queue
+        py = self.size[2]
+        self.band = max(1, -(-py // (8 * threads)))  # ≥ 8 pieces per thread for the shared queue
 
     def __call__(self, source, store):
-        pt, ps, pv, pu = self.size
-        nt, ns = self.shape[:2]
+        pu, pv, py, px = self.size
+        nu, nv = self.shape[:2]
         spec, half = self.spec, self.half
-        kept = [(t, s) for t in range(nt) for s in range(ns)]
+        kept = [(u, v) for u in range(nu) for v in range(nv)]
 
-        def forward(ts):
-            t, s = ts
-            x = source(t, s)
-            if x is None:
-                x = np.ones(self.shape[2:], np.float32)
-            spec[t, s] = sfft.rfft2(x, s=(pv, pu), workers=1)
+        def forward(uv):
+            u, v = uv
+            plane = source(u, v)
+            if plane is None:
+                plane = np.ones(self.shape[2:], np.float32)
+            spec[u, v] = sfft.rfft2(plane, s=(py, px), workers=1)
 
-        def angular(v0):  # in place in the spectrum: overwrite_x lets pocketfft write into the strided view
-            band = spec[:, :, v0:v0 + self.band]
+        def angular(y0):  # in place in the spectrum: overwrite_x lets pocketfft write into the strided view
+            band = spec[:, :, y0:y0 + self.band]
             band = sfft.fft2(band, axes=(0, 1), workers=1, overwrite_x=True)
-            _kernels.multiply_inplace(band, half[:, :, v0:v0 + self.band])
+            _kernels.multiply_inplace(band, half[:, :, y0:y0 + self.band])
             band = sfft.ifft2(band, axes=(0, 1), workers=1, overwrite_x=True)
             if not np.shares_memory(band, spec):
-                spec[:, :, v0:v0 + self.band] = band
+                spec[:, :, y0:y0 + self.band] = band
 
-        def inverse(ts):
-            t, s = ts
-            store(t, s, sfft.irfft2(spec[t, s], s=(pv, pu), workers=1, overwrite_x=True))  # spec[t, s] is spent
+        def inverse(uv):
+            u, v = uv
+            store(u, v, sfft.irfft2(spec[u, v], s=(py, px), workers=1, overwrite_x=True))  # spec[u, v] is spent
 
-        if pt > nt:
-            spec[nt:] = 0  # padded view rows
-        if ps > ns:
-            spec[:nt, ns:] = 0  # padded views of the kept rows
+        if pu > nu:
+            spec[nu:] = 0  # padded view rows
+        if pv > nv:
+            spec[:nu, nv:] = 0  # padded views of the kept rows
         _pool_map(forward, kept, self.threads)
-        _pool_map(angular, range(0, pv, self.band), self.threads)
+        _pool_map(angular, range(0, py, self.band), self.threads)
         _pool_map(inverse, kept, self.threads)
 
 

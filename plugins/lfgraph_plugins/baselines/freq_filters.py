@@ -4,10 +4,14 @@ Same responses as LFToolbox's ``LFBuild4DFreqPlane`` and ``LFBuild4DFreqHyperfan
 ``LFBuild4DFreqHypercone``, ``LFBuild4DFreqDualFan``, ``LFBuild2DFreqFan`` and the
 ``LFHelperBuild4DFreq`` / ``LFHelperBuild2DFreq`` machinery) for the same ``LFSize``, slopes, BW
 and options (:class:`FilterDesign`), in the same (``ifftshift``-ed, FFT) index order. Axes are
-named as everywhere in lfgraph, ``(u, v, y, x)`` (LFToolbox's ``(t, s, v, u)``, the same array:
-see :mod:`lfgraph_plugins.baselines`). The filters are real and symmetric under the index
-reflection over all four dims, so only the half spectrum ``x = 0 … N_x//2`` is built and stored
-(:class:`FreqFilter`); :meth:`FreqFilter.full` restores LFToolbox's full array.
+named as everywhere in lfgraph, ``(u, v, y, x)`` (LFToolbox's names for them:
+:data:`~lfgraph_plugins.baselines.alpha.LFTOOLBOX_AXES`). The filters are real and symmetric
+under the index reflection over all four dims, so only the half spectrum ``x = 0 … N_x//2`` is
+built and stored (:class:`FreqFilter`); :meth:`FreqFilter.full` restores LFToolbox's full array.
+
+The builders took LFToolbox's options as flat keywords before :class:`FilterDesign` and
+:class:`HyperfanOptions` grouped them; those keywords still work for one release, with a
+``DeprecationWarning``.
 
 How the work is cut down: the planar distance is a sum of a (u, y) and a (v, x) term, and the
 symmetrising group and alias tiles act on the two pairs independently, so the planar filter is
@@ -190,6 +194,21 @@ def _options(bw, design: FilterDesign, *, fan_2d: bool = False) -> _Options:
                     check_vector4(extent, name="extent4d"), bool(design.window), bool(design.include_aliased))
 
 
+#: The flat keywords' names that differ from the models' field names.
+_OLD_NAMES = {"aspect4d": "aspect", "extent4d": "extent", "aspect2d": "aspect", "extent2d": "extent"}
+
+
+def _from_keywords(keywords: dict, models: tuple, *, what: str) -> tuple:
+    """The models updated with the deprecated flat keywords (a ``DeprecationWarning``), or as given."""
+    if not keywords:
+        return models
+    from lfgraph.core.deprecation import models_from_keywords
+
+    renamed = {_OLD_NAMES.get(k, k): v for k, v in keywords.items()}
+    instead = "design=FilterDesign(…)" + (" and method=HyperfanOptions(…)" if len(models) > 1 else "")
+    return models_from_keywords(renamed, models, what=what, instead=instead, stacklevel=4)
+
+
 def _check_slope(value, name: str) -> float:
     if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
@@ -213,7 +232,7 @@ def _plane_dist(slope: float, method: str, dtype):
 
 
 def build_plane(size, slope: float, bw: float, *, slope_method: str = "skew",
-                design: FilterDesign = FilterDesign()) -> FreqFilter:
+                design: FilterDesign = FilterDesign(), **deprecated) -> FreqFilter:
     """Build LFToolbox's 4-D planar passband ``LFBuild4DFreqPlane(size, slope, bw, options)``.
 
     Parameters
@@ -234,6 +253,7 @@ def build_plane(size, slope: float, bw: float, *, slope_method: str = "skew",
     -------
     FreqFilter
     """
+    (design,) = _from_keywords(deprecated, (design,), what="build_plane")
     size = check_size(size)
     slope = _check_slope(slope, "slope")
     if slope_method not in SLOPE_METHODS:
@@ -250,7 +270,7 @@ def build_plane(size, slope: float, bw: float, *, slope_method: str = "skew",
 
 
 def build_2d_fan(size2, slope1: float, slope2: float, bw: float, *, design: FilterDesign = FilterDesign(),
-                 count: int | None = None) -> np.ndarray:
+                 count: int | None = None, **deprecated) -> np.ndarray:
     """Build LFToolbox's 2-D fan ``LFBuild2DFreqFan(size2, slope1, slope2, bw, options)``.
 
     The first dimension is angular (ω_a), the second spatial (ω_x); the passband holds the
@@ -258,6 +278,7 @@ def build_2d_fan(size2, slope1: float, slope2: float, bw: float, *, design: Filt
     of aspect and extent. ``count`` keeps spatial FFT indices ``0 … count−1`` only. Returns the
     symmetrised response in FFT order.
     """
+    (design,) = _from_keywords(deprecated, (design,), what="build_2d_fan")
     size2 = tuple(int(s) for s in size2)
     m1, m2 = _check_slope_pair(slope1, slope2, "fan")
     opt = _options(bw, design, fan_2d=True)
@@ -299,13 +320,14 @@ def _cone_times(size, bw, opt: _Options, method: str, h_uy: np.ndarray, h_vx: np
 
 
 def build_hypercone(size, bw: float, *, hypercone_method: str = "rotated",
-                    design: FilterDesign = FilterDesign()) -> FreqFilter:
+                    design: FilterDesign = FilterDesign(), **deprecated) -> FreqFilter:
     """Build LFToolbox's 4-D hypercone ``LFBuild4DFreqHypercone(size, bw, options)``.
 
     ``'rotated'`` (default): with ``Q = R·P``, R = (1/√2)[1 0 0 1; 0 1 1 0; 0 1 −1 0; 1 0 0 −1],
     ``Dist = (√(Q1² + Q3²) − √(Q2² + Q4²))² / 2``; ``'direct'``: ``4 (ω_u ω_x − ω_v ω_y)²``.
     ``P = (ω_u, ω_v, ω_y, ω_x)``; ``design`` as in :func:`build_plane`.
     """
+    (design,) = _from_keywords(deprecated, (design,), what="build_hypercone")
     size = check_size(size)
     opt = _options(bw, design)
     ones_uy = np.ones((size[0], size[2]), dtype=PRECISIONS[opt.precision])
@@ -314,7 +336,7 @@ def build_hypercone(size, bw: float, *, hypercone_method: str = "rotated",
 
 
 def build_hyperfan(size, slope1: float, slope2: float, bw: float, *, method: HyperfanOptions = HyperfanOptions(),
-                   design: FilterDesign = FilterDesign()) -> FreqFilter:
+                   design: FilterDesign = FilterDesign(), **deprecated) -> FreqFilter:
     """Build LFToolbox's 4-D hyperfan ``LFBuild4DFreqHyperfan(size, slope1, slope2, bw, options)``.
 
     Parameters
@@ -335,6 +357,7 @@ def build_hyperfan(size, slope1: float, slope2: float, bw: float, *, method: Hyp
     -------
     FreqFilter
     """
+    method, design = _from_keywords(deprecated, (method, design), what="build_hyperfan")
     size = check_size(size)
     m1, m2 = _check_slope(slope1, "slope1"), _check_slope(slope2, "slope2")
     if m1 > m2:

@@ -2,15 +2,16 @@
 
 LFToolbox (``LFHelperBuild4DFreq`` / ``LFHelperBuild2DFreq``) builds every frequency-domain
 filter the same way; this module holds the shared parts, written so that a filter can be
-evaluated on any subset of the grid (the half spectrum ``u ≥ 0`` in particular) without
-materialising 4-D coordinate arrays.
+evaluated on any subset of the grid (the half spectrum ``x ≥ 0`` in particular) without
+materialising 4-D coordinate arrays. Dimensions are lfgraph's ``(u, v, y, x)``
+(:data:`~lfgraph_plugins.baselines.alpha.LFTOOLBOX_AXES`).
 
 Per dimension of size ``N`` the normalised frequency axis is
 ``f = (0 : 1/N : 1 − 1/N) − (1 − mod(N, 2)/N)/2`` (Nyquist = 0.5), times ``Aspect``. After
 ``ifftshift`` the frequency of FFT index ``k`` is ``g[k]`` (``numpy.fft.fftfreq`` up to rounding).
 The three symmetrising steps ``H = max(H, H∘R)`` of LFToolbox (R the index reflection
-``k → (N − k) mod N`` over all four dims, then over (s, u), then over (t, v)) amount to a
-maximum over the group {I, R_tv, R_su, R_all}; as the rolloff decreases with distance, that is
+``k → (N − k) mod N`` over all four dims, then over (v, x), then over (u, y)) amount to a
+maximum over the group {I, R_uy, R_vx, R_all}; as the rolloff decreases with distance, that is
 the rolloff of the *minimum* distance over the group. The reflected frequency of index ``k`` is
 ``g[(N − k) mod N]``: ``−g[k]``, except on the Nyquist index of an even axis, which maps to itself.
 
@@ -148,7 +149,7 @@ def pair_min_dist(
     dist : callable
         ``dist(pa, px)`` → squared distance, broadcasting over ``pa[:, None]``, ``px[None, :]``.
     a, x : Axis
-        The two dimensions (e.g. angular t and spatial v), reflected together.
+        The two dimensions (e.g. angular u and spatial y), reflected together.
 
     Returns
     -------
@@ -195,11 +196,11 @@ def check_size(size, *, what: str = "filter size") -> tuple[int, int, int, int]:
     try:
         vals = [float(s) for s in size]
     except (TypeError, ValueError):
-        raise ValueError(f"{what} must be 4 positive integers (t, s, v, u), got {size!r}") from None
+        raise ValueError(f"{what} must be 4 positive integers (u, v, y, x), got {size!r}") from None
     if len(vals) == 5:
         vals = vals[:4]  # LFToolbox accepts size(LF) with the channel dimension
     if len(vals) != 4 or any(not v.is_integer() or v < 1 for v in vals):
-        raise ValueError(f"{what} must be 4 positive integers (t, s, v, u), got {size!r}")
+        raise ValueError(f"{what} must be 4 positive integers (u, v, y, x), got {size!r}")
     return tuple(int(v) for v in vals)
 
 
@@ -209,5 +210,5 @@ def check_vector4(value, *, name: str) -> tuple[float, float, float, float]:
     if vals.ndim == 0:
         vals = np.full(4, float(vals))
     if vals.shape != (4,) or not np.all(np.isfinite(vals)) or np.any(vals <= 0):
-        raise ValueError(f"{name} must be a positive number or 4 positive numbers (t, s, v, u), got {value!r}")
+        raise ValueError(f"{name} must be a positive number or 4 positive numbers (u, v, y, x), got {value!r}")
     return tuple(float(v) for v in vals)

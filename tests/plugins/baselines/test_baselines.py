@@ -15,7 +15,7 @@ from lfgraph import StageContext
 from lfgraph.model import centre_view_index, make_light_field
 from lfgraph_plugins.baselines.alpha import alpha_from_slope, lftoolbox_shiftsum_slope_from_alpha, slope_from_alpha
 from lfgraph_plugins.baselines.filt4d import MIN_WEIGHT, filt4d_fft, filt4d_reference
-from lfgraph_plugins.baselines.freq_filters import FilterDesign, FreqFilter, build_hyperfan, build_plane
+from lfgraph_plugins.baselines.freq_filters import FilterDesign, FreqFilter, HyperfanOptions, build_hyperfan, build_plane
 from lfgraph_plugins.baselines.stage import (
     HyperfanFilter,
     HyperfanFilterParams,
@@ -58,7 +58,7 @@ def test_response_is_one_over_root2_at_distance_bw(rolloff):
     plane = build_plane((16, 16, 8, 8), 0.0, bw, design=FilterDesign(rolloff=rolloff)).full()
     assert plane[2, 0, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
     assert plane[0, 2, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
-    # a sloped plane: distance (ω_t + m ω_v)² + (ω_s + m ω_u)², here ω_v = 0 at index 0
+    # a sloped plane: distance (ω_u + m ω_y)² + (ω_v + m ω_x)², here ω_y = 0 at index 0
     sloped = build_plane((16, 16, 8, 8), 0.7, bw, design=FilterDesign(rolloff=rolloff)).full()
     assert sloped[2, 0, 0, 0] == pytest.approx(1 / math.sqrt(2), abs=1e-7)
     # hyperfan with m1 = m2 = 0 at ω = (2/16, 0, 0, 0): on the hypercone, fan distance ω_u² = BW²
@@ -218,12 +218,12 @@ def test_alpha_slope_mapping():
 
 
 def test_passband_lies_on_the_predicted_plane():
-    # ω_t + m ω_v = 0 and ω_s + m ω_u = 0, with m = slope_from_alpha(α): for α = 1 on a square grid
-    # H = 1 exactly where ω_t = −ω_v and ω_s = −ω_u
+    # ω_u + m ω_y = 0 and ω_v + m ω_x = 0, with m = slope_from_alpha(α): for α = 1 on a square grid
+    # H = 1 exactly where ω_u = −ω_y and ω_v = −ω_x
     h = build_plane((8, 8, 8, 8), slope_from_alpha(1.0), 0.05).full()
     f = np.fft.fftfreq(8)
-    ft, fs, fv, fu = np.meshgrid(f, f, f, f, indexing="ij")
-    on = (ft + fv == 0) & (fs + fu == 0)
+    fu, fv, fy, fx = np.meshgrid(f, f, f, f, indexing="ij")
+    on = (fu + fy == 0) & (fv + fx == 0)
     assert on.sum() == 7 * 7 and np.all(h[on] == 1) and h[~on].max() < 0.5
 
 
@@ -393,3 +393,17 @@ def test_stage_rejects_bad_light_fields():
         PlanarFilter().run({"lf": ds}, params, ctx)
     with pytest.raises(ValueError, match="smaller than the light field"):
         PlanarFilter().run({"lf": _dataset()}, PlanarFilterParams(alpha=0.0, bw=0.1, pad_to=(5, 4, 10, 15)), ctx)
+
+
+def test_flat_option_keywords_still_work_with_a_deprecation_warning():
+    design = FilterDesign(rolloff="butter", order=2, aspect=(1, 1, 2, 2))
+    with pytest.warns(DeprecationWarning, match="build_plane.*design=FilterDesign"):
+        old = build_plane((4, 5, 9, 8), 0.3, 0.1, rolloff="butter", order=2, aspect4d=(1, 1, 2, 2))
+    np.testing.assert_array_equal(old.half, build_plane((4, 5, 9, 8), 0.3, 0.1, design=design).half)
+    with pytest.warns(DeprecationWarning, match="build_hyperfan"):
+        old = build_hyperfan((4, 5, 9, 8), -0.3, 0.5, 0.1, hyperfan_method="sweep", sweep_steps=3, rolloff="butter")
+    new = build_hyperfan((4, 5, 9, 8), -0.3, 0.5, 0.1, method=HyperfanOptions(hyperfan_method="sweep", sweep_steps=3),
+                         design=FilterDesign(rolloff="butter"))
+    np.testing.assert_array_equal(old.half, new.half)
+    with pytest.raises(TypeError, match="unexpected keyword argument.*bogus"):
+        build_plane((4, 4, 8, 8), 0.0, 0.1, bogus=1)
