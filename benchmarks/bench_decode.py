@@ -106,16 +106,17 @@ def build_capture(folder: Path) -> None:
     from lfgraph_plugins.lytro.container import write_lfr
     from lfgraph_plugins.lytro.illum_metadata import (illum_picture_metadata, illum_private_metadata,
                                                       illum_white_image_metadata)
+    from lfgraph_plugins.lytro.illum_models import IllumRawFormat
     from lfgraph_plugins.lytro.white_db import write_white_image
 
     counts = {name: np.clip(np.round(BLACK + img * 0.9 * (WHITE - BLACK) + rng.normal(0, 1.0, img.shape)), 0, 1023)
               .astype(np.uint16) for name, img in (("white", white), ("raw", raw))}
     # a real Illum-layout LFR container (sha1-verified sections) and a white-image folder
     serial = "B5143909630"
-    write_lfr(folder / "capture.LFR", metadata=illum_picture_metadata(width=WIDTH, height=HEIGHT),
+    write_lfr(folder / "capture.LFR", metadata=illum_picture_metadata(raw=IllumRawFormat(width=WIDTH, height=HEIGHT)),
               raw=pack_10bit(counts["raw"]), private_metadata=illum_private_metadata(serial=serial, sensor_serial="0x1"))
     write_white_image(folder / "whiteimages", "MOD_0000", image=counts["white"],
-                      metadata=illum_white_image_metadata(width=WIDTH, height=HEIGHT, serial=serial))
+                      metadata=illum_white_image_metadata(raw=IllumRawFormat(width=WIDTH, height=HEIGHT), serial=serial))
 
 
 def read_capture(folder: Path):

@@ -110,11 +110,12 @@ def test_roi_outside_the_image_fails_that_node_only(project, capsys):
 def test_damaged_lfr_capture_fails_with_its_cause(tmp_path, capsys, damage):
     from lfgraph_plugins.lytro.container import write_lfr
     from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata
+    from lfgraph_plugins.lytro.illum_models import IllumRawFormat
 
     rng = np.random.default_rng(0)
     mosaic = rng.integers(64, 1023, size=(16, 24), dtype=np.uint16)
     lfr = tmp_path / "capture.LFR"
-    write_lfr(lfr, metadata=illum_picture_metadata(width=24, height=16), raw=mosaic)
+    write_lfr(lfr, metadata=illum_picture_metadata(raw=IllumRawFormat(width=24, height=16)), raw=mosaic)
     data = bytearray(lfr.read_bytes())
     if damage == "truncated":
         data = data[: len(data) // 2]

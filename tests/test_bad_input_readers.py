@@ -17,11 +17,12 @@ from lfgraph_plugins.lytro.capture import load_lfr
 from lfgraph_plugins.lytro.container import read_container
 from lfgraph_plugins.lytro.errors import LytroFormatError
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata
+from lfgraph_plugins.lytro.illum_models import IllumRawFormat
 from lfgraph_plugins.lytro.sections import sha1_ref, write_container
 from lfgraph_plugins.readers.hci4d import find_hci_files
 from lfgraph_plugins.readers.pattern import scan_view_grid
 
-MD = illum_picture_metadata(width=8, height=4)
+MD = illum_picture_metadata(raw=IllumRawFormat(width=8, height=4))
 
 
 def _lfr(path: Path, meta: bytes) -> Path:

@@ -28,6 +28,7 @@ from lfgraph.errors import InputError  # noqa: E402
 from lfgraph_plugins.lytro.capture import load_lfr  # noqa: E402
 from lfgraph_plugins.lytro.errors import LytroFormatError  # noqa: E402
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata  # noqa: E402
+from lfgraph_plugins.lytro.illum_models import IllumRawFormat  # noqa: E402
 from lfgraph_plugins.lytro.sections import encode_payload, sha1_ref, write_container  # noqa: E402
 from lfgraph_plugins.readers.hci4d import load_hci4d  # noqa: E402
 from lfgraph_plugins.readers.pattern import scan_view_grid  # noqa: E402
@@ -49,7 +50,7 @@ def _outcome(kind: str) -> None:
 
 # --- Lytro LFR: well-formed container, valid SHA-1s, hostile metadata ------------------------
 
-BASE_MD = illum_picture_metadata(width=8, height=4)
+BASE_MD = illum_picture_metadata(raw=IllumRawFormat(width=8, height=4))
 RAW = bytes(8 * 4 * 5 // 4)
 
 json_values = st.recursive(

@@ -91,7 +91,10 @@ def _rewrite_container(path: Path, *, metadata=None, raw=None) -> None:
 
 def _replace_white(proj: Path, *, serial=None, shape=None, value=None) -> None:
     from lfgraph_plugins.lytro.container import read_container
+    from dataclasses import replace
+
     from lfgraph_plugins.lytro.illum_metadata import illum_white_image_metadata
+    from lfgraph_plugins.lytro.illum_models import WHITE_IMAGE_LENS, IllumRawFormat
     from lfgraph_plugins.lytro.white_db import capture_keys, write_white_image
 
     c = read_container(proj / "capture.LFR")
@@ -106,8 +109,8 @@ def _replace_white(proj: Path, *, serial=None, shape=None, value=None) -> None:
                                                      focus_step=focus))
         image[: min(h, src.shape[0]), : min(w, src.shape[1])] = src[:h, :w]
     shutil.rmtree(proj / "whiteimages")
-    md = illum_white_image_metadata(serial=serial or cap_serial, width=w, height=h, zoom_step=int(zoom),
-                                    focus_step=int(focus))
+    md = illum_white_image_metadata(serial=serial or cap_serial, raw=IllumRawFormat(width=w, height=h),
+                                    lens=replace(WHITE_IMAGE_LENS, zoom_step=int(zoom), focus_step=int(focus)))
     write_white_image(proj / "whiteimages", old.stem, image=image, metadata=md)
 
 

@@ -1,7 +1,8 @@
 """Metadata dicts shaped exactly like a real Lytro Illum's, for synthetic captures.
 
-Three builders, every value a keyword parameter (defaults: the real camera B5143909630 of the
-white image in imageio's test data and the Illum picture of imageio's LFR test):
+Three builders, their values in the frozen models of :mod:`~lfgraph_plugins.lytro.illum_models`
+(defaults: the real camera B5143909630 of the white image in imageio's test data and the Illum
+picture of imageio's LFR test):
 
 * :func:`illum_white_image_metadata` — a white-image ``.TXT`` document, the same key structure
   as ``lenslet_whiteimage.TXT`` (``master.picture.frameArray[0].frame.{metadata,
@@ -13,22 +14,26 @@ white image in imageio's test data and the Illum picture of imageio's LFR test):
 Synthetic camera, in short (``write_lfr`` from :mod:`~lfgraph_plugins.lytro.container`,
 ``write_white_image`` from :mod:`~lfgraph_plugins.lytro.white_db`)::
 
-    md = illum_picture_metadata(width=w, height=h, zoom_step=z, focus_step=f, lens_pitch=…)
+    raw = IllumRawFormat(width=w, height=h)
+    md = illum_picture_metadata(raw=raw, lens=IllumLens(zoom_step=z, focus_step=f), mla=IllumMla(lens_pitch=…))
     write_lfr("x.LFR", metadata=md, raw=mosaic_uint16, private_metadata=illum_private_metadata(serial=s))
-    write_white_image(folder, "white_z_f", image=white_uint16,
-                      metadata=illum_white_image_metadata(serial=s, zoom_step=z, focus_step=f, …))
+    write_white_image(folder, "white_z_f", image=white_uint16, metadata=illum_white_image_metadata(
+        serial=s, raw=raw, lens=replace(WHITE_IMAGE_LENS, zoom_step=z, focus_step=f), …))
 
-Geometry units are the camera's: metres for pitches and offsets, radians for the MLA rotation.
+The builders' flat keywords of before (``width=, zoom_step=, lens_pitch=`` …: the models' field
+names) still work for one release, with a ``DeprecationWarning``.
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
-REAL_CCM = (2.4827811717987061, -1.1018080711364746, -0.38097298145294189, -0.36761483550071716,
-            1.6667767763137817, -0.29916191101074219, -0.18722048401832581, -0.73317205905914307,
-            1.9203925132751465)
-ILLUM_MOSAIC = {"tile": "r,gr:gb,b", "upperLeftPixel": "gr"}
+from lfgraph_plugins.lytro.illum_models import (ILLUM_MOSAIC, REAL_CCM, WHITE_IMAGE_LENS, WHITE_IMAGE_MLA,
+                                                WHITE_IMAGE_SHOT, IllumLens, IllumMla, IllumPictureSettings,
+                                                IllumRawFormat, IllumShot)
+
+__all__ = ["ILLUM_MOSAIC", "REAL_CCM", "illum_picture_metadata", "illum_private_metadata", "illum_white_image_metadata"]
+
 PUBLIC_SCHEMA = "http://schema.lytro.com/lfp/lytro_illum_public/1.3.5/lytro_illum_public_schema.json"
 PRIVATE_SCHEMA = "http://schema.lytro.com/lfp/lytro_illum_private/1.1.1/lytro_illum_private_schema.json"
 
@@ -46,35 +51,26 @@ def _xyz(v: Sequence[float], keys: str) -> dict:
     return {k: x for k, x in zip(keys, v)}
 
 
+def _with_keywords(what: str, models: tuple, keywords: dict[str, Any]) -> tuple:
+    """``models`` with the deprecated flat keywords applied (each to the model with that field)."""
+    if not keywords:
+        return models
+    from lfgraph.core.deprecation import models_from_keywords
+
+    names = ", ".join(type(m).__name__ for m in models)
+    return models_from_keywords(keywords, models, what=what, stacklevel=4, instead=f"the models ({names})")
+
+
 def illum_white_image_metadata(
     *,
     serial: str = "B5143909630",
     sensor_serial: str = "0x0c220593",
-    width: int = 7728,
-    height: int = 5368,
-    zoom_step: int = -1040,
-    focus_step: int = -300,
-    black: float | dict = 64,
-    white: float | dict = 1023,
-    bits: int = 10,
-    mosaic: dict = ILLUM_MOSAIC,
-    pixel_pitch: float = 1.3999999737279722e-06,
-    lens_pitch: float = 1.9999999494757503e-05,
-    mla_rotation: float = -0.00055235880427062511,
-    mla_scale: Sequence[float] = (1, 0.99998736381530762),
-    mla_sensor_offset: Sequence[float] = (-1.117852207244141e-05, -1.0289267038388061e-06, 4.0599999920232221e-05),
-    mla_tiling: str = "hexUniformRowMajor",
-    focal_length: float = 0.07759365439414978,
-    f_number: float = 2.1110498905181885,
-    exit_pupil_offset_z: float = 0.046048875898122787,
-    optical_center_offset: Sequence[float] = (1.48461913340725e-05, 3.0832641641609371e-05),
-    infinity_lambda: float = 200,
-    exposure_duration: float = 0.0072242450714111329,
-    zulu_time: str = "2014-09-06T10_41_51",
-    model: str = "B01",
-    firmware: str = "Lytro Lightfield Engine 21.000000, eb1d080eadee901d6d515ac4b3cff898df8b6c77",
-    ccm: Sequence[float] = REAL_CCM,
+    raw: IllumRawFormat | None = None,
+    mla: IllumMla = WHITE_IMAGE_MLA,
+    lens: IllumLens = WHITE_IMAGE_LENS,
+    shot: IllumShot = WHITE_IMAGE_SHOT,
     derivations: Sequence[str] = (),
+    **keywords: Any,
 ) -> dict:
     """Return a white-image metadata document shaped exactly like a real Illum ``.TXT``.
 
@@ -83,77 +79,26 @@ def illum_white_image_metadata(
     serial, sensor_serial : str, keyword-only
         Camera serial (``privateMetadata.camera.serialNumber``, the white-image database key)
         and sensor serial.
-    width, height : int, keyword-only
-        Frame size in pixels.
-    zoom_step, focus_step : int, keyword-only
-        ``devices.lens.zoomStep`` / ``focusStep``: the database selects the nearest.
-    black, white : float or dict, keyword-only
-        Levels, one number or per channel ``{r, gr, gb, b}``.
-    bits, mosaic : keyword-only
-        Packing (10 for the Illum) and ``{"tile", "upperLeftPixel"}``.
-    pixel_pitch, lens_pitch, mla_rotation, mla_scale, mla_sensor_offset, mla_tiling : keyword-only
-        Sensor pixel pitch (m), microlens pitch (m), MLA rotation (rad), scale ``(x, y)``,
-        sensor offset ``(x, y, z)`` (m) and tiling.
-    focal_length, f_number, exit_pupil_offset_z, optical_center_offset, infinity_lambda : keyword-only
-        Main-lens state of the white image.
-    exposure_duration, zulu_time, model, firmware, ccm, derivations : keyword-only
-        The remaining values of the real file (``derivationArray`` lists ``derivations``).
+    raw : IllumRawFormat, keyword-only, optional
+        Frame size and raw encoding (default :class:`IllumRawFormat`).
+    mla, lens, shot : IllumMla, IllumLens, IllumShot, keyword-only
+        Micro-lens array, main-lens state and shot of the white image (default the real file's).
+    derivations : sequence of str, keyword-only
+        ``derivationArray``.
+    **keywords
+        Deprecated flat form: the models' field names (``width=, zoom_step=`` …).
 
     Returns
     -------
     dict
         ``{"master": {...}, "compressedFrame": {...}}`` with the real file's keys.
     """
-    rgb = {"r": 1, "gr": 1, "gb": 1, "b": 1}
-    metadata = {
-        "camera": {"make": "Lytro, Inc.", "model": model, "firmware": firmware},
-        "type": "lightField",
-        "image": {
-            "width": int(width), "height": int(height), "orientation": 1,
-            "color": {"ccmRgbToSrgbArray": [float(c) for c in ccm], "gamma": 0.40000000000000002,
-                      "applied": {}, "whiteBalanceGain": dict(rgb)},
-            "modulationExposureBias": 0, "limitExposureBias": 0, "representation": "rawPacked",
-            "rawDetails": {
-                "pixelFormat": {"rightShift": 0, "black": _channels(black), "white": _channels(white)},
-                "pixelPacking": {"endianness": "little", "bitsPerPixel": int(bits)},
-                "mosaic": dict(mosaic),
-            },
-        },
-        "devices": {
-            "clock": {"zuluTime": zulu_time},
-            "sensor": {
-                "bitsPerPixel": int(bits), "mosaic": dict(mosaic), "pixelPitch": float(pixel_pitch), "iso": 100,
-                "analogGain": dict(rgb),
-                "normalizedResponses": [{"cct": 5100, "r": 0.77616631984710693, "gr": 1, "gb": 1,
-                                         "b": 0.73449766635894775}],
-            },
-            "mla": {
-                "config": "com.lytro.mla.3", "tiling": mla_tiling, "lensPitch": float(lens_pitch),
-                "rotation": float(mla_rotation), "defectArray": [], "scaleFactor": _xyz(mla_scale, "xy"),
-                "sensorOffset": _xyz(mla_sensor_offset, "xyz"),
-            },
-            "lens": {
-                "exitPupilOffset": {"z": float(exit_pupil_offset_z)},
-                "opticalCenterOffset": _xyz(optical_center_offset, "xy"),
-                "focalLength": float(focal_length), "infinityLambda": infinity_lambda,
-                "zoomStep": int(zoom_step), "focusStep": int(focus_step), "fNumber": float(f_number),
-                "temperature": 31.1572265625, "temperatureAdc": 2712,
-                "zoomStepperOffset": -1, "focusStepperOffset": -3,
-            },
-            "ndfilter": {"exposureBias": 0},
-            "shutter": {"mechanism": "sensorOpenApertureClose", "frameExposureDuration": exposure_duration,
-                        "pixelExposureDuration": exposure_duration},
-            "soc": {"temperature": 36.065643310546875, "temperatureAdc": 3037},
-            "accelerometer": {"sampleArray": [{"x": -0.019607843831181526, "y": 1.0196079015731812,
-                                               "z": 0.047058824449777603, "time": 0}]},
-        },
-        "modes": {"creative": "auto", "manualControls": "auto", "exposureDurationMode": "auto",
-                  "isoMode": "auto", "ndFilterMode": "auto", "exposureLock": "false"},
-    }
+    raw, mla, lens, shot = _with_keywords("illum_white_image_metadata", (raw or IllumRawFormat(), mla, lens, shot),
+                                          keywords)
     frame = {
         "frame": {"privateMetadata": {"camera": {"serialNumber": serial},
                                       "devices": {"sensor": {"sensorSerial": sensor_serial}}},
-                  "metadata": metadata, "imageRef": "unknown"},
+                  "metadata": _white_frame_metadata(raw, mla, lens, shot), "imageRef": "unknown"},
         "parameters": {"vendorContent": {"com.lytro.tags": {"darkFrame": False, "modulationFrame": True}}},
     }
     return {
@@ -171,112 +116,156 @@ def illum_white_image_metadata(
     }
 
 
+def _white_frame_metadata(raw: IllumRawFormat, mla: IllumMla, lens: IllumLens, shot: IllumShot) -> dict:
+    """``frame.metadata`` of a white-image document."""
+    rgb = {"r": 1, "gr": 1, "gb": 1, "b": 1}
+    return {
+        "camera": {"make": "Lytro, Inc.", "model": shot.model, "firmware": shot.firmware},
+        "type": "lightField",
+        "image": {
+            "width": int(raw.width), "height": int(raw.height), "orientation": 1,
+            "color": {"ccmRgbToSrgbArray": [float(c) for c in shot.ccm], "gamma": 0.40000000000000002,
+                      "applied": {}, "whiteBalanceGain": dict(rgb)},
+            "modulationExposureBias": 0, "limitExposureBias": 0, "representation": "rawPacked",
+            "rawDetails": {
+                "pixelFormat": {"rightShift": 0, "black": _channels(raw.black), "white": _channels(raw.white)},
+                "pixelPacking": {"endianness": "little", "bitsPerPixel": int(raw.bits)},
+                "mosaic": dict(raw.mosaic),
+            },
+        },
+        "devices": {
+            "clock": {"zuluTime": shot.zulu_time},
+            "sensor": {
+                "bitsPerPixel": int(raw.bits), "mosaic": dict(raw.mosaic), "pixelPitch": float(mla.pixel_pitch),
+                "iso": 100, "analogGain": dict(rgb),
+                "normalizedResponses": [{"cct": 5100, "r": 0.77616631984710693, "gr": 1, "gb": 1,
+                                         "b": 0.73449766635894775}],
+            },
+            "mla": {
+                "config": "com.lytro.mla.3", "tiling": mla.mla_tiling, "lensPitch": float(mla.lens_pitch),
+                "rotation": float(mla.mla_rotation), "defectArray": [], "scaleFactor": _xyz(mla.mla_scale, "xy"),
+                "sensorOffset": _xyz(mla.mla_sensor_offset, "xyz"),
+            },
+            "lens": {
+                "exitPupilOffset": {"z": float(lens.exit_pupil_offset_z)},
+                "opticalCenterOffset": _xyz(lens.optical_center_offset, "xy"),
+                "focalLength": float(lens.focal_length), "infinityLambda": lens.infinity_lambda,
+                "zoomStep": int(lens.zoom_step), "focusStep": int(lens.focus_step), "fNumber": float(lens.f_number),
+                "temperature": 31.1572265625, "temperatureAdc": 2712,
+                "zoomStepperOffset": -1, "focusStepperOffset": -3,
+            },
+            "ndfilter": {"exposureBias": 0},
+            "shutter": {"mechanism": "sensorOpenApertureClose", "frameExposureDuration": shot.exposure_duration,
+                        "pixelExposureDuration": shot.exposure_duration},
+            "soc": {"temperature": 36.065643310546875, "temperatureAdc": 3037},
+            "accelerometer": {"sampleArray": [{"x": -0.019607843831181526, "y": 1.0196079015731812,
+                                               "z": 0.047058824449777603, "time": 0}]},
+        },
+        "modes": {"creative": "auto", "manualControls": "auto", "exposureDurationMode": "auto",
+                  "isoMode": "auto", "ndFilterMode": "auto", "exposureLock": "false"},
+    }
+
+
 def illum_picture_metadata(
     *,
-    width: int = 7728,
-    height: int = 5368,
-    zoom_step: int = -297,
-    focus_step: int = 309,
-    black: float | dict = 64,
-    white: float | dict = 1023,
-    bits: int = 10,
-    mosaic: dict = ILLUM_MOSAIC,
-    white_balance: float | dict = None,
-    ccm: Sequence[float] = (2.2271547317504883, -1.055293321609497, -0.1718614399433136,
-                            -0.4269128441810608, 1.7458617687225342, -0.3189488351345062,
-                            -0.20497213304042816, -0.7469924688339233, 1.9519646167755127),
-    exposure_bias: float = 0.2689966559410095,
-    iso: int = 80,
-    exposure_duration: float = 0.000784054514952004,
-    pixel_pitch: float = 1.4e-06,
-    lens_pitch: float = 2e-05,
-    mla_rotation: float = -0.0005426123971119523,
-    mla_scale: Sequence[float] = (1.0, 1.0003429651260376),
-    mla_sensor_offset: Sequence[float] = (8.421777725219726e-06, -9.545820355415345e-07, 3.7e-05),
-    mla_tiling: str = "hexUniformRowMajor",
-    focal_length: float = 0.024199465511189833,
-    f_number: float = 2.199776378914589,
-    exit_pupil_offset_z: float = 0.09728562164306641,
-    optical_center_offset: Sequence[float] = (1.48461913340725e-05, 3.083264164160937e-05),
-    infinity_lambda: float = 33.89023289728373,
-    capture_lambda: float = -4.0,
-    zulu_time: str = "2015-05-17T13:31:37.412Z",
-    model: str = "ILLUM",
-    firmware: str = "1.1.1 (23)",
-    dcf_file: str = "IMG_0813",
+    raw: IllumRawFormat | None = None,
+    mla: IllumMla | None = None,
+    lens: IllumLens | None = None,
+    shot: IllumShot | None = None,
+    settings: IllumPictureSettings | None = None,
+    **keywords: Any,
 ) -> dict:
     """Return LFR frame metadata (``metadataRef``) shaped like a real Illum picture's.
 
-    Parameters mirror :func:`illum_white_image_metadata`; in addition ``white_balance`` is the
-    AWB gain (``algorithms.awb.computed.gain`` and ``image.color.whiteBalanceGain``; default the
-    real picture's ``r 1.3789, b 1.1485``), ``ccm`` the 9-value camera → sRGB matrix,
-    ``exposure_bias`` ``image.modulationExposureBias``, ``capture_lambda`` the focus setting.
+    Parameters
+    ----------
+    raw, mla, lens, shot : keyword-only, optional
+        :class:`IllumRawFormat`, :class:`IllumMla`, :class:`IllumLens` and :class:`IllumShot`
+        (defaults: the real picture's).
+    settings : IllumPictureSettings, keyword-only, optional
+        White balance, ISO, exposure bias, focus setting and file name.
+    **keywords
+        Deprecated flat form: the models' field names (``width=, zoom_step=, iso=`` …).
 
     Returns
     -------
     dict
     """
+    raw, mla, lens, shot, settings = _with_keywords(
+        "illum_picture_metadata", (raw or IllumRawFormat(), mla or IllumMla(), lens or IllumLens(), shot or IllumShot(),
+                                   settings or IllumPictureSettings()), keywords)
+    white_balance = settings.white_balance
     if white_balance is None:
         white_balance = {"r": 1.378859281539917, "gr": 1.0, "gb": 1.0, "b": 1.1484659910202026}
     gain = _channels(white_balance)
-    roi = [{"top": 0.0, "left": 0.0, "bottom": 1.0, "right": 1.0}]
     return {
         "image": {
-            "width": int(width), "height": int(height), "orientation": 1,
-            "modulationExposureBias": float(exposure_bias), "limitExposureBias": 0.0, "iso": int(iso),
-            "originOnSensor": {"x": 0, "y": 0},
-            "pixelPacking": {"bitsPerPixel": int(bits), "endianness": "little"},
-            "pixelFormat": {"white": _channels(white), "black": _channels(black), "rightShift": 0},
-            "mosaic": dict(mosaic),
-            "color": {"whiteBalanceGain": dict(gain), "ccm": [float(c) for c in ccm]},
+            "width": int(raw.width), "height": int(raw.height), "orientation": 1,
+            "modulationExposureBias": float(settings.exposure_bias), "limitExposureBias": 0.0,
+            "iso": int(settings.iso), "originOnSensor": {"x": 0, "y": 0},
+            "pixelPacking": {"bitsPerPixel": int(raw.bits), "endianness": "little"},
+            "pixelFormat": {"white": _channels(raw.white), "black": _channels(raw.black), "rightShift": 0},
+            "mosaic": dict(raw.mosaic),
+            "color": {"whiteBalanceGain": dict(gain), "ccm": [float(c) for c in shot.ccm]},
         },
         "generator": "lightning",
         "schema": PUBLIC_SCHEMA,
-        "camera": {"make": "Lytro, Inc.", "model": model, "firmware": firmware},
-        "devices": {
-            "clock": {"zuluTime": zulu_time, "isTimeValid": True},
-            "sensor": {
-                "pixelPitch": float(pixel_pitch),
-                "normalizedResponses": [{"b": 0.7344976663589478, "gb": 1.0, "cct": 5100, "gr": 1.0,
-                                         "r": 0.7761663198471069}],
-                "perCcm": [{"ccm": [float(c) for c in ccm], "cct": 6500.0}],
-                "pixelWidth": int(width), "bitsPerPixel": int(bits), "mosaic": dict(mosaic),
-                "pixelHeight": int(height), "baseIso": 80,
-                "analogGain": {"gr": 1.0, "r": 1.0, "b": 1.0, "gb": 1.0},
-            },
-            "shutter": {"mechanism": "focalPlaneCurtain", "frameExposureDuration": exposure_duration,
-                        "pixelExposureDuration": exposure_duration, "maxSyncSpeed": 0.004},
-            "mla": {"config": "com.lytro.mla.3", "rotation": float(mla_rotation), "tiling": mla_tiling,
-                    "scaleFactor": _xyz(mla_scale, "xy"), "lensPitch": float(lens_pitch),
-                    "sensorOffset": _xyz(mla_sensor_offset, "xyz")},
-            "lens": {"fNumber": float(f_number), "exitPupilOffset": {"z": float(exit_pupil_offset_z)},
-                     "zoomStep": int(zoom_step), "focusStep": int(focus_step),
-                     "opticalCenterOffset": _xyz(optical_center_offset, "xy"),
-                     "focalLength": float(focal_length), "infinityLambda": float(infinity_lambda)},
-            "battery": {"make": "Lytro", "chargeLevel": 8, "model": "B01-3760", "cycleCount": 5},
-            "accelerometer": {"samples": [{"x": -0.3689117431640625, "y": 9.022918701171875, "time": 0.0,
-                                           "z": -1.339324951171875}]},
-        },
-        "settings": {
-            "exposure": {"bracketCount": 3, "compensation": 0.0, "mode": "program",
-                         "meter": {"mode": "evaluative", "roiMode": "af", "roi": roi},
-                         "bracketEnable": False, "bracketStep": 1.0, "bracketOffset": 0.0, "aeLock": False},
-            "whiteBalance": {"tint": 0.0, "mode": "auto", "cct": 6199},
-            "shutter": {"selfTimerEnable": False, "selfTimerDuration": 2.0, "driveMode": "single"},
-            "focus": {"afActuationMode": "single", "mode": "auto", "ringLock": False, "bracketCount": 3,
-                      "bracketEnable": False, "afDriveMode": "single", "bracketStep": 3.0,
-                      "bracketOffset": 0.0, "roi": roi, "captureLambda": float(capture_lambda)},
-            "zoom": {"ringLock": False},
-            "flash": {"mode": "unknown", "exposureCompensation": 0.0, "zoomMode": "auto",
-                      "curtainTriggerSync": "front", "afAssistMode": "auto"},
-            "depth": {"assist": "on", "histogram": "on", "overlay": "on"},
-        },
+        "camera": {"make": "Lytro, Inc.", "model": shot.model, "firmware": shot.firmware},
+        "devices": _picture_devices(raw, mla, lens, shot),
+        "settings": _picture_settings(settings),
         "algorithms": {
             "awb": {"roi": "fullFrame", "computed": {"cct": 6199, "gain": dict(gain)}},
             "ae": {"computed": {"ev": 1.0}, "roi": "followAf", "mode": "live"},
-            "af": {"computed": {"focusStep": int(focus_step)}, "roi": "focusRoi"},
+            "af": {"computed": {"focusStep": int(lens.focus_step)}, "roi": "focusRoi"},
         },
-        "picture": {"totalFrames": 1, "frameIndex": 0, "dcfDirectory": "100PHOTO", "dcfFile": dcf_file},
+        "picture": {"totalFrames": 1, "frameIndex": 0, "dcfDirectory": "100PHOTO", "dcfFile": settings.dcf_file},
+    }
+
+
+def _picture_devices(raw: IllumRawFormat, mla: IllumMla, lens: IllumLens, shot: IllumShot) -> dict:
+    """``devices`` of a picture's metadata."""
+    return {
+        "clock": {"zuluTime": shot.zulu_time, "isTimeValid": True},
+        "sensor": {
+            "pixelPitch": float(mla.pixel_pitch),
+            "normalizedResponses": [{"b": 0.7344976663589478, "gb": 1.0, "cct": 5100, "gr": 1.0,
+                                     "r": 0.7761663198471069}],
+            "perCcm": [{"ccm": [float(c) for c in shot.ccm], "cct": 6500.0}],
+            "pixelWidth": int(raw.width), "bitsPerPixel": int(raw.bits), "mosaic": dict(raw.mosaic),
+            "pixelHeight": int(raw.height), "baseIso": 80,
+            "analogGain": {"gr": 1.0, "r": 1.0, "b": 1.0, "gb": 1.0},
+        },
+        "shutter": {"mechanism": "focalPlaneCurtain", "frameExposureDuration": shot.exposure_duration,
+                    "pixelExposureDuration": shot.exposure_duration, "maxSyncSpeed": 0.004},
+        "mla": {"config": "com.lytro.mla.3", "rotation": float(mla.mla_rotation), "tiling": mla.mla_tiling,
+                "scaleFactor": _xyz(mla.mla_scale, "xy"), "lensPitch": float(mla.lens_pitch),
+                "sensorOffset": _xyz(mla.mla_sensor_offset, "xyz")},
+        "lens": {"fNumber": float(lens.f_number), "exitPupilOffset": {"z": float(lens.exit_pupil_offset_z)},
+                 "zoomStep": int(lens.zoom_step), "focusStep": int(lens.focus_step),
+                 "opticalCenterOffset": _xyz(lens.optical_center_offset, "xy"),
+                 "focalLength": float(lens.focal_length), "infinityLambda": float(lens.infinity_lambda)},
+        "battery": {"make": "Lytro", "chargeLevel": 8, "model": "B01-3760", "cycleCount": 5},
+        "accelerometer": {"samples": [{"x": -0.3689117431640625, "y": 9.022918701171875, "time": 0.0,
+                                       "z": -1.339324951171875}]},
+    }
+
+
+def _picture_settings(settings: IllumPictureSettings) -> dict:
+    """``settings`` of a picture's metadata."""
+    roi = [{"top": 0.0, "left": 0.0, "bottom": 1.0, "right": 1.0}]
+    return {
+        "exposure": {"bracketCount": 3, "compensation": 0.0, "mode": "program",
+                     "meter": {"mode": "evaluative", "roiMode": "af", "roi": roi},
+                     "bracketEnable": False, "bracketStep": 1.0, "bracketOffset": 0.0, "aeLock": False},
+        "whiteBalance": {"tint": 0.0, "mode": "auto", "cct": 6199},
+        "shutter": {"selfTimerEnable": False, "selfTimerDuration": 2.0, "driveMode": "single"},
+        "focus": {"afActuationMode": "single", "mode": "auto", "ringLock": False, "bracketCount": 3,
+                  "bracketEnable": False, "afDriveMode": "single", "bracketStep": 3.0,
+                  "bracketOffset": 0.0, "roi": roi, "captureLambda": float(settings.capture_lambda)},
+        "zoom": {"ringLock": False},
+        "flash": {"mode": "unknown", "exposureCompensation": 0.0, "zoomMode": "auto",
+                  "curtainTriggerSync": "front", "afAssistMode": "auto"},
+        "depth": {"assist": "on", "histogram": "on", "overlay": "on"},
     }
 
 

@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,17 +44,23 @@ _TIME = "2025-01-01T00:00:00.000Z"
 _FIRMWARE = "lfgraph synthetic_camera 1"
 
 
-def _common(camera: CameraParams) -> dict:
+def _common(camera: CameraParams, *, lens: Any, mla: Any) -> dict[str, Any]:
+    """The raw format, MLA and lens models of both documents: ``lens`` / ``mla`` (the document's
+    defaults) with the camera's values."""
+    from lfgraph_plugins.lytro.illum_models import IllumRawFormat
+
     opt = optics(camera)
     e = opt.exit_pupil
-    return dict(width=camera.width, height=camera.height, zoom_step=camera.zoom_step, focus_step=camera.focus_step,
-                black=camera.black_level, white=camera.white_level, bits=camera.bits,
-                pixel_pitch=camera.pixel_pitch_m, lens_pitch=camera.lens_pitch_m, mla_rotation=camera.mla_rotation,
-                mla_scale=(1.0, camera.mla_scale_y),
-                mla_sensor_offset=(*camera.mla_offset_m, camera.mla_sensor_distance_m),
-                focal_length=camera.focal_length_m, f_number=camera.f_number,
-                exit_pupil_offset_z=TELECENTRIC_EXIT_PUPIL if math.isinf(e) else e,
-                optical_center_offset=camera.optical_centre_offset_m, firmware=_FIRMWARE)
+    return dict(
+        raw=IllumRawFormat(width=camera.width, height=camera.height, black=camera.black_level,
+                           white=camera.white_level, bits=camera.bits),
+        mla=replace(mla, pixel_pitch=camera.pixel_pitch_m, lens_pitch=camera.lens_pitch_m,
+                    mla_rotation=camera.mla_rotation, mla_scale=(1.0, camera.mla_scale_y),
+                    mla_sensor_offset=(*camera.mla_offset_m, camera.mla_sensor_distance_m)),
+        lens=replace(lens, zoom_step=camera.zoom_step, focus_step=camera.focus_step,
+                     focal_length=camera.focal_length_m, f_number=camera.f_number,
+                     exit_pupil_offset_z=TELECENTRIC_EXIT_PUPIL if math.isinf(e) else e,
+                     optical_center_offset=camera.optical_centre_offset_m))
 
 
 def _responses(camera: CameraParams, sensor: dict) -> None:
@@ -63,10 +71,13 @@ def _responses(camera: CameraParams, sensor: dict) -> None:
 def capture_metadata(camera: CameraParams) -> tuple[dict, dict]:
     """``(metadata, private_metadata)`` of the ``.LFR``, shaped like a real Illum picture's."""
     from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata, illum_private_metadata
+    from lfgraph_plugins.lytro.illum_models import IllumLens, IllumMla, IllumPictureSettings, IllumShot
 
     r, g, b = camera.channel_response
-    md = illum_picture_metadata(**_common(camera), white_balance={"r": g / r, "gr": 1.0, "gb": 1.0, "b": g / b},
-                                ccm=_IDENTITY, exposure_bias=0.0, iso=100, zulu_time=_TIME, dcf_file="IMG_SYNTH")
+    settings = IllumPictureSettings(white_balance={"r": g / r, "gr": 1.0, "gb": 1.0, "b": g / b}, exposure_bias=0.0,
+                                    iso=100, dcf_file="IMG_SYNTH")
+    md = illum_picture_metadata(**_common(camera, lens=IllumLens(), mla=IllumMla()), settings=settings,
+                                shot=IllumShot(firmware=_FIRMWARE, zulu_time=_TIME, ccm=_IDENTITY))
     _responses(camera, md["devices"]["sensor"])
     return md, illum_private_metadata(serial=camera.serial, sensor_serial="SYNTH0001")
 
@@ -74,9 +85,11 @@ def capture_metadata(camera: CameraParams) -> tuple[dict, dict]:
 def white_metadata(camera: CameraParams) -> dict:
     """The white image's ``.TXT`` document, shaped like the real ``lenslet_whiteimage.TXT``."""
     from lfgraph_plugins.lytro.illum_metadata import illum_white_image_metadata
+    from lfgraph_plugins.lytro.illum_models import WHITE_IMAGE_LENS, WHITE_IMAGE_MLA, WHITE_IMAGE_SHOT
 
-    doc = illum_white_image_metadata(**_common(camera), serial=camera.serial, sensor_serial="0xSYNTH001",
-                                     zulu_time=_TIME[:19].replace(":", "_"))
+    shot = replace(WHITE_IMAGE_SHOT, firmware=_FIRMWARE, zulu_time=_TIME[:19].replace(":", "_"))
+    doc = illum_white_image_metadata(**_common(camera, lens=WHITE_IMAGE_LENS, mla=WHITE_IMAGE_MLA), shot=shot,
+                                     serial=camera.serial, sensor_serial="0xSYNTH001")
     frame = doc["master"]["picture"]["frameArray"][0]["frame"]["metadata"]
     _responses(camera, frame["devices"]["sensor"])
     return doc

@@ -15,6 +15,7 @@ from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.container import (LytroFormatError, read_container, sha1_ref, write_container,
                                              write_lfr)
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata, illum_private_metadata
+from lfgraph_plugins.lytro.illum_models import IllumRawFormat
 from lfgraph_plugins.lytro.bitpack import pack_10bit, unpack_10bit
 
 LFP = "lytro_lfp_containers_python-lfp-reader"
@@ -23,7 +24,7 @@ LFP = "lytro_lfp_containers_python-lfp-reader"
 def small_illum(h=24, w=40, seed=0):
     rng = np.random.default_rng(seed)
     mosaic = rng.integers(0, 1024, (h, w), dtype=np.uint16)
-    return mosaic, illum_picture_metadata(width=w, height=h), illum_private_metadata(serial="SYN123")
+    return mosaic, illum_picture_metadata(raw=IllumRawFormat(width=w, height=h)), illum_private_metadata(serial="SYN123")
 
 
 # --------------------------------------------------------------------------- real files

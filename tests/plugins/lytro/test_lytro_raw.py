@@ -10,6 +10,7 @@ import pytest
 
 from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.illum_metadata import illum_picture_metadata
+from lfgraph_plugins.lytro.illum_models import IllumPictureSettings, IllumRawFormat
 from lfgraph_plugins.lytro.bitpack import pack_10bit, pack_raw, unpack_10bit, unpack_12bit, unpack_raw
 from lfgraph_plugins.lytro.raw import bayer_pattern, raw_format
 
@@ -104,8 +105,8 @@ def test_raw_format_of_the_real_white_image_txt():
 
 
 def test_raw_format_of_illum_picture_metadata_per_site():
-    md = illum_picture_metadata(black={"r": 60, "gr": 61, "gb": 62, "b": 63},
-                                white_balance={"r": 1.5, "gr": 1.0, "gb": 1.0, "b": 1.2})
+    md = illum_picture_metadata(raw=IllumRawFormat(black={"r": 60, "gr": 61, "gb": 62, "b": 63}),
+                                settings=IllumPictureSettings(white_balance={"r": 1.5, "gr": 1.0, "gb": 1.0, "b": 1.2}))
     fmt = raw_format(md)
     attrs = fmt.to_attrs()
     assert attrs["bayer_pattern"] == "GRBG"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -14,10 +15,15 @@ from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.container import LytroFormatError, sha1_ref, write_container, write_lfr
 from lfgraph_plugins.lytro.illum_metadata import (illum_picture_metadata, illum_private_metadata,
                                                   illum_white_image_metadata)
+from lfgraph_plugins.lytro.illum_models import WHITE_IMAGE_LENS, IllumLens, IllumRawFormat
 from lfgraph_plugins.lytro.readers import LytroLfrReader, RawImageReader, RawpyReader
 from lfgraph_plugins.lytro.white_db import write_white_image
 
 H, W = 16, 24
+
+
+def white_lens(zoom: int, focus: int) -> IllumLens:
+    return replace(WHITE_IMAGE_LENS, zoom_step=zoom, focus_step=focus)
 
 
 def run(reader_cls, tmp_path, **args):
@@ -31,10 +37,10 @@ def run(reader_cls, tmp_path, **args):
 def capture(tmp_path):
     rng = np.random.default_rng(0)
     mosaic = rng.integers(64, 1024, (H, W), dtype=np.uint16)
-    md = illum_picture_metadata(width=W, height=H, zoom_step=120, focus_step=-40)
+    md = illum_picture_metadata(raw=IllumRawFormat(width=W, height=H), lens=IllumLens(zoom_step=120, focus_step=-40))
     write_lfr(tmp_path / "cap.LFR", metadata=md, raw=mosaic, private_metadata=illum_private_metadata(serial="SN1"))
     for zoom in (0, 100, 200):
-        wmd = illum_white_image_metadata(serial="SN1", width=W, height=H, zoom_step=zoom, focus_step=-40)
+        wmd = illum_white_image_metadata(serial="SN1", raw=IllumRawFormat(width=W, height=H), lens=white_lens(zoom, -40))
         write_white_image(tmp_path / "whites", f"z{zoom}", image=np.full((H, W), 500 + zoom, np.uint16),
                           metadata=wmd)
     return mosaic, md
@@ -64,17 +70,17 @@ def test_lytro_lfr_reader_adds_the_matching_white(tmp_path, capture):
 
 
 def test_lytro_lfr_reader_errors(tmp_path, capture):
-    wmd = illum_white_image_metadata(serial="SN1", width=W + 4, height=H, zoom_step=120, focus_step=-40)
+    wmd = illum_white_image_metadata(serial="SN1", raw=IllumRawFormat(width=W + 4, height=H), lens=white_lens(120, -40))
     write_white_image(tmp_path / "big", "w", image=np.zeros((H, W + 4), np.uint16), metadata=wmd)
     with pytest.raises(ValueError, match=rf"w\.RAW is {H}×{W + 4} \(rows×cols\) but the raw frame is {H}×{W}"):
         run(LytroLfrReader, tmp_path, path="cap.LFR", white_images="big")
-    wmd = illum_white_image_metadata(serial="XX7", width=W, height=H, zoom_step=0, focus_step=0)
+    wmd = illum_white_image_metadata(serial="XX7", raw=IllumRawFormat(width=W, height=H), lens=white_lens(0, 0))
     write_white_image(tmp_path / "other", "w", image=np.zeros((H, W), np.uint16), metadata=wmd)
     with pytest.raises(ValueError, match=r"no white image for camera serial SN1 \(zoomStep 120, focusStep -40\) "
                                          r"in .*other: it holds 1 white image of serial\(s\) XX7"):
         run(LytroLfrReader, tmp_path, path="cap.LFR", white_images="other")
     # a raw payload of the wrong size, and metadata missing a required key, inside a container
-    md = illum_picture_metadata(width=W, height=H)
+    md = illum_picture_metadata(raw=IllumRawFormat(width=W, height=H))
     raw = b"\0" * (W * H * 5 // 4 - 5)
     toc = {"frames": [{"frame": {"metadataRef": sha1_ref(json.dumps(md).encode()), "imageRef": sha1_ref(raw)}}]}
     write_container(tmp_path / "short.LFR", toc, [json.dumps(md).encode(), raw])

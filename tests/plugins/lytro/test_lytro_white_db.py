@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from lfgraph.testing import shared_data
 from lfgraph_plugins.lytro.illum_metadata import (illum_picture_metadata, illum_private_metadata,
                                                   illum_white_image_metadata)
+from lfgraph_plugins.lytro.illum_models import WHITE_IMAGE_LENS, WHITE_IMAGE_MLA, IllumLens, IllumRawFormat
 from lfgraph_plugins.lytro.raw import raw_format
 from lfgraph_plugins.lytro.white_db import (capture_keys, load_white_image, scan_white_images,
                                             select_white_image, write_white_image)
@@ -32,8 +34,9 @@ def test_white_builder_reproduces_the_real_txt_exactly():
     real = json.loads(shared_data(*WHITE_TXT).read_text())
     built = illum_white_image_metadata(derivations=real["master"]["picture"]["derivationArray"])
     assert built == real and key_tree(built) == key_tree(real)
-    other = illum_white_image_metadata(serial="SYN9", width=W, height=H, zoom_step=5, focus_step=-7,
-                                       lens_pitch=1.4e-5, mla_rotation=0.01)
+    other = illum_white_image_metadata(serial="SYN9", raw=IllumRawFormat(width=W, height=H),
+                                       lens=replace(WHITE_IMAGE_LENS, zoom_step=5, focus_step=-7),
+                                       mla=replace(WHITE_IMAGE_MLA, lens_pitch=1.4e-5, mla_rotation=0.01))
     assert key_tree(other)["master"]["picture"]["frameArray"] == key_tree(real)["master"]["picture"]["frameArray"]
     assert capture_keys(*_unwrap(other)) == ("SYN9", 5.0, -7.0)
     assert raw_format(other).shape == (H, W)
@@ -45,7 +48,7 @@ def _unwrap(doc):
 
 
 def test_picture_builder_has_what_readers_need():
-    md = illum_picture_metadata(width=W, height=H, zoom_step=3, focus_step=4)
+    md = illum_picture_metadata(raw=IllumRawFormat(width=W, height=H), lens=IllumLens(zoom_step=3, focus_step=4))
     assert capture_keys(md, illum_private_metadata(serial="S1")) == ("S1", 3.0, 4.0)
     fmt = raw_format(md)
     assert (fmt.shape, fmt.pattern, fmt.bits) == ((H, W), "GRBG", 10)
@@ -57,7 +60,8 @@ def db(tmp_path):
     """Serial A at zoom {0, 100} × focus {0, 50}; serial B at zoom 0 — each white a constant image."""
     folder = tmp_path / "whites"
     for serial, zoom, focus in [("A", 0, 0), ("A", 0, 50), ("A", 100, 0), ("A", 100, 50), ("B", 0, 0)]:
-        md = illum_white_image_metadata(serial=serial, width=W, height=H, zoom_step=zoom, focus_step=focus)
+        md = illum_white_image_metadata(serial=serial, raw=IllumRawFormat(width=W, height=H),
+                                        lens=replace(WHITE_IMAGE_LENS, zoom_step=zoom, focus_step=focus))
         value = {"A": 0, "B": 500}[serial] + zoom + focus
         write_white_image(folder / serial, f"w_{zoom}_{focus}", image=np.full((H, W), value, np.uint16),
                           metadata=md)
@@ -122,8 +126,23 @@ def test_png_white_with_flat_json_sidecar(tmp_path):
 
 
 def test_sidecar_missing_the_serial_names_the_key(tmp_path):
-    md = illum_white_image_metadata(width=W, height=H)
+    md = illum_white_image_metadata(raw=IllumRawFormat(width=W, height=H))
     del md["master"]["picture"]["frameArray"][0]["frame"]["privateMetadata"]["camera"]
     write_white_image(tmp_path, "w", image=np.zeros((H, W), np.uint16), metadata=md)
     with pytest.raises(ValueError, match=r"w\.TXT: missing required key 'privateMetadata\.camera\.serialNumber'"):
         scan_white_images(tmp_path)
+
+
+def test_the_builders_old_flat_keywords_still_work_with_a_warning():
+    with pytest.warns(DeprecationWarning, match=r"illum_white_image_metadata\(\) with the flat keywords focus_step, "
+                                                r"lens_pitch, width, zoom_step is deprecated"):
+        old = illum_white_image_metadata(serial="S", width=W, zoom_step=5, focus_step=-7, lens_pitch=1.4e-5)
+    new = illum_white_image_metadata(serial="S", raw=IllumRawFormat(width=W),
+                                     lens=replace(WHITE_IMAGE_LENS, zoom_step=5, focus_step=-7),
+                                     mla=replace(WHITE_IMAGE_MLA, lens_pitch=1.4e-5))
+    assert json.dumps(old) == json.dumps(new)
+    with pytest.warns(DeprecationWarning, match=r"illum_picture_metadata\(\) with the flat keywords iso, width"):
+        old = illum_picture_metadata(width=W, iso=200)
+    assert old["image"]["iso"] == 200 and old["image"]["width"] == W
+    with pytest.raises(TypeError, match="unexpected keyword argument.*zoom\\b"):
+        illum_picture_metadata(zoom=3)
