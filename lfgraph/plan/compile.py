@@ -20,6 +20,7 @@ from lfgraph.plan.catalog import (check_metadata_values, check_per_source_names,
                                   load_catalog, select_sources)
 from lfgraph.plan.codeid import code_identity
 from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
+from lfgraph.plugins.metadata import declared_view
 from lfgraph.plugins.registry import Registry
 from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
 from lfgraph.store.location import UnsupportedWorkdir, resolve_workdir
@@ -275,7 +276,7 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
         inputs = dict(spec.stages[node].inputs)
     upstream = {name: _upstream_key(plan, capture, up) for name, up in inputs.items()}
     metadata = select_metadata(metadata, stage.metadata_keys)  # what it declares it reads, no more
-    ctx = StageContext(capture=capture, node=node, metadata=metadata,
+    ctx = StageContext(capture=capture, node=node, metadata=declared_view(metadata, stage),
                        artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir,
                        cache_dir=plan.workdir / CACHE_DIR)
     _add_task(plan, (capture, node), stage, params, ctx, _Wiring(
@@ -311,7 +312,8 @@ def _plan_group_node(plan: Plan, node: str, stages, spec, metadata: dict[str, di
     member_metadata = {m: select_metadata(metadata[m], stage.metadata_keys) for m in members}
     ctx = StageContext(capture=key, node=node, artifact_dir=plan.workdir / key / f"{node}.files",
                        catalog_dir=catalog_dir, cache_dir=plan.workdir / CACHE_DIR, group=group,
-                       members=tuple(members), member_metadata=member_metadata)
+                       members=tuple(members), metadata=declared_view({}, stage),
+                       member_metadata={m: declared_view(md, stage, member=m) for m, md in member_metadata.items()})
     _add_task(plan, (key, node), stage, params, ctx, _Wiring(
         inputs, input_fps=input_fps, input_stores=input_stores, upstream=tuple(dict.fromkeys(upstream)),
         metadata={"members": member_metadata}, persist=spec.stages[node].persist))

@@ -37,7 +37,9 @@ class StageContext:
     node : str
         The pipeline's name for this stage.
     metadata : dict
-        The catalog entry's ``metadata`` (ROIs, ground truth, camera facts …).
+        The catalog entry's ``metadata`` (ROIs, ground truth, camera facts …): in a run, only
+        the keys the stage declares in :attr:`Stage.metadata_keys`, and looking up another
+        key is an error that fails the node (:mod:`lfgraph.plugins.metadata`).
     artifact_dir : pathlib.Path
         A folder the stage may write side files into (PNG, HTML); created on demand.
     catalog_dir : pathlib.Path
@@ -47,7 +49,7 @@ class StageContext:
     members : tuple of str
         For a group stage: the member captures, in the group's order.
     member_metadata : dict
-        For a group stage: member → its catalog ``metadata``.
+        For a group stage: member → its catalog ``metadata`` (narrowed and checked as ``metadata``).
     cache_dir : pathlib.Path or None
         A folder shared by every node of the workdir (``{workdir}/.lfgraph-cache``) for content-addressed
         caches that outlive one capture (e.g. the lenslet grid of a white image); ``None``
@@ -91,7 +93,9 @@ class Stage:
     metadata_keys : tuple of str or None
         The capture ``metadata`` keys :meth:`run` reads (e.g. ``("rois",)``): the engine hands
         the stage only these and only these join its cache key, so editing another key never
-        recomputes it. ``None`` (the default) means all of the metadata.
+        recomputes it; looking up any other key raises
+        :class:`~lfgraph.plugins.metadata.UndeclaredMetadataError` naming the stage and the key
+        (the node fails). ``None`` (the default) means all of the metadata.
     variadic_inputs : bool
         Accept any input names besides the declared ones (a report gathering many nodes).
     outputs : dict

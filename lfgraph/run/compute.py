@@ -16,6 +16,7 @@ from lfgraph.core.locks import reading
 from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
                            ATTR_PARAMS, ATTR_SECONDS, ATTR_SIDE_FILES, ATTR_STAGE, ATTR_STAGE_VERSION)
 from lfgraph.plan.compile import NodeTask
+from lfgraph.plugins.metadata import check_declared_reads, refused_reads
 from lfgraph.run.outcomes import Attempt
 from lfgraph.store.integrity import list_files
 from lfgraph.store.replace import replacing_folder
@@ -46,7 +47,7 @@ def computing(task: NodeTask, memory: dict, force) -> Iterator[xr.Dataset]:
                   for name, path in task.input_stores.items()}
         try:  # every chunk read is checksummed by its codec; a mismatch is named
             with progress.task(task.capture, task.node):  # the stage may progress.report() its steps
-                out = task.stage.run(inputs, task.params, task.context)
+                out = run_stage(task, inputs, task.context)
             if not isinstance(out, xr.Dataset):
                 raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
             yield out
@@ -55,6 +56,15 @@ def computing(task: NodeTask, memory: dict, force) -> Iterator[xr.Dataset]:
             if corrupt is None:
                 raise
             raise corrupt from exc
+
+
+def run_stage(task: NodeTask, inputs: dict, ctx) -> xr.Dataset:
+    """The stage's ``run`` on its inputs; a lookup of a metadata key it does not declare fails it
+    (:mod:`lfgraph.plugins.metadata`), even one the stage caught."""
+    before = len(refused_reads(ctx))
+    out = task.stage.run(inputs, task.params, ctx)
+    check_declared_reads(ctx, before)
+    return out
 
 
 def in_memory_output(task: NodeTask, memory: dict, force, attempt: Attempt | None = None) -> xr.Dataset:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from lfgraph.run.compute import provenance
+from lfgraph.run.compute import provenance, run_stage
 from lfgraph.run.outcomes import COMPUTED, REUSED, Attempt, NodeResult
 from lfgraph.run.reuse import forced_since
 from lfgraph.store.location import UnsupportedWorkdir
@@ -79,7 +79,7 @@ def stored_remote(task, force, now: Attempt) -> NodeResult:
         ctx = dataclasses.replace(task.context, artifact_dir=files, cache_dir=local_cache(task.store))
         inputs = {name: ({m: open_remote_store(p) for m, p in path.items()} if isinstance(path, dict)
                          else open_remote_store(path)) for name, path in task.input_stores.items()}
-        out = task.stage.run(inputs, task.params, ctx)
+        out = run_stage(task, inputs, ctx)
         if not isinstance(out, xr.Dataset):
             raise TypeError(f"stage {task.stage.id!r} returned {type(out).__name__}, not an xarray.Dataset")
         if files.is_dir():  # side files before the store: a committed store has its files
