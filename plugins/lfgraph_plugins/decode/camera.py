@@ -32,33 +32,18 @@ views per axis (``n_views``, put into the hint; ``lenslet-decode`` uses it when 
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
-from lfgraph import Params, Reader
+from lfgraph import Reader
 from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_RAW_DRIVER, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR,
                            json_attr)
-from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, Level, parse_grid
+from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, parse_grid
+from lfgraph_plugins.readers.raw_args import RawImageArgs
 
 
-def _path(ctx, value: str | None) -> Path | None:
-    if value is None:
-        return None
-    p = Path(value).expanduser()
-    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
-
-
-class LensletCameraParams(Params):
-    path: str = Field(description="raw lenslet image (PNG, TIFF, JPEG), one mosaic channel")
-    white: str | None = Field(None, description="white (flat-field / radiometry) frame")
-    dark: str | None = Field(None, description="dark frame")
-    bayer: Literal["mono", "RGGB", "GRBG", "GBRG", "BGGR"] = "mono"
-    black_level: Level | None = None
-    white_level: Level | None = None
-    bit_depth: Annotated[int, Field(ge=1, le=16)] | None = None
-    to_gray: bool = False
+class LensletCameraParams(RawImageArgs):
     grid_kind: Literal["hex", "square"] | None = Field(None, description="lenslet grid kind (hint)")
     pitch: Annotated[float, Field(gt=2)] | None = Field(None, description="approximate lenslet pitch in px (hint)")
     grid: dict[str, Any] | None = Field(None, description="a calibrated GridModel (kind, pitch_x, …, n_cols)")
@@ -76,13 +61,7 @@ class LensletCamera(Reader):
     patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 
     def run(self, inputs, params: LensletCameraParams, ctx):
-        from lfgraph_plugins.readers.raw_images import load_raw_image
-
-        ds = load_raw_image(
-            _path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
-            bayer=params.bayer, black_level=params.black_level, white_level=params.white_level,
-            bit_depth=params.bit_depth, to_gray=params.to_gray,
-        )
+        ds = params.load(ctx)
         hint = {k: v for k, v in (("kind", params.grid_kind), ("pitch", params.pitch), ("n_views", params.n_views))
                 if v is not None}
         ds.attrs[ATTR_LENSLET_HINT] = json_attr(hint)
@@ -93,4 +72,4 @@ class LensletCamera(Reader):
         return ds
 
     def source_files(self, params, ctx):
-        return [p for p in (_path(ctx, params.path), _path(ctx, params.white), _path(ctx, params.dark)) if p]
+        return params.files(ctx)

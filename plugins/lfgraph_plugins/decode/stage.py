@@ -15,13 +15,13 @@ from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_GROUND_TRUTH, ATTR_RAW_B
                            ATTR_RAW_WHITE_BALANCE, ATTR_ROIS, DARK_VAR, LF_DIMS, LF_VAR, RAW_VAR,
                            WEIGHT_DIMS, WHITE_VAR, check_light_field, json_attr, make_light_field)
 from lfgraph_plugins.lenslet.grid_model import GridModel
+from lfgraph_plugins.readers.raw_args import Level
 
 #: Attr of a raw dataset giving grid hints for estimation: ``{"kind": "hex"|"square", "pitch": px}``,
 #: and optionally the camera's decode default ``"n_views"`` (used when the stage's own is unset).
 ATTR_LENSLET_HINT = ATTR_RAW_LENSLET_HINT
 #: Views per angular axis when neither the stage params nor the raw's lenslet hint give them.
 DEFAULT_N_VIEWS = 15
-Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
 
 
 class LensletDecodeParams(Params):

@@ -9,9 +9,6 @@ Relative paths in ``args`` are taken relative to the catalog's folder.
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Annotated, Literal
-
 from pydantic import Field
 
 from lfgraph import Params, Reader
@@ -19,19 +16,22 @@ from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
 from lfgraph.plugins.stage import read_magic
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
-from lfgraph_plugins.readers.raw_images import load_raw_image, load_rawpy
+from lfgraph_plugins.readers.raw_args import RawImageArgs, catalog_path
+from lfgraph_plugins.readers.raw_images import load_rawpy
 
 #: The first bytes of every Lytro LFP / LFR container.
 LFP_MAGIC = b"\x89LFP\r\n\x1a\n"
 
-Levels = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
+def __getattr__(name: str):
+    if name == "Levels":  # one name for the concept: readers.raw_args.Level
+        import warnings
 
+        from lfgraph_plugins.readers.raw_args import Level
 
-def _path(ctx, value: str | None) -> Path | None:
-    if value is None:
-        return None
-    p = Path(value).expanduser()
-    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
+        warnings.warn(f"{__name__}.Levels is now lfgraph_plugins.readers.raw_args.Level; the old name goes in the next "
+                      "release", DeprecationWarning, stacklevel=2)
+        return Level
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class LytroLfrParams(Params):
@@ -50,7 +50,7 @@ class LytroLfrReader(Reader):
     patterns = ("*.lfr", "*.LFR", "*.lfp", "*.LFP")
 
     def run(self, inputs, params, ctx):
-        return load_lfr(_path(ctx, params.path), white_images=_path(ctx, params.white_images))
+        return load_lfr(catalog_path(ctx, params.path), white_images=catalog_path(ctx, params.white_images))
 
     @classmethod
     def guess_can_open(cls, path):
@@ -72,22 +72,15 @@ class LytroLfrReader(Reader):
         return args
 
     def source_files(self, params, ctx):
-        files = [_path(ctx, params.path)]
+        files = [catalog_path(ctx, params.path)]
         if params.white_images is not None:
-            entry = select_white_for(read_container(files[0]), _path(ctx, params.white_images))
+            entry = select_white_for(read_container(files[0]), catalog_path(ctx, params.white_images))
             files += entry.files()
         return files
 
 
-class RawImageParams(Params):
-    path: str = Field(description="raw lenslet image (PNG, TIFF, JPEG), one mosaic channel")
-    white: str | None = Field(None, description="white (flat-field) frame of the same size")
-    dark: str | None = Field(None, description="dark frame of the same size")
-    bayer: Literal["mono", "RGGB", "GRBG", "GBRG", "BGGR"] = "mono"
-    black_level: Levels | None = None
-    white_level: Levels | None = None
-    bit_depth: Annotated[int, Field(ge=1, le=16)] | None = None
-    to_gray: bool = False
+class RawImageParams(RawImageArgs):
+    """The ``raw-image`` reader's args: :class:`~lfgraph_plugins.readers.raw_args.RawImageArgs`."""
 
 
 class RawImageReader(Reader):
@@ -106,12 +99,10 @@ class RawImageReader(Reader):
         return {"path": str(path), **({"white": str(white)} if white is not None else {})}
 
     def run(self, inputs, params, ctx):
-        return load_raw_image(_path(ctx, params.path), white=_path(ctx, params.white), dark=_path(ctx, params.dark),
-                              bayer=params.bayer, black_level=params.black_level, white_level=params.white_level,
-                              bit_depth=params.bit_depth, to_gray=params.to_gray)
+        return params.load(ctx)
 
     def source_files(self, params, ctx):
-        return [p for p in (_path(ctx, params.path), _path(ctx, params.white), _path(ctx, params.dark)) if p]
+        return params.files(ctx)
 
 
 class RawpyParams(Params):
@@ -128,7 +119,7 @@ class RawpyReader(Reader):
     patterns = ("*.dng", "*.DNG", "*.cr2", "*.nef", "*.arw", "*.raf", "*.orf", "*.rw2")
 
     def run(self, inputs, params, ctx):
-        return load_rawpy(_path(ctx, params.path))
+        return load_rawpy(catalog_path(ctx, params.path))
 
     @classmethod
     def guess_can_open(cls, path):
@@ -136,4 +127,4 @@ class RawpyReader(Reader):
         return path.is_file() and path.suffix.lower() in {p[1:].lower() for p in cls.patterns}
 
     def source_files(self, params, ctx):
-        return [_path(ctx, params.path)]
+        return [catalog_path(ctx, params.path)]

@@ -182,6 +182,23 @@ def scan_view_grid(
     if not folder.is_dir():
         raise InputError(f"{folder}: is not a folder (a view-folder source needs the folder of the views)")
     compiled = compile_pattern(pattern)
+    found = _matching_views(folder, compiled)
+    n_file_rows, n_file_cols = _grid_size(folder, compiled, found, views=views, index_base=index_base,
+                                          transpose=transpose)
+    _check_complete(folder, compiled, found, (n_file_rows, n_file_cols), index_base=index_base)
+    grid = np.empty((n_file_rows, n_file_cols), dtype=object)
+    for (r, c), path in found.items():
+        grid[r - index_base, c - index_base] = path
+    rows = tuple(range(index_base, index_base + n_file_rows))
+    cols = tuple(range(index_base, index_base + n_file_cols))
+    if transpose:
+        return ViewGrid(np.ascontiguousarray(grid.T), cols, rows)
+    return ViewGrid(grid, rows, cols)
+
+
+def _matching_views(folder: Path, compiled: ViewPattern) -> dict[tuple[int, int], Path]:
+    """The files of ``folder`` matching the pattern, by their ``(row, col)`` indices (at least one)."""
+    pattern = compiled.text
     found: dict[tuple[int, int], Path] = {}
     for path in sorted(folder.glob(compiled.glob)):
         match = compiled.regex.fullmatch(path.relative_to(folder).as_posix())
@@ -196,6 +213,13 @@ def scan_view_grid(
         found[key] = path
     if not found:
         raise InputError(f"{folder}: no file matches the view pattern {pattern!r}{_examples(folder)}")
+    return found
+
+
+def _grid_size(folder: Path, compiled: ViewPattern, found: dict[tuple[int, int], Path], *,
+               views: tuple[int, int] | None, index_base: int, transpose: bool) -> tuple[int, int]:
+    """The grid's ``(rows, cols)`` in file-name indices: from ``views`` or the largest indices found."""
+    pattern = compiled.text
     low = sorted(k for k in found if min(k) < index_base)
     if low:
         raise InputError(
@@ -224,6 +248,13 @@ def scan_view_grid(
             f"{folder}: pattern {pattern!r} asks for a {n_file_rows}×{n_file_cols} grid = {expected} views "
             f"(rows {index_base}…{index_base + n_file_rows - 1}, cols {index_base}…{index_base + n_file_cols - 1}) "
             f"but matches {len(found)} files (at most {MAX_VIEWS} views)")
+    return n_file_rows, n_file_cols
+
+
+def _check_complete(folder: Path, compiled: ViewPattern, found: dict[tuple[int, int], Path], size: tuple[int, int],
+                    *, index_base: int) -> None:
+    """Raise naming the missing files when ``found`` does not fill the ``size`` grid."""
+    n_file_rows, n_file_cols = size
     missing = [
         (r, c)
         for r in range(index_base, index_base + n_file_rows)
@@ -235,16 +266,8 @@ def scan_view_grid(
         more = f" and {len(missing) - MAX_LISTED} more" if len(missing) > MAX_LISTED else ""
         raise InputError(
             f"{folder}: {len(missing)} view(s) missing from the {n_file_rows}×{n_file_cols} grid "
-            f"(found {len(found)} of {expected}): {names}{more}"
+            f"(found {len(found)} of {n_file_rows * n_file_cols}): {names}{more}"
         )
-    grid = np.empty((n_file_rows, n_file_cols), dtype=object)
-    for (r, c), path in found.items():
-        grid[r - index_base, c - index_base] = path
-    rows = tuple(range(index_base, index_base + n_file_rows))
-    cols = tuple(range(index_base, index_base + n_file_cols))
-    if transpose:
-        return ViewGrid(np.ascontiguousarray(grid.T), cols, rows)
-    return ViewGrid(grid, rows, cols)
 
 
 def _span(base: int, n: int) -> str:
