@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numba
 import numpy as np
@@ -245,6 +246,36 @@ def search_alpha(
     shape = lf.shape[2:4]
     slices = {name: check_roi(name, roi, shape) for name, roi in rois.items()}
     alphas = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
+    refine = _refinement(alphas, refine_step, refine_halfwidth, refine_interpolation)
+    floor = (1e-6 * peak) ** 2  # Tenengrad ∝ intensity²
+
+    def curve(sharpness_of, roi, at):
+        return sharpness_of(lf, u=u, v=v, roi=roi, alphas=at, weight=weight)
+
+    names = tuple(slices)
+    rows = []
+    for i, name in enumerate(names):
+        rows.append(_search_roi(curve, slices[name], alphas, refine, floor))
+        progress.report(i + 1, len(names), what="ROI")
+    sharp, status, reason, best, sharp_fine, refined = zip(*rows)
+    return AlphaSearchResult(names, alphas, np.array(sharp), np.array(best), refine.offsets, np.array(sharp_fine),
+                             np.array(refined), status, reason)
+
+
+@dataclass(frozen=True)
+class _Refinement:
+    """The sub-step search: fine offsets from the grid argmax, the parabola's half-width, the
+    window sharpness function and the interval ``[lo, hi]`` the refined α stays in."""
+
+    offsets: np.ndarray
+    fit_halfwidth: float
+    sharpness: Callable
+    lo: float
+    hi: float
+
+
+def _refinement(alphas: np.ndarray, refine_step, refine_halfwidth, interpolation: str) -> _Refinement:
+    """The refinement of a search over ``alphas``, defaults filled in from the grid step."""
     step = grid_step(alphas)
     if step is None and (refine_step is None or refine_halfwidth is None):
         raise ValueError("a single-value α grid has no step: give refine_step and refine_halfwidth")
@@ -252,38 +283,31 @@ def search_alpha(
     refine_halfwidth = step if refine_halfwidth is None else float(refine_halfwidth)
     if not refine_step > 0 or not refine_halfwidth >= 0:
         raise ValueError(f"need refine_step > 0 and refine_halfwidth ≥ 0, got {refine_step}, {refine_halfwidth}")
-    if refine_interpolation not in REFINE_SHARPNESS:
-        raise ValueError(f"refine_interpolation must be one of {sorted(REFINE_SHARPNESS)}, got {refine_interpolation!r}")
-    fine_sharpness = REFINE_SHARPNESS[refine_interpolation]
+    if interpolation not in REFINE_SHARPNESS:
+        raise ValueError(f"refine_interpolation must be one of {sorted(REFINE_SHARPNESS)}, got {interpolation!r}")
     m = int(math.floor(refine_halfwidth / refine_step + 1e-9))
     offsets = refine_step * np.arange(-m, m + 1, dtype=np.float64)
-
-    names = tuple(slices)
-    sharp = np.empty((len(names), alphas.size))
-    sharp_fine = np.empty((len(names), offsets.size))
-    best = np.empty(len(names))
-    refined = np.empty(len(names))
     lo, hi = float(alphas.min()), float(alphas.max())
-    floor = (1e-6 * peak) ** 2  # Tenengrad ∝ intensity²
     if step is None:  # a single α: the interval searched is the refinement's own
         lo, hi = lo - refine_halfwidth, hi + refine_halfwidth
-    status, reason = [], []
-    for i, name in enumerate(names):
-        sharp[i] = roi_sharpness(lf, u=u, v=v, roi=slices[name], alphas=alphas, weight=weight)
-        order = np.argsort(alphas, kind="stable")
-        st, why = curve_status(alphas[order], sharp[i][order], floor=floor)
-        status.append(st)
-        reason.append(why)
-        sharp_fine[i] = np.nan
-        if st != OK:
-            best[i] = refined[i] = np.nan
-            progress.report(i + 1, len(names), what="ROI")
-            continue
-        best[i] = alphas[int(np.argmax(sharp[i]))]
-        fine = best[i] + offsets
-        inside = (fine >= lo - 1e-9) & (fine <= hi + 1e-9)
-        sharp_fine[i, inside] = fine_sharpness(lf, u=u, v=v, roi=slices[name], alphas=fine[inside], weight=weight)
-        refined[i] = float(np.clip(parabola_peak(fine, sharp_fine[i], halfwidth=max(refine_halfwidth, 2 * refine_step)),
-                                   lo, hi))
-        progress.report(i + 1, len(names), what="ROI")
-    return AlphaSearchResult(names, alphas, sharp, best, offsets, sharp_fine, refined, tuple(status), tuple(reason))
+    return _Refinement(offsets, max(refine_halfwidth, 2 * refine_step), REFINE_SHARPNESS[interpolation], lo, hi)
+
+
+def _search_roi(curve: Callable, roi, alphas: np.ndarray, refine: _Refinement, floor: float) -> tuple:
+    """One ROI's grid curve, status, reason, grid argmax, fine curve and refined α.
+
+    ``curve(sharpness_of, roi, alphas)`` is the ROI's sharpness at ``alphas`` by one of the
+    window sharpness functions; a flat or ambiguous curve (:mod:`.ambiguity`) is not refined.
+    """
+    sharp = curve(roi_sharpness, roi, alphas)
+    order = np.argsort(alphas, kind="stable")
+    status, reason = curve_status(alphas[order], sharp[order], floor=floor)
+    sharp_fine = np.full(refine.offsets.size, np.nan)
+    if status != OK:
+        return sharp, status, reason, np.nan, sharp_fine, np.nan
+    best = alphas[int(np.argmax(sharp))]
+    fine = best + refine.offsets
+    inside = (fine >= refine.lo - 1e-9) & (fine <= refine.hi + 1e-9)
+    sharp_fine[inside] = curve(refine.sharpness, roi, fine[inside])
+    refined = float(np.clip(parabola_peak(fine, sharp_fine, halfwidth=refine.fit_halfwidth), refine.lo, refine.hi))
+    return sharp, status, reason, best, sharp_fine, refined

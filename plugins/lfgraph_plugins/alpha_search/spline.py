@@ -190,23 +190,10 @@ def _window_coefficients(grey, weight, rows, cols, z):
 def spline_roi_sharpness(lf, *, u, v, roi, alphas, weight=None) -> np.ndarray:
     """Tenengrad of a ROI refocused with cubic B-spline shifts at each α.
 
-    Parameters
-    ----------
-    lf : numpy.ndarray
-        ``(u, v, y, x, channel)`` light field (1 or 3 channels).
-    u, v : array_like, keyword-only
-        View offsets.
-    roi : (slice, slice), keyword-only
-        ROI rows and columns (validated, inside the image).
-    alphas : array_like, keyword-only
-        α values.
-    weight : numpy.ndarray, optional
-        ``(u, v, y, x)`` sample confidences.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(n_alpha,)`` float64 Tenengrad values.
+    The parameters and the result are those of the bilinear
+    :func:`lfgraph_plugins.alpha_search.search.roi_sharpness`, which this replaces in the
+    refinement: ``lf`` has 1 or 3 channels, ``roi`` is validated and inside the image, and the
+    result is ``(n_alpha,)`` float64 Tenengrad values.
     """
     alphas, u, v, reach = sample_reach(alphas, u=u, v=v)
     pad = int(math.ceil(reach)) + SPLINE_MARGIN

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -10,38 +11,45 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 
-def plot_sharpness(
-    path: Path,
-    *,
-    alphas: np.ndarray,
-    sharpness: np.ndarray,
-    names: Sequence[str],
-    alpha_best: np.ndarray | None = None,
-    alpha_refined: np.ndarray | None = None,
-    ground_truth: Mapping[str, float] | None = None,
-    fine_alphas: np.ndarray | None = None,
-    fine_sharpness: np.ndarray | None = None,
-    title: str = "",
-    metric: str = "Tenengrad",
-) -> Path:
+@dataclass(frozen=True)
+class FocusCurves:
+    """Sharpness against α per ROI, as an alpha search gives it (rows follow ``names``).
+
+    Attributes
+    ----------
+    names : sequence of str
+        ROI names.
+    alphas : numpy.ndarray
+        ``(alpha,)`` grid.
+    sharpness : numpy.ndarray
+        ``(roi, alpha)`` focus measure.
+    alpha_best, alpha_refined : numpy.ndarray, optional
+        ``(roi,)`` grid argmax and refined α, drawn as vertical lines.
+    fine_alphas, fine_sharpness : numpy.ndarray, optional
+        ``(roi, n_fine)`` samples of the refinement grid, drawn as small markers.
+    """
+
+    names: Sequence[str]
+    alphas: np.ndarray
+    sharpness: np.ndarray
+    alpha_best: np.ndarray | None = None
+    alpha_refined: np.ndarray | None = None
+    fine_alphas: np.ndarray | None = None
+    fine_sharpness: np.ndarray | None = None
+
+
+def plot_sharpness(path: Path, curves: FocusCurves, *, ground_truth: Mapping[str, float] | None = None,
+                   title: str = "", metric: str = "Tenengrad") -> Path:
     """Write a PNG with one panel per ROI: sharpness vs α, the chosen α and any ground truth.
 
     Parameters
     ----------
     path : pathlib.Path
         Output PNG.
-    alphas : numpy.ndarray
-        ``(alpha,)`` grid.
-    sharpness : numpy.ndarray
-        ``(roi, alpha)`` focus measure.
-    names : sequence of str
-        ROI names.
-    alpha_best, alpha_refined : numpy.ndarray, keyword-only, optional
-        ``(roi,)`` grid argmax and refined α, drawn as vertical lines.
+    curves : FocusCurves
+        The curves, the chosen α and the refinement samples.
     ground_truth : mapping, keyword-only, optional
         ROI name → true α, drawn dotted.
-    fine_alphas, fine_sharpness : numpy.ndarray, keyword-only, optional
-        ``(roi, n_fine)`` samples of the refinement grid, drawn as small markers.
     title, metric : str, keyword-only
         Figure title and y-axis label.
 
@@ -49,9 +57,9 @@ def plot_sharpness(
     -------
     pathlib.Path
     """
-    alphas = np.asarray(alphas, dtype=float)
-    sharpness = np.asarray(sharpness, dtype=float)
-    n = len(names)
+    alphas = np.asarray(curves.alphas, dtype=float)
+    sharpness = np.asarray(curves.sharpness, dtype=float)
+    n = len(curves.names)
     if sharpness.shape != (n, alphas.size):
         raise ValueError(f"sharpness has shape {sharpness.shape}, expected (roi={n}, alpha={alphas.size})")
     cols = min(n, 3)
@@ -60,17 +68,10 @@ def plot_sharpness(
     FigureCanvasAgg(fig)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     gt = dict(ground_truth or {})
-    for k, name in enumerate(names):
+    for k, name in enumerate(curves.names):
         ax = axes[k]
         ax.plot(alphas, sharpness[k], "o-", color="0.25", ms=3, lw=1.2, label="α grid")
-        if fine_alphas is not None and fine_sharpness is not None:
-            ax.plot(fine_alphas[k], fine_sharpness[k], ".", color="tab:blue", ms=3, label="refinement")
-        if alpha_best is not None and np.isfinite(alpha_best[k]):
-            ax.axvline(alpha_best[k], color="tab:red", lw=1.5, label=f"best α = {alpha_best[k]:.3f}")
-        if alpha_refined is not None and np.isfinite(alpha_refined[k]):
-            ax.axvline(alpha_refined[k], color="tab:orange", ls="--", lw=1.5, label=f"refined α = {alpha_refined[k]:.3f}")
-        if name in gt:
-            ax.axvline(gt[name], color="tab:green", ls=":", lw=2, label=f"ground truth α = {gt[name]:.3f}")
+        _mark_alphas(ax, curves, k, gt.get(name))
         ax.set_title(str(name))
         ax.set_xlabel("α (px per view)")
         ax.set_ylabel(metric)
@@ -82,3 +83,16 @@ def plot_sharpness(
         fig.suptitle(title)
     fig.savefig(path, format="png")
     return path
+
+
+def _mark_alphas(ax, curves: FocusCurves, k: int, truth: float | None) -> None:
+    """Draw ROI ``k``'s refinement samples, best and refined α, and its true α if known."""
+    if curves.fine_alphas is not None and curves.fine_sharpness is not None:
+        ax.plot(curves.fine_alphas[k], curves.fine_sharpness[k], ".", color="tab:blue", ms=3, label="refinement")
+    best, refined = curves.alpha_best, curves.alpha_refined
+    if best is not None and np.isfinite(best[k]):
+        ax.axvline(best[k], color="tab:red", lw=1.5, label=f"best α = {best[k]:.3f}")
+    if refined is not None and np.isfinite(refined[k]):
+        ax.axvline(refined[k], color="tab:orange", ls="--", lw=1.5, label=f"refined α = {refined[k]:.3f}")
+    if truth is not None:
+        ax.axvline(truth, color="tab:green", ls=":", lw=2, label=f"ground truth α = {truth:.3f}")

@@ -128,7 +128,7 @@ class PlotSharpness(Stage):
     outputs = {"file_bytes": ("file",)}
 
     def run(self, inputs, params, ctx):
-        from lfgraph_plugins.export.plot import plot_sharpness  # kernels load when the stage runs
+        from lfgraph_plugins.export.plot import FocusCurves, plot_sharpness  # kernels load when the stage runs
 
         ds = inputs["search"]
         if "sharpness" not in ds:
@@ -161,17 +161,8 @@ class PlotSharpness(Stage):
             fine_a = best[:, None] + np.asarray(fine["refine_offset"].values, dtype=float)[None, :]
         described = str(ds.attrs.get("metric", ""))
         label = params.metric_label or ("Tenengrad (eq. 12)" if "tenengrad" in described.lower() or not described else described)
-        plot_sharpness(
-            ctx.artifact(params.file_name),
-            alphas=alphas,
-            sharpness=sh.values,
-            names=names,
-            alpha_best=best,
-            alpha_refined=per_roi("alpha_refined"),
-            ground_truth=gt,
-            fine_alphas=fine_a,
-            fine_sharpness=fine_s,
-            title=f"{ctx.capture}: sharpness vs α",
-            metric=label,
-        )
+        curves = FocusCurves(names=names, alphas=alphas, sharpness=sh.values, alpha_best=best,
+                             alpha_refined=per_roi("alpha_refined"), fine_alphas=fine_a, fine_sharpness=fine_s)
+        plot_sharpness(ctx.artifact(params.file_name), curves, ground_truth=gt, title=f"{ctx.capture}: sharpness vs α",
+                       metric=label)
         return _listing(ctx, [params.file_name], {"ground_truth_alpha": gt})

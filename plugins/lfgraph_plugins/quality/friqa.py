@@ -1,7 +1,9 @@
 """Kernels: full-reference image quality (paper §2.3.2, Table 8): PSNR and SSIM.
 
-Both take an explicit ``data_range`` (the span of valid values: 1.0 for lfgraph's linear
-[0, 1] data, 255 for 8-bit images) rather than guessing it from the dtype or the data.
+Both take ``(reference, test, *, data_range)``: two ``(y, x)`` or ``(y, x, channel)`` numpy
+images of the same shape and an explicit ``data_range`` (the peak-to-peak span of valid values:
+1.0 for lfgraph's linear [0, 1] data, 255 for 8-bit images) rather than guessing it from the
+dtype or the data; both return a float.
 """
 
 from __future__ import annotations
@@ -33,17 +35,6 @@ def psnr(reference: np.ndarray, test: np.ndarray, *, data_range: float) -> float
     """Peak signal-to-noise ratio ``10·log10(data_range² / MSE)`` in dB (paper ref. 73).
 
     The MSE is taken over all pixels and channels. Identical images give ``inf``.
-
-    Parameters
-    ----------
-    reference, test : numpy.ndarray
-        ``(y, x)`` or ``(y, x, channel)`` images of the same shape.
-    data_range : float, keyword-only
-        Peak-to-peak span of valid values (1.0 for [0, 1] data).
-
-    Returns
-    -------
-    float
     """
     reference, test, data_range = _checked(reference, test, data_range, "PSNR")
     if np.array_equal(reference, test):
@@ -57,18 +48,7 @@ def ssim(reference: np.ndarray, test: np.ndarray, *, data_range: float) -> float
     ``skimage.metrics.structural_similarity`` with a Gaussian window (σ = 1.5, 11×11),
     population covariances and the given ``data_range``; for colour the per-channel SSIMs are
     averaged (``channel_axis=-1``). The mean is over the positions where the whole window fits
-    (skimage crops a 5-pixel border).
-
-    Parameters
-    ----------
-    reference, test : numpy.ndarray
-        ``(y, x)`` or ``(y, x, channel)`` images of the same shape, at least 11×11 pixels.
-    data_range : float, keyword-only
-        Peak-to-peak span of valid values (1.0 for [0, 1] data).
-
-    Returns
-    -------
-    float
+    (skimage crops a 5-pixel border), so the images need at least 11×11 pixels.
     """
     reference, test, data_range = _checked(reference, test, data_range, "SSIM")
     if min(reference.shape[:2]) < SSIM_WINDOW:

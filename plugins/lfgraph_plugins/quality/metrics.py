@@ -1,8 +1,10 @@
 """Kernels: blind image-quality metrics of the seed paper (§2.3.1, eq. 12 and 13).
 
-All metrics take a ``(y, x)`` or ``(y, x, channel)`` image (a ROI), reduce colour to Rec. 601
-luma and are computed over the pixels of that image (borders replicated), so the α search and
-the BIQA stage score a ROI identically.
+All metrics (:func:`tenengrad`, :func:`variance_of_laplacian`, :func:`mean_gradient_magnitude`,
+:func:`mean_intensity`) take one parameter, ``image``: a ``(y, x)`` or ``(y, x, channel)`` numpy
+image (a ROI); they reduce colour to Rec. 601 luma, are computed over the pixels of that image
+(borders replicated), so the α search and the BIQA stage score a ROI identically, and return a
+float.
 """
 
 from __future__ import annotations
@@ -41,15 +43,6 @@ def _luma_gradients(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def tenengrad(image: np.ndarray) -> float:
     """Tenengrad sharpness, paper eq. 12: the mean over the image of ``G² = gx² + gy²`` (Sobel).
-
-    Parameters
-    ----------
-    image : numpy.ndarray
-        ``(y, x)`` or ``(y, x, channel)`` image (a ROI); colour is reduced to luma first.
-
-    Returns
-    -------
-    float
     """
     gx, gy = _luma_gradients(image)
     return float(np.mean(gx**2 + gy**2))
@@ -69,15 +62,6 @@ def variance_of_laplacian(image: np.ndarray) -> float:
 
     δ = (1/N) Σ (L − L̄)², the population variance over the ROI of the 4-neighbour Laplacian
     ``L`` of the luma image (see :func:`laplacian`; replicated borders, as :func:`tenengrad`).
-
-    Parameters
-    ----------
-    image : numpy.ndarray
-        ``(y, x)`` or ``(y, x, channel)`` image (a ROI); colour is reduced to luma first.
-
-    Returns
-    -------
-    float
     """
     lap = laplacian(to_grey(image)).astype(np.float64)
     return float(np.var(lap))
@@ -88,15 +72,6 @@ def mean_gradient_magnitude(image: np.ndarray) -> float:
 
     G = (1/N) Σ √(gx² + gy²) with the same unnormalised 3×3 Sobel derivatives (replicated
     borders) as :func:`tenengrad`, so ``tenengrad = mean(|∇|²) ≥ G²``.
-
-    Parameters
-    ----------
-    image : numpy.ndarray
-        ``(y, x)`` or ``(y, x, channel)`` image (a ROI); colour is reduced to luma first.
-
-    Returns
-    -------
-    float
     """
     return float(np.mean(np.hypot(*_luma_gradients(image))))
 

@@ -63,15 +63,32 @@ def _alpha_map_json(alpha_map: np.ndarray) -> dict:
             "data": base64.b64encode(q.tobytes()).decode("ascii")}
 
 
+@dataclass(frozen=True)
+class Projection:
+    """How scene columns map to azimuth when the page wraps the scene on a cylinder in VR.
+
+    Attributes
+    ----------
+    kind : {"pinhole", "cylinder"}
+        ``x = cx + f·tan θ`` (pinhole) or ``x = cx + f·θ`` (cylinder).
+    focal_px : float
+        Focal length in scene pixels (pinhole) or pixels per radian (cylinder).
+    centre : (float, float), optional
+        ``(cx, cy)`` of the optical axis; default the image centre.
+    """
+
+    kind: str
+    focal_px: float
+    centre: tuple[float, float] | None = None
+
+
 def write_viewer(
     folder: Path,
     *,
     levels: list[Level],
     objects: list[SceneObject],
     alpha_map: np.ndarray | None,
-    focal_px: float,
-    projection: str = "pinhole",
-    centre: tuple[float, float] | None = None,
+    projection: Projection,
     title: str = "lfgraph scene",
     quality: int = 92,
     distance_model: dict | None = None,
@@ -88,12 +105,8 @@ def write_viewer(
         Objects with ROIs in scene pixels; each is shown at its own level (``object`` name).
     alpha_map : numpy.ndarray or None
         ``(y, x)`` α per pixel (any size; scaled to the scene); NaN marks gaps.
-    focal_px : float
-        Focal length in scene pixels (pinhole) or pixels per radian (cylinder).
-    projection : {"pinhole", "cylinder"}
-        How scene columns map to azimuth (``x = cx + f·tan θ`` or ``x = cx + f·θ``).
-    centre : (float, float), optional
-        ``(cx, cy)`` of the optical axis; default the image centre.
+    projection : Projection
+        The scene's projection (kind, focal length, centre).
     title : str
     quality : int
         JPEG quality of the images.
@@ -103,8 +116,8 @@ def write_viewer(
     """
     if not levels:
         raise ValueError("no depth images to show")
-    if projection not in PROJECTIONS:
-        raise ValueError(f"unknown projection {projection!r} (choose from {list(PROJECTIONS)})")
+    if projection.kind not in PROJECTIONS:
+        raise ValueError(f"unknown projection {projection.kind!r} (choose from {list(PROJECTIONS)})")
     shape = levels[0].image.shape
     for lv in levels:
         if lv.image.shape != shape or lv.image.dtype != np.uint8 or lv.image.ndim != 3:
@@ -113,27 +126,13 @@ def write_viewer(
         raise ValueError("the α map holds no finite value")
     height, width = shape[:2]
     levels = sorted(levels, key=lambda lv: lv.alpha)
-    by_object = {lv.object: i for i, lv in enumerate(levels) if lv.object}
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    level_json = []
-    for i, lv in enumerate(levels):
-        data = _jpeg(lv.image, quality)
-        name = f"level_{i:02d}.jpg"
-        (folder / name).write_bytes(data)
-        level_json.append({"alpha": float(lv.alpha), "label": lv.label, "object": lv.object, "file": name,
-                           "src": "data:image/jpeg;base64," + base64.b64encode(data).decode("ascii")})
-    obj_json = []
-    for obj in objects:
-        if obj.name in by_object:
-            level = by_object[obj.name]
-        else:
-            level = int(np.argmin([abs(lv.alpha - obj.alpha) for lv in levels]))
-        obj_json.append({"name": obj.name, "roi": [int(c) for c in obj.roi], "alpha": float(obj.alpha),
-                         "distance_mm": obj.distance_mm, "level": level})
-    cx, cy = centre if centre is not None else ((width - 1) / 2, (height - 1) / 2)
-    scene = {"title": title, "width": width, "height": height, "levels": level_json, "objects": obj_json,
-             "projection": projection, "focal_px": float(focal_px), "cx": float(cx), "cy": float(cy),
+    level_json = _write_levels(folder, levels, quality)
+    cx, cy = projection.centre if projection.centre is not None else ((width - 1) / 2, (height - 1) / 2)
+    scene = {"title": title, "width": width, "height": height, "levels": level_json,
+             "objects": _objects_json(objects, levels),
+             "projection": projection.kind, "focal_px": float(projection.focal_px), "cx": float(cx), "cy": float(cy),
              "alpha_map": _alpha_map_json(np.asarray(alpha_map, np.float64)) if alpha_map is not None else None,
              "start_level": int(np.argmin([abs(lv.alpha) for lv in levels])),
              "distance_model": ({k: float(distance_model[k]) for k in ("a", "b", "z0_mm")} if distance_model else None)}
@@ -143,3 +142,29 @@ def write_viewer(
     page = (static / "index.html").read_text(encoding="utf-8").replace("__TITLE__", html.escape(title))
     (folder / PAGE).write_text(page, encoding="utf-8")
     return folder / PAGE
+
+
+def _write_levels(folder: Path, levels: list[Level], quality: int) -> list[dict]:
+    """Write each depth image as ``level_NN.jpg`` and return the levels' scene entries."""
+    level_json = []
+    for i, lv in enumerate(levels):
+        data = _jpeg(lv.image, quality)
+        name = f"level_{i:02d}.jpg"
+        (folder / name).write_bytes(data)
+        level_json.append({"alpha": float(lv.alpha), "label": lv.label, "object": lv.object, "file": name,
+                           "src": "data:image/jpeg;base64," + base64.b64encode(data).decode("ascii")})
+    return level_json
+
+
+def _objects_json(objects: list[SceneObject], levels: list[Level]) -> list[dict]:
+    """The objects' scene entries: each at its own level, else the level nearest its α."""
+    by_object = {lv.object: i for i, lv in enumerate(levels) if lv.object}
+    obj_json = []
+    for obj in objects:
+        if obj.name in by_object:
+            level = by_object[obj.name]
+        else:
+            level = int(np.argmin([abs(lv.alpha - obj.alpha) for lv in levels]))
+        obj_json.append({"name": obj.name, "roi": [int(c) for c in obj.roi], "alpha": float(obj.alpha),
+                         "distance_mm": obj.distance_mm, "level": level})
+    return obj_json

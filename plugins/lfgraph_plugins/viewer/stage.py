@@ -47,7 +47,7 @@ class VrViewer(Stage):
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.export.png import encode  # kernels load when the stage runs
-        from lfgraph_plugins.viewer.page import Level, SceneObject, write_viewer
+        from lfgraph_plugins.viewer.page import Level, Projection, SceneObject, write_viewer
 
         where = f"vr-viewer on capture {ctx.capture!r}"
         images = inputs["images"]
@@ -105,8 +105,8 @@ class VrViewer(Stage):
         else:
             hfov = params.hfov_deg or images.attrs.get("hfov_deg") or DEFAULT_HFOV_DEG
             projection, focal, centre = "pinhole", (nx / 2) / math.tan(math.radians(hfov) / 2), None
-        page = write_viewer(ctx.artifact_dir, levels=levels, objects=objects, alpha_map=alpha_map, focal_px=focal,
-                            projection=projection, centre=centre, title=params.title or ctx.capture,
+        page = write_viewer(ctx.artifact_dir, levels=levels, objects=objects, alpha_map=alpha_map,
+                            projection=Projection(projection, focal, centre), title=params.title or ctx.capture,
                             quality=params.quality, distance_model=model)
         return xr.Dataset({"level_alpha": (("level",), np.array(sorted(lv.alpha for lv in levels)))},
                           attrs=json_attr({"page": page.name, "objects": [o.name for o in objects],
