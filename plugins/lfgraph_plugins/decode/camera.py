@@ -37,10 +37,9 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from lfgraph import Reader
-from lfgraph.model import (ATTR_CAMERA, ATTR_GRID, ATTR_RAW_DRIVER, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR,
-                           json_attr)
+from lfgraph.model import ATTR_CAMERA, ATTR_GRID, ATTR_RAW_DRIVER, json_attr
 from lfgraph_plugins.decode.stage import ATTR_LENSLET_HINT, parse_grid
-from lfgraph_plugins.readers.raw_args import RawImageArgs
+from lfgraph_plugins.readers.raw_args import RAW_IMAGE_OUTPUTS, RAW_IMAGE_PATTERNS, RawImageArgs
 
 
 class LensletCameraParams(RawImageArgs):
@@ -57,8 +56,8 @@ class LensletCamera(Reader):
     metadata_keys = ()
     description = "Generic lenslet camera: raw + white + dark images, sensor levels and lenslet-grid hints from the catalog."
     Params = LensletCameraParams
-    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
-    patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+    outputs = RAW_IMAGE_OUTPUTS
+    patterns = RAW_IMAGE_PATTERNS
 
     def run(self, inputs, params: LensletCameraParams, ctx):
         ds = params.load(ctx)

@@ -31,6 +31,11 @@ from lfgraph_plugins.lenslet.grid_model import GridModel
 MIN_LENSLETS = 9
 
 
+def _of_model(name: str) -> property:
+    """A read-only property giving the estimate's ``model.<name>``."""
+    return property(lambda self: getattr(self.model, name), doc=f"``model.{name}``")
+
+
 @dataclass(frozen=True)
 class GridEstimate:
     """Result of :func:`estimate_grid`.
@@ -74,25 +79,11 @@ class GridEstimate:
     basis_score: float
     notes: tuple[str, ...] = field(default_factory=tuple)
 
-    @property
-    def kind(self) -> str:
-        return self.model.kind
-
-    @property
-    def pitch_x(self) -> float:
-        return self.model.pitch_x
-
-    @property
-    def pitch_y(self) -> float:
-        return self.model.pitch_y
-
-    @property
-    def rotation(self) -> float:
-        return self.model.rotation
-
-    @property
-    def hex_shift(self) -> float:
-        return self.model.hex_shift
+    kind = _of_model("kind")
+    pitch_x = _of_model("pitch_x")
+    pitch_y = _of_model("pitch_y")
+    rotation = _of_model("rotation")
+    hex_shift = _of_model("hex_shift")
 
     def residuals(self) -> np.ndarray:
         """``(n,)`` distance of each detected centre from its model centre (pixels)."""

@@ -83,10 +83,8 @@ def pack_10bit(image: np.ndarray) -> bytes:
 def unpack_12bit(payload, *, width: int, height: int, what: str = "raw payload") -> np.ndarray:
     """Unpack an F01 12-bit payload (3 bytes → 2 pixels) to a ``(height, width)`` uint16 array.
 
-    Raises
-    ------
-    ValueError
-        When the payload size does not match, giving expected and actual bytes.
+    The parameters (the payload is ``width·height·3/2`` bytes) and the ``ValueError`` on a
+    payload of the wrong size are those of :func:`unpack_10bit`.
     """
     b = _check_payload(payload, width=width, height=height, bits=12, what=what).reshape(-1, 3)
     out = np.empty((b.shape[0], 2), dtype=np.uint16)

@@ -12,11 +12,11 @@ from __future__ import annotations
 from pydantic import Field
 
 from lfgraph import Params, Reader
-from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
+from lfgraph.model import RAW_DIMS, RAW_VAR, WHITE_VAR
 from lfgraph.plugins.stage import read_magic
 from lfgraph_plugins.lytro.capture import load_lfr, select_white_for
 from lfgraph_plugins.lytro.container import read_container
-from lfgraph_plugins.readers.raw_args import RawImageArgs, catalog_path
+from lfgraph_plugins.readers.raw_args import RAW_IMAGE_OUTPUTS, RAW_IMAGE_PATTERNS, RawImageArgs, catalog_path
 from lfgraph_plugins.readers.raw_images import load_rawpy
 
 #: The first bytes of every Lytro LFP / LFR container.
@@ -89,8 +89,8 @@ class RawImageReader(Reader):
     metadata_keys = ()
     description = "A plain PNG/TIFF/JPEG lenslet image with optional white and dark frames (generic cameras)."
     Params = RawImageParams
-    outputs = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
-    patterns = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
+    outputs = RAW_IMAGE_OUTPUTS
+    patterns = RAW_IMAGE_PATTERNS
 
     @classmethod
     def catalog_args(cls, path, *, white=None):

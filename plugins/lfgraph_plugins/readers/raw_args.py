@@ -1,4 +1,4 @@
-"""What the catalog entries of the raw lenslet-image readers share.
+"""What the raw lenslet-image readers share: their outputs, file patterns and catalog entries.
 
 A path relative to the catalog's folder (:func:`catalog_path`), the sensor level type
 (:data:`Level`) and the arguments of a raw image with optional white and dark frames
@@ -16,7 +16,12 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params
+from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
 
+#: What a raw-image reader outputs: the raw mosaic and its white and dark frames.
+RAW_IMAGE_OUTPUTS = {RAW_VAR: RAW_DIMS, WHITE_VAR: RAW_DIMS, DARK_VAR: RAW_DIMS}
+#: The image files a raw-image reader opens.
+RAW_IMAGE_PATTERNS = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 #: A raw level: one number, a 2×2 per-site list flattened to four, or the 2×2 nested list.
 Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
 
