@@ -13,6 +13,7 @@ from lfgraph.model import (ATTR_GRID, ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_W
                            RAW_VAR, WHITE_VAR, centre_view_index, json_attr, lf_arrays)
 from lfgraph.params import ROI
 from lfgraph_plugins.decode.stage import Level, parse_grid
+from lfgraph_plugins.export.listing import FILE_LISTING, file_listing
 
 
 KINDS = ("central", "naive", "views_mean")
@@ -137,12 +138,6 @@ class ContactSheetParams(Params):
                             "means — it tints foliage scenes purple, so camera RGB is the default")
 
 
-def _listing(ctx, files: list[str], extra: dict) -> xr.Dataset:
-    sizes = [ctx.artifact_dir.joinpath(f).stat().st_size for f in files]
-    return xr.Dataset({"file_bytes": (("file",), np.asarray(sizes, dtype=np.int64))}, coords={"file": files},
-                      attrs=json_attr({"files": files, "artifact_dir": str(ctx.artifact_dir), **extra}))
-
-
 class ContactSheet(Stage):
     id = "contact-sheet"
     version = "1"
@@ -154,7 +149,7 @@ class ContactSheet(Stage):
     Params = ContactSheetParams
     inputs = ("lf",)
     optional_inputs = ("compare", "search")
-    outputs = {"file_bytes": ("file",)}
+    outputs = FILE_LISTING
 
     def run(self, inputs, params: ContactSheetParams, ctx) -> xr.Dataset:
         from lfgraph_plugins.decode.contact import contact_sheet  # kernels load when the stage runs
@@ -175,7 +170,7 @@ class ContactSheet(Stage):
             files.append(self._compare_png(inputs["compare"], gains, params, ctx))
         if "search" in inputs:
             files.append(self._refocused_png(inputs["search"], gains, params, ctx))
-        return _listing(ctx, files, {"display_gains": gains.tolist(), "white_balance": params.white_balance,
+        return file_listing(ctx, files, {"display_gains": gains.tolist(), "white_balance": params.white_balance,
                                      "views": [int(lf.shape[0]), int(lf.shape[1])]})
 
     @staticmethod

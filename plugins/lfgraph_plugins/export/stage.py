@@ -9,7 +9,8 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params, Stage
-from lfgraph.model import FOCAL_STACK_VAR, IMAGE_DIMS, LEGACY_FOCAL_STACK_VAR, FOCAL_STACK_DIMS, json_attr
+from lfgraph.model import FOCAL_STACK_VAR, IMAGE_DIMS, LEGACY_FOCAL_STACK_VAR, FOCAL_STACK_DIMS
+from lfgraph_plugins.export.listing import FILE_LISTING, file_listing
 
 REFOCUSED_DIMS = ("roi",) + IMAGE_DIMS
 EXPORTABLE = {"refocused": REFOCUSED_DIMS, "image": IMAGE_DIMS, FOCAL_STACK_VAR: FOCAL_STACK_DIMS}
@@ -23,15 +24,6 @@ def _labels(da: xr.DataArray, dim: str) -> list[str]:
 def _coord(da: xr.DataArray, dim: str) -> np.ndarray:
     """The coordinate of ``dim``, else the indices as floats."""
     return da[dim].values if dim in da.coords else np.arange(da.sizes[dim], dtype=float)
-
-
-def _listing(ctx, files: list[str], extra: dict | None = None) -> xr.Dataset:
-    sizes = [ctx.artifact_dir.joinpath(f).stat().st_size for f in files]
-    return xr.Dataset(
-        {"file_bytes": (("file",), np.asarray(sizes, dtype=np.int64))},
-        coords={"file": files},
-        attrs=json_attr({"files": files, "artifact_dir": str(ctx.artifact_dir), **(extra or {})}),
-    )
 
 
 class ExportPngParams(Params):
@@ -53,7 +45,7 @@ class ExportPng(Stage):
     description = "Write refocused images (one PNG per ROI), an image and / or a focal stack as sRGB or linear PNGs."
     Params = ExportPngParams
     inputs = ("images",)
-    outputs = {"file_bytes": ("file",)}
+    outputs = FILE_LISTING
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.export.label import write_captioned_png  # kernels load when the stage runs
@@ -100,7 +92,7 @@ class ExportPng(Stage):
                 else:
                     write_png(ctx.artifact(name), img, **enc)
                 files.append(name)
-        return _listing(ctx, files, {"encoding": enc, "captioned": params.label})
+        return file_listing(ctx, files, {"encoding": enc, "captioned": params.label})
 
 
 class PlotSharpnessParams(Params):
@@ -125,7 +117,7 @@ class PlotSharpness(Stage):
     description = "PNG of sharpness vs α per ROI with the chosen α (and ground-truth α from the catalog) marked."
     Params = PlotSharpnessParams
     inputs = ("search",)
-    outputs = {"file_bytes": ("file",)}
+    outputs = FILE_LISTING
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.export.plot import FocusCurves, plot_sharpness  # kernels load when the stage runs
@@ -165,4 +157,4 @@ class PlotSharpness(Stage):
                              alpha_refined=per_roi("alpha_refined"), fine_alphas=fine_a, fine_sharpness=fine_s)
         plot_sharpness(ctx.artifact(params.file_name), curves, ground_truth=gt, title=f"{ctx.capture}: sharpness vs α",
                        metric=label)
-        return _listing(ctx, [params.file_name], {"ground_truth_alpha": gt})
+        return file_listing(ctx, [params.file_name], {"ground_truth_alpha": gt})

@@ -10,7 +10,7 @@ from pydantic import Field
 from lfgraph import Params, Stage
 from lfgraph.model import check_light_field, focal_stack_of
 from lfgraph_plugins.export.names import view_file_stem
-from lfgraph_plugins.export.stage import _listing
+from lfgraph_plugins.export.listing import FILE_LISTING, file_listing
 
 SWEEP_GIF = "refocus_sweep.gif"
 WIGGLE_GIF = "wiggle.gif"
@@ -29,7 +29,7 @@ class ExportViews(Stage):
                    "8-bit sRGB PNG or 16-bit linear TIFF.")
     Params = ExportViewsParams
     inputs = ("lf",)
-    outputs = {"file_bytes": ("file",)}
+    outputs = FILE_LISTING
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.export.views import write_views  # kernels load when the stage runs
@@ -40,7 +40,7 @@ class ExportViews(Stage):
         names = write_views(ctx.artifact_dir, lf, fmt=params.format, exposure=params.exposure)
         u, v = ds["u"].values, ds["v"].values
         views = {view_file_stem(r, c): [float(u[r]), float(v[c])] for r in range(len(u)) for c in range(len(v))}
-        return _listing(ctx, names, {"format": params.format, "view_offsets": views,
+        return file_listing(ctx, names, {"format": params.format, "view_offsets": views,
                                      "naming": "view_{row:02d}_{col:02d}: 0-based indices along u (rows), v (cols)"})
 
 
@@ -59,7 +59,7 @@ class ExportGif(Stage):
                    "walk over the views (wiggle.gif).")
     Params = ExportGifParams
     optional_inputs = ("stack", "lf")
-    outputs = {"file_bytes": ("file",)}
+    outputs = FILE_LISTING
 
     def run(self, inputs, params, ctx):
         from lfgraph_plugins.export.gif import wiggle_path, write_gif  # kernels load when the stage runs
@@ -86,4 +86,4 @@ class ExportGif(Stage):
             write_gif(ctx.artifact(WIGGLE_GIF), frames, duration_ms=params.duration_ms, exposure=params.exposure)
             files.append(WIGGLE_GIF)
             extra["wiggle_views"] = [view_file_stem(r, c) for r, c in path]
-        return _listing(ctx, files, extra)
+        return file_listing(ctx, files, extra)

@@ -14,6 +14,17 @@ from lfgraph_plugins.readers.images import read_views, srgb_to_linear
 from lfgraph_plugins.readers.pattern import scan_view_grid
 
 
+#: How image files encode light (``view-folder``, ``image-file``): :func:`read_linear` undoes ``srgb``.
+Transfer = Annotated[Literal["linear", "srgb"], Field(
+    description="how the files encode light: 'srgb' undoes the sRGB curve so the light field is linear")]
+
+
+def read_linear(files: list[Path], transfer: str):
+    """The images of ``files`` stacked (:func:`read_views`), linear light: sRGB-encoded ones decoded."""
+    views = read_views(files)
+    return srgb_to_linear(views) if transfer == "srgb" else views
+
+
 def resolve_path(path: str, ctx) -> Path:
     """``path`` with ``~`` expanded; a relative path is taken from the catalog's folder."""
     p = Path(path).expanduser()
@@ -56,8 +67,7 @@ class ViewFolderParams(Params):
     views: Annotated[tuple[int, int], Field(description="expected [n_rows, n_cols] (u, v) of the light field")] | None = None
     index_base: Annotated[int, Field(ge=0, description="index of the first row / column in the names")] = 1
     transpose: Annotated[bool, Field(description="the names' {row} is the horizontal index and {col} the vertical one")] = False
-    transfer: Annotated[Literal["linear", "srgb"], Field(
-        description="how the files encode light: 'srgb' undoes the sRGB curve so the light field is linear")] = "linear"
+    transfer: Transfer = "linear"
 
 
 class ViewFolderReader(Reader):
@@ -83,9 +93,7 @@ class ViewFolderReader(Reader):
 
     def run(self, inputs, params, ctx):
         grid = self._grid(params, ctx)
-        views = read_views(grid.files())
-        if params.transfer == "srgb":
-            views = srgb_to_linear(views)
+        views = read_linear(grid.files(), params.transfer)
         lf = views.reshape(grid.shape + views.shape[1:])
         attrs = {
             "transfer": f"{params.transfer} files" + (", decoded to linear" if params.transfer == "srgb" else ""),
@@ -101,8 +109,7 @@ class ViewFolderReader(Reader):
 
 class ImageFileParams(Params):
     path: Annotated[str, Field(description="one image file (e.g. a decoder's central-view thumbnail)")]
-    transfer: Annotated[Literal["linear", "srgb"], Field(
-        description="how the file encodes light: 'srgb' undoes the sRGB curve")] = "linear"
+    transfer: Transfer = "linear"
 
 
 class ImageFileReader(Reader):
@@ -116,9 +123,7 @@ class ImageFileReader(Reader):
 
     def run(self, inputs, params, ctx):
         path = resolve_path(params.path, ctx)
-        views = read_views([path])
-        if params.transfer == "srgb":
-            views = srgb_to_linear(views)
+        views = read_linear([path], params.transfer)
         return make_light_field(views[None], attrs=json_attr({"transfer": f"{params.transfer} file", "file": str(path)}))
 
     def source_files(self, params, ctx):
