@@ -38,8 +38,8 @@ class FocusCurves:
     fine_sharpness: np.ndarray | None = None
 
 
-def plot_sharpness(path: Path, curves: FocusCurves, *, ground_truth: Mapping[str, float] | None = None,
-                   title: str = "", metric: str = "Tenengrad") -> Path:
+def plot_sharpness(path: Path, curves: FocusCurves | None = None, *, ground_truth: Mapping[str, float] | None = None,
+                   title: str = "", metric: str = "Tenengrad", **deprecated) -> Path:
     """Write a PNG with one panel per ROI: sharpness vs α, the chosen α and any ground truth.
 
     Parameters
@@ -52,11 +52,21 @@ def plot_sharpness(path: Path, curves: FocusCurves, *, ground_truth: Mapping[str
         ROI name → true α, drawn dotted.
     title, metric : str, keyword-only
         Figure title and y-axis label.
+    **deprecated
+        The curves' fields as flat keywords (``alphas=``, ``sharpness=``, ``names=``, …), as
+        before :class:`FocusCurves`: still accepted for one release, with a ``DeprecationWarning``.
 
     Returns
     -------
     pathlib.Path
     """
+    if deprecated or curves is None:
+        from lfgraph.core.deprecation import models_from_keywords
+
+        if curves is not None:
+            raise TypeError("plot_sharpness(): pass either curves=FocusCurves(…) or the deprecated flat keywords")
+        (curves,) = models_from_keywords(deprecated, (FocusCurves,), what="plot_sharpness",
+                                         instead="curves=FocusCurves(…)")
     alphas = np.asarray(curves.alphas, dtype=float)
     sharpness = np.asarray(curves.sharpness, dtype=float)
     n = len(curves.names)

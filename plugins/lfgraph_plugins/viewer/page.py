@@ -88,10 +88,11 @@ def write_viewer(
     levels: list[Level],
     objects: list[SceneObject],
     alpha_map: np.ndarray | None,
-    projection: Projection,
+    projection: Projection | str = "pinhole",
     title: str = "lfgraph scene",
     quality: int = 92,
     distance_model: dict | None = None,
+    **deprecated,
 ) -> Path:
     """Write the viewer into ``folder`` and return the path of ``index.html``.
 
@@ -106,7 +107,9 @@ def write_viewer(
     alpha_map : numpy.ndarray or None
         ``(y, x)`` α per pixel (any size; scaled to the scene); NaN marks gaps.
     projection : Projection
-        The scene's projection (kind, focal length, centre).
+        The scene's projection (kind, focal length, centre). Before :class:`Projection` it was
+        the kind alone, with ``focal_px=`` and ``centre=``: still accepted for one release, with a
+        ``DeprecationWarning``.
     title : str
     quality : int
         JPEG quality of the images.
@@ -114,6 +117,7 @@ def write_viewer(
         ``{a, b, z0_mm}`` of a depth calibration α(z) = a − b/(z − z0): the page then shows the
         distance of the α it refocuses on.
     """
+    projection = _projection(projection, deprecated)
     if not levels:
         raise ValueError("no depth images to show")
     if projection.kind not in PROJECTIONS:
@@ -142,6 +146,21 @@ def write_viewer(
     page = (static / "index.html").read_text(encoding="utf-8").replace("__TITLE__", html.escape(title))
     (folder / PAGE).write_text(page, encoding="utf-8")
     return folder / PAGE
+
+
+def _projection(projection: Projection | str, deprecated: dict) -> Projection:
+    """``projection``, or the one of the deprecated ``projection="kind", focal_px=…, centre=…``."""
+    if isinstance(projection, Projection) and not deprecated:
+        return projection
+    import warnings
+
+    unknown = sorted(set(deprecated) - {"focal_px", "centre"})
+    if unknown or "focal_px" not in deprecated or isinstance(projection, Projection):
+        raise TypeError(f"write_viewer(): pass projection=Projection(kind, focal_px, centre) "
+                        f"(got projection={projection!r} and keywords {sorted(deprecated)})")
+    warnings.warn("write_viewer() with projection='kind', focal_px= and centre= is deprecated (they go in the next "
+                  "release): pass projection=Projection(kind, focal_px, centre)", DeprecationWarning, stacklevel=3)
+    return Projection(str(projection), float(deprecated["focal_px"]), deprecated.get("centre"))
 
 
 def _write_levels(folder: Path, levels: list[Level], quality: int) -> list[dict]:

@@ -130,3 +130,20 @@ def test_plot_sharpness_takes_ground_truth_from_the_search(tmp_path):
     out = PlotSharpness().run({"search": search}, PlotSharpnessParams(), ctx)
     assert out.attrs["ground_truth_alpha"] == {"lion": 0.05}
     assert (tmp_path / "sharpness.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_sharpness_flat_keywords_still_work_with_a_deprecation_warning(tmp_path):
+    from lfgraph_plugins.export.plot import FocusCurves, plot_sharpness
+
+    grid = np.linspace(-1, 1, 5)
+    curves = dict(names=["a", "b"], alphas=grid, sharpness=np.vstack([1 - grid**2, 1 - (grid - 0.5) ** 2]),
+                  alpha_best=np.array([0.0, 0.5]))
+    plot_sharpness(tmp_path / "new.png", FocusCurves(**curves), ground_truth={"a": 0.1})
+    with pytest.warns(DeprecationWarning, match="curves=FocusCurves"):
+        plot_sharpness(tmp_path / "old.png", ground_truth={"a": 0.1}, **curves)
+    new, old = (cv2.imread(str(tmp_path / f)) for f in ("new.png", "old.png"))
+    assert new is not None and np.array_equal(new, old)
+    with pytest.raises(TypeError, match="unexpected keyword argument.*bogus"):
+        plot_sharpness(tmp_path / "bad.png", bogus=1, **curves)
+    with pytest.raises(ValueError, match=r"expected \(roi=2, alpha=4\)"):
+        plot_sharpness(tmp_path / "bad.png", FocusCurves(names=["a", "b"], alphas=grid[:4], sharpness=curves["sharpness"]))

@@ -353,3 +353,19 @@ def test_viewer_on_a_node_without_depth_images_fails_its_node_only(viewer_page, 
     assert "scene/badview" in text and "holds no depth images" in text and "depth-map store of 'scene'" in text, text
     assert not (root / "work" / "scene" / "badview.zarr").exists()
     assert not (root / "work" / "scene" / "badview.files" / "index.html").exists()
+
+
+def test_write_viewer_flat_projection_keywords_still_work_with_a_deprecation_warning(tmp_path):
+    from lfgraph_plugins.viewer.page import Level, Projection, SceneObject, write_viewer
+
+    ramp = np.tile(np.arange(32, dtype=np.uint8)[None, :, None] * 8, (24, 1, 3))
+    levels = [Level(alpha=a, image=ramp, label=f"α {a}") for a in (0.5, -0.5)]
+    objects = [SceneObject(name="box", roi=[2, 10, 4, 20], alpha=0.4)]
+    kw = dict(levels=levels, objects=objects, alpha_map=None)
+    write_viewer(tmp_path / "new", projection=Projection("cylinder", 30.0, (15.5, 11.5)), **kw)
+    with pytest.warns(DeprecationWarning, match="projection=Projection"):
+        write_viewer(tmp_path / "old", projection="cylinder", focal_px=30, centre=(15.5, 11.5), **kw)
+    new, old = ((tmp_path / d / "scene.js").read_text() for d in ("new", "old"))
+    assert old == new and '"projection": "cylinder", "focal_px": 30.0, "cx": 15.5' in new
+    with pytest.raises(TypeError, match="pass projection=Projection"):
+        write_viewer(tmp_path / "bad", projection="pinhole", **kw)
