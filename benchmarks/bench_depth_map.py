@@ -22,7 +22,10 @@ of 0.1):
 
 Printed, as the HCI 4D toolkit computes them (15-pixel border left out): BadPix0.07 (% of pixels
 with |α − α_gt| > 0.07), BadPix0.03, MSE × 100, and the median wall and CPU time (all threads) of
-``--runs`` runs (the focal stack not included: it is an input), with the load average. Buddha's ground truth is only
+``--runs`` runs (the focal stack not included: it is an input), with the load average; on a
+synthetic scene also BadPix0.07 by region of the truth (:func:`regions`: within 6 px of a depth
+edge, the glossy floor, the rest — the points each contributes and the share of its own pixels
+that are bad). Buddha's ground truth is only
 an 8-bit half-resolution rendering of the disparity with undocumented scale and offset
 (SOURCES.md): each α map is area-averaged 2×2 to 384×384 and an affine map grey level → α is
 fitted per method (robust refit), an 8-px border left out; its scores are those of the residual.
@@ -92,6 +95,35 @@ def affine_fit_scores(est: np.ndarray, grey: np.ndarray) -> dict[str, float]:
             "mse100": float((res**2).mean() * 100)}
 
 
+EDGE_STEP = 0.05  # α change between neighbouring truth pixels that counts as a depth edge
+EDGE_REACH = 6  # px: the "edges" region is within this of a depth edge
+
+
+def regions(name: str, gt: np.ndarray) -> dict[str, np.ndarray]:
+    """The scene's truth masks (15-px border left out): ``edges`` — within :data:`EDGE_REACH` px
+    of a depth edge of the truth; ``floor`` — the glossy floor (its material) away from edges;
+    ``rest`` — everything else."""
+    import cv2
+
+    from lfgraph_plugins.synthetic_scene.raytrace import centre_material
+    from lfgraph_plugins.synthetic_scene.validation import validation_scene
+
+    scene = validation_scene(name)
+    floor = centre_material(scene) == list(scene.materials).index("floor")
+    gy, gx = np.gradient(gt.astype(np.float64))
+    side = 2 * EDGE_REACH + 1
+    edges = cv2.dilate((np.hypot(gy, gx) > EDGE_STEP).astype(np.uint8), np.ones((side, side), np.uint8)) > 0
+    inner = (slice(BORDER, -BORDER), slice(BORDER, -BORDER))
+    out = {"edges": edges, "floor": floor & ~edges, "rest": ~floor & ~edges}
+    return {k: m[inner] for k, m in out.items()}
+
+
+def region_scores(est: np.ndarray, gt: np.ndarray, masks: dict[str, np.ndarray]) -> dict[str, tuple[float, float]]:
+    """Per region: (points of BadPix0.07 it contributes, % of its own pixels bad)."""
+    bad = (np.abs(est - gt) > 0.07)[BORDER:-BORDER, BORDER:-BORDER]
+    return {k: (float(bad[m].sum() / bad.size * 100), float(bad[m].mean() * 100)) for k, m in masks.items()}
+
+
 def synthetic(name: str, cache: Path):
     """``(lf, gt_alpha, u, v)`` of validation scene ``name`` (rendered once into ``cache``)."""
     from lfgraph_plugins.synthetic_scene import raytrace
@@ -139,8 +171,9 @@ def real(name: str):
     return ds["lf"].values.astype(np.float32), grey, ds["u"].values, ds["v"].values, alpha_grid(*BUDDHA_ALPHA)
 
 
-def run_scene(name: str, data, runs: int) -> dict[str, dict[str, float]]:
-    """Scores and median times of the three methods on one scene (timed interleaved)."""
+def run_scene(name: str, data, runs: int, masks=None) -> dict[str, dict]:
+    """Scores and median times of the three methods on one scene (timed interleaved); with the
+    truth's region ``masks`` (:func:`regions`) also each region's share of the bad pixels."""
     from lfgraph_plugins.depth.estimate import estimate_alpha_map
     from lfgraph_plugins.depth.focus import tenengrad_argmax_depth
     from lfgraph_plugins.depth.settings import DepthSettings
@@ -163,8 +196,12 @@ def run_scene(name: str, data, runs: int) -> dict[str, dict[str, float]]:
             times[m].append(time.perf_counter() - t)
             cpu[m].append(time.process_time() - c)
     score = affine_fit_scores if name == "buddha" else scores
-    return {m: {**score(out[m], truth), "seconds": float(np.median(times[m])), "cpu": float(np.median(cpu[m]))}
-            for m in methods}
+    res = {m: {**score(out[m], truth), "seconds": float(np.median(times[m])), "cpu": float(np.median(cpu[m]))}
+           for m in methods}
+    if masks is not None:
+        for m in methods:
+            res[m]["regions"] = region_scores(out[m], truth, masks)
+    return res
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -183,16 +220,18 @@ def main(argv: list[str] | None = None) -> int:
     _warm()
     rows = []
     for name in wanted:
+        masks = None
         if name in SCENE_NAMES:
             lf, gt, u, v = synthetic(name, args.cache)
             data = (lf, gt, u, v, alpha_grid(float(gt.min()) - MARGIN, float(gt.max()) + MARGIN))
+            masks = regions(name, gt)
         else:
             data = real(name)
             if data is None:
                 print(f"{name} skipped: not in the shared data")
                 continue
         load0 = os.getloadavg()[0]
-        result = run_scene(name, data, args.runs)
+        result = run_scene(name, data, args.runs, masks)
         rows.append((name, "scoring" if name == "antinous" else "validation", result, (load0, os.getloadavg()[0])))
         _print_rows(rows[-1:], header=len(rows) == 1)
     summary = [f"{r[0]} {r[2]['depth-map']['badpix007']:.2f} % (goal ≤ 5 %)" for r in rows if r[1] == "scoring"]
@@ -227,6 +266,9 @@ def _print_rows(rows, *, header: bool) -> None:
             ratio = r["seconds"] / result["depth-map"]["seconds"]
             print(f"{name:<10}{role:<12}{m:<11}{r['badpix007']:>13.2f}{r['badpix003']:>13.2f}{r['mse100']:>9.3f}"
                   f"{r['seconds']:>9.2f}{ratio:>12.2f}{r['cpu']:>8.2f}  {load[0]:.1f}–{load[1]:.1f}", flush=True)
+            if "regions" in r:
+                parts = ", ".join(f"{k} {pts:.2f} pts ({own:.1f} % of its px)" for k, (pts, own) in r["regions"].items())
+                print(f"{'':<22}BadPix0.07 by region: {parts}", flush=True)
 
 
 if __name__ == "__main__":

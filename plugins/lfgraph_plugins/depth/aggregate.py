@@ -30,46 +30,26 @@ def _step(prev, cost_here, p1, p2, out):
 
 
 @numba.njit(cache=True, parallel=True)
-def _sgm_rows(cost, guide, p1, p2, edge, reverse, total):
-    na, ny, nx = cost.shape
-    for y in numba.prange(ny):
+def _sgm_lines(cost, guide, p1, p2, edge, reverse, total):
+    """Add the path costs along the rows of ``cost`` ``(alpha, line, position)`` into ``total``
+    (columns: the caller passes the transposed arrays)."""
+    na, nl, npos = cost.shape
+    for line in numba.prange(nl):
         prev = np.empty(na, np.float32)
         cur = np.empty(na, np.float32)
         here = np.empty(na, np.float32)
-        for k in range(nx):
-            x = nx - 1 - k if reverse else k
+        for k in range(npos):
+            x = npos - 1 - k if reverse else k
             for a in range(na):
-                here[a] = cost[a, y, x]
+                here[a] = cost[a, line, x]
             if k == 0:
                 cur[:] = here
             else:
                 xp = x + 1 if reverse else x - 1
-                q2 = p2 / (1.0 + abs(guide[y, x] - guide[y, xp]) / edge)
+                q2 = p2 / (1.0 + abs(guide[line, x] - guide[line, xp]) / edge)
                 _step(prev, here, p1, max(q2, p1), cur)
             for a in range(na):
-                total[a, y, x] += cur[a]
-            prev[:] = cur
-
-
-@numba.njit(cache=True, parallel=True)
-def _sgm_cols(cost, guide, p1, p2, edge, reverse, total):
-    na, ny, nx = cost.shape
-    for x in numba.prange(nx):
-        prev = np.empty(na, np.float32)
-        cur = np.empty(na, np.float32)
-        here = np.empty(na, np.float32)
-        for k in range(ny):
-            y = ny - 1 - k if reverse else k
-            for a in range(na):
-                here[a] = cost[a, y, x]
-            if k == 0:
-                cur[:] = here
-            else:
-                yp = y + 1 if reverse else y - 1
-                q2 = p2 / (1.0 + abs(guide[y, x] - guide[yp, x]) / edge)
-                _step(prev, here, p1, max(q2, p1), cur)
-            for a in range(na):
-                total[a, y, x] += cur[a]
+                total[a, line, x] += cur[a]
             prev[:] = cur
 
 
@@ -94,6 +74,6 @@ def semi_global(cost: np.ndarray, *, guide: np.ndarray, p1: float, p2: float, ed
     total = np.zeros_like(cost)
     p1, p2, edge = np.float32(p1), np.float32(p2), np.float32(edge)
     for reverse in (False, True):
-        _sgm_rows(cost, guide, p1, p2, edge, reverse, total)
-        _sgm_cols(cost, guide, p1, p2, edge, reverse, total)
+        _sgm_lines(cost, guide, p1, p2, edge, reverse, total)  # along rows
+        _sgm_lines(cost.transpose(0, 2, 1), guide.T, p1, p2, edge, reverse, total.transpose(0, 2, 1))  # columns
     return total

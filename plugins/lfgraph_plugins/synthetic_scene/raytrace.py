@@ -180,7 +180,7 @@ def _render_view(cam, shift, f, centre, ss, tab, out):
 
 
 @numba.njit(cache=True, parallel=True, fastmath=True)
-def _centre_depth(f, centre, quads, spheres, out):
+def _centre_depth(f, centre, quads, spheres, prim_mat, out, material):
     ny, nx = out.shape
     for y in numba.prange(ny):
         o = np.zeros(3)
@@ -189,8 +189,9 @@ def _centre_depth(f, centre, quads, spheres, out):
             d[0] = (x - centre[1]) / f
             d[1] = (y - centre[0]) / f
             d[2] = 1.0
-            t, _, _ = _first_hit(o, d, quads, spheres, 1e-6)
+            t, kind, idx = _first_hit(o, d, quads, spheres, 1e-6)
             out[y, x] = t  # d has unit Z: t is the depth Z
+            material[y, x] = prim_mat[kind, idx] if kind >= 0 else -1
 
 
 @dataclass(frozen=True)
@@ -307,17 +308,29 @@ def _window(cam: ArrayCamera, crop) -> tuple[tuple[int, int], np.ndarray]:
     return (y1 - y0, x1 - x0), np.array([(ny - 1) / 2 - y0, (nx - 1) / 2 - x0])
 
 
+def _centre_hits(scene: RayScene, crop) -> tuple[np.ndarray, np.ndarray]:
+    """``(depth, material)`` of every centre-view pixel centre's first hit (material: index into
+    ``list(scene.materials)``; raises where a pixel sees no surface)."""
+    quads, spheres, prim_mat, *_ = _tables(scene, 1)
+    shape, centre = _window(scene.camera, crop)
+    depth = np.empty(shape, np.float64)
+    material = np.empty(shape, np.int64)
+    _centre_depth(float(scene.camera.f), centre, quads, spheres, prim_mat, depth, material)
+    if not np.isfinite(depth).all():
+        raise ValueError(f"scene {scene.name!r}: {int((~np.isfinite(depth)).sum())} centre-view pixels see no surface")
+    return depth, material
+
+
 def centre_alpha(scene: RayScene, *, crop=None) -> np.ndarray:
     """The exact α of every centre-view pixel centre (the truth map), float64 ``(y, x)``, of the
     whole view or of the window ``crop = (y0, y1, x0, x1)``."""
-    cam = scene.camera
-    quads, spheres, *_ = _tables(scene, 1)
-    shape, centre = _window(cam, crop)
-    depth = np.empty(shape, np.float64)
-    _centre_depth(float(cam.f), centre, quads, spheres, depth)
-    if not np.isfinite(depth).all():
-        raise ValueError(f"scene {scene.name!r}: {int((~np.isfinite(depth)).sum())} centre-view pixels see no surface")
-    return alpha_of_depth(depth, cam)
+    return alpha_of_depth(_centre_hits(scene, crop)[0], scene.camera)
+
+
+def centre_material(scene: RayScene, *, crop=None) -> np.ndarray:
+    """The material each centre-view pixel centre sees first (the truth's region masks): int
+    ``(y, x)`` indices into ``list(scene.materials)``, of the whole view or of ``crop``."""
+    return _centre_hits(scene, crop)[1]
 
 
 def render_light_field(scene: RayScene, *, ss: int = 2, noise: float = 0.5, n_waves: int = 16, seed: int = 0,

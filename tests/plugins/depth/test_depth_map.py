@@ -286,3 +286,41 @@ def test_nearest_minimum_prefers_the_nearer_of_nearly_equal_minima():
     assert nearest_minimum_index(mono, tolerance=5.0)[0, 0] == 0
     with pytest.raises(ValueError, match=r"tolerance must be ≥ 0"):
         nearest_minimum_index(cost, tolerance=-0.1)
+
+
+def _sgm_reference(cost, guide, p1, p2, edge):
+    """Four-path semi-global aggregation written out directly (Hirschmüller 2008, eq. 13), the
+    jump penalty divided by 1 + |ΔI|/edge and never below p1."""
+    na, ny, nx = cost.shape
+    total = np.zeros_like(cost, dtype=np.float64)
+    for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+        path = np.zeros_like(total)
+        ys = range(ny) if dy >= 0 else range(ny - 1, -1, -1)
+        xs = list(range(nx)) if dx >= 0 else list(range(nx - 1, -1, -1))
+        for y in ys:
+            for x in xs:
+                py, px = y - dy, x - dx
+                if not (0 <= py < ny and 0 <= px < nx):
+                    path[:, y, x] = cost[:, y, x]
+                    continue
+                prev = path[:, py, px]
+                q2 = max(p2 / (1 + abs(guide[y, x] - guide[py, px]) / edge), p1)
+                for a in range(na):
+                    options = [prev[a], prev.min() + q2]
+                    options += [prev[a - 1] + p1] if a > 0 else []
+                    options += [prev[a + 1] + p1] if a < na - 1 else []
+                    path[a, y, x] = cost[a, y, x] + min(options) - prev.min()
+        total += path
+    return total
+
+
+def test_semi_global_matches_the_path_recursion_written_out():
+    from lfgraph_plugins.depth.aggregate import semi_global
+
+    rng = np.random.default_rng(5)
+    cost = rng.random((6, 5, 7)).astype(np.float32)
+    guide = rng.random((5, 7)).astype(np.float32)
+    got = semi_global(cost, guide=guide, p1=0.2, p2=0.9, edge=0.3)
+    np.testing.assert_allclose(got, _sgm_reference(cost, guide, 0.2, 0.9, 0.3), rtol=1e-5)
+    with pytest.raises(ValueError, match="guide shape"):
+        semi_global(cost, guide=guide.T, p1=0.2, p2=0.9)

@@ -13,6 +13,7 @@ from lfgraph_plugins.synthetic_scene.raytrace import (
     RayScene,
     Sphere,
     centre_alpha,
+    centre_material,
     render_light_field,
 )
 from lfgraph_plugins.synthetic_scene.validation import SCENE_NAMES, validation_scene
@@ -36,6 +37,19 @@ def test_fronto_parallel_planes_have_the_disparity_of_their_depth():
     ys, xs = np.nonzero(np.isclose(alpha, -1.0))
     # the card spans centre-view columns/rows with |x − 15.5| ≤ 10 (pixel centres)
     assert xs.min() == 6 and xs.max() == 25 and ys.min() == 6 and ys.max() == 25
+
+
+def test_centre_material_masks_the_surface_each_pixel_sees():
+    card = Quad((-0.5, -0.5, 2.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), "card")
+    mats = {"wall": Material((0.6, 0.5, 0.4)), "card": Material((0.2, 0.3, 0.4))}
+    wall = Quad(WALL.p0, WALL.e1, WALL.e2, "wall")
+    scene = RayScene("t", (wall, card), (), mats, camera=CAM)
+    got = centre_material(scene)
+    # the card covers the pixel centres with |x − 15.5|, |y − 15.5| ≤ 10 (as above); index 1 = "card"
+    want = np.zeros((32, 32), np.int64)
+    want[6:26, 6:26] = list(mats).index("card")
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(centre_material(scene, crop=(4, 12, 0, 32)), want[4:12])
 
 
 def test_sphere_and_slanted_floor_depths():
