@@ -23,6 +23,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from lfgraph.core.objectpath import ObjectPath, as_path, source_path, url_protocol
+
 CHUNK = 1 << 20  # bytes read at a time while hashing a file
 ANNOUNCE_BYTES = 512 << 20  # a file at least this large is announced on stderr while it is hashed
 ANNOUNCE_EVERY = 5.0  # seconds between its progress lines
@@ -122,8 +124,11 @@ def content_signature(path: Path) -> dict:
 
     A file: ``{"path", "size", "sha256"}``. A folder: the sha-256 of every file below it with
     its relative path (editing, adding, removing or renaming one changes it). Missing:
-    ``{"path", "missing": True}``.
+    ``{"path", "missing": True}``. An object on object storage (:class:`ObjectPath`) is known by
+    its size and ETag (:meth:`ObjectPath.signature`), never downloaded to be hashed.
     """
+    if isinstance(path, ObjectPath):
+        return path.signature()
     path = Path(path)
     try:
         is_dir = path.is_dir()
@@ -147,13 +152,15 @@ def content_signature(path: Path) -> dict:
 file_signature = content_signature  # the former name
 
 
-def named_paths(args: Any, *, base: Path | None = None) -> list[Path]:
+def named_paths(args: Any, *, base: Path | None = None, storage_options: dict | None = None) -> list:
     """Existing files and folders named by the strings in ``args`` (a reader's catalog args).
 
     Absolute strings are taken as they are, relative ones against ``base`` (the catalog
     folder). Strings naming nothing that exists are ignored (a Bayer pattern, a mode name).
+    A URL (``s3://…``) names an object or prefix (:class:`ObjectPath`, opened with
+    ``storage_options``) when one exists there.
     """
-    found: list[Path] = []
+    found: list = []
 
     def walk(value):
         if isinstance(value, dict):
@@ -162,8 +169,15 @@ def named_paths(args: Any, *, base: Path | None = None) -> list[Path]:
         elif isinstance(value, (list, tuple)):
             for item in value:
                 walk(item)
+        elif url_protocol(value) not in (None, "file"):
+            p = ObjectPath(value, storage_options)
+            try:
+                if p.exists():
+                    found.append(p)
+            except OSError:  # unreachable now: the reader's own files (source_files) still name it
+                pass
         elif isinstance(value, (str, PurePath)) and str(value).strip() and "\0" not in str(value):
-            p = Path(value)
+            p = source_path(value) if url_protocol(value) == "file" else Path(value)
             if not p.is_absolute():
                 if base is None:
                     return
@@ -182,7 +196,7 @@ def size_problem(paths: Iterable[Path], bound, *, reader: str) -> str:
     """``""``, or a message naming the first file (also inside a named folder) larger than
     ``bound(file)`` bytes, its size and the bound; only sizes are read, never content."""
     for path in paths:
-        path = Path(path)
+        path = as_path(path)
         try:
             files = [f for f in sorted(path.rglob("*")) if f.is_file()] if path.is_dir() else [path]
             for f in files:
@@ -234,7 +248,7 @@ def node_fingerprint(*, stage_id: str, version: str, params: dict, inputs: dict[
         "code": code or {},
         "params": json_value(params, path=("params",)),
         "inputs": inputs,
-        "files": [content_signature(Path(f)) for f in files],
+        "files": [content_signature(as_path(f)) for f in files],
         "metadata": json_value(metadata or {}, path=("metadata",)),
     }
     return hashlib.sha256(canonical_json(payload).encode()).hexdigest()

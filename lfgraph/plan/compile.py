@@ -15,6 +15,7 @@ from lfgraph.config.errors import ConfigError, ConfigErrors
 from lfgraph.config.models import SOURCE_NODE, PipelineSpec, StageSpec, name_problem, validate_model
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.core.errors import did_you_mean
+from lfgraph.core.objectpath import as_path
 from lfgraph.core.fingerprint import FingerprintError, named_paths, node_fingerprint, select_metadata, size_problem
 from lfgraph.plan.catalog import (check_metadata_values, check_per_source_names, check_readers, display_path,
                                   load_catalog, select_sources)
@@ -79,6 +80,8 @@ class Plan:
     distributions: dict[type, str] = field(default_factory=dict)
     #: stage class → its code identity (computed once per plan, for the stages it uses)
     codes: dict[type, dict] = field(default_factory=dict)
+    #: the pipeline's ``storage_options:`` (fsspec options of URLs: workdir and catalog sources); never shown
+    storage_options: dict = field(default_factory=dict, repr=False)
 
 
 def _spec_workdir(spec: PipelineSpec, doc, base: Path, errors: list[ConfigError]):
@@ -140,7 +143,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         raise ConfigErrors(errors)
 
     plan = Plan(pipeline_file, workdir,
-                selected, order, groups=layout,
+                selected, order, groups=layout, storage_options=dict(spec.storage_options),
                 distributions={cls: dist for known in registry.providers.values() for dist, _, cls in known})
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
     plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
@@ -278,7 +281,7 @@ def _plan_capture_node(plan: Plan, capture: str, node: str, reader, stages, spec
     metadata = select_metadata(metadata, stage.metadata_keys)  # what it declares it reads, no more
     ctx = StageContext(capture=capture, node=node, metadata=declared_view(metadata, stage),
                        artifact_dir=plan.workdir / capture / f"{node}.files", catalog_dir=catalog_dir,
-                       cache_dir=plan.workdir / CACHE_DIR)
+                       cache_dir=plan.workdir / CACHE_DIR, storage_options=plan.storage_options)
     _add_task(plan, (capture, node), stage, params, ctx, _Wiring(
         inputs, input_fps={name: plan.tasks[key].fingerprint for name, key in upstream.items()},
         input_stores={name: plan.tasks[key].store for name, key in upstream.items()},
@@ -348,8 +351,8 @@ def _add_task(plan: Plan, key: tuple[str, str], stage: Stage, params: Params, ct
     if isinstance(stage, Reader) and not error:
         # every existing file or folder the catalog args name, by content, whatever the reader
         # declares (after its own checks in source_files passed)
-        files = list(dict.fromkeys([*map(Path, files), *named_paths(params.model_dump(mode="json"),
-                                                                      base=ctx.catalog_dir)]))
+        files = list(dict.fromkeys([*map(as_path, files), *named_paths(
+            params.model_dump(mode="json"), base=ctx.catalog_dir, storage_options=ctx.storage_options)]))
         error = size_problem(files, type(stage).size_bound, reader=stage.id)  # before any is hashed
         files = [] if error else files
     try:

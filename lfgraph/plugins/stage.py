@@ -15,6 +15,8 @@ import numpy as np
 import xarray as xr
 from pydantic import BaseModel, ConfigDict
 
+from lfgraph.core.objectpath import ObjectPath, source_path
+
 
 class Params(BaseModel):
     """Base class of every stage's parameter model: unknown keys are errors."""
@@ -55,6 +57,9 @@ class StageContext:
         caches that outlive one capture (e.g. the lenslet grid of a white image); ``None``
         outside the engine. A stage that uses it keys entries by content, so reuse never
         changes a result.
+    storage_options : dict
+        fsspec options of URL inputs (the pipeline's ``storage_options:``; empty: the ``AWS_*``
+        environment); a reader opens its catalog paths with :meth:`source`. Never shown.
     """
 
     capture: str
@@ -66,6 +71,14 @@ class StageContext:
     members: tuple[str, ...] = ()
     member_metadata: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     cache_dir: Path | None = None
+    storage_options: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def source(self, value: str | None) -> "Path | ObjectPath | None":
+        """The input a catalog ``args`` path names: a local path (relative ones from
+        :attr:`catalog_dir`, ``~`` expanded) or, for a URL (``s3://…``, ``memory://…``), an
+        :class:`lfgraph.core.objectpath.ObjectPath` read through fsspec with
+        :attr:`storage_options`; ``None`` stays ``None``."""
+        return None if value is None else source_path(value, self.catalog_dir, self.storage_options)
 
     def artifact(self, name: str) -> Path:
         """Return ``artifact_dir / name``, creating the folder."""
@@ -192,9 +205,9 @@ class Reader(Stage):
 
 
 def read_magic(path: Path, n: int = 16) -> bytes:
-    """The first ``n`` bytes of a file (``b""`` for a folder or an unreadable file)."""
+    """The first ``n`` bytes of a file or object (``b""`` for a folder or an unreadable file)."""
     try:
-        with open(path, "rb") as f:
+        with (path.open("rb") if isinstance(path, ObjectPath) else open(path, "rb")) as f:
             return f.read(n)
     except OSError:
         return b""

@@ -14,6 +14,8 @@ from __future__ import annotations
 import tarfile
 from pathlib import Path, PurePosixPath
 
+from lfgraph.core.objectpath import ObjectPath, as_path
+
 SIDECAR_SUFFIXES = (".TXT", ".txt", ".json", ".JSON")
 #: Largest sidecar read while scanning (real ones are a few kB).
 MAX_SIDECAR_BYTES = 4 * 1024 * 1024
@@ -21,6 +23,8 @@ MAX_SIDECAR_BYTES = 4 * 1024 * 1024
 
 def _open(archive: Path) -> tarfile.TarFile:
     try:
+        if isinstance(archive, ObjectPath):  # read in place through ranged reads, never downloaded whole
+            return tarfile.open(fileobj=archive.open("rb"), mode="r:*")
         return tarfile.open(archive, mode="r:*")
     except (tarfile.TarError, EOFError) as exc:
         first = str(exc).splitlines()[0].rstrip(":") if str(exc) else type(exc).__name__
@@ -70,7 +74,7 @@ def scan_caldata(archive: str | Path) -> list[tuple[Path, Path, str]]:
         When the file is not a readable tar (corrupt or truncated: the message names it), a
         member name is absolute or holds ``..`` (named), or a sidecar is too large.
     """
-    archive = Path(archive)
+    archive = as_path(archive)
     with _open(archive) as tar:
         try:
             every = tar.getmembers()
@@ -106,7 +110,7 @@ def _read(tar: tarfile.TarFile, member: tarfile.TarInfo, archive: Path) -> bytes
 
 def read_member(archive: str | Path, name: str) -> bytes:
     """The bytes of member ``name`` of ``archive``, read in place (no extraction)."""
-    archive = Path(archive)
+    archive = as_path(archive)
     _check_names(archive, [name])
     with _open(archive) as tar:
         try:

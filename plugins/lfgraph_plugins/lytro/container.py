@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lfgraph.core.objectpath import as_path
 from lfgraph.errors import MAX_JSON_DEPTH, json_depth_problem
 from lfgraph_plugins.lytro.bounds import MAX_CONTAINER_BYTES
 from lfgraph_plugins.lytro.errors import LytroFormatError
@@ -207,7 +208,7 @@ def read_container(path: str | Path) -> LytroContainer:
         available), has an unknown magic or a malformed name, or whose SHA-1 does not match its
         payload; no or unparsable table of contents.
     """
-    path = Path(path)
+    path = as_path(path)
     where = str(path)
     try:
         size = path.stat().st_size

@@ -26,6 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from lfgraph.core.objectpath import as_path
 from lfgraph.model import ATTR_RAW_BAYER, ATTR_RAW_BLACK, ATTR_RAW_WHITE, ATTR_RAW_WHITE_METADATA
 from lfgraph_plugins.lytro.caldata import read_member, scan_caldata
 from lfgraph_plugins.lytro.bitpack import pack_raw, unpack_raw
@@ -130,7 +131,7 @@ def scan_white_images(folder: str | Path) -> list[WhiteEntry]:
         When a sidecar is not valid JSON or lacks the serial / zoom / focus keys, or the
         archive is not a readable tar file.
     """
-    folder = Path(folder)
+    folder = as_path(folder)
     if folder.is_file():
         return [entry_from_text(path, side, text, archive=folder) for path, side, text in scan_caldata(folder)]
     if not folder.is_dir():
@@ -168,7 +169,7 @@ def select_white_image(folder: str | Path, *, serial: str, zoom_step: float, foc
             serials = ", ".join(sorted({e.serial for e in entries}))
             n = len(entries)
             have = f"it holds {n} white image{'s' if n != 1 else ''} of serial(s) {serials}: {held}{more}"
-        elif Path(folder).is_file():
+        elif as_path(folder).is_file():
             have = "it holds no white images (*.RAW + *.TXT members)"
         else:
             have = "it holds no white images (*.RAW + *.TXT, or *.png/*.tif + *.json)"

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from lfgraph.core.objectpath import as_path
 from lfgraph.errors import InputError
 from lfgraph_plugins.readers.bounds import MAX_VIEWS, MAX_VIEWS_PER_AXIS
 from lfgraph.model import ATTR_CAMERA, ATTR_GROUND_TRUTH, json_attr, make_light_field
@@ -68,7 +69,7 @@ def read_parameters(path: str | Path) -> dict[str, dict[str, Any]]:
     InputError
         When the file is not valid INI (the message names the file).
     """
-    path = Path(path)
+    path = as_path(path)
     parser = configparser.ConfigParser(interpolation=None)
     try:
         parser.read_string(path.read_text(encoding="utf-8", errors="replace"), source=str(path))
@@ -114,7 +115,7 @@ def find_hci_files(folder: str | Path, *, ground_truth: bool = True) -> HciFiles
         When it holds no ``input_CamNNN.png``, views are missing (named) or the count does not
         fit the grid.
     """
-    folder = Path(folder)
+    folder = as_path(folder)
     if not folder.exists():
         raise FileNotFoundError(f"{folder}: HCI scene folder not found")
     if not folder.is_dir():

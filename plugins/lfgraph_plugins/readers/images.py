@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
+from lfgraph.core.objectpath import ObjectPath, as_path
 from lfgraph.errors import InputError
 
 #: Threads used by :func:`read_views`; OpenCV's decoders release the GIL.
@@ -48,12 +48,15 @@ def decode_image(path: str | os.PathLike) -> np.ndarray:
     ValueError
         When it is empty, is a folder, or cannot be decoded (truncated or corrupt).
     """
-    path = Path(path)
+    path = as_path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: image file not found")
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not an image file")
-    data = np.fromfile(path, dtype=np.uint8)  # also works for non-ASCII paths
+    if isinstance(path, ObjectPath):
+        data = np.frombuffer(path.read_bytes(), dtype=np.uint8)
+    else:
+        data = np.fromfile(path, dtype=np.uint8)  # also works for non-ASCII paths
     if data.size == 0:
         raise InputError(f"{path}: cannot decode image (the file is empty)")
     import cv2  # imported when a file is read, not when the plugin registers
@@ -118,7 +121,7 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     ValueError
         When it cannot be decoded (the message names the file).
     """
-    path = Path(path)
+    path = as_path(path)
     return to_float_rgb(decode_image(path), name=str(path))
 
 
@@ -148,7 +151,7 @@ def read_views(
     ValueError
         When a file cannot be decoded, or its shape differs from the first file's.
     """
-    paths = [Path(p) for p in paths]
+    paths = [as_path(p) for p in paths]
     if not paths:
         raise ValueError("no image files to read")
     missing = [p for p in paths if not p.exists()]

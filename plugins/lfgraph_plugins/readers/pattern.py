@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lfgraph.core.objectpath import as_path
 from lfgraph.errors import InputError
 from lfgraph_plugins.readers.bounds import MAX_VIEWS
 
@@ -176,7 +177,7 @@ def scan_view_grid(
         the grid is incomplete (the missing file names are listed) or has a size other than
         ``views``.
     """
-    folder = Path(folder)
+    folder = as_path(folder)
     if not folder.exists():
         raise FileNotFoundError(f"{folder}: view folder not found")
     if not folder.is_dir():

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lfgraph.core.objectpath import as_path
 from lfgraph.errors import InputError
 
 
@@ -37,7 +38,7 @@ def read_pfm(path: str | os.PathLike) -> np.ndarray:
     ValueError
         When the header is malformed or the data is truncated (the message names the file).
     """
-    path = Path(path)
+    path = as_path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: PFM file not found")
     data = path.read_bytes()

@@ -16,6 +16,7 @@ import xarray as xr
 from pydantic import Field
 
 from lfgraph import Params
+from lfgraph.core.objectpath import ObjectPath
 from lfgraph.model import DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR
 
 #: What a raw-image reader outputs: the raw mosaic and its white and dark frames.
@@ -26,12 +27,10 @@ RAW_IMAGE_PATTERNS = ("*.png", "*.tif", "*.tiff", "*.jpg", "*.jpeg")
 Level = float | Annotated[list[float], Field(min_length=4, max_length=4)] | list[list[float]]
 
 
-def catalog_path(ctx, value: str | None) -> Path | None:
-    """``value`` with ``~`` expanded, a relative path taken from the catalog's folder (``None`` stays)."""
-    if value is None:
-        return None
-    p = Path(value).expanduser()
-    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
+def catalog_path(ctx, value: str | None) -> Path | ObjectPath | None:
+    """``value`` with ``~`` expanded, a relative path taken from the catalog's folder (``None`` stays);
+    a URL (``s3://…``) is an object read through fsspec (:meth:`lfgraph.StageContext.source`)."""
+    return ctx.source(value)
 
 
 class RawImageArgs(Params):

@@ -17,6 +17,7 @@ convention): variable ``raw`` with dims ``("row", "col")``, integers as stored, 
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 from typing import Any, Sequence
@@ -24,6 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 import xarray as xr
 
+from lfgraph.core.objectpath import ObjectPath, as_path
 from lfgraph.model import (ATTR_CAMERA, ATTR_RAW_BAYER, ATTR_RAW_BIT_DEPTH, ATTR_RAW_BLACK,
                            ATTR_RAW_CAMERA_METADATA, ATTR_RAW_DRIVER, ATTR_RAW_SOURCE_FILE, ATTR_RAW_WHITE,
                            ATTR_RAW_WHITE_BALANCE, DARK_VAR, RAW_DIMS, RAW_VAR, WHITE_VAR, json_attr)
@@ -32,18 +34,20 @@ def read_plain_image(path: str | Path) -> np.ndarray:
     """Read a PNG / TIFF / JPEG as stored (2-D, or 3-D with channels last)."""
     import cv2
 
-    path = Path(path)
+    path = as_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
+    remote = isinstance(path, ObjectPath)
     if path.suffix.lower() in (".tif", ".tiff"):
         import tifffile
 
         try:
-            image = tifffile.imread(path)
+            image = tifffile.imread(io.BytesIO(path.read_bytes()) if remote else path)
         except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad file
             raise ValueError(f"{path}: cannot decode TIFF ({exc})") from None
     else:
-        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        image = (cv2.imdecode(np.frombuffer(path.read_bytes(), np.uint8), cv2.IMREAD_UNCHANGED) if remote
+                 else cv2.imread(str(path), cv2.IMREAD_UNCHANGED))
         if image is None:
             raise ValueError(f"{path}: cannot decode image (truncated or corrupt)")
         if image.ndim == 3 and image.shape[2] in (3, 4):  # OpenCV's BGR(A) → RGB
@@ -124,7 +128,7 @@ def load_raw_image(path: str | Path, *, white: str | Path | None = None, dark: s
     xarray.Dataset
         ``raw`` (and ``white`` / ``dark``) with dims ``(row, col)``; attrs as in the module docstring.
     """
-    path = Path(path)
+    path = as_path(path)
     pattern = bayer if bayer == "mono" else bayer.upper()
     if pattern != "mono" and pattern not in PATTERNS:
         raise ValueError(f"bayer pattern {bayer!r} is not one of mono, {', '.join(PATTERNS)}")
@@ -136,7 +140,7 @@ def load_raw_image(path: str | Path, *, white: str | Path | None = None, dark: s
     for name, frame_path in ((WHITE_VAR, white), (DARK_VAR, dark)):
         if frame_path is None:
             continue
-        frame = _mosaic_image(Path(frame_path), to_gray=to_gray, what=f"{name} frame")
+        frame = _mosaic_image(as_path(frame_path), to_gray=to_gray, what=f"{name} frame")
         if frame.shape != raw.shape:
             raise ValueError(f"{name} frame {frame_path} is {frame.shape[0]}×{frame.shape[1]} (rows×cols) but "
                              f"the raw image {path} is {raw.shape[0]}×{raw.shape[1]}")
@@ -171,11 +175,11 @@ def load_rawpy(path: str | Path) -> xr.Dataset:
     """
     import rawpy
 
-    path = Path(path)
+    path = as_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        handle = rawpy.imread(str(path))
+        handle = rawpy.imread(io.BytesIO(path.read_bytes()) if isinstance(path, ObjectPath) else str(path))
     except Exception as exc:  # noqa: BLE001 - LibRaw's errors are many classes
         raise ValueError(f"{path}: LibRaw cannot open it ({type(exc).__name__}: {exc})") from None
     with handle as r:

@@ -25,10 +25,10 @@ def read_linear(files: list[Path], transfer: str):
     return srgb_to_linear(views) if transfer == "srgb" else views
 
 
-def resolve_path(path: str, ctx) -> Path:
-    """``path`` with ``~`` expanded; a relative path is taken from the catalog's folder."""
-    p = Path(path).expanduser()
-    return p if p.is_absolute() else Path(ctx.catalog_dir) / p
+def resolve_path(path: str, ctx):
+    """``path`` with ``~`` expanded; a relative path is taken from the catalog's folder; a URL is an
+    object (or prefix) read through fsspec (``StageContext.source``)."""
+    return ctx.source(path)
 
 
 class Hci4dParams(Params):
