@@ -7,6 +7,7 @@ the stores' checksums.
 
 import os
 import queue
+import re
 import shutil
 import subprocess
 import sys
@@ -100,6 +101,13 @@ def _lfgraph_run(proj, *extra):
                              *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=proj)
 
 
+def _counts(summary: str) -> dict[str, int]:
+    """The run summary's ``N computed, N reused, N failed`` counts."""
+    found = re.search(r"(\d+) computed, (\d+) reused, (\d+) failed", summary)
+    assert found, summary
+    return dict(zip(("computed", "reused", "failed"), map(int, found.groups())))
+
+
 def _lines(stream, sink: queue.Queue, keep: list):
     for line in stream:
         keep.append(line)
@@ -138,10 +146,16 @@ def test_a_second_run_waits_for_the_first_and_reuses_its_result(gate_project, fo
     assert second.returncode == 0, out2 + err2
     assert "cap-a/" in line and str(gate_project / "work" / "cap-a") in line
     assert (events / "log").read_text().count("cap-a") == 1, "the gate ran once: no store written twice"
-    assert "3 computed, 0 reused, 0 failed" in out1
-    # the second run reused the first's gate and mean (with --force it recomputes only the
-    # source, which the first run wrote before the second started)
-    assert ("1 computed, 2 reused, 0 failed" if force else "0 computed, 3 reused, 0 failed") in out2, out2
+    # The first run computed source and gate; the second reused the gate (with --force it also
+    # recomputes the source, which the first run wrote before the second started). Once the gate
+    # is released, either run may reach `mean` first: whichever does computes it, the other
+    # waits and reuses it, so `mean` is computed exactly once between them.
+    first_counts, second_counts = _counts(out1), _counts(out2)
+    assert first_counts["failed"] == second_counts["failed"] == 0, out1 + out2
+    assert first_counts["computed"] in (2, 3), out1
+    assert second_counts["computed"] == (1 if force else 0) + (3 - first_counts["computed"]), out2
+    assert first_counts["computed"] + first_counts["reused"] == 3, out1
+    assert second_counts["computed"] + second_counts["reused"] == 3, out2
     for node in ("source", "gate", "mean"):
         check_store(gate_project / "work" / "cap-a" / f"{node}.zarr", chunks=True)
     leftovers = [p.name for p in (gate_project / "work").rglob(".*") if "~" in p.name]
