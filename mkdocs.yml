@@ -98,6 +98,7 @@ nav:
       - bench_first_run: benchmarks/bench_first_run.md
       - bench_focal_stack: benchmarks/bench_focal_stack.md
       - bench_lenslet: benchmarks/bench_lenslet.md
+      - bench_mutation: benchmarks/bench_mutation.md
       - bench_startup: benchmarks/bench_startup.md
       - bench_s3_store: benchmarks/bench_s3_store.md
       - bench_store: benchmarks/bench_store.md
