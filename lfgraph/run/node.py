@@ -21,7 +21,7 @@ from lfgraph.plan.compile import NodeTask
 from lfgraph.run.compute import computing, in_memory_output, provenance
 from lfgraph.run.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, Attempt, InMemory, NodeFailed,
                                   NodeResult, skipped_reason)
-from lfgraph.run.remote import is_remote, stored_remote
+from lfgraph.run.remote import is_remote, remote_in_memory_output, remote_up_to_date, stored_remote
 from lfgraph.run.reuse import (CORRUPT_NOTE, SIDE_FILES_NOTE, forced_since, reusable, say_recomputing,
                                side_files_note, up_to_date)
 from lfgraph.run.schedulers import HARD_STOP
@@ -56,8 +56,8 @@ def execute_node(task: NodeTask, force: bool, fail_fast: bool, interrupt_file: s
     # an in-memory upstream also arrives as its result (see lfgraph.run.graph): count it once
     results = tuple(u.result if isinstance(u, InMemory) else u for u in upstream
                     if isinstance(u, InMemory) or (u.capture, u.node) not in held)
-    if is_remote(task.store):  # a store on object storage: lfgraph.run.remote
-        return attempt(task, fail_fast, interrupt_file, results, lambda now: stored_remote(task, force, now))
+    if is_remote(task.store) and task.persist:  # a store on object storage: lfgraph.run.remote
+        return attempt(task, fail_fast, interrupt_file, results, lambda now: stored_remote(task, force, now, memory))
     if not task.persist:
         out = attempt(task, fail_fast, interrupt_file, results, lambda now: _in_memory(task, force, memory, now))
         return out if isinstance(out, InMemory) else InMemory(out, str(task.store))
@@ -132,13 +132,18 @@ def _stored(task: NodeTask, force, memory: dict, now: Attempt) -> NodeResult:
 def _in_memory(task: NodeTask, force, memory: dict, now: Attempt) -> NodeResult | InMemory:
     """A node that is not persisted: computed only when a stored node reading it is not up to
     date (or with ``force``), its output handed on in memory; never stored."""
-    own = None if forced_since(force) is not None else side_files_note(task.context.artifact_dir)
+    remote = is_remote(task.store)  # on object storage: lfgraph.run.remote
+    current = remote_up_to_date if remote else up_to_date
+    own = None if forced_since(force) is not None or remote else side_files_note(task.context.artifact_dir)
     if forced_since(force) is None and own is None and all(
-            up_to_date(c.store, c.fingerprint, c.artifact_dir) is None for c in task.consumers):
+            current(c.store, c.fingerprint, c.artifact_dir) is None for c in task.consumers):
         return now.result(REUSED, detail=NOT_NEEDED)
     say_recomputing(task, own)
-    check_replaceable(task.context.artifact_dir, "files")
-    out = in_memory_output(task, memory, force, now)
+    if remote:
+        out = remote_in_memory_output(task, memory, force, now)
+    else:
+        check_replaceable(task.context.artifact_dir, "files")
+        out = in_memory_output(task, memory, force, now)
     table, lines = _figures(task, out)
     return InMemory(now.result(COMPUTED, table=table, lines=lines), str(task.store), out)
 

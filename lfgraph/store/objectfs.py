@@ -15,10 +15,16 @@ bucket that does not exist, credentials that are refused.
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import json
+import os
 import posixpath
 import re
+import threading
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from pathlib import Path
+from typing import Any, Iterator, Mapping
 
 from lfgraph.store.integrity import StoreError
 
@@ -28,6 +34,74 @@ URL_SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*)://")
 
 class UnsupportedWorkdir(StoreError):
     """A workdir URL lfgraph cannot run in (an unknown or not yet supported scheme)."""
+
+
+class RemoteUnavailable(StoreError):
+    """Object storage failed a request after the retries (unreachable, throttling, 5xx)."""
+
+
+#: Attempts per request on S3 (botocore's ``standard`` retry mode: exponential backoff with
+#: jitter on throttling — SlowDown, 503 — 5xx and connection errors); ``LFGRAPH_S3_MAX_ATTEMPTS``
+#: overrides, and ``AWS_MAX_ATTEMPTS`` / ``AWS_RETRY_MODE`` (botocore's own) or a ``config_kwargs``
+#: in the storage options replace lfgraph's setting altogether.
+S3_MAX_ATTEMPTS = 6
+
+
+def s3_retries() -> dict[str, Any]:
+    """botocore's retry configuration lfgraph asks for (``{"max_attempts": n, "mode": "standard"}``)."""
+    try:
+        attempts = max(int(os.environ.get("LFGRAPH_S3_MAX_ATTEMPTS", S3_MAX_ATTEMPTS)), 1)
+    except ValueError:
+        attempts = S3_MAX_ATTEMPTS
+    return {"max_attempts": attempts, "mode": "standard"}
+
+
+def fs_options(location: "RemoteLocation") -> dict[str, Any]:
+    """The fsspec options that open ``location``: the caller's, plus lfgraph's retry configuration
+    on S3 unless the caller or botocore's environment configures retries."""
+    options = dict(location.storage_options)
+    if location.protocol in ("s3", "s3a") and "config_kwargs" not in options \
+            and not ({"AWS_MAX_ATTEMPTS", "AWS_RETRY_MODE"} & set(os.environ)):
+        options["config_kwargs"] = {"retries": s3_retries()}
+    return options
+
+
+def _network_error(exc: BaseException) -> bool:
+    """True for an error of the connection or the server (not of the data or the caller)."""
+    try:
+        from botocore.exceptions import BotoCoreError
+    except ImportError:  # pragma: no cover - no s3fs installed
+        BotoCoreError = ()  # noqa: N806
+    try:
+        from aiohttp import ClientError
+    except ImportError:  # pragma: no cover
+        ClientError = ()  # noqa: N806
+    kinds = tuple(k for k in (BotoCoreError, ClientError, TimeoutError, ConnectionError) if k)
+    if isinstance(exc, kinds):
+        return True
+    cause = exc.__cause__ or exc.__context__
+    if isinstance(exc, OSError) and not isinstance(exc, (FileNotFoundError, PermissionError, FileExistsError)):
+        code = str(((getattr(cause, "response", None) or {}).get("Error") or {}).get("Code", ""))
+        return exc.errno in (errno.EIO, errno.ETIMEDOUT, errno.EBUSY) and (
+            code in ("SlowDown", "ServiceUnavailable", "InternalError", "RequestTimeout", "503", "500")
+            or isinstance(cause, kinds))
+    return False
+
+
+@contextlib.contextmanager
+def remote_errors(url: str) -> Iterator[None]:
+    """Turn a network or server failure that outlived the retries into one
+    :class:`RemoteUnavailable` naming ``url`` (never an endpoint's keys)."""
+    try:
+        yield
+    except StoreError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - only network / server errors are translated
+        if not _network_error(exc):
+            raise
+        raise RemoteUnavailable(url, f"object storage failed after retries (botocore standard mode, up to "
+                                     f"{s3_retries()['max_attempts']} attempts per request with backoff): "
+                                     f"{_reason(exc)}") from exc
 
 
 def url_scheme(text: str | Path) -> str | None:
@@ -90,21 +164,52 @@ def filesystem_class(location: RemoteLocation):
                                                f"({hint}; for s3:// also: pip install 'lfgraph[s3]')") from None
 
 
+_FILESYSTEMS: dict[tuple, Any] = {}
+_FILESYSTEMS_LOCK = threading.Lock()
+
+
+def _cache_key(location: RemoteLocation, kind: str) -> tuple:
+    """What a filesystem instance depends on: protocol, options, the ``AWS_*`` environment, process."""
+    env = tuple(sorted((k, v) for k, v in os.environ.items() if k.startswith("AWS_")))
+    options = json.dumps(fs_options(location), sort_keys=True, default=repr)
+    return kind, location.protocol, options, env, os.getpid()
+
+
 def connect(location: RemoteLocation, *, check: bool = True):
-    """The fsspec filesystem of ``location`` (a fresh instance: the environment is read now).
+    """The fsspec filesystem of ``location``: one instance per protocol, options and ``AWS_*``
+    environment in this process (a changed environment gets a fresh one, read now).
 
     With ``check`` the bucket (the first part of the path) must exist and be readable with the
     credentials given: a listing is asked for. Raises :class:`UnsupportedWorkdir` naming the URL.
     """
     cls = filesystem_class(location)
-    try:
-        fs = cls(skip_instance_cache=True, **dict(location.storage_options))
-    except Exception as exc:  # noqa: BLE001 - bad storage options: name the URL, never the values
-        raise UnsupportedWorkdir(location.url, f"cannot open {location.protocol}:// with the storage options "
-                                               f"given: {type(exc).__name__}") from None
+    key = _cache_key(location, "sync")
+    with _FILESYSTEMS_LOCK:
+        fs = _FILESYSTEMS.get(key)
+        if fs is None:
+            try:
+                fs = cls(skip_instance_cache=True, **fs_options(location))
+            except Exception as exc:  # noqa: BLE001 - bad storage options: name the URL, never the values
+                raise UnsupportedWorkdir(location.url, f"cannot open {location.protocol}:// with the storage "
+                                                       f"options given: {type(exc).__name__}") from None
+            _FILESYSTEMS[key] = fs
     if check:
         check_reachable(fs, location)
     return fs
+
+
+def zarr_store(location: RemoteLocation, *, read_only: bool):
+    """zarr's own :class:`zarr.storage.FsspecStore` on the location (no hand-written client), on
+    one asynchronous filesystem per protocol, options and environment (see :func:`connect`)."""
+    from zarr.storage import FsspecStore
+
+    key = _cache_key(location, "zarr")
+    with _FILESYSTEMS_LOCK:
+        fs = _FILESYSTEMS.get(key)
+        if fs is None:
+            options = {**fs_options(location), "skip_instance_cache": True}
+            fs = _FILESYSTEMS[key] = FsspecStore.from_url(location.url, storage_options=options).fs
+    return FsspecStore(fs=fs, path=fs._strip_protocol(location.url), read_only=read_only)
 
 
 def check_reachable(fs, location: RemoteLocation) -> None:

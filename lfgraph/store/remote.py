@@ -33,9 +33,11 @@ from typing import Any
 import xarray as xr
 
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT
+from lfgraph.store.conditional import current_token, put_if_match, supports_conditional
 from lfgraph.store.integrity import (CHECKSUM_CODEC, MARKER, STORE_FORMAT, CorruptStore, StoreError, _check_array,
                                      crc32c)
-from lfgraph.store.objectfs import RemoteLocation, connect
+from lfgraph.store.objectfs import RemoteLocation, connect, zarr_store
+from lfgraph.store.lease import LeaseLost
 from lfgraph.store.ownership import HINT, NotOwned
 
 
@@ -69,21 +71,54 @@ def read_remote_marker(fs, location: RemoteLocation) -> dict[str, Any] | None:
     return marker if isinstance(marker, dict) and marker.get("written_by") == "lfgraph" else None
 
 
-def _write_marker(fs, location: RemoteLocation, state: str, **extra: Any) -> None:
-    doc = {"written_by": "lfgraph", "kind": "store", "state": state, **extra}
-    fs.pipe_file(_key(location, MARKER), json.dumps(doc, sort_keys=True).encode())
+def _marker_body(state: str, **extra: Any) -> bytes:
+    return json.dumps({"written_by": "lfgraph", "kind": "store", "state": state, **extra}, sort_keys=True).encode()
 
 
-def zarr_store(location: RemoteLocation, *, read_only: bool):
-    """zarr's own :class:`zarr.storage.FsspecStore` on the location (no hand-written client)."""
-    from zarr.storage import FsspecStore
+def _write_marker(fs, location: RemoteLocation, state: str, **extra: Any) -> str | None:
+    """Put the marker; return its token (ETag) where conditional writes exist, else ``None``."""
+    key = _key(location, MARKER)
+    if not supports_conditional(fs):
+        fs.pipe_file(key, _marker_body(state, **extra))
+        return None
+    body = _marker_body(state, write_id=uuid.uuid4().hex, **extra)
+    fs.pipe_file(key, body)
+    return current_token(fs, key)
 
-    # a fresh filesystem, as connect(): the endpoint and keys of the environment are read now
-    options = {**dict(location.storage_options), "skip_instance_cache": True}
-    return FsspecStore.from_url(location.url, storage_options=options, read_only=read_only)
+
+def _commit_marker(fs, location: RemoteLocation, token: str | None, guard, **extra: Any) -> None:
+    """Write the complete marker, only over this writer's own ``writing`` marker (``If-Match``)."""
+    guard.check()
+    body = _marker_body("complete", **extra)
+    if token is None:
+        fs.pipe_file(_key(location, MARKER), body)
+    elif put_if_match(fs, _key(location, MARKER), body, token) is None:
+        raise LeaseLost(location.url, "another writer replaced this store's marker while this run wrote it: "
+                                      "not marked complete by this run")
 
 
-def write_remote_store(ds: xr.Dataset, location: RemoteLocation, *, provenance: dict[str, Any]) -> None:
+class _Unguarded:
+    """The guard of a write that holds no lease (a protocol without conditional writes)."""
+
+    @staticmethod
+    def check() -> None:
+        return None
+
+
+def _guarded_store(location: RemoteLocation, guard):
+    """zarr's FsspecStore whose every write first checks ``guard`` (the node's lease)."""
+    from zarr.storage import WrapperStore
+
+    class Guarded(WrapperStore):
+        async def set(self, key, value):
+            guard.check()
+            return await super().set(key, value)
+
+    return Guarded(zarr_store(location, read_only=False))
+
+
+def write_remote_store(ds: xr.Dataset, location: RemoteLocation, *, provenance: dict[str, Any],
+                       guard=None) -> None:
     """Write ``ds`` under ``location`` by the commit protocol of this module (marker last).
 
     Parameters
@@ -94,28 +129,34 @@ def write_remote_store(ds: xr.Dataset, location: RemoteLocation, *, provenance: 
         The store's prefix (``…/{capture}/{node}.zarr``).
     provenance : dict
         Engine attrs added to the root attrs (with ``lfgraph:complete``).
+    guard : lfgraph.store.lease.Lease, optional
+        The node's lease: checked before every object written, and the complete marker is put
+        only over this writer's own ``writing`` marker (``If-Match``).
 
     Raises
     ------
     lfgraph.store.ownership.NotOwned
         Objects lfgraph did not write are under the prefix: nothing is written.
+    lfgraph.store.lease.LeaseLost
+        Another writer took the node over meanwhile: this write is not marked complete.
     """
     from lfgraph.store.stores import prepare_for_zarr  # the same encoding as on disk
 
+    guard = guard or _Unguarded()
     fs = connect(location, check=False)
     existing = list_objects(fs, location)
     if existing and read_remote_marker(fs, location) is None:
         raise NotOwned(location.url, f"objects under this prefix were not written by lfgraph (no {MARKER}); {HINT}")
-    _write_marker(fs, location, "writing")
+    guard.check()
+    token = _write_marker(fs, location, "writing")
     if existing:
         fs.rm([_key(location, rel) for rel in existing])
     ds, encoding = prepare_for_zarr(ds)
     ds.attrs.update({**provenance, ATTR_COMPLETE: True})
-    ds.to_zarr(zarr_store(location, read_only=False), mode="a", encoding=encoding, consolidated=True,
-               zarr_format=3)
+    ds.to_zarr(_guarded_store(location, guard), mode="a", encoding=encoding, consolidated=True, zarr_format=3)
     manifest = remote_manifest(fs, location)
-    _write_marker(fs, location, "complete", format=STORE_FORMAT, write_id=uuid.uuid4().hex,
-                  written_at=time.time(), files=manifest)
+    _commit_marker(fs, location, token, guard, format=STORE_FORMAT, write_id=uuid.uuid4().hex,
+                   written_at=time.time(), files=manifest)
 
 
 def remote_manifest(fs, location: RemoteLocation) -> dict[str, list]:
@@ -181,17 +222,26 @@ def _verify_remote_chunks(fs, location: RemoteLocation, keys: list[str], *, batc
                 raise CorruptStore(location.url, f"chunk {rel}: checksum mismatch; the chunk is corrupt")
 
 
+def complete_store(location: RemoteLocation, fingerprint: str | None = None, *, chunks: bool = False,
+                   fs=None) -> tuple[dict[str, Any], dict[str, Any]] | None:
+    """``(marker, root attrs)`` when lfgraph wrote this store completely, unchanged since, with
+    this fingerprint (every chunk's checksum verified with ``chunks``); else ``None``."""
+    fs = fs or connect(location, check=False)
+    try:
+        marker = check_remote_store(location, chunks=chunks, fs=fs)
+        attrs = json.loads(fs.cat_file(_key(location, "zarr.json"))).get("attributes")
+    except (StoreError, FileNotFoundError, ValueError):
+        return None
+    if not isinstance(attrs, dict) or not attrs.get(ATTR_COMPLETE):
+        return None
+    if fingerprint is not None and attrs.get(ATTR_FINGERPRINT) != fingerprint:
+        return None
+    return marker, attrs
+
+
 def is_remote_complete(location: RemoteLocation, fingerprint: str | None = None, *, chunks: bool = False) -> bool:
     """True when lfgraph wrote this store completely, unchanged since, with this fingerprint."""
-    try:
-        marker = check_remote_store(location, chunks=chunks)
-        attrs = json.loads(connect(location, check=False).cat_file(_key(location, "zarr.json"))).get("attributes")
-    except (StoreError, OSError, ValueError):
-        return False
-    del marker
-    if not isinstance(attrs, dict) or not attrs.get(ATTR_COMPLETE):
-        return False
-    return fingerprint is None or attrs.get(ATTR_FINGERPRINT) == fingerprint
+    return complete_store(location, fingerprint, chunks=chunks) is not None
 
 
 def open_remote_store(location: RemoteLocation, *, verify: bool = False) -> xr.Dataset:

@@ -16,10 +16,11 @@ import json
 import os
 from pathlib import Path
 
-from lfgraph.store.integrity import MARKER
+from lfgraph.store.integrity import MARKER, crc32c
 from lfgraph.store.objectfs import RemoteLocation, connect
 from lfgraph.store.ownership import HINT, NotOwned, WorkdirRefused
 from lfgraph.store.remote import list_objects
+from lfgraph.store.sidefiles import UNCHECKED, files_manifest
 
 
 def _marker(fs, location: RemoteLocation) -> dict | None:
@@ -73,19 +74,58 @@ def check_remote_plan_paths(tasks) -> None:
 
 def upload_files(local: Path, location: RemoteLocation) -> None:
     """Replace the side-file prefix ``location`` by the files of the local folder ``local`` (the
-    marker, listing them, last); an empty folder leaves no prefix."""
+    marker last, recording each file's ``[size, crc32c, etag]``); an empty folder leaves no prefix."""
     fs = connect(location, check=False)
     old = list_objects(fs, location)
     if old and _marker(fs, location) is None:
         raise NotOwned(location.url, f"objects under this prefix were not written by lfgraph; {HINT}")
-    names = sorted(p.relative_to(local).as_posix() for p in Path(local).rglob("*") if p.is_file()
-                   and p.name != MARKER)
+    manifest = files_manifest(Path(local))
     if old:
         fs.rm([f"{location.path}/{MARKER}"] + [f"{location.path}/{rel}" for rel in old])
-    for rel in names:
+    for rel in manifest:
         fs.put_file(os.fspath(Path(local) / rel), f"{location.path}/{rel}")
-    if names:
-        _put_marker(fs, location, "files", files=names)
+    if manifest:
+        tags = _etags(fs, location)
+        _put_marker(fs, location, "files", files={rel: [*entry, tags.get(rel)] for rel, entry in manifest.items()})
+
+
+def _etags(fs, location: RemoteLocation) -> dict[str, str]:
+    """``{relative key: ETag}`` under the prefix (empty where the filesystem has no ETags)."""
+    fs.invalidate_cache()
+    try:
+        found = fs.find(location.path, detail=True)
+    except FileNotFoundError:
+        return {}
+    root = location.path.lstrip("/") + "/"
+    return {key.split("://", 1)[-1].lstrip("/")[len(root):]: str(info["ETag"]) for key, info in found.items()
+            if info.get("ETag") and key.split("://", 1)[-1].lstrip("/").startswith(root)}
+
+
+def verify_remote_files(location: RemoteLocation, written: int = 0) -> str | None:
+    """``None`` when every side file the prefix's marker records is there with its size and ETag
+    (or, without ETags, its CRC-32C); else one line naming the first missing or changed one —
+    the object-storage form of :func:`lfgraph.store.sidefiles.verify_files`."""
+    fs = connect(location, check=False)
+    marker, name = _marker(fs, location), location.name
+    if marker is None or marker.get("kind") != "files":
+        if written > 0 and not list_objects(fs, location):
+            return f"{name}/ missing (the stage wrote {written:,} file{'s' if written != 1 else ''} there)"
+        return None
+    files = marker.get("files")
+    if not isinstance(files, dict):
+        return f"{name}/ {UNCHECKED}" if files else None
+    sizes, tags = list_objects(fs, location), _etags(fs, location)
+    for rel, entry in sorted(files.items()):
+        size, crc, etag = (list(entry) + [None, None, None])[:3]
+        if rel not in sizes:
+            return f"{name}/{rel} missing"
+        if sizes[rel] != size:
+            return f"{name}/{rel} changed (size {sizes[rel]:,} bytes, {size:,} recorded)"
+        if etag is not None and tags.get(rel) == etag:
+            continue
+        if etag is not None and tags.get(rel) is not None or crc32c(fs.cat_file(f"{location.path}/{rel}")) != crc:
+            return f"{name}/{rel} changed (its object is not the one the stage wrote)"
+    return None
 
 
 def write_remote_text(workdir: RemoteLocation, name: str, text: str) -> RemoteLocation:

@@ -1,8 +1,10 @@
-"""A real S3 API server for the object-storage tests: moto's standalone server on loopback."""
+"""Shared fixtures of the store tests: a real S3 API server (moto's standalone server on loopback)
+and a project whose stage waits at a gate the test opens (two real runs on one workdir)."""
 
 from __future__ import annotations
 
 import socket
+import textwrap
 
 import numpy as np
 import pytest
@@ -34,3 +36,67 @@ def s3(s3_endpoint, monkeypatch):
     bucket = f"lfgraph-{np.random.default_rng().integers(1 << 40):x}"
     client.create_bucket(Bucket=bucket)
     return client, bucket
+
+
+GATE_PLUGIN = textwrap.dedent('''
+    import os
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from lfgraph import Params, Stage, hookimpl
+
+
+    class GateParams(Params):
+        started: str
+        release: str
+        log: str
+
+
+    class Gate(Stage):
+        id = "toy-gate"
+        version = "1"
+        description = "log a run, say it started, wait to be released, double the light field"
+        Params = GateParams
+        inputs = ("lf",)
+
+        def run(self, inputs, params, ctx):
+            with open(params.log, "a") as f:
+                f.write(f"{ctx.capture} {os.getpid()}\\n")
+            Path(params.started).touch()
+            deadline = time.monotonic() + 90  # bounds a hang only
+            while not os.path.exists(params.release):
+                if time.monotonic() > deadline:
+                    raise TimeoutError("the test never released the gate")
+                time.sleep(0.01)
+            ds = inputs["lf"].copy()
+            ds["lf"] = ds["lf"] * np.float32(2.0)
+            return ds
+
+
+    @hookimpl
+    def lfgraph_register_stages(register):
+        register(Gate)
+''')
+
+
+@pytest.fixture
+def gate_project(toy_project, install_plugin, toy_only):
+    install_plugin("gateplug", {"gate": "gateplug"}, {"gateplug": GATE_PLUGIN})
+    events = toy_project / "events"
+    events.mkdir()
+    (toy_project / "pipeline.yaml").write_text(f"""\
+catalog: catalog.yaml
+sources: [cap-a]
+workdir: work
+stages:
+  gate:
+    plugin: toy-gate
+    inputs: {{lf: source}}
+    params: {{started: '{events / "started"}', release: '{events / "release"}', log: '{events / "log"}'}}
+  mean:
+    plugin: toy-mean
+    inputs: {{lf: gate}}
+""")
+    return toy_project

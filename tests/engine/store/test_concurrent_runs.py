@@ -1,17 +1,16 @@
-"""Two real ``lfgraph run`` processes on one workdir; leftovers judged by locks, not PIDs.
+"""Two real ``lfgraph run`` processes on one workdir (a folder, or an S3 prefix on moto's server);
+leftovers judged by locks, not PIDs.
 
 Synchronisation is by events (files the stage drops, the waiting line on stderr); deadlines
 only bound a hang. The truth: how many times the stage ran (it logs each run), exit codes and
 the stores' checksums.
 """
 
-import os
 import queue
 import re
 import shutil
 import subprocess
 import sys
-import textwrap
 import threading
 import time
 
@@ -22,48 +21,6 @@ from lfgraph.store.integrity import check_store
 from lfgraph.store.ownership import write_marker
 from lfgraph.store.replace import recover_stale
 
-GATE_PLUGIN = textwrap.dedent('''
-    import os
-    import time
-    from pathlib import Path
-
-    import numpy as np
-
-    from lfgraph import Params, Stage, hookimpl
-
-
-    class GateParams(Params):
-        started: str
-        release: str
-        log: str
-
-
-    class Gate(Stage):
-        id = "toy-gate"
-        version = "1"
-        description = "log a run, say it started, wait to be released, double the light field"
-        Params = GateParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            with open(params.log, "a") as f:
-                f.write(f"{ctx.capture} {os.getpid()}\\n")
-            Path(params.started).touch()
-            deadline = time.monotonic() + 90  # bounds a hang only
-            while not os.path.exists(params.release):
-                if time.monotonic() > deadline:
-                    raise TimeoutError("the test never released the gate")
-                time.sleep(0.01)
-            ds = inputs["lf"].copy()
-            ds["lf"] = ds["lf"] * np.float32(2.0)
-            return ds
-
-
-    @hookimpl
-    def lfgraph_register_stages(register):
-        register(Gate)
-''')
-
 DEADLINE = 90.0
 
 
@@ -73,27 +30,6 @@ def _wait_for(predicate, what):
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
         time.sleep(0.02)
-
-
-@pytest.fixture
-def gate_project(toy_project, install_plugin, toy_only):
-    install_plugin("gateplug", {"gate": "gateplug"}, {"gateplug": GATE_PLUGIN})
-    events = toy_project / "events"
-    events.mkdir()
-    (toy_project / "pipeline.yaml").write_text(f"""\
-catalog: catalog.yaml
-sources: [cap-a]
-workdir: work
-stages:
-  gate:
-    plugin: toy-gate
-    inputs: {{lf: source}}
-    params: {{started: '{events / "started"}', release: '{events / "release"}', log: '{events / "log"}'}}
-  mean:
-    plugin: toy-mean
-    inputs: {{lf: gate}}
-""")
-    return toy_project
 
 
 def _lfgraph_run(proj, *extra):
@@ -114,16 +50,16 @@ def _lines(stream, sink: queue.Queue, keep: list):
         sink.put(line)
 
 
-@pytest.mark.parametrize("force", [False, True], ids=["plain", "--force"])
-def test_a_second_run_waits_for_the_first_and_reuses_its_result(gate_project, force):
-    events = gate_project / "events"
-    flags = ["--force"] if force else []
-    first = _lfgraph_run(gate_project, *flags)
+def _two_runs(proj, *flags):
+    """A first run held at its gate, a second one started then; the gate released once the second
+    says it waits. Returns both runs' stdout and stderr and the second's waiting line."""
+    events = proj / "events"
+    first = _lfgraph_run(proj, *flags)
     second = None
     try:
         _wait_for(lambda: (events / "started").exists() or first.poll() is not None, "the first run's gate")
         assert first.poll() is None, first.communicate()
-        second = _lfgraph_run(gate_project, *flags)
+        second = _lfgraph_run(proj, *flags)
         said, err_lines = queue.Queue(), []
         reader = threading.Thread(target=_lines, args=(second.stderr, said, err_lines), daemon=True)
         reader.start()
@@ -144,22 +80,58 @@ def test_a_second_run_waits_for_the_first_and_reuses_its_result(gate_project, fo
     err2 = "".join(err_lines)
     assert first.returncode == 0, out1 + err1
     assert second.returncode == 0, out2 + err2
-    assert "cap-a/" in line and str(gate_project / "work" / "cap-a") in line
     assert (events / "log").read_text().count("cap-a") == 1, "the gate ran once: no store written twice"
-    # The first run computed source and gate; the second reused the gate (with --force it also
-    # recomputes the source, which the first run wrote before the second started). Once the gate
-    # is released, either run may reach `mean` first: whichever does computes it, the other
-    # waits and reuses it, so `mean` is computed exactly once between them.
+    return out1, out2, line
+
+
+def _computed_once(out1: str, out2: str, force: bool) -> None:
+    """The first run computed source and gate; the second reused the gate (with --force it also
+    recomputes the source, which the first run wrote before the second started). Once the gate
+    is released, either run may reach `mean` first: whichever does computes it, the other waits
+    and reuses it, so `mean` is computed exactly once between them."""
     first_counts, second_counts = _counts(out1), _counts(out2)
     assert first_counts["failed"] == second_counts["failed"] == 0, out1 + out2
     assert first_counts["computed"] in (2, 3), out1
     assert second_counts["computed"] == (1 if force else 0) + (3 - first_counts["computed"]), out2
     assert first_counts["computed"] + first_counts["reused"] == 3, out1
     assert second_counts["computed"] + second_counts["reused"] == 3, out2
+
+
+@pytest.mark.parametrize("force", [False, True], ids=["plain", "--force"])
+def test_a_second_run_waits_for_the_first_and_reuses_its_result(gate_project, force):
+    out1, out2, line = _two_runs(gate_project, *(["--force"] if force else []))
+    assert "cap-a/" in line and str(gate_project / "work" / "cap-a") in line
+    _computed_once(out1, out2, force)
     for node in ("source", "gate", "mean"):
         check_store(gate_project / "work" / "cap-a" / f"{node}.zarr", chunks=True)
     leftovers = [p.name for p in (gate_project / "work").rglob(".*") if "~" in p.name]
     assert not leftovers
+
+
+def test_two_runs_on_one_s3_prefix_wait_through_the_lease_and_compute_once(gate_project, s3):
+    """On S3 the node's lease (a conditional-write object) does what the lock file does on disk."""
+    import json
+
+    import numpy as np
+    import xarray as xr
+    from zarr.storage import FsspecStore
+
+    from lfgraph.store.objectfs import RemoteLocation
+    from lfgraph.store.remote import check_remote_store
+
+    client, bucket = s3
+    url = f"s3://{bucket}/w"
+    out1, out2, line = _two_runs(gate_project, "--workdir", url)
+    assert f"cap-a/gate: waiting for another lfgraph run writing {url}/cap-a/gate.zarr" in line
+    _computed_once(out1, out2, False)
+    src = xr.open_zarr(FsspecStore.from_url(f"{url}/cap-a/source.zarr", read_only=True))
+    gate = xr.open_zarr(FsspecStore.from_url(f"{url}/cap-a/gate.zarr", read_only=True))
+    np.testing.assert_array_equal(gate["lf"].values, src["lf"].values * np.float32(2.0))  # the gate's own rule
+    for node in ("source", "gate", "mean"):
+        check_remote_store(RemoteLocation(f"{url}/cap-a/{node}.zarr"), chunks=True)
+        lease = json.loads(client.get_object(Bucket=bucket, Key=f"w/cap-a/.{node}.zarr.lease")["Body"].read())
+        assert lease["state"] == "released"
+    assert not (gate_project / "work").exists()
 
 
 HOLDER = """

@@ -43,7 +43,7 @@ def test_a_run_on_s3_gives_the_local_arrays_and_a_rerun_computes_nothing(toy_pro
     capsys.readouterr()
     assert run(toy_project, f"s3://{name}/demo", "--json") == 0
     out = capsys.readouterr()
-    assert "concurrent lfgraph runs on one prefix are unsupported" in out.err
+    assert "concurrent lfgraph runs on one prefix are unsupported" not in out.err  # s3:// has leases
     summary = json.loads(out.out)
     assert summary["counts"]["computed"] == 6 and summary["workdir"] == f"s3://{name}/demo"
     assert summary["results_csv"] == f"s3://{name}/demo/results.csv"
