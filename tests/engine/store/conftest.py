@@ -28,7 +28,9 @@ def s3_endpoint():
 def s3(s3_endpoint, monkeypatch):
     """The standard AWS_* environment pointing at the server, and a fresh bucket: ``(client, name)``."""
     import boto3
+    import s3fs
 
+    s3fs.S3FileSystem.clear_instance_cache()  # an instance of another module's server (another port)
     for name, value in {"AWS_ENDPOINT_URL": s3_endpoint, "AWS_ACCESS_KEY_ID": "testing",
                         "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
         monkeypatch.setenv(name, value)
