@@ -55,28 +55,27 @@ class Module:
 MODULES: dict[str, Module] = {
     "viewer": Module(
         files=("lfgraph_plugins/viewer/page.py",),
-        tests=("tests/plugins/viewer",)),
+        tests=("tests/plugins/viewer/test_page.py",  # and the deprecated keywords' test (not the browser's)
+               "tests/plugins/viewer/test_viewer.py::test_write_viewer_flat_projection_keywords_still_work_with_a_deprecation_warning")),
     "store": Module(
         files=("lfgraph/store/chunkread.py", "lfgraph/store/chunkwrite.py", "lfgraph/store/integrity.py"),
         tests=("tests/engine/store/test_chunkread.py", "tests/engine/store/test_store_checks.py")),
     "panorama": Module(
         files=("lfgraph_plugins/panorama/cylinder.py", "lfgraph_plugins/panorama/yaw.py"),
-        tests=("tests/plugins/panorama", "tests/plugins/test_panorama.py", "-k", "not vr_select")),
+        tests=("tests/plugins/panorama", "-k", "not vr_select")),
     "calibration": Module(
         files=tuple(f"lfgraph_plugins/calibration/{n}.py" for n in (
             "corners", "zhang", "fov", "keyparams", "depth", "depth_evidence", "evidence", "lftoolbox_poses")),
-        tests=("tests/plugins/calibration", "tests/plugins/test_calibration.py",
-               "tests/plugins/test_calibration_depth_fov.py")),
+        tests=("tests/plugins/calibration",)),
     "depth": Module(
         files=tuple(f"lfgraph_plugins/depth/{n}.py" for n in (
             "aggregate", "colormap", "confidence", "cost_volume", "estimate", "focus", "layers", "regularise",
             "settings")),
-        tests=("tests/plugins/test_depth_map.py", "tests/plugins/depth")),
+        tests=("tests/plugins/depth",)),
     "lytro": Module(
         files=tuple(f"lfgraph_plugins/lytro/{n}.py" for n in (
             "container", "sections", "illum_metadata", "raw", "bitpack")),
-        tests=("tests/plugins/test_lytro_raw.py", "tests/plugins/test_lytro_container.py", "tests/plugins/lytro",
-               "-k", "not imageio_decodes_a_full_size")),
+        tests=("tests/plugins/lytro", "-k", "not imageio_decodes_a_full_size")),
 }
 
 
@@ -127,17 +126,19 @@ def run_module(name: str, workdir: Path, sample: int | None, seed: int) -> dict:
     stage(workdir, module)
     cmd = ["nice", "-n", "15", sys.executable, "-m", "mutmut", "run", "--max-children", "1"]
     log = []
-    sampled = None
+    sampled, population = None, None
     if sample:
         # generate the mutants only, then check a seeded sample
         log.append(mutation_report.generate(workdir, _env()))
         names = mutant_names(workdir)
+        population = len(names)
         sampled = sorted(random.Random(seed).sample(names, min(sample, len(names))))
         cmd += sampled
     proc = subprocess.run(cmd, cwd=workdir, env=_env(), capture_output=True, text=True)
     log.append(proc.stdout + proc.stderr)
     results = mutation_report.collect(workdir, module.files, env=_env(), only=sampled)
     results.update(module=name, files=list(module.files), tests=list(module.tests), sample=sample, seed=seed,
+                   population=population,
                    exit_code=proc.returncode, log="\n".join(log))
     return results
 
@@ -163,11 +164,16 @@ def main(argv: list[str] | None = None) -> int:
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     date, commit = dt.date.today().isoformat(), _commit()
     RESULTS.mkdir(parents=True, exist_ok=True)
+    failed = False
     for name in args.module or list(MODULES):
         res = run_module(name, args.workdir / name, args.sample, args.seed)
         res.update(date=date, commit=commit, uptime=uptime, stamp=dt.datetime.now(dt.timezone.utc).isoformat(),
                    load_after=subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
         stem = f"bench_mutation-{name}-{date}-{commit}"
+        if res["exit_code"] != 0:  # no figures from a run mutmut did not finish
+            print(f"{name}: mutmut exited {res['exit_code']}; its output:\n{res['log'][-3000:]}", file=sys.stderr)
+            failed = True
+            continue
         (RESULTS / f"{stem}.txt").write_text(mutation_report.log_text(res), encoding="utf-8")
         (RESULTS / f"{stem}.json").write_text(json.dumps({k: v for k, v in res.items() if k != "log"}, indent=1),
                                                encoding="utf-8")
@@ -176,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         page = REPO / "docs" / "benchmarks" / "bench_mutation.md"
         page.write_text(mutation_report.page(RESULTS), encoding="utf-8")
         print(f"wrote {page.relative_to(REPO)}")
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -138,6 +138,8 @@ def _latest(results: Path) -> list[dict]:
     for path in sorted(results.glob("bench_mutation-*.json")):
         res = json.loads(path.read_text())
         res["log_file"] = path.with_suffix(".txt").name
+        for sv in res["survivors"]:  # the explanations as they are now
+            sv["equivalent"] = mutation_equivalents.reason(sv["file"], sv["function"], sv["original"], sv["mutated"])
         key = res["module"]
         if key not in latest or (res["date"], res.get("stamp", "")) >= (latest[key]["date"], latest[key].get("stamp", "")):
             latest[key] = res
@@ -156,7 +158,8 @@ def page(results: Path) -> str:
            "| % killed | % killed of non-equivalent | log |", "|---" * 12 + "|"]
     for r in rows:
         total, killed, survived, timeouts, eq, pct = score(r)
-        size = f"{total}" + (f" (sample of {r['sample']}, seed {r['seed']})" if r.get("sample") else "")
+        size = f"{total}" + (f" (seeded sample {r['seed']} of the module's {r.get('population') or '?'})"
+                             if r.get("sample") else "")
         load = r["uptime"].split("load average:")[-1].strip()
         out.append(f"| {r['module']} | {r['date']} | {r['commit']} | {load} | {size} | {killed} | {survived} "
                    f"| {timeouts} | {eq} | {100.0 * killed / max(total, 1):.1f} % | {pct:.1f} % "

@@ -227,8 +227,10 @@ def _v2(tmp_path, zarray: dict, where="a"):
 
 
 @pytest.mark.parametrize("zarray, message", [
-    ({"dtype": "|O", "compressor": None, "filters": None}, "array 'a' has object/structured dtype '|O'"),
-    ({"dtype": [["f", "<i4"]], "compressor": None}, "array 'a' has object/structured dtype [['f', '<i4']]"),
+    ({"dtype": "|O", "compressor": None, "filters": None},
+     "array 'a' has object/structured dtype '|O', which lfgraph never decodes (zarr v2 store)"),
+    ({"dtype": [["f", "<i4"]], "compressor": None},
+     "array 'a' has object/structured dtype [['f', '<i4']], which lfgraph never decodes (zarr v2 store)"),
     ({"dtype": "<f8", "compressor": {"id": "blosc"}, "filters": [{"id": "pickle"}]},
      "array 'a' uses codec 'pickle', which lfgraph never decodes (zarr v2 store)"),
     ({"dtype": "<f8", "compressor": {"id": "zlib"}}, "array 'a' uses codec 'zlib'"),
@@ -238,6 +240,29 @@ def test_a_v2_store_is_refused_naming_what_it_asks_for(tmp_path, zarray, message
     with pytest.raises(UnsafeStore) as err:
         check_metadata(root)
     assert str(err.value).startswith(f"{root}: {message}")
+    if message.endswith("(zarr v2 store)"):
+        assert str(err.value) == f"{root}: {message}"
+
+
+@pytest.mark.parametrize("zmetadata", [{"metadata": [1]}, {"zarr_consolidated_format": 1},
+                                       {"metadata": {"b/.zattrs": {"dtype": "|O"}, "b/.zarray": [2]}}])
+def test_odd_consolidated_v2_metadata_is_still_refused_as_v2(tmp_path, zmetadata):
+    # not a mapping of arrays, no metadata, attributes that happen to hold a "dtype" key: nothing to name
+    root = _v2(tmp_path, {"dtype": "<f8", "compressor": None})
+    (root / ".zmetadata").write_text(json.dumps(zmetadata))
+    with pytest.raises(UnsafeStore) as err:
+        check_metadata(root)
+    assert str(err.value) == (f"{root}: a zarr v2 store; lfgraph writes and reads only zarr v3 stores with "
+                              "checksummed chunks")
+
+
+def test_a_chunk_of_no_array_is_named(store):
+    manifest = dict(_marker(store)["files"])
+    manifest["stray/c/0"] = [8, None]
+    arrays = check_metadata(store)
+    with pytest.raises(CorruptStore) as err:
+        integrity.verify_chunks(store, arrays, manifest)
+    assert str(err.value) == f"{store}: stray/c/0 belongs to no array of the store"
 
 
 def test_a_plain_v2_store_is_refused_as_v2_and_zmetadata_is_read(tmp_path):
@@ -255,6 +280,30 @@ def test_a_plain_v2_store_is_refused_as_v2_and_zmetadata_is_read(tmp_path):
     with pytest.raises(UnsafeStore) as err:
         check_metadata(root)
     assert str(err.value).startswith(f"{root}: array '.' uses codec 'lz'")
+
+
+def test_one_reader_pool_and_one_reused_buffer_per_thread(tmp_path):
+    """The module's promise: one thread pool for all reads (made once per process) and, per thread,
+    one compressed-bytes buffer reused from chunk to chunk (a chunk no larger than the buffer gets no
+    new allocation); reading emits no warning."""
+    import warnings
+
+    from lfgraph.store import chunkread
+
+    assert chunkread._pool() is chunkread._pool()
+    big, small = tmp_path / "big", tmp_path / "small"
+    big.write_bytes(bytes(range(256)) * 4)
+    small.write_bytes(b"0123456789")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        first = chunkread._read_chunk(big)
+        buffer = first.obj
+        assert bytes(first) == big.read_bytes()
+        again = chunkread._read_chunk(big)  # the same size again: the same buffer
+        assert again.obj is buffer and bytes(again) == big.read_bytes()
+        part = chunkread._read_chunk(small)
+        assert part.obj is buffer and bytes(part) == b"0123456789"
+    assert chunkread._read_chunk(tmp_path / "absent") is None
 
 
 def test_the_layout_tests_read_zarr_metadata_as_zarr_writes_it(tmp_path):
@@ -278,6 +327,9 @@ def test_the_layout_tests_read_zarr_metadata_as_zarr_writes_it(tmp_path):
     irregular = dict(raw, chunk_grid={"name": "rectilinear"})
     assert not regular_little_endian(irregular)
     assert regular_little_endian(dict(raw, codecs=["bytes", "crc32c"]))  # no configuration: little by default
+    # zarr v3: the default chunk key encoding's separator is "/" when its configuration leaves it out
+    assert regular_little_endian(dict(raw, chunk_key_encoding={"name": "default"}))
+    assert regular_little_endian(dict(raw, chunk_key_encoding={"name": "default", "configuration": {}}))
     with pytest.raises(ValueError) as err:
         write_raw_chunks(tmp_path, "big", np.zeros((4, 4), np.float32))
     assert str(err.value) == "array 'big': not the bytes → crc32c layout"
@@ -327,6 +379,10 @@ def test_chunks_never_written_read_as_the_fill_value_and_a_short_chunk_is_named(
     with pytest.raises(CorruptStore) as err:
         reader._read((0, 0))
     assert str(err.value) == f"{path}: array 'lf' chunk c/0/0: checksum mismatch; the chunk is corrupt"
+    if raw:  # a whole uncompressed chunk is read straight into the output: its size is checked first
+        with pytest.raises(CorruptStore) as err:
+            reader._read(everything)
+        assert str(err.value) == f"{path}: array 'lf' chunk c/0/0: 3 bytes, not one chunk and its checksum"
     first.unlink()
     fill = fill_value(meta.get("fill_value"), np.dtype(np.float32))
     got = reader._read(everything)
@@ -334,6 +390,26 @@ def test_chunks_never_written_read_as_the_fill_value_and_a_short_chunk_is_named(
     expected[:chunk[0], :chunk[1]] = fill
     np.testing.assert_array_equal(got, expected)
     np.testing.assert_array_equal(reader._read((slice(0, 2), 0)), expected[0:2, 0])
+
+
+@pytest.mark.parametrize("raw", [True, False])
+def test_a_strided_read_touches_only_the_chunks_holding_its_elements(tmp_path, monkeypatch, raw):
+    import zarr
+    from zarr.codecs import BloscCodec, Crc32cCodec
+
+    from lfgraph.store.chunkread import VerifiedChunks
+
+    values = np.arange(8 * 3, dtype=np.float32).reshape(8, 3)
+    codecs = (Crc32cCodec(),) if raw else (BloscCodec(cname="lz4"), Crc32cCodec())
+    arr = zarr.create_array(str(tmp_path / "a"), shape=(8, 3), chunks=(2, 3), dtype="float32", compressors=codecs,
+                            fill_value=np.nan, zarr_format=3)
+    arr[...] = values
+    (tmp_path / "a" / "c" / "1" / "0").write_bytes(b"corrupt")  # rows 2-3: rows 0 and 4 never need it
+    meta = json.loads((tmp_path / "a" / "zarr.json").read_text())
+    reader = VerifiedChunks(tmp_path, "a", meta, dtype=np.float32)
+    np.testing.assert_array_equal(reader._read((slice(0, 8, 4), slice(None))), values[0:8:4])
+    with pytest.raises(CorruptStore, match="chunk c/1/0"):
+        reader._read((slice(0, 8, 3), slice(None)))  # row 3 is in it
 
 
 def test_variables_with_cf_encoding_keep_zarrs_path(tmp_path):
