@@ -8,6 +8,7 @@ same files read from the local disk, and the objects the S3 server holds (boto3)
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 import tarfile
 
 import cv2
@@ -37,13 +38,15 @@ def lytro_files(root):
     from lfgraph_plugins.lytro.container import write_lfr
     from lfgraph_plugins.lytro.illum_metadata import (illum_picture_metadata, illum_private_metadata,
                                                       illum_white_image_metadata)
+    from lfgraph_plugins.lytro.illum_models import WHITE_IMAGE_LENS, IllumLens, IllumRawFormat
     from lfgraph_plugins.lytro.white_db import write_white_image
 
     mosaic = np.random.default_rng(0).integers(64, 1024, (H, W), dtype=np.uint16)
-    md = illum_picture_metadata(width=W, height=H, zoom_step=120, focus_step=-40)
+    md = illum_picture_metadata(raw=IllumRawFormat(width=W, height=H), lens=IllumLens(zoom_step=120, focus_step=-40))
     write_lfr(root / "cap.LFR", metadata=md, raw=mosaic, private_metadata=illum_private_metadata(serial="SN1"))
     for zoom in (0, 100, 200):
-        wmd = illum_white_image_metadata(serial="SN1", width=W, height=H, zoom_step=zoom, focus_step=-40)
+        wmd = illum_white_image_metadata(serial="SN1", raw=IllumRawFormat(width=W, height=H),
+                                         lens=replace(WHITE_IMAGE_LENS, zoom_step=zoom, focus_step=-40))
         write_white_image(root / "whites", f"z{zoom}", image=np.full((H, W), 500 + zoom, np.uint16), metadata=wmd)
     with tarfile.open(root / "caldata-SN1.tar", "w") as tar:
         for f in sorted((root / "whites").iterdir()):
