@@ -13,10 +13,10 @@ Per scene, three methods on the same light field and focal stack (α grid of the
 of 0.1):
 
 * ``depth-map``: :func:`lfgraph_plugins.depth.estimate.estimate_alpha_map` with the defaults;
-* ``candidate``: the best settings on the four synthetic scenes (:func:`candidate_settings`:
-  SGM penalties ×2 and the nearest-minimum rule), rejected because buddha got worse; timed
-  interleaved with ``depth-map`` in the same run (the time ratio is the figure to read on a
-  shared machine);
+* ``layered``: the coherent nearer-layer rule on (:func:`layered_settings`: the nearest local
+  minimum of the aggregated cost within ×2.5 of the best where ≥ 20 % of a 21×21 box agrees, a
+  7×7 weighted median), timed interleaved with ``depth-map`` in the same run (the time ratio is
+  the figure to read on a shared machine);
 * ``dff``: plain per-pixel depth from focus — argmax over α of the focal stack's Tenengrad
   (7×7 window), the same parabola refinement (:func:`tenengrad_argmax_depth`).
 
@@ -53,11 +53,13 @@ STEP = 0.1
 MARGIN = 0.4  # the synthetic scenes' α grid: truth range ± this
 
 
-def candidate_settings():
-    """The best settings on the four synthetic scenes (worst 7.31 %), worse on buddha: rejected."""
+def layered_settings():
+    """The coherent nearer-layer rule on (:func:`lfgraph_plugins.depth.layers.layered_minimum_index`,
+    tolerance 1.5, 21×21 box, share 0.2) with a 7×7 weighted median: better on every validation
+    scene, worse on the scoring scene (docs/guide/depth.md), so not the default."""
     from lfgraph_plugins.depth.settings import DepthSettings
 
-    return DepthSettings(p1=0.3, p2=3.0, nearest_tolerance=0.6)
+    return DepthSettings(nearest_tolerance=1.5, layer_window=21, layer_share=0.2, median_radius=3)
 
 
 def alpha_grid(lo: float, hi: float) -> np.ndarray:
@@ -183,7 +185,7 @@ def run_scene(name: str, data, runs: int, masks=None) -> dict[str, dict]:
     stack, _ = focal_stack(lf, alphas=alphas, u=u, v=v)
     methods = {
         "depth-map": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=DepthSettings())[0],
-        "candidate": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=candidate_settings())[0],
+        "layered": lambda: estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=layered_settings())[0],
         "dff": lambda: tenengrad_argmax_depth(stack, alphas),
     }
     times: dict[str, list[float]] = {m: [] for m in methods}

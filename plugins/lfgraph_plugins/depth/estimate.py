@@ -11,9 +11,11 @@ Two cues, combined per pixel and α into one cost volume, then regularised:
 Each cost is normalised per pixel (the variance by its mean over α, the focus measure as
 ``1 − F/max F``) so that neither cue's contrast dominates, and they are added with weight
 ``focus_weight`` on the defocus term. Semi-global aggregation (:mod:`.aggregate`) spreads
-reliable matches into weakly textured regions; the α of minimal aggregated cost is refined
-below the grid step by a least-squares parabola through 5 costs; a joint weighted median (:mod:`.regularise`) removes
-isolated outliers while keeping depth edges on image edges.
+reliable matches into weakly textured regions; the α of minimal aggregated cost — or, where a
+region shows two layers (a glossy surface and its reflection behind it), the nearer of nearly
+equal minima (:mod:`.layers`) — is refined below the grid step by a least-squares parabola
+through 5 costs; a joint weighted median (:mod:`.regularise`) removes isolated outliers while
+keeping depth edges on image edges.
 
 The median weighs each neighbour by how distinct its unaggregated cost curve's minimum is,
 ``1 − min/mean``. The returned confidence is the peak ratio of the *aggregated* curve
@@ -31,7 +33,7 @@ from lfgraph_plugins.depth.aggregate import semi_global
 from lfgraph_plugins.depth.confidence import peak_ratio_confidence
 from lfgraph_plugins.depth.cost_volume import angular_cost_volume, view_gradients
 from lfgraph_plugins.depth.focus import focus_volume, luma, subsample_extremum
-from lfgraph_plugins.depth.layers import nearest_minimum_index
+from lfgraph_plugins.depth.layers import layered_minimum_index
 from lfgraph_plugins.depth.regularise import weighted_median
 from lfgraph_plugins.depth.settings import DATA_COSTS, DepthSettings
 
@@ -47,6 +49,9 @@ def _check_inputs(lf: np.ndarray, alphas: np.ndarray, s: DepthSettings) -> None:
         raise ValueError(f"need at least {MIN_ALPHAS} α values for a depth map, got {alphas.size}")
     if lf.shape[0] * lf.shape[1] < 3:
         raise ValueError(f"need at least 3 views for the angular cost, got {lf.shape[0]}×{lf.shape[1]}")
+    if s.layer_window < 1 or s.layer_window % 2 == 0 or not 0 <= s.layer_share < 1:
+        raise ValueError(f"layer_window must be a positive odd number and layer_share in [0, 1), got "
+                         f"{s.layer_window}, {s.layer_share}")
     windows = {"weighted median": 2 * s.median_radius + 1, "Tenengrad": s.focus_window, "cost box": s.cost_window}
     name, side = max(windows.items(), key=lambda kv: kv[1])
     if min(lf.shape[2:4]) < max(side, 3):
@@ -114,7 +119,10 @@ def estimate_alpha_map(
     centre = lf[lf.shape[0] // 2, lf.shape[1] // 2]
     aggregated = semi_global(cost, guide=luma(centre), p1=s.p1, p2=s.p2, edge=s.edge)
     del cost
-    index = nearest_minimum_index(aggregated, tolerance=s.nearest_tolerance) if s.nearest_tolerance > 0 else None
+    index = None
+    if s.nearest_tolerance > 0:  # a glossy surface before its reflection (:mod:`.layers`)
+        index = layered_minimum_index(aggregated, tolerance=s.nearest_tolerance, window=s.layer_window,
+                                      share=s.layer_share)
     alpha = subsample_extremum(aggregated, alphas, minimum=True, points=5, index=index)
     confidence = peak_ratio_confidence(aggregated, exclude=2)
     del aggregated

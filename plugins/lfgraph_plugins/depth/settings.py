@@ -28,4 +28,6 @@ class DepthSettings:
     edge: float = 0.05
     median_radius: int = 2
     median_sigma: float = 0.05
-    nearest_tolerance: float = 0.0
+    nearest_tolerance: float = 0.0  # 1.5 (+ median_radius 3): every validation scene better, antinous worse
+    layer_window: int = 21
+    layer_share: float = 0.2

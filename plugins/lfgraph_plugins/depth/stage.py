@@ -39,8 +39,14 @@ class DepthMapParams(Params):
     )
     nearest_tolerance: Annotated[float, Field(ge=0)] = Field(
         default=_D.nearest_tolerance,
-        description="prefer the nearest local cost minimum within this factor of the best (a surface before its "
-                    "reflection; 0 = the best)",
+        description="prefer the nearest local cost minimum within 1 + this factor of the best (a surface before its "
+                    "reflection; 0 = the best) where the choice is coherent (layer_window, layer_share)",
+    )
+    layer_window: Annotated[int, Field(ge=1)] = Field(
+        default=_D.layer_window, description="side of the box in which a nearer minimum must be coherent (odd)"
+    )
+    layer_share: Annotated[float, Field(ge=0, lt=1)] = Field(
+        default=_D.layer_share, description="share of that box's pixels that must also take a nearer minimum"
     )
     png: bool = Field(default=True, description="write the colour-mapped alpha_map.png with a legend")
 
@@ -82,6 +88,8 @@ class DepthMap(Stage):
             p2=params.p2,
             median_radius=params.median_radius,
             nearest_tolerance=params.nearest_tolerance,
+            layer_window=params.layer_window,
+            layer_share=params.layer_share,
         )
         try:
             alpha, conf = estimate_alpha_map(lf, stack, alphas=alphas, u=u, v=v, settings=settings)

@@ -196,6 +196,15 @@ def test_unknown_data_cost_is_an_error():
                            u=lf_ds["u"].values, v=lf_ds["v"].values, settings=DepthSettings(data_cost="census"))
 
 
+def test_even_layer_window_is_an_error_naming_the_capture(tmp_path):
+    lf_ds, stack_ds = _scene_inputs()
+    with pytest.raises(ValueError, match=r"capture 'scene'.*layer_window must be a positive odd number and "
+                                         r"layer_share in \[0, 1\), got 4, 0.2"):
+        DepthMap().run({"lf": lf_ds, "stack": stack_ds}, DepthMap.Params(nearest_tolerance=1.5, layer_window=4),
+                       _ctx(tmp_path))
+    assert not (tmp_path / "depth.files" / "alpha_map.png").exists()
+
+
 def test_peak_ratio_confidence_against_hand_computed_curves():
     from lfgraph_plugins.depth.confidence import peak_ratio_confidence
 
@@ -286,6 +295,27 @@ def test_nearest_minimum_prefers_the_nearer_of_nearly_equal_minima():
     assert nearest_minimum_index(mono, tolerance=5.0)[0, 0] == 0
     with pytest.raises(ValueError, match=r"tolerance must be ≥ 0"):
         nearest_minimum_index(cost, tolerance=-0.1)
+
+
+def test_layered_minimum_takes_the_nearer_layer_only_where_a_region_shows_it():
+    from lfgraph_plugins.depth.layers import layered_minimum_index
+
+    two = np.array([3.0, 2.0, 1.3, 2.0, 3.0, 2.0, 1.0, 2.0, 3.0], np.float32)  # minima at 2 (1.3) and 6 (1.0)
+    one = np.array([3.0, 2.8, 2.6, 2.4, 2.2, 2.0, 1.0, 2.0, 3.0], np.float32)  # one minimum, at 6
+    cost = np.repeat(one[:, None, None], 12, axis=1).repeat(12, axis=2)  # (alpha, 12, 12)
+    cost[:, 0:6, 0:6] = two[:, None, None]  # a 6×6 region of two layers (a reflection)
+    cost[:, 9, 9] = two  # and one isolated pixel with the same two minima (noise)
+    got = layered_minimum_index(cost, tolerance=0.5, window=5, share=0.2)
+    want = np.full((12, 12), 6)
+    want[0:6, 0:6] = 2  # the nearer minimum wherever ≥ 20 % of the 5×5 box around shows it too
+    np.testing.assert_array_equal(got, want)  # the lone pixel (1 of 25 = 4 %) keeps its arg-min
+    # window 1 is the plain rule: the lone pixel switches as well
+    assert layered_minimum_index(cost, tolerance=0.5, window=1, share=0.0)[9, 9] == 2
+    assert (layered_minimum_index(cost, tolerance=0.2, window=5, share=0.2) == 6).all()  # 1.3 > 1.2 × 1.0
+    for kw, msg in (({"window": 4, "share": 0.2}, "window must be a positive odd number, got 4"),
+                    ({"window": 5, "share": 1.0}, r"share must be in \[0, 1\), got 1.0")):
+        with pytest.raises(ValueError, match=msg):
+            layered_minimum_index(cost, tolerance=0.5, **kw)
 
 
 def _sgm_reference(cost, guide, p1, p2, edge):
