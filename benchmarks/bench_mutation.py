@@ -96,7 +96,10 @@ def stage(workdir: Path, module: Module) -> None:
            "also_copy": list(ALSO), "pytest_add_cli_args": ["-q", "-x", "--tb=line", "-p", "no:warnings", "-p", "no:xvfb"],
            "pytest_add_cli_args_test_selection": list(module.tests), "use_git_change_detection": False,
            # wall-clock limit per mutant: (tests' clean time + 3 s) × 40 — the machine is shared and niced
-           "timeout_multiplier": 40.0, "timeout_constant": 3.0}
+           "timeout_multiplier": 40.0, "timeout_constant": 3.0,
+           # each mutant's tests in a process forked from a server that never ran a kernel: numba's
+           # threading layer does not survive a fork of a process that used it (mutants died of SIGTERM)
+           "process_isolation": "forkserver"}
     body = "\n".join(f"{k} = {json.dumps(v)}" for k, v in cfg.items())
     (workdir / "pyproject.toml").write_text(toml + "\n[tool.mutmut]\n" + body + "\n", encoding="utf-8")
 

@@ -175,3 +175,27 @@ def test_an_image_jpeg_cannot_hold_is_refused_naming_the_cause(tmp_path):
     with pytest.raises(ValueError) as err:
         write_viewer(tmp_path, levels=[Level(0.0, wide, "wide")], objects=[], alpha_map=None, projection=PIN)
     assert str(err.value) == "JPEG encoding failed"
+
+
+def test_the_flat_projection_keywords_of_before_and_their_misuse(tmp_path):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        write_viewer(tmp_path, levels=_levels(), objects=[], alpha_map=None, projection="cylinder", focal_px=12)
+    assert [str(w.message) for w in caught] == [
+        "write_viewer() with projection='kind', focal_px= and centre= is deprecated (they go in the next release): "
+        "pass projection=Projection(kind, focal_px, centre)"]
+    assert caught[0].category is DeprecationWarning and caught[0].filename == __file__  # the caller's line
+    scene = _scene(tmp_path)
+    assert (scene["projection"], scene["focal_px"], scene["cx"], scene["cy"]) == ("cylinder", 12.0, (W - 1) / 2,
+                                                                                 (H - 1) / 2)
+    usage = "write_viewer(): pass projection=Projection(kind, focal_px, centre) "
+    for kw, got in [({"projection": "pinhole", "focal_px": 1, "zoom": 2}, "projection='pinhole' and keywords "
+                                                                         "['focal_px', 'zoom']"),
+                    ({"projection": "pinhole", "centre": (1, 2)}, "projection='pinhole' and keywords ['centre']"),
+                    ({"projection": PIN, "focal_px": 3}, f"projection={PIN!r} and keywords ['focal_px']")]:
+        with pytest.raises(TypeError) as err:
+            write_viewer(tmp_path / "bad", levels=_levels(), objects=[], alpha_map=None, **kw)
+        assert str(err.value) == usage + f"(got {got})"
+    assert not (tmp_path / "bad").exists()
