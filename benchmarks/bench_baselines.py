@@ -92,23 +92,23 @@ CHILD = textwrap.dedent(
             res["max_abs_diff"] = float(np.abs(out[..., 0] - np.clip(ref, 0, 1)).max())
     else:  # the straightforward float64 / complex128 implementation
         f = [np.fft.ifftshift(normalized_freq_axis(n)) for n in size]
-        t, s, v, u = np.meshgrid(*f, indexing="ij", sparse=True)
+        wu, wv, wy, wx = np.meshgrid(*f, indexing="ij", sparse=True)  # ω over (u, v, y, x)
         g = lambda d: np.exp(-d / (bw**2 / np.log(np.sqrt(2))))
 
         def sym(h, dims):  # max(h, h reflected k -> (N - k) mod N over dims)
             idx = [(-np.arange(n)) % n if d in dims else np.arange(n) for d, n in enumerate(h.shape)]
             return np.maximum(h, h[np.ix_(*idx)])
 
-        def sym4(h):  # LFToolbox's three steps: all dims, then (s, u), then (t, v)
+        def sym4(h):  # LFToolbox's three steps: all dims, then (v, x), then (u, y)
             return sym(sym(sym(h, (0, 1, 2, 3)), (1, 3)), (0, 2))
 
         if kind == "planar":
             m = slopes[0]
-            hh = sym4(g((s + m * u) ** 2 + (t + m * v) ** 2))
+            hh = sym4(g((wv + m * wx) ** 2 + (wu + m * wy) ** 2))
         else:
             m1, m2 = slopes
             c = 1 / np.sqrt(2)
-            q1, q2, q3, q4 = c * (t + u), c * (s + v), c * (s - v), c * (t - u)
+            q1, q2, q3, q4 = c * (wu + wx), c * (wv + wy), c * (wv - wy), c * (wu - wx)
             cone = sym4(g((np.sqrt(q1**2 + q3**2) - np.sqrt(q2**2 + q4**2)) ** 2 / 2))
 
             def fan(a, x, dims):
@@ -116,7 +116,7 @@ CHILD = textwrap.dedent(
                 d = np.maximum(np.maximum(0, sg * (a + m1 * x)), np.maximum(0, -sg * (a + m2 * x))) ** 2
                 return sym(g(d), dims)
 
-            hh = cone * (fan(s, u, (1, 3)) * fan(t, v, (0, 2)))
+            hh = cone * (fan(wv, wx, (1, 3)) * fan(wu, wy, (0, 2)))
         t1 = time.perf_counter()
         y = filter_channel_reference(lf[..., 0], hh)  # one channel (ones weight: no premultiply)
         t2 = time.perf_counter()
