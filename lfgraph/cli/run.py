@@ -63,6 +63,8 @@ def add_parsers(sub, context: CommandContext) -> None:
                      help="write dask's HTML performance report of the run to FILE (a dask.distributed run; "
                           "alone it implies --scheduler distributed)")
     context.add_switches(run, {
+        "--profile": "per node, its wall time split into kernel / read / write / other: a table after the "
+                     "summary, {workdir}/profile.csv and 'profile' in --json",
         "-v --verbose": "print tracebacks of failures",
         "--json": "print the summary (per node and the rows of results.csv) as JSON on stdout"})
     run.set_defaults(func=partial(_cmd_run, context=context))
@@ -179,15 +181,21 @@ def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -
             if r.status == FAILED:
                 print(f"--- {r.capture}/{r.node}\n{r.detail or r.error}", file=sys.stderr)
     csv_path, rows = _write_results(plan, results)
+    profile = _write_profile(plan, results) if args.profile else None
     if args.json:
         from lfgraph.run.results import summary_dict
 
-        print(json.dumps(summary_dict(plan, results, wall=wall, rows=rows, csv_path=csv_path), indent=1))
+        summary = summary_dict(plan, results, wall=wall, rows=rows, csv_path=csv_path)
+        print(json.dumps(summary if profile is None else {**summary, "profile": profile[1]}, indent=1))
     else:
         _print_results(plan, results)
         print(format_summary(results, wall=wall))
         print(f"outputs: {plan.workdir}/<capture>/<node>.zarr (open with xarray.open_zarr); "
               f"files in <node>.files/" + (f"; per capture × ROI: {csv_path}" if csv_path else ""))
+        if profile is not None:
+            from lfgraph.run.profile import format_profile
+
+            print(format_profile(profile[1]) + (f"\nprofile: {profile[0]}" if profile[0] else ""))
     if report_file is not None:
         print(f"performance report: {report_file}", file=sys.stderr)
     if was_interrupted(results):
@@ -211,6 +219,19 @@ def _write_results(plan, results):
         return None, rows
     except OSError as exc:
         print(f"error: cannot write {plan.workdir / 'results.csv'}: {exc}", file=sys.stderr)
+        return None, rows
+
+
+def _write_profile(plan, results):
+    """``{workdir}/profile.csv`` and its rows; ``(None, rows)`` if it cannot be written."""
+    from lfgraph.run.profile import profile_rows, write_profile_csv
+    from lfgraph.store.integrity import StoreError
+
+    rows = profile_rows(results)
+    try:
+        return write_profile_csv(plan.workdir, rows), rows
+    except (StoreError, OSError) as exc:
+        print(f"error: --profile: {exc}", file=sys.stderr)
         return None, rows
 
 

@@ -12,6 +12,7 @@ import xarray as xr
 
 from lfgraph.core import progress
 from lfgraph.core.fingerprint import canonical_json
+from lfgraph.core.profiling import timed
 from lfgraph.core.locks import reading
 from lfgraph.model import (ATTR_CAPTURE, ATTR_CODE, ATTR_FINGERPRINT, ATTR_GROUP, ATTR_INPUTS, ATTR_MEMBERS,
                            ATTR_PARAMS, ATTR_SECONDS, ATTR_SIDE_FILES, ATTR_STAGE, ATTR_STAGE_VERSION)
@@ -41,7 +42,8 @@ def computing(task: NodeTask, memory: dict, force) -> Iterator[xr.Dataset]:
                 if data is None:  # not computed upstream: do it now
                     data = in_memory_output(task.transient[key], {}, force)
                 return handed_on(data)
-            return open_input(path)
+            with timed("read"):
+                return open_input(path)
 
         inputs = {name: ({m: get(p) for m, p in path.items()} if isinstance(path, dict) else get(path))
                   for name, path in task.input_stores.items()}
@@ -62,7 +64,8 @@ def run_stage(task: NodeTask, inputs: dict, ctx) -> xr.Dataset:
     """The stage's ``run`` on its inputs; a lookup of a metadata key it does not declare fails it
     (:mod:`lfgraph.plugins.metadata`), even one the stage caught."""
     before = len(refused_reads(ctx))
-    out = task.stage.run(inputs, task.params, ctx)
+    with timed("kernel"):
+        out = task.stage.run(inputs, task.params, ctx)
     check_declared_reads(ctx, before)
     return out
 
@@ -72,8 +75,8 @@ def in_memory_output(task: NodeTask, memory: dict, force, attempt: Attempt | Non
     stores once their read locks are released), with the provenance attrs a store would give
     (its seconds those of ``attempt``, else of this call)."""
     attempt = attempt or Attempt(task)
-    with computing(task, memory, force) as out:
-        out = out.load()
+    with computing(task, memory, force) as out, timed("kernel"):
+        out = out.load()  # what the stage left lazy is computed (its reads timed as read)
     attrs = {k: v for k, v in out.attrs.items() if not k.startswith("lfgraph:")}
     out.attrs = {**attrs, **provenance(task, attempt.seconds())}
     return out

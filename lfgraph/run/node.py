@@ -17,6 +17,7 @@ from typing import Callable
 import xarray as xr
 
 from lfgraph.core.locks import reading, writing
+from lfgraph.core.profiling import clocking, timed
 from lfgraph.plan.compile import NodeTask
 from lfgraph.run.compute import computing, in_memory_output, provenance
 from lfgraph.run.outcomes import (COMPUTED, FAILED, INTERRUPTED, REUSED, SKIPPED, Attempt, InMemory, NodeFailed,
@@ -78,7 +79,8 @@ def attempt(task: NodeTask, fail_fast: bool, interrupt_file: str | None, upstrea
     if blocked is not None:
         return blocked
     try:
-        return work(now)
+        with clocking(now.clock):
+            return work(now)
     except BaseException as exc:  # noqa: BLE001 - SystemExit(0) from a stage is a failure too
         if HARD_STOP.is_set() and isinstance(exc, KeyboardInterrupt):
             raise  # the user's second Ctrl-C (synchronous scheduler): stop the run
@@ -124,7 +126,7 @@ def _stored(task: NodeTask, force, memory: dict, now: Attempt) -> NodeResult:
         say_recomputing(task, note)
         check_replaceable(task.store, "store")
         check_replaceable(task.context.artifact_dir, "files")
-        with computing(task, memory, force) as out:
+        with computing(task, memory, force) as out, timed("write"):
             write_store(out, task.store, provenance=provenance(task, now.seconds()))
     return now.result(COMPUTED, detail=note if note and note.startswith((CORRUPT_NOTE, SIDE_FILES_NOTE)) else "")
 

@@ -13,6 +13,8 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from lfgraph.core.profiling import NodeClock
+
 if TYPE_CHECKING:
     import xarray as xr
 
@@ -42,6 +44,9 @@ class NodeResult:
     #: :meth:`~lfgraph.Stage.table` (or why it failed, a ``str``) and summary lines travel here
     table: dict | str | None = None
     lines: tuple[str, ...] = ()
+    #: the node's wall time split into ``kernel, read, write, other`` seconds
+    #: (:mod:`lfgraph.core.profiling`); ``None`` for a node that did not run
+    profile: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -66,21 +71,25 @@ class Attempt:
     """One attempt at a node on this worker: where and since when it runs. Every
     :class:`NodeResult` of a node that ran is made by :meth:`result`."""
 
-    __slots__ = ("capture", "node", "worker", "start")
+    __slots__ = ("capture", "node", "worker", "start", "clock")
 
     def __init__(self, task):
         self.capture, self.node = task.capture, task.node
         self.worker = worker_name()
         self.start = time.perf_counter()
+        #: where the time goes (:func:`lfgraph.core.profiling.clocking` makes it the node's)
+        self.clock = NodeClock()
 
     def seconds(self) -> float:
         """Seconds since the attempt began."""
         return time.perf_counter() - self.start
 
     def result(self, status: str, error: str = "", detail: str = "", *, ran: bool = True, **figures) -> NodeResult:
-        """The node's result: timed unless it did not run (``ran=False``: blocked, 0 s)."""
-        return NodeResult(self.capture, self.node, status, self.seconds() if ran else 0.0, self.worker,
-                          error, detail, **figures)
+        """The node's result: timed and its time split unless it did not run (``ran=False``:
+        blocked, 0 s)."""
+        seconds = self.seconds() if ran else 0.0
+        return NodeResult(self.capture, self.node, status, seconds, self.worker, error, detail,
+                          profile=self.clock.split(seconds) if ran else None, **figures)
 
 
 def worker_name() -> str:

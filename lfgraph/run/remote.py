@@ -29,6 +29,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from lfgraph.core.profiling import timed
 from lfgraph.model import ATTR_SIDE_FILES
 from lfgraph.run.compute import handed_on, provenance, run_stage
 from lfgraph.run.outcomes import COMPUTED, REUSED, Attempt, NodeResult
@@ -126,9 +127,10 @@ def _compute(task, now: Attempt, memory: dict, force, lease) -> None:
         _check_inputs_unchanged(seen)
         if lease is not None:
             lease.check()
-        if files.is_dir():  # side files before the store: a committed store has its files
-            upload_files(files, task.context.artifact_dir)
-        write_remote_store(out, task.store, provenance=provenance(staged, now.seconds()), guard=lease)
+        with timed("write"):
+            if files.is_dir():  # side files before the store: a committed store has its files
+                upload_files(files, task.context.artifact_dir)
+            write_remote_store(out, task.store, provenance=provenance(staged, now.seconds()), guard=lease)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
@@ -144,8 +146,9 @@ def _run_stage(task, memory: dict, force) -> tuple[xr.Dataset, dict[RemoteLocati
             if data is None:  # not computed upstream (its readers were up to date then): do it now
                 data = remote_in_memory_output(task.transient[key], {}, force)
             return handed_on(data)
-        seen[path] = check_remote_store(path).get("write_id")
-        return open_remote_store(path)
+        with timed("read"):  # opened; the chunks zarr reads later count in the stage's kernel time
+            seen[path] = check_remote_store(path).get("write_id")
+            return open_remote_store(path)
 
     inputs = {name: ({m: get(p) for m, p in path.items()} if isinstance(path, dict) else get(path))
               for name, path in task.input_stores.items()}
@@ -175,7 +178,8 @@ def remote_in_memory_output(task, memory: dict, force, attempt: Attempt | None =
         staged = dataclasses.replace(task, context=ctx)
         with remote_errors(task.store.url):
             out, _ = _run_stage(staged, memory, force)
-            out = out.load()
+            with timed("kernel"):
+                out = out.load()
             if files.is_dir():
                 upload_files(files, task.context.artifact_dir)
         attrs = {k: v for k, v in out.attrs.items() if not k.startswith("lfgraph:")}

@@ -124,29 +124,35 @@ def format_csv(rows: list[Mapping[str, Any]]) -> str:
 
 
 def write_results_csv(workdir: Path, rows: list[Mapping[str, Any]]) -> Path:
-    """Write ``{workdir}/results.csv`` atomically (a temporary file renamed into place).
+    """Write ``{workdir}/results.csv`` (:func:`write_workdir_file`)."""
+    return write_workdir_file(workdir, RESULTS_CSV, format_csv(rows))
+
+
+def write_workdir_file(workdir: Path, name: str, text: str) -> Path:
+    """Write the workdir's file ``name`` (``results.csv``, ``profile.csv``) atomically (a
+    temporary file renamed into place; one PUT on object storage).
 
     A file whose content is already exactly this is left untouched (a rerun that reuses every
-    node rewrites nothing on disk).
+    node rewrites nothing on disk); a file of that name lfgraph did not write is never
+    overwritten (:class:`lfgraph.store.ownership.NotOwned`).
     """
     if not isinstance(workdir, (str, os.PathLike)):  # a workdir on object storage
         from lfgraph.store.remote_workdir import write_remote_text
 
-        return write_remote_text(workdir, RESULTS_CSV, format_csv(rows))
+        return write_remote_text(workdir, name, text)
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    path = workdir / RESULTS_CSV
+    path = workdir / name
     from lfgraph.store.ownership import check_workdir_file, record_workdir_file
 
-    check_workdir_file(workdir, RESULTS_CSV)  # a user's results.csv is never overwritten
-    record_workdir_file(workdir, RESULTS_CSV)
-    text = format_csv(rows)
+    check_workdir_file(workdir, name)  # a user's file is never overwritten
+    record_workdir_file(workdir, name)
     try:
         if path.is_file() and path.read_bytes() == text.encode("utf-8"):
             return path
     except OSError:
         pass  # unreadable: rewrite it below
-    tmp = workdir / f".{RESULTS_CSV}.{os.getpid()}~"
+    tmp = workdir / f".{name}.{os.getpid()}~"
     try:
         tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)

@@ -34,6 +34,7 @@ from numcodecs import blosc
 from xarray.backends import BackendArray
 from xarray.core import indexing
 
+from lfgraph.core.profiling import timed
 from lfgraph.store.integrity import CorruptStore
 
 #: encoding keys whose CF decoding this reader does not reproduce (their variables keep zarr's path).
@@ -58,6 +59,10 @@ class VerifiedChunks(BackendArray):
                                                   self._read)
 
     def _read(self, key: tuple) -> np.ndarray:
+        with timed("read"):  # the node's read time (lfgraph.core.profiling)
+            return self._read_untimed(key)
+
+    def _read_untimed(self, key: tuple) -> np.ndarray:
         ranges, squeeze = [], []
         for axis, (k, n) in enumerate(zip(key, self.shape)):
             if isinstance(k, (int, np.integer)):

@@ -36,7 +36,7 @@ SYSTEM_FOLDERS = ("/", "/home", "/media", "/mnt", "/opt", "/root", "/run", "/srv
 
 HINT = "lfgraph replaces only what it wrote; move it away or delete it, then rerun"
 #: Files lfgraph writes at the top of a workdir (checked before a run, listed in its marker).
-WORKDIR_FILES = ("results.csv",)
+WORKDIR_FILES = ("results.csv", "profile.csv")
 
 
 class NotOwned(StoreError):
