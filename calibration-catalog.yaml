@@ -4,7 +4,7 @@
 # targets rendered by the synthetic camera with exact truth (see README, 'Calibration').
 metadata:
   version: 1
-sources:
+captures:
   f01-raw1:
     description: Lytro F01 checkerboard pose raw1 (22×19 inner corners), LFToolbox central-view thumbnail
     driver: image-file

@@ -27,51 +27,16 @@ import signal
 import subprocess
 import sys
 import tempfile
-import textwrap
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "engine"))
-from conftest import CATALOG, TOY_PLUGIN, install_distribution  # noqa: E402
-
-GATE = textwrap.dedent('''
-    import os, time
-    from pathlib import Path
-    import numpy as np
-    from lfgraph import Params, Stage, hookimpl
-
-    class GateParams(Params):
-        started: str = ""
-        release: str = ""
-
-    class Gate(Stage):
-        id = "toy-gate"
-        version = "1"
-        description = "wait for a file, then double"
-        Params = GateParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            if params.started:
-                Path(params.started).touch()
-            deadline = time.monotonic() + 60
-            while params.release and not os.path.exists(params.release):
-                if time.monotonic() > deadline:
-                    raise TimeoutError("never released")
-                time.sleep(0.01)
-            ds = inputs["lf"].copy()
-            ds["lf"] = ds["lf"] * np.float32(2.0)
-            return ds
-
-    @hookimpl
-    def lfgraph_register_stages(register):
-        register(Gate)
-''')
+sys.path.insert(0, str(ROOT))  # run from a checkout: this tree's lfgraph
+from lfgraph.testing.toyplugins import GATE_PLUGIN, TOY_CATALOG, TOY_PLUGIN, install_distribution  # noqa: E402
 
 PIPELINE = """\
 catalog: catalog.yaml
-sources: [cap-a]
+captures: [cap-a]
 workdir: work
 stages:
   scaled:
@@ -117,7 +82,7 @@ class Project:
     def __init__(self, root: Path, site: Path):
         self.root, self.site = root, site
         root.mkdir(parents=True)
-        (root / "catalog.yaml").write_text(CATALOG)
+        (root / "catalog.yaml").write_text(TOY_CATALOG)
         self.events = root / "events"
         self.events.mkdir()
         self.write_pipeline()
@@ -331,7 +296,7 @@ def main() -> None:
         tmp = Path(tmp)
         site = tmp / "site"
         install_distribution(site, "toyplug", {"toy": "toyplug"}, {"toyplug": TOY_PLUGIN})
-        install_distribution(site, "gateplug", {"gate": "gateplug"}, {"gateplug": GATE})
+        install_distribution(site, "gateplug", {"gate": "gateplug"}, {"gateplug": GATE_PLUGIN})
         sys.path.insert(0, str(site))
         clean = Project(tmp / "clean", site)
         assert clean.run()[0] == 0

@@ -79,32 +79,21 @@ def _stack_kernel(lf, alphas, u, v):
 
 
 def _stack_cv2(lf, alphas, u, v):
-    import cv2
+    from lfgraph_plugins.refocus.reference import shift_and_sum
 
-    nu, nv, ny, nx, nc = lf.shape
-    out = np.empty((len(alphas), ny, nx, nc), np.float32)
-    for k, a in enumerate(alphas):
-        acc = np.zeros((ny, nx, nc), np.float32)
-        for i in range(nu):
-            for j in range(nv):
-                m = np.array([[1, 0, -a * v[j]], [0, 1, -a * u[i]]], np.float64)
-                acc += cv2.warpAffine(lf[i, j], m, (nx, ny), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        out[k] = acc / (nu * nv)
-    return out
+    return shift_and_sum(lf, alphas, u, v)  # cv2.warpAffine of every view
+
+
+def _shift_scipy(view, dy, dx):
+    import scipy.ndimage as ndi
+
+    return ndi.shift(view, (-dy, -dx, 0), order=1, mode="nearest")
 
 
 def _stack_scipy(lf, alphas, u, v):
-    import scipy.ndimage as ndi
+    from lfgraph_plugins.refocus.reference import shift_and_sum
 
-    nu, nv, ny, nx, nc = lf.shape
-    out = np.empty((len(alphas), ny, nx, nc), np.float32)
-    for k, a in enumerate(alphas):
-        acc = np.zeros((ny, nx, nc), np.float32)
-        for i in range(nu):
-            for j in range(nv):
-                acc += ndi.shift(lf[i, j], (-a * u[i], -a * v[j], 0), order=1, mode="nearest")
-        out[k] = acc / (nu * nv)
-    return out
+    return shift_and_sum(lf, alphas, u, v, shift=_shift_scipy)
 
 
 METHODS = {"kernel": _stack_kernel, "cv2": _stack_cv2, "scipy": _stack_scipy}

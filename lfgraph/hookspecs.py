@@ -32,7 +32,7 @@ def lfgraph_register_stages(register: Callable[[type], None]) -> None:
 
 @hookspec
 def lfgraph_register_readers(register: Callable[[type], None]) -> None:
-    """Register readers and cameras: the drivers a data-catalog source may name.
+    """Register readers and cameras: the drivers a capture of a data catalog may name.
 
     Parameters
     ----------

@@ -37,6 +37,16 @@ Variable ``focal_stack`` (:data:`FOCAL_STACK_VAR`), dims ``("alpha", "y", "x", "
 Stores written before the rename call it ``stack`` (it shadowed ``Dataset.stack``);
 :func:`focal_stack_of` reads both.
 
+Captures
+--------
+A **capture** is one entry of a data catalog: what a reader turns into a dataset (a light field,
+a raw frame …). The word means that everywhere: the catalog's and a pipeline's ``captures:``, a
+group's ``captures:`` list, a stage's ``per_capture:``, ``lfgraph run --captures``, the
+``capture`` column of ``results.csv``, ``StageContext.capture`` and the store folder
+``{workdir}/{capture}/{node}.zarr`` (attr :data:`ATTR_CAPTURE`). The stage input ``source`` is the
+node that reads the capture. Config that still says *source* (``sources:``, ``per_source:``,
+``--sources``) is read until the next release, with a warning.
+
 Raw captures
 ------------
 Variable ``raw`` (dims ``("row", "col")``, integers as stored), optional ``white`` and ``dark``

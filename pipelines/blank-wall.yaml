@@ -2,7 +2,7 @@
 # is not — alpha-search reports `blank-wall: no alpha — ambiguous: …` (α = NaN, status and reason
 # in the store, a warning naming capture and ROI) instead of the first grid value.
 catalog: ../data-catalog.yaml
-sources: [scene-blank-wall]
+captures: [scene-blank-wall]
 workdir: ../work/blank-wall
 stages:
   search:

@@ -11,7 +11,7 @@ workdir: ../work/calibration
 groups:
   synthetic: {metadata: {calibration_set: synthetic}, kind: checkerboard-poses}
   f01: {metadata: {calibration_set: f01}, kind: checkerboard-poses}
-  table3: {sources: [calib-pose-03]}   # the board at 30 cm (Table 3)
+  table3: {captures: [calib-pose-03]}   # the board at 30 cm (Table 3)
 stages:
   decode:
     plugin: lenslet-decode

@@ -4,7 +4,7 @@
 # → PNGs of the depth-reconstructed images (labelled capture, ROI, α), sharpness-vs-α plots and an
 # offline HTML report (report.files/report.html).
 catalog: ../data-catalog.yaml
-sources: [synthetic-illum]
+captures: [synthetic-illum]
 workdir: ../work/demo
 stages:
   grid:

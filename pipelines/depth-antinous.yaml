@@ -3,7 +3,7 @@
 # alpha_map with the ground truth gt_alpha of the source store (benchmarks/bench_depth_map.py
 # prints BadPix0.07 and MSE×100 against plain depth from focus).
 catalog: ../data-catalog.yaml
-sources: [hci-antinous]
+captures: [hci-antinous]
 workdir: ../work/depth-antinous
 stages:
   stack:

@@ -19,7 +19,7 @@ groups:
   fov-940: {metadata: {calibration_set: fov-940}, kind: checkerboard-poses}
   fov-1880: {metadata: {calibration_set: fov-1880}, kind: checkerboard-poses}
   fov-2821: {metadata: {calibration_set: fov-2821}, kind: checkerboard-poses}
-  report: {sources: [sweep-30cm]}                    # the capture whose page carries the sweep's report
+  report: {captures: [sweep-30cm]}                    # the capture whose page carries the sweep's report
 stages:
   decode: {plugin: lenslet-decode, members_of: rendered, inputs: {raw: source}}
   jeon-search:

@@ -8,7 +8,7 @@
 # to keep every intermediate for exploring.
 # Timed node by node in benchmarks/bench_capture.py (README "A whole capture").
 catalog: ../data-catalog.yaml
-sources: [synthetic-illum-full]
+captures: [synthetic-illum-full]
 workdir: ../work/full-capture
 stages:
   decode:

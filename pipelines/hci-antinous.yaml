@@ -2,7 +2,7 @@
 # α search over 12 ROIs of near-constant disparity; the summary prints each ROI's α against
 # the ground truth −d (mean over the ROI). The paper's α step 0.21 over the scene's range.
 catalog: ../data-catalog.yaml
-sources: [hci-antinous]
+captures: [hci-antinous]
 workdir: ../work/hci-antinous
 stages:
   orientation:        # warns when the views are loaded the wrong way round (u must move the image in y)

@@ -8,11 +8,11 @@
 # Branches: original = all views; uncorrected = border views dropped, no dehazing;
 # corrected = border dropped, dim views dehazed, distortion corrected. The EPINET set holds only
 # the central 9×9 views of its decode (no outer ring to drop: its corners are the dim views), so
-# its border crop is switched off with `per_source`; its distortion coefficients are assumed
+# its border crop is switched off with `per_capture`; its distortion coefficients are assumed
 # (see the catalog: no calibration has run on that camera). FR-IQA reference = the
 # shift-and-average refocus of the ORIGINAL light field at each object's α (paper §2.3.2).
 catalog: ../data-catalog.yaml
-sources: [synthetic-illum, epinet-illum-2067]
+captures: [synthetic-illum, epinet-illum-2067]
 workdir: ../work/paper-tables
 stages:
   decode:
@@ -25,12 +25,12 @@ stages:
     plugin: select-views
     inputs: {lf: decode}
     params: {drop_border: 1}
-    per_source: {epinet-illum-2067: {drop_border: null}}
+    per_capture: {epinet-illum-2067: {drop_border: null}}
   corrected_vignetting:
     plugin: vignetting-correction
     inputs: {lf: decode}
     params: {drop_border: 1, threshold: 0.97, dehaze: true}   # the paper's step (off by default: docs/benchmarks/bench_dehaze.md)
-    per_source: {epinet-illum-2067: {drop_border: null, n_keep: null}}
+    per_capture: {epinet-illum-2067: {drop_border: null, n_keep: null}}
   corrected:
     plugin: distortion-correction
     inputs: {lf: corrected_vignetting}

@@ -6,7 +6,7 @@
 # of the views, the comparison and the refocused images, and sharpness-vs-α plots.
 #   lfgraph run pipelines/raw-decode.yaml
 catalog: ../data-catalog.yaml
-sources: [plenoptomos-letters, napari-lf-guv, napari-lf-seaurchin,
+captures: [plenoptomos-letters, napari-lf-guv, napari-lf-seaurchin,
           f01-tao-img1, f01-tao-img2, f01-tao-img3, f01-tao-img4, f01-tao-img5]
 workdir: ../work/raw-decode
 stages:

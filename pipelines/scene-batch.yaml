@@ -1,7 +1,7 @@
 # Four layered synthetic scenes in one Dask graph: focal stack, α search per object,
 # PNG export and sharpness plots. Run with --workers 2 for a LocalCluster.
 catalog: ../data-catalog.yaml
-sources: [synthetic-scene, synthetic-scene-1, synthetic-scene-2, synthetic-scene-3]
+captures: [synthetic-scene, synthetic-scene-1, synthetic-scene-2, synthetic-scene-3]
 workdir: ../work/scene-batch
 stages:
   stack:

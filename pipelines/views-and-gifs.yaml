@@ -3,7 +3,7 @@
 # (view_RR_CC.png), a focal stack over the sweep α = −2:0.2:2 with one PNG per α, and the
 # refocus-sweep and wiggle GIFs.
 catalog: ../data-catalog.yaml
-sources: [synthetic-illum]
+captures: [synthetic-illum]
 workdir: ../work/views-and-gifs
 stages:
   grid:

@@ -8,8 +8,8 @@
 catalog: ../data-catalog.yaml
 workdir: ../work/vr-scene
 groups:
-  directions: {sources: [vr-scene-left, vr-scene-centre, vr-scene-right], kind: yaw-sweep}
-  front: {sources: [vr-scene-centre]}   # the one capture folder the wide scene's viewer is written to
+  directions: {captures: [vr-scene-left, vr-scene-centre, vr-scene-right], kind: yaw-sweep}
+  front: {captures: [vr-scene-centre]}   # the one capture folder the wide scene's viewer is written to
 stages:
   grid: {plugin: lenslet-grid, inputs: {raw: source}}
   decode: {plugin: lenslet-decode, inputs: {raw: source, grid: grid}}

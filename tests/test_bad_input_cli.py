@@ -26,7 +26,7 @@ def project(tmp_path):
     _write_views(tmp_path / "good")
     _write_views(tmp_path / "bad")
     (tmp_path / "catalog.yaml").write_text(
-        "sources:\n"
+        "captures:\n"
         "  good:\n    driver: view-folder\n"
         "    args: {path: '{{ CATALOG_DIR }}/good', pattern: 'view_{row}_{col}.png', views: [3, 3]}\n"
         "  bad:\n    driver: view-folder\n"
@@ -129,7 +129,7 @@ def test_damaged_lfr_capture_fails_with_its_cause(tmp_path, capsys, damage):
         expected = r"capture\.LFR.*sha1"
     lfr.write_bytes(bytes(data))
     (tmp_path / "catalog.yaml").write_text(
-        "sources:\n  cap:\n    driver: lytro-lfr\n    args: {path: '{{ CATALOG_DIR }}/capture.LFR'}\n")
+        "captures:\n  cap:\n    driver: lytro-lfr\n    args: {path: '{{ CATALOG_DIR }}/capture.LFR'}\n")
     (tmp_path / "pipeline.yaml").write_text(
         "catalog: catalog.yaml\nworkdir: work\nstages:\n"
         "  decode:\n    plugin: lenslet-decode\n    inputs: {raw: source}\n")

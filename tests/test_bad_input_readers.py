@@ -78,7 +78,7 @@ def _hci_project(tmp_path: Path, cfg: str) -> Path:
     for i in range(4):
         cv2.imwrite(str(scene / f"input_Cam{i:03d}.png"), np.full((6, 7, 3), 40 * i, np.uint8))
     (scene / "parameters.cfg").write_text(cfg)
-    (tmp_path / "catalog.yaml").write_text("sources:\n  scene:\n    driver: hci4d\n    args: {path: scene}\n")
+    (tmp_path / "catalog.yaml").write_text("captures:\n  scene:\n    driver: hci4d\n    args: {path: scene}\n")
     (tmp_path / "pipeline.yaml").write_text("catalog: catalog.yaml\nworkdir: work\nstages:\n  views:\n"
                                             "    plugin: select-views\n    inputs: {lf: source}\n")
     return scene

@@ -198,7 +198,7 @@ stages:
     inputs: {lf: source}
     params: {drop_border: 1}
 """
-CATALOG = """sources:
+CATALOG = """captures:
   scene:
     driver: synthetic-scene
     args: {size: [16, 16]}

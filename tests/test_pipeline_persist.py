@@ -55,7 +55,7 @@ def _values(workdir: Path) -> dict:
 
 def test_full_capture_in_memory_matches_the_persisted_run(tmp_path, capsys):
     (tmp_path / "catalog.yaml").write_text(
-        f"sources:\n  {CAPTURE}: {{driver: synthetic-lytro, args: {{size: [60, 90], seed: 0}}}}\n")
+        f"captures:\n  {CAPTURE}: {{driver: synthetic-lytro, args: {{size: [60, 90], seed: 0}}}}\n")
     work = tmp_path / "work"
     _run(_pipeline(tmp_path, persist_all=True), work, capsys)
     persisted = _values(work)

@@ -53,10 +53,10 @@ def run(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("raw_decode")
     catalog = yaml.safe_load(CATALOG.read_text())
-    sources = {name: _rebase(catalog["sources"][name], str(shared_data_root())) for name in SOURCES}
-    (tmp / "catalog.yaml").write_text(yaml.safe_dump({"sources": sources}, sort_keys=False, allow_unicode=True))
+    sources = {name: _rebase(catalog["captures"][name], str(shared_data_root())) for name in SOURCES}
+    (tmp / "catalog.yaml").write_text(yaml.safe_dump({"captures": sources}, sort_keys=False, allow_unicode=True))
     pipeline = yaml.safe_load(PIPELINE.read_text())
-    pipeline.update(catalog=str(tmp / "catalog.yaml"), sources=SOURCES)
+    pipeline.update(catalog=str(tmp / "catalog.yaml"), captures=SOURCES)
     (tmp / "raw-decode.yaml").write_text(yaml.safe_dump(pipeline, sort_keys=False))
     work = tmp / "work"
     code = main(["run", str(tmp / "raw-decode.yaml"), "--workdir", str(work), "--no-progress"])

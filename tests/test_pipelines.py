@@ -71,7 +71,7 @@ def _hci_truth(folder, names) -> np.ndarray:
     """−(mean HCI disparity) over each catalog ROI, read from the ground-truth file itself."""
     import yaml
 
-    rois = yaml.safe_load(ROOT_CATALOG.read_text())["sources"]["hci-antinous"]["metadata"]["rois"]
+    rois = yaml.safe_load(ROOT_CATALOG.read_text())["captures"]["hci-antinous"]["metadata"]["rois"]
     gt = read_pfm_rows_top_down(folder / "gt_disp_lowres.pfm")
     return np.array([-gt[y0:y1, x0:x1].mean() for y0, y1, x0, x1 in (rois[str(n)] for n in names)])
 
@@ -91,7 +91,7 @@ def test_hci_antinous_alpha_within_0p1_of_ground_truth(tmp_path, capsys):
 
 
 SMALL_SCENES = """\
-sources:
+captures:
 """ + "".join(f"""  scene-{i}:
     driver: synthetic-scene
     args: {{seed: {i}, views: 9, size: [72, 108],

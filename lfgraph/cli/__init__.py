@@ -12,6 +12,7 @@ import os
 import sys
 import warnings
 
+from lfgraph.config.aliases import ConfigDeprecationWarning
 from lfgraph.config.errors import ConfigErrors
 from lfgraph.hookspecs import CommandContext
 
@@ -39,7 +40,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", ConfigDeprecationWarning)  # once per file position
+            warnings.showwarning = _config_warnings_as_lines(warnings.showwarning)
+            return args.func(args)
     except ConfigErrors as exc:
         for err in exc.errors:
             print(f"error: {err}", file=sys.stderr)
@@ -53,6 +57,19 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+
+
+def _config_warnings_as_lines(show):
+    """``warnings.showwarning`` printing a :class:`ConfigDeprecationWarning` as ``warning: file:line:col …``
+    (as config errors are), and any other warning as ``show`` does."""
+
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ConfigDeprecationWarning):
+            print(f"warning: {message}", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    return showwarning
 
 
 class _PluginsOnce:

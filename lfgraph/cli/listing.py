@@ -22,9 +22,9 @@ def add_parsers(sub, context: CommandContext) -> None:
     plug.set_defaults(func=partial(_cmd_plugins, context=context))
 
     cat = context.add_parser(
-        sub, "catalog", help="list (and check) the sources of a data catalog",
-        description="List the sources of CATALOG: driver, description, templated args and metadata\n"
-                    "keys. Each source's driver and args are checked against the plugins; problems\n"
+        sub, "catalog", help="list (and check) the captures of a data catalog",
+        description="List the captures of CATALOG: driver, description, templated args and metadata\n"
+                    "keys. Each capture's driver and args are checked against the plugins; problems\n"
                     "are reported as file:line:col and give exit code 2.")
     cat.add_argument("catalog", type=Path, nargs="?", default=Path("data-catalog.yaml"),
                      help="data catalog YAML (default: data-catalog.yaml)")
@@ -97,11 +97,11 @@ def _cmd_catalog(args, *, context: CommandContext) -> int:
     catalog_file = args.catalog.resolve()
     cat_doc, catalog = load_catalog(catalog_file, errors)
     if catalog is not None:
-        check_readers(list(catalog.sources), catalog, cat_doc, context.plugins().registry,
+        check_readers(list(catalog.captures), catalog, cat_doc, context.plugins().registry,
                       catalog_file.parent, errors)
     if errors:
         raise ConfigErrors(errors)
-    for name, src in catalog.sources.items():
+    for name, src in catalog.captures.items():
         print(f"{name}: driver {src.driver} — {src.description}")
         print(f"    args: {json.dumps(template_catalog_dir(src.args, catalog_file.parent), default=str)}")
         if src.metadata:

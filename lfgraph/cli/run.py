@@ -47,8 +47,9 @@ def add_parsers(sub, context: CommandContext) -> None:
     run.add_argument("--workers", type=positive_int, default=None, metavar="N",
                      help="number of workers; alone it starts a dask.distributed LocalCluster")
     context.add_switches(run, {"--force": "recompute every node", "--fail-fast": "stop at the first failing node"})
-    run.add_argument("--sources", default=None, metavar="A,B",
-                     help="comma-separated catalog sources (overrides the pipeline's selection)")
+    run.add_argument("--captures", default=None, metavar="A,B",
+                     help="comma-separated captures of the catalog (overrides the pipeline's selection)")
+    run.add_argument("--sources", default=None, help=argparse.SUPPRESS)  # the old name of --captures
     run.add_argument("--workdir", default=None,
                      help="override the pipeline's workdir: a folder, a file:// URL or object storage "
                           "(s3://bucket/prefix, memory://…; endpoint and keys from the AWS_* environment)")
@@ -119,6 +120,18 @@ def _scheduler_of(args) -> tuple[str, Path | None]:
     return scheduler, report_file
 
 
+def _captures_of(args) -> list[str] | None:
+    """``--captures A,B`` as a list (``--sources``, its old name, warns); ``ValueError`` when both are given."""
+    text = args.captures
+    if args.sources is not None:
+        if text is not None:
+            raise ValueError("--sources is the old name of --captures: give only --captures")
+        print("warning: --sources is the old name of --captures; it is read until the next release",
+              file=sys.stderr)
+        text = args.sources
+    return None if text is None else [s.strip() for s in text.split(",") if s.strip()]
+
+
 def _cmd_run(args, *, context: CommandContext) -> int:
     from lfgraph.plan.compile import compile_pipeline
     from lfgraph.run.execute import run_plan
@@ -129,6 +142,7 @@ def _cmd_run(args, *, context: CommandContext) -> int:
 
     try:
         scheduler, report_file = _scheduler_of(args)
+        captures = _captures_of(args)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -138,11 +152,8 @@ def _cmd_run(args, *, context: CommandContext) -> int:
             link = client.dashboard_link
             print(f"dashboard: {link}" if link else "dashboard: the scheduler serves none (bokeh missing there?)",
                   file=sys.stderr, flush=True)
-    sources = None
-    if args.sources is not None:
-        sources = [s.strip() for s in args.sources.split(",") if s.strip()]
     try:
-        plan = compile_pipeline(args.pipeline, context.plugins().registry, sources=sources, workdir=args.workdir)
+        plan = compile_pipeline(args.pipeline, context.plugins().registry, captures=captures, workdir=args.workdir)
     except StoreError as exc:  # --workdir a URL lfgraph cannot run in
         print(f"error: --workdir {exc}\nnothing was run.", file=sys.stderr)
         return 2

@@ -32,23 +32,24 @@ class StageSpec(_Strict):
     plugin: str
     inputs: dict[str, str] = Field(default_factory=dict)
     params: dict[str, Any] = Field(default_factory=dict)
-    per_source: dict[str, dict[str, Any]] = Field(
-        default_factory=dict, description="source name → params that override `params` for that capture")
+    per_capture: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="capture name → params that override `params` for that capture "
+                                          "(old name: per_source)")
     group: str | None = Field(None, description="run once over this group of captures (a group stage)")
     members_of: str | None = Field(None, description="run only for the members of this group")
     persist: StrictBool = Field(
         True, description="false: the output is passed on in memory to the nodes that read it, never written")
 
-    _empty = field_validator("inputs", "params", "per_source", mode="before")(_empty_is_default)
+    _empty = field_validator("inputs", "params", "per_capture", mode="before")(_empty_is_default)
 
 
 class GroupSpec(_Strict):
-    """A named group of catalog sources: exactly one of ``sources``, ``glob``, ``metadata``."""
+    """A named group of captures: exactly one of ``captures``, ``glob``, ``metadata``."""
 
-    sources: list[str] | None = Field(None, description="the members, by name")
-    glob: str | None = Field(None, description="shell pattern over source names (fnmatch, case-sensitive)")
+    captures: list[str] | None = Field(None, description="the members, by name (old name: sources)")
+    glob: str | None = Field(None, description="shell pattern over capture names (fnmatch, case-sensitive)")
     metadata: str | dict[str, Any] | None = Field(
-        None, description="KEY (sources whose metadata KEY is set and truthy) or {KEY: VALUE, ...} (equal)")
+        None, description="KEY (captures whose metadata KEY is set and truthy) or {KEY: VALUE, ...} (equal)")
     kind: str = Field("", description="what the group holds (e.g. checkerboard-poses); group stages check it")
     description: str = ""
 
@@ -57,7 +58,7 @@ class PipelineSpec(_Strict):
     """A pipeline file: catalog, selection, workdir, groups and named stages."""
 
     catalog: str = "data-catalog.yaml"
-    sources: list[str] | None = None
+    captures: list[str] | None = Field(None, description="the catalog's captures to run (old name: sources)")
     workdir: str = "work"
     #: fsspec options of a workdir on object storage (endpoint, region …); never stored or shown
     storage_options: dict[str, Any] = Field(default_factory=dict)
@@ -68,8 +69,8 @@ class PipelineSpec(_Strict):
     _empty = field_validator("groups", mode="before")(_empty_is_default)
 
 
-class SourceSpec(_Strict):
-    """One catalog source (intake v1 shape)."""
+class CaptureSpec(_Strict):
+    """One capture of a catalog (an intake v1 source's shape)."""
 
     description: str = ""
     driver: str
@@ -80,10 +81,13 @@ class SourceSpec(_Strict):
 
 
 class CatalogSpec(_Strict):
-    """A data catalog (intake v1 shape)."""
+    """A data catalog (intake v1's shape, its ``sources:`` called ``captures:``)."""
 
     metadata: dict[str, Any] = Field(default_factory=dict)
-    sources: dict[str, SourceSpec]
+    captures: dict[str, CaptureSpec]
+
+
+SourceSpec = CaptureSpec  # the old name
 
 
 def validate_model(model: type[BaseModel], data: Any, doc: PositionedYaml, base: KeyPath,
@@ -99,7 +103,7 @@ def validate_model(model: type[BaseModel], data: Any, doc: PositionedYaml, base:
     ----------
     only_keys : set, keyword-only, optional
         Report only errors under these top-level keys of ``data`` (and whole-model errors);
-        used for per-source overrides, whose inherited keys are checked on their own.
+        used for per-capture overrides, whose inherited keys are checked on their own.
     """
     try:
         return model.model_validate(data)
@@ -216,7 +220,7 @@ def _short(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-#: Node and source names become path components ``{workdir}/{capture}/{node}.zarr``.
+#: Node and capture names become path components ``{workdir}/{capture}/{node}.zarr``.
 _BAD_NAME_CHARS = re.compile(r"[/\\\x00-\x1f]")
 
 

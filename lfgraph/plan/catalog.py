@@ -1,10 +1,11 @@
-"""The data catalog of a pipeline: loaded and validated, its sources selected, each source's
+"""The data catalog of a pipeline: loaded and validated, its captures selected, each capture's
 reader resolved and its ``args`` validated — every problem appended with its position."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from lfgraph.config.aliases import CATALOG_RENAMES, read_renamed_keys
 from lfgraph.config.errors import ConfigError, ConfigErrors
 from lfgraph.config.models import CatalogSpec, name_problem, template_catalog_dir, validate_model
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
@@ -31,78 +32,80 @@ def load_catalog(catalog_file: Path, errors: list[ConfigError]) -> tuple[Positio
     except ConfigErrors as exc:
         errors.extend(exc.errors)
         return None, None
+    read_renamed_keys(cat_doc, CATALOG_RENAMES, errors)
     catalog = validate_model(CatalogSpec, cat_doc.data, cat_doc, (), errors)
     if catalog is not None:
-        for name in catalog.sources:
+        for name in catalog.captures:
             problem = name_problem(name)
             if problem:
-                errors.append(cat_doc.error(("sources", name), problem))
+                errors.append(cat_doc.error(("captures", name), problem))
     return cat_doc, catalog
 
 
-def select_sources(spec, doc, catalog, override, catalog_file, errors, *, default=None) -> list[str]:
-    """The selected catalog sources, in order, without duplicates.
+def select_captures(spec, doc, catalog, override, catalog_file, errors, *, default=None) -> list[str]:
+    """The selected captures, in order, without duplicates.
 
-    A selection given on the command line (``--sources``) is reported as such, not as a
-    position in the pipeline file. Without either, every catalog source is selected — or, when
-    the pipeline declares groups, ``default``: the members of its groups, in catalog order.
+    A selection given on the command line (``--captures``) is reported as such, not as a
+    position in the pipeline file. Without either, every capture of the catalog is selected — or,
+    when the pipeline declares groups, ``default``: the members of its groups, in catalog order.
     """
     if catalog is None:
         return []
-    if override is None and spec.sources is None:
+    if override is None and spec.captures is None:
         if default is not None:
-            return [s for s in catalog.sources if s in set(default)]
-        return list(catalog.sources)
+            return [s for s in catalog.captures if s in set(default)]
+        return list(catalog.captures)
     out: list[str] = []
     n_errors = len(errors)
-    for i, name in enumerate(override if override is not None else spec.sources):
+    for i, name in enumerate(override if override is not None else spec.captures):
         if name in out:
             if override is None:
-                errors.append(doc.error(("sources", i), f"source {name!r} is listed twice"))
+                errors.append(doc.error(("captures", i), f"capture {name!r} is listed twice"))
             continue
-        if name in catalog.sources:
+        if name in catalog.captures:
             out.append(name)
             continue
-        message = f"no source {name!r} in the catalog{did_you_mean(name, catalog.sources)}"
+        message = f"no capture {name!r} in the catalog{did_you_mean(name, catalog.captures)}"
         if override is not None:
-            errors.append(ConfigError("command line", 0, 0, "--sources",
+            errors.append(ConfigError("command line", 0, 0, "--captures",
                                       f"{message} ({display_path(catalog_file)})"))
         else:
-            errors.append(doc.error(("sources", i), message))
+            errors.append(doc.error(("captures", i), message))
     if not out and len(errors) == n_errors:
         if override is not None:
-            errors.append(ConfigError("command line", 0, 0, "--sources", "no sources selected"))
+            errors.append(ConfigError("command line", 0, 0, "--captures", "no captures selected"))
         else:
-            errors.append(doc.error(("sources",), "no sources selected"))
+            errors.append(doc.error(("captures",), "no captures selected"))
     return out
 
 
-def check_per_source_names(spec, doc, catalog, errors) -> None:
+def check_per_capture_names(spec, doc, catalog, errors) -> None:
+    """Every ``per_capture:`` key of a stage names a capture of the catalog."""
     if catalog is None:
         return
     for name, stage_spec in spec.stages.items():
-        for source in stage_spec.per_source:
-            if source not in catalog.sources:
-                errors.append(doc.error(("stages", name, "per_source", source),
-                                        f"no source {source!r} in the catalog{did_you_mean(source, catalog.sources)}"))
+        for capture in stage_spec.per_capture:
+            if capture not in catalog.captures:
+                errors.append(doc.error(("stages", name, "per_capture", capture), f"no capture {capture!r} in the "
+                                        f"catalog{did_you_mean(capture, catalog.captures)}"))
 
 
 def check_readers(selected, catalog, cat_doc, registry, catalog_dir, errors) -> dict:
-    """Resolve each selected source's driver and validate its templated ``args``.
+    """Resolve each selected capture's driver and validate its templated ``args``.
 
-    Returns ``{source: (reader, params)}`` for the sources that are fine; problems are appended
+    Returns ``{capture: (reader, params)}`` for the captures that are fine; problems are appended
     to ``errors``, located in the catalog file.
     """
     out = {}
     for name in selected:
-        source = catalog.sources[name]
-        path = ("sources", name)
+        entry = catalog.captures[name]
+        path = ("captures", name)
         try:
-            cls = registry.reader(source.driver)
+            cls = registry.reader(entry.driver)
         except KeyError as exc:
             errors.append(cat_doc.error(path + ("driver",), exc.args[0]))
             continue
-        args = template_catalog_dir(source.args, catalog_dir)
+        args = template_catalog_dir(entry.args, catalog_dir)
         params = validate_model(cls.Params, args, cat_doc, path + ("args",), errors)
         if params is None:
             continue
@@ -118,6 +121,10 @@ def check_metadata_values(selected, catalog, cat_doc, errors) -> None:
     """Capture metadata enters cache keys: only JSON values (a YAML date, say, is refused)."""
     for name in selected:
         try:
-            json_value(catalog.sources[name].metadata, path=("sources", name, "metadata"))
+            json_value(catalog.captures[name].metadata, path=("captures", name, "metadata"))
         except FingerprintError as exc:
             errors.append(cat_doc.error(exc.path, exc.message))
+
+
+select_sources = select_captures  # the old names
+check_per_source_names = check_per_capture_names

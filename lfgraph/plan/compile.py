@@ -1,24 +1,26 @@
 """Pipeline + catalog + registry → a plan of (capture × stage) nodes in topological order.
 
 Every problem is collected with its ``file:line:col`` and key path before failing, with a
-did-you-mean for unknown plugins, stages, inputs, params and sources.
+did-you-mean for unknown plugins, stages, inputs, params and captures.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import graphlib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from lfgraph.config.aliases import PIPELINE_RENAMES, ConfigDeprecationWarning, read_renamed_keys
 from lfgraph.config.errors import ConfigError, ConfigErrors
 from lfgraph.config.models import SOURCE_NODE, PipelineSpec, StageSpec, name_problem, validate_model
 from lfgraph.config.yamlpos import PositionedYaml, load_yaml
 from lfgraph.core.errors import did_you_mean
 from lfgraph.core.objectpath import as_path
 from lfgraph.core.fingerprint import FingerprintError, named_paths, node_fingerprint, select_metadata, size_problem
-from lfgraph.plan.catalog import (check_metadata_values, check_per_source_names, check_readers, display_path,
-                                  load_catalog, select_sources)
+from lfgraph.plan.catalog import (check_metadata_values, check_per_capture_names, check_readers, display_path,
+                                  load_catalog, select_captures)
 from lfgraph.plan.codeid import code_identity
 from lfgraph.plan.groups import GroupLayout, group_key, layout_groups, members_fingerprint, resolve_members
 from lfgraph.plugins.metadata import declared_view
@@ -95,7 +97,8 @@ def _spec_workdir(spec: PipelineSpec, doc, base: Path, errors: list[ConfigError]
 
 
 def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
-                     sources: list[str] | None = None, workdir: str | Path | None = None) -> Plan:
+                     captures: list[str] | None = None, workdir: str | Path | None = None,
+                     sources: list[str] | None = None) -> Plan:
     """Load, validate and compile a pipeline file.
 
     Parameters
@@ -104,19 +107,26 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
         The pipeline YAML.
     registry : Registry
         Stages and readers from the loaded plugins.
-    sources : list of str, keyword-only, optional
-        Override the pipeline's source selection.
+    captures : list of str, keyword-only, optional
+        Override the pipeline's selection of captures.
     workdir : path, keyword-only, optional
         Override the pipeline's workdir.
+    sources : list of str, keyword-only, optional
+        The old name of ``captures`` (a ``ConfigDeprecationWarning``; it goes in the next release).
 
     Raises
     ------
     ConfigErrors
         With every problem found, each located in its file.
     """
+    if sources is not None:
+        warnings.warn("compile_pipeline(sources=...) is the old name of captures=...; it goes in the next release",
+                      ConfigDeprecationWarning, stacklevel=2)
+        captures = sources if captures is None else captures
     pipeline_file = Path(pipeline_file)
     doc = load_yaml(pipeline_file, display=display_path(pipeline_file))
     errors: list[ConfigError] = []
+    read_renamed_keys(doc, PIPELINE_RENAMES, errors)
     spec = validate_model(PipelineSpec, doc.data, doc, (), errors)
     if spec is None:
         raise ConfigErrors(errors)
@@ -131,10 +141,10 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
     stages = _check_stages(spec, doc, registry, errors)
     order = _toposort(spec, doc, errors)
     members = resolve_members(spec, doc, catalog, errors)
-    selected = select_sources(spec, doc, catalog, sources, catalog_file, errors,
+    selected = select_captures(spec, doc, catalog, captures, catalog_file, errors,
                                default=_union(members) if spec.groups else None)
     readers = check_readers(selected, catalog, cat_doc, registry, catalog_file.parent, errors)
-    check_per_source_names(spec, doc, catalog, errors)
+    check_per_capture_names(spec, doc, catalog, errors)
     check_metadata_values(selected, catalog, cat_doc, errors)
     layout = layout_groups(spec, doc, {n: v[0] for n, v in stages.items()}, order, members, selected, errors)
     _check_persist(spec, doc, errors)
@@ -147,7 +157,7 @@ def compile_pipeline(pipeline_file: str | Path, registry: Registry, *,
                 distributions={cls: dist for known in registry.providers.values() for dist, _, cls in known})
     consumed = {up for s in spec.stages.values() for up in s.inputs.values()}
     plan.sinks = [n for n in order if n != SOURCE_NODE and n not in consumed]
-    metadata = {c: catalog.sources[c].metadata for c in selected}
+    metadata = {c: catalog.captures[c].metadata for c in selected}
     for node in order:
         if layout.is_group_node(node):
             _plan_group_node(plan, node, stages, spec, metadata, catalog_file.parent)
@@ -198,7 +208,7 @@ def _union(members: dict[str, list[str]]) -> list[str]:
 
 def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
                   errors: list[ConfigError]) -> dict[str, tuple[Stage, Params, dict[str, Params]]]:
-    """Validate every stage: plugin, params, per-source param overrides and inputs."""
+    """Validate every stage: plugin, params, per-capture param overrides and inputs."""
     out = {}
     if SOURCE_NODE in spec.stages:
         errors.append(doc.error(("stages", SOURCE_NODE), f"{SOURCE_NODE!r} is reserved for the capture's reader"))
@@ -220,11 +230,11 @@ def _check_stages(spec: PipelineSpec, doc: PositionedYaml, registry: Registry,
             continue
         params = validate_model(cls.Params, stage_spec.params, doc, path + ("params",), errors)
         overrides = {}
-        for source, extra in stage_spec.per_source.items():
+        for capture, extra in stage_spec.per_capture.items():
             merged = {**stage_spec.params, **extra}
             # inherited keys were checked with `params`: report only what this override sets
-            overrides[source] = validate_model(cls.Params, merged, doc, path + ("per_source", source), errors,
-                                               only_keys=set(extra))
+            overrides[capture] = validate_model(cls.Params, merged, doc, path + ("per_capture", capture), errors,
+                                                only_keys=set(extra))
         _check_inputs(name, stage_spec, stage, spec, doc, errors)
         if params is not None and None not in overrides.values():
             out[name] = (stage, params, overrides)

@@ -1,6 +1,6 @@
 """Groups of captures: membership, the checks of group stages, and which captures each node covers.
 
-A pipeline's ``groups:`` names sets of catalog sources — an explicit list, a glob over source
+A pipeline's ``groups:`` names sets of captures — an explicit list, a glob over capture
 names, or a catalog metadata key. A stage with ``group: NAME`` runs once over that group and
 sees, for each input fed by a per-capture node, every member's dataset; its store lives at
 ``{workdir}/_groups/{group}/{node}.zarr``. A stage with ``members_of: NAME`` runs per capture for
@@ -22,7 +22,7 @@ from lfgraph.core.fingerprint import canonical_json
 from lfgraph.core.errors import did_you_mean
 
 GROUPS_DIR = "_groups"
-SELECTORS = ("sources", "glob", "metadata")
+SELECTORS = ("captures", "glob", "metadata")
 
 
 def group_key(group: str) -> str:
@@ -50,8 +50,8 @@ class GroupLayout:
 
 
 def describe_selector(spec: GroupSpec) -> str:
-    if spec.sources is not None:
-        return f"sources {spec.sources}"
+    if spec.captures is not None:
+        return f"captures {spec.captures}"
     if spec.glob is not None:
         return f"glob {spec.glob!r}"
     return f"metadata {spec.metadata!r}"
@@ -59,9 +59,9 @@ def describe_selector(spec: GroupSpec) -> str:
 
 def resolve_members(spec: PipelineSpec, doc: PositionedYaml, catalog: CatalogSpec | None,
                     errors: list[ConfigError]) -> dict[str, list[str]]:
-    """Each group's members over the whole catalog (list order for ``sources``, else catalog order).
+    """Each group's members over the whole catalog (list order for ``captures``, else catalog order).
 
-    Problems (a selector missing or doubled, an unknown source, a bad name) are appended to
+    Problems (a selector missing or doubled, an unknown capture, a bad name) are appended to
     ``errors``, located at the group.
     """
     out: dict[str, list[str]] = {}
@@ -77,20 +77,20 @@ def resolve_members(spec: PipelineSpec, doc: PositionedYaml, catalog: CatalogSpe
             errors.append(doc.error(path, f"a group needs exactly one of {', '.join(SELECTORS)}"
                                           f" (got {', '.join(chosen) or 'none'})"))
             continue
-        if group.sources is not None:
+        if group.captures is not None:
             members = []
-            for i, source in enumerate(group.sources):
-                if source not in catalog.sources:
-                    errors.append(doc.error(path + ("sources", i), f"no source {source!r} in the catalog"
-                                                                   f"{did_you_mean(source, catalog.sources)}"))
-                elif source in members:
-                    errors.append(doc.error(path + ("sources", i), f"source {source!r} is listed twice"))
+            for i, capture in enumerate(group.captures):
+                if capture not in catalog.captures:
+                    errors.append(doc.error(path + ("captures", i), f"no capture {capture!r} in the catalog"
+                                                                    f"{did_you_mean(capture, catalog.captures)}"))
+                elif capture in members:
+                    errors.append(doc.error(path + ("captures", i), f"capture {capture!r} is listed twice"))
                 else:
-                    members.append(source)
+                    members.append(capture)
         elif group.glob is not None:
-            members = [s for s in catalog.sources if fnmatch.fnmatchcase(s, group.glob)]
+            members = [s for s in catalog.captures if fnmatch.fnmatchcase(s, group.glob)]
         else:
-            members = [s for s, src in catalog.sources.items() if _metadata_matches(src.metadata, group.metadata)]
+            members = [s for s, src in catalog.captures.items() if _metadata_matches(src.metadata, group.metadata)]
         out[name] = members
     return out
 
@@ -128,7 +128,7 @@ def layout_groups(spec: PipelineSpec, doc: PositionedYaml, stages: dict, order: 
         layout.members[name] = [m for m in members[name] if m in chosen]
         if not layout.members[name]:
             matched = f" (it matches {', '.join(members[name])}, none selected)" if members[name] else \
-                " (it matches no catalog source)"
+                " (it matches no capture of the catalog)"
             errors.append(doc.error(("groups", name), f"group {name!r} is empty{matched}"))
     for node, stage_spec in spec.stages.items():
         _check_stage_groups(node, stage_spec, stages.get(node), spec, doc, layout, errors)
@@ -178,8 +178,8 @@ def _check_stage_groups(node, stage_spec, stage, spec, doc, layout, errors) -> N
     if 0 < n < stage.min_members:
         errors.append(doc.error(path + ("group",), f"stage {stage.id!r} needs at least {stage.min_members} "
                                                    f"captures; group {group!r} has {n}"))
-    if stage_spec.per_source:
-        errors.append(doc.error(path + ("per_source",), "a group stage runs once: per_source does not apply"))
+    if stage_spec.per_capture:
+        errors.append(doc.error(path + ("per_capture",), "a group stage runs once: per_capture does not apply"))
 
 
 def _scope_node(node, spec, doc, layout, errors) -> None:

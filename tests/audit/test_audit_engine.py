@@ -64,7 +64,7 @@ def registry():
 
 
 def _write_catalog(proj: Path, seeds=(0, 1)) -> None:
-    text = "sources:\n" + "".join(SCENE.format(name=n, seed=s) for n, s in zip(CAPTURES, seeds))
+    text = "captures:\n" + "".join(SCENE.format(name=n, seed=s) for n, s in zip(CAPTURES, seeds))
     (proj / "catalog.yaml").write_text(text)
 
 

@@ -53,7 +53,7 @@ stages:
     inputs: {raw: source, grid: grid}
     params: {contact_sheet: false}
 """
-CATALOG = ("sources:\n  cap:\n    driver: lytro-lfr\n"
+CATALOG = ("captures:\n  cap:\n    driver: lytro-lfr\n"
            "    args: {path: '{{ CATALOG_DIR }}/capture.LFR', white_images: '{{ CATALOG_DIR }}/whiteimages'}\n")
 NODES = ("source", "grid", "decode")
 

@@ -27,7 +27,7 @@ SHARED_PREFIX = "{{ CATALOG_DIR }}/../shared/data"
 
 
 def _source(name: str) -> tuple[dict, dict]:
-    src = CATALOG["sources"][name]
+    src = CATALOG["captures"][name]
     root = str(shared_data_root())
     args = {k: v.replace(SHARED_PREFIX, root) if isinstance(v, str) else v for k, v in src["args"].items()}
     return args, src.get("metadata", {})
@@ -35,7 +35,7 @@ def _source(name: str) -> tuple[dict, dict]:
 
 def _params(pipeline: str, node: str, capture: str) -> dict:
     stage = yaml.safe_load((ROOT / "pipelines" / pipeline).read_text())["stages"][node]
-    return {**stage.get("params", {}), **stage.get("per_source", {}).get(capture, {})}
+    return {**stage.get("params", {}), **stage.get("per_capture", {}).get(capture, {})}
 
 
 @pytest.mark.parametrize("capture", ["f01-tao-img3", "f01-tao-img4"])

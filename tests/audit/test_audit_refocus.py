@@ -32,6 +32,7 @@ from lfgraph_plugins.refocus.grid import PAPER_ALPHA
 from lfgraph.testing import shared_data
 from lfgraph_plugins.alpha_search.stage import AlphaSearch
 from lfgraph_plugins.readers.pfm import read_pfm
+from lfgraph_plugins.refocus.reference import shift_and_sum
 from lfgraph_plugins.refocus.shift_sum import focal_stack
 from lfgraph_plugins.synthetic_scene.stage import SyntheticScene
 
@@ -50,8 +51,8 @@ def test_hci_catalog_rois_have_near_constant_ground_truth_and_span_both_layers()
     folder = shared_data("hci4d_antinous")
     gt = read_pfm(folder / "gt_disp_lowres.pfm")  # top-down rows (the reader's kernel)
     pipe = _pipeline("hci-antinous.yaml")
-    assert pipe["sources"] == ["hci-antinous"]
-    rois = CATALOG["sources"]["hci-antinous"]["metadata"]["rois"]
+    assert pipe["captures"] == ["hci-antinous"]
+    rois = CATALOG["captures"]["hci-antinous"]["metadata"]["rois"]
     search = pipe["stages"]["search"]
     assert "rois" not in search.get("params", {}), "the pipeline uses the catalog ROIs"
     grid = AlphaRange(**search["params"]["alpha"]).values()
@@ -89,8 +90,8 @@ def test_catalog_scenes_with_the_shipped_scene_batch_search_are_within_0p05():
     pipe = _pipeline("scene-batch.yaml")
     params = pipe["stages"]["search"].get("params", {})
     errors = {}
-    for name in pipe["sources"]:
-        src = CATALOG["sources"][name]
+    for name in pipe["captures"]:
+        src = CATALOG["captures"][name]
         assert src["driver"] == "synthetic-scene"
         out = _search(_scene(src.get("args", {}), name), params, name)
         # the truth is the scene's own parameters (the α each object is rendered at, as the
@@ -134,20 +135,6 @@ def _textured_lf(seed=0) -> np.ndarray:
     return lf
 
 
-def _cv2_loop(lf, alphas, u, v):
-    """The issue's baseline: warp every view (bilinear, BORDER_REPLICATE) and sum, slice by slice."""
-    nu, nv, ny, nx, nc = lf.shape
-    out = np.empty((len(alphas), ny, nx, nc), np.float32)
-    for k, a in enumerate(alphas):
-        acc = np.zeros((ny, nx, nc), np.float32)
-        for i in range(nu):
-            for j in range(nv):
-                m = np.array([[1, 0, -a * v[j]], [0, 1, -a * u[i]]], np.float64)
-                acc += cv2.warpAffine(lf[i, j], m, (nx, ny), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        out[k] = acc / (nu * nv)
-    return out
-
-
 def test_focal_stack_matches_the_cv2_loop_and_stays_within_memory():
     """Memory and agreement only: speed is measured by benchmarks/bench_focal_stack.py, not here."""
     lf = _textured_lf()
@@ -160,5 +147,5 @@ def test_focal_stack_matches_the_cv2_loop_and_stays_within_memory():
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert peak <= lf.nbytes, f"focal_stack allocated {peak / lf.nbytes:.2f}× the light field"
-    ref = _cv2_loop(lf, alphas, u, v)
+    ref = shift_and_sum(lf, alphas, u, v)  # the issue's baseline: cv2.warpAffine of every view, summed
     assert np.abs(stack - ref).max() < 1e-4  # the same stack

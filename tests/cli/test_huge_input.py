@@ -32,7 +32,7 @@ def test_decode_refuses_a_100_gib_container_naming_it_and_the_bound(tmp_path, ca
 
 def test_run_fails_the_capture_at_once_naming_the_file_and_the_readers_bound(tmp_path, capsys):
     dng = _sparse(tmp_path / "huge.dng")
-    (tmp_path / "catalog.yaml").write_text("sources:\n  huge:\n    driver: rawpy\n    args: {path: huge.dng}\n")
+    (tmp_path / "catalog.yaml").write_text("captures:\n  huge:\n    driver: rawpy\n    args: {path: huge.dng}\n")
     (tmp_path / "pipeline.yaml").write_text("catalog: catalog.yaml\nworkdir: work\nstages:\n"
                                             "  grid:\n    plugin: lenslet-grid\n    inputs: {raw: source}\n")
     message = (f"{dng}: 100 GiB, larger than the {Reader.max_file_bytes / 1024**3:g} GiB reader 'rawpy' accepts "

@@ -13,138 +13,13 @@ from pathlib import Path
 
 import pytest
 
+from lfgraph.testing.toyplugins import TOY_CATALOG, TOY_PLUGIN, install_distribution
+
 
 def pytest_configure(config):
     # zarr warns on every consolidated write (not yet in the v3 spec); lfgraph.store.stores silences it
     # for the CLI, pytest resets that filter per test
     config.addinivalue_line("filterwarnings", "ignore:Consolidated metadata:UserWarning")
-
-TOY_PLUGIN = textwrap.dedent('''
-    """toyplug: a third-party lfgraph plugin used by the engine tests."""
-    import os
-
-    import numpy as np
-    import xarray as xr
-
-    from lfgraph import Params, Reader, Stage, hookimpl
-    from lfgraph.model import make_light_field
-
-    EVENT_DEADLINE = 120.0  # seconds; only a hang ever reaches it
-
-
-    class RampParams(Params):
-        seed: int = 0
-        views: int = 3
-        size: list[int] = [8, 10]
-        fail: bool = False
-        set_event: str = ""  # set this dask.distributed Event on starting
-        wait_event: str = ""  # then wait for this one (the deadline only bounds a hang)
-        crash: bool = False  # kill the dask.distributed worker process running it
-
-
-    class Ramp(Reader):
-        id = "toy-ramp"
-        version = "1"
-        description = "a seeded random light field"
-        Params = RampParams
-
-        def run(self, inputs, params, ctx):
-            if params.fail:
-                raise ValueError(f"capture {ctx.capture}: told to fail")
-            if params.set_event:
-                from distributed import Event
-
-                Event(params.set_event).set()
-            if params.wait_event:
-                from distributed import Event
-
-                if not Event(params.wait_event).wait(timeout=EVENT_DEADLINE):
-                    raise TimeoutError(f"capture {ctx.capture}: event {params.wait_event!r} never set")
-            if params.crash:
-                from distributed import get_worker
-
-                get_worker()  # raises ValueError outside a worker: never kill the test process
-                os._exit(3)
-            rng = np.random.default_rng(params.seed)
-            n = params.views
-            return make_light_field(rng.random((n, n, *params.size, 1)), attrs={"seed": params.seed})
-
-
-    class ScaleParams(Params):
-        factor: float = 2.0
-
-
-    class Scale(Stage):
-        id = "toy-scale"
-        version = "1"
-        description = "multiply the light field"
-        Params = ScaleParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            ds = inputs["lf"].copy()
-            ds["lf"] = ds["lf"] * np.float32(params.factor)
-            return ds
-
-
-    class Mean(Stage):
-        id = "toy-mean"
-        version = "1"
-        description = "mean over views, optionally plus a second input"
-        inputs = ("lf",)
-        optional_inputs = ("other",)
-
-        def run(self, inputs, params, ctx):
-            out = inputs["lf"]["lf"].mean(("u", "v"))
-            if "other" in inputs:
-                out = out + inputs["other"]["lf"].mean(("u", "v"))
-            return xr.Dataset({"image": out})
-
-        def summarize(self, ds, ctx):
-            return [f"mean {float(ds['image'].mean()):.6f}"]
-
-
-    class NoteParams(Params):
-        text: str = "v1"
-        fail: bool = False
-
-
-    class Note(Stage):
-        id = "toy-note"
-        version = "1"
-        description = "write a side file, then optionally fail"
-        Params = NoteParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            ctx.artifact("note.txt").write_text(params.text)
-            if params.fail:
-                raise ValueError(f"{ctx.capture}: note told to fail after writing its file")
-            return xr.Dataset({"n": ("k", np.array([len(params.text)], dtype=np.int32))})
-
-
-    @hookimpl
-    def lfgraph_register_readers(register):
-        register(Ramp)
-
-
-    @hookimpl
-    def lfgraph_register_stages(register):
-        register(Scale)
-        register(Mean)
-        register(Note)
-''')
-
-
-def install_distribution(root: Path, name: str, entry_points: dict[str, str], modules: dict[str, str]) -> None:
-    """Write a minimal installed distribution (dist-info + modules) under ``root``."""
-    info = root / f"{name}-0.1.dist-info"
-    info.mkdir(parents=True)
-    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
-    eps = "\n".join(f"{k} = {v}" for k, v in entry_points.items())
-    (info / "entry_points.txt").write_text(f"[lfgraph]\n{eps}\n")
-    for mod, src in modules.items():
-        (root / f"{mod}.py").write_text(src)
 
 
 @pytest.fixture
@@ -166,6 +41,18 @@ def toy_plugin(tmp_path, monkeypatch):
 
 
 @pytest.fixture
+def registry(toy_plugin):
+    """The registry of every installed plugin, the toy one included (load warnings silenced)."""
+    import warnings
+
+    from lfgraph.plugins.loading import load_plugins
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_plugins().registry
+
+
+@pytest.fixture
 def install_plugin(toy_plugin):
     """``install_plugin(dist_name, {entry_point: module}, {module: source})`` beside the toy plugin."""
 
@@ -176,29 +63,11 @@ def install_plugin(toy_plugin):
     return install
 
 
-CATALOG = """\
-sources:
-  cap-a:
-    description: first
-    driver: toy-ramp
-    args: {seed: 1}
-  cap-b:
-    driver: toy-ramp
-    args: {seed: 2}
-  cap-c:
-    driver: toy-ramp
-    args: {seed: 3}
-  cap-d:
-    driver: toy-ramp
-    args: {seed: 4}
-  cap-bad:
-    driver: toy-ramp
-    args: {seed: 5, fail: true}
-"""
+CATALOG = TOY_CATALOG
 
 PIPELINE = """\
 catalog: catalog.yaml
-sources: [cap-a, cap-b, cap-c, cap-d]
+captures: [cap-a, cap-b, cap-c, cap-d]
 workdir: work
 stages:
   scaled:
@@ -212,13 +81,24 @@ stages:
 
 
 @pytest.fixture
-def toy_project(tmp_path, toy_plugin):
+def write_project(tmp_path, toy_plugin):
+    """``write_project(catalog, pipeline)``: the folder ``proj`` holding ``catalog.yaml`` and
+    ``pipeline.yaml`` with these texts (by default the toy project's), the toy plugin installed."""
+
+    def write(catalog: str = CATALOG, pipeline: str = PIPELINE) -> Path:
+        proj = tmp_path / "proj"
+        proj.mkdir()
+        (proj / "catalog.yaml").write_text(catalog)
+        (proj / "pipeline.yaml").write_text(pipeline)
+        return proj
+
+    return write
+
+
+@pytest.fixture
+def toy_project(write_project):
     """A folder with a catalog and a pipeline over the toy plugin."""
-    proj = tmp_path / "proj"
-    proj.mkdir()
-    (proj / "catalog.yaml").write_text(CATALOG)
-    (proj / "pipeline.yaml").write_text(PIPELINE)
-    return proj
+    return write_project()
 
 
 @pytest.fixture

@@ -75,7 +75,7 @@ def build_documents(captures: list[Capture], registry, *, white: Path | None, op
     except KeyError as exc:
         raise DecodeError(f"{exc.args[0]}: no installed plugin provides the '{RECIPE}' recipe "
                           f"(lfgraph plugins lists them)") from None
-    sources, stage_sets = {}, {}
+    entries, stage_sets = {}, {}
     for cap in captures:
         cls = registry.reader(cap.reader)
         try:
@@ -85,7 +85,7 @@ def build_documents(captures: list[Capture], registry, *, white: Path | None, op
         entry = {"description": f"{cap.path} (lfgraph decode)", "driver": cap.reader, "args": args}
         if rois:
             entry["metadata"] = {"rois": rois}
-        sources[cap.name] = entry
+        entries[cap.name] = entry
         try:
             stages = recipe.stages(source_outputs=dict(cls.outputs), options=options)
         except ValueError as exc:
@@ -96,7 +96,7 @@ def build_documents(captures: list[Capture], registry, *, white: Path | None, op
         raise DecodeError(f"these captures need different pipelines (raw and decoded): {groups}; decode them separately")
     stages = json.loads(next(iter(stage_sets)))
     pipeline = {"catalog": CATALOG_NAME, "workdir": ".", "stages": stages}
-    return {"sources": sources}, pipeline
+    return {"captures": entries}, pipeline
 
 
 def _dump(doc: dict, header: str) -> str:

@@ -204,8 +204,9 @@ def decoded_before(out: Path) -> dict[str, str]:
             doc = json.loads(record.read_text(encoding="utf-8"))
             recorded = {str(k): str(v) for k, v in doc.items()} if isinstance(doc, dict) else {}
         elif (out / CATALOG_NAME).is_file():
-            sources = (yaml.safe_load((out / CATALOG_NAME).read_text(encoding="utf-8")) or {}).get("sources") or {}
-            recorded = {str(n): str(s["args"]["path"]) for n, s in sources.items()
+            catalog = yaml.safe_load((out / CATALOG_NAME).read_text(encoding="utf-8")) or {}
+            entries = catalog.get("captures") or catalog.get("sources") or {}  # an older lfgraph's key
+            recorded = {str(n): str(s["args"]["path"]) for n, s in entries.items()
                         if isinstance(s, dict) and isinstance(s.get("args"), dict) and "path" in s["args"]}
         folders = [d.name for d in out.iterdir() if d.is_dir() and not d.name.startswith((".", "_"))] \
             if out.is_dir() else []

@@ -21,7 +21,7 @@ def test_inspect_of_a_non_store_fails(tmp_path, capsys):
     assert "not a zarr store" in capsys.readouterr().err
 
 
-def test_catalog_lists_sources_with_templated_paths(toy_project, capsys):
+def test_catalog_lists_captures_with_templated_paths(toy_project, capsys):
     cat = toy_project / "catalog.yaml"
     cat.write_text(cat.read_text() + "  cap-file:\n    driver: toy-ramp\n    description: d\n"
                    "    args: {seed: 9}\n    metadata: {rois: {a: [0, 1, 0, 1]}}\n")

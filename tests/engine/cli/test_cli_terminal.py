@@ -62,7 +62,7 @@ DESCRIBES = {
     "run": "one Dask graph over all selected captures",
     "validate": "without running anything",
     "plugins": "entry-point group 'lfgraph'",
-    "catalog": "List the sources of CATALOG",
+    "catalog": "List the captures of CATALOG",
     "inspect": "Describe an lfgraph zarr store",
 }
 

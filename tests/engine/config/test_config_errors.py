@@ -1,20 +1,11 @@
 """Every config problem is reported with file:line:col, the key path and a did-you-mean."""
 
-import warnings
 
 import pytest
 
 from lfgraph.cli import main
 from lfgraph.plan.compile import compile_pipeline
 from lfgraph.config.errors import ConfigErrors
-from lfgraph.plugins.loading import load_plugins
-
-
-@pytest.fixture
-def registry(toy_plugin):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
 
 
 def compile_text(proj, text, registry):
@@ -47,18 +38,18 @@ CASES = {
     "missing input": (
         HEAD + "  scaled:\n    plugin: toy-scale\n",
         r"bad.yaml:4:3 stages.scaled: stage 'toy-scale' needs input 'lf'"),
-    "per-source override of an unknown source": (
-        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source: {cap-z: {factor: 2}}\n",
-        r"bad.yaml:7:18 stages.scaled.per_source.cap-z: no source 'cap-z' in the catalog; did you mean 'cap-[a-d]'\?"),
-    "per-source override with a bad param": (
-        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source: {cap-a: {factr: 2}}\n",
-        r"bad.yaml:7:26 stages.scaled.per_source.cap-a.factr: unknown key 'factr'; did you mean 'factor'\?"),
+    "per-capture override of an unknown capture": (
+        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_capture: {cap-z: {factor: 2}}\n",
+        r"bad.yaml:7:19 stages.scaled.per_capture.cap-z: no capture 'cap-z' in the catalog; did you mean 'cap-[a-d]'\?"),
+    "per-capture override with a bad param": (
+        HEAD + "  scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_capture: {cap-a: {factr: 2}}\n",
+        r"bad.yaml:7:27 stages.scaled.per_capture.cap-a.factr: unknown key 'factr'; did you mean 'factor'\?"),
     "unknown top-level key": (
         "catalog: catalog.yaml\nworkdirr: w\nstages: {}\n",
         r"bad.yaml:2:1 workdirr: unknown key 'workdirr'; did you mean 'workdir'\?"),
-    "unknown source": (
-        "catalog: catalog.yaml\nsources: [cap-a, cap-x]\nstages: {}\n",
-        r"bad.yaml:2:18 sources\[1\]: no source 'cap-x' in the catalog; did you mean 'cap-[a-d]'\?"),
+    "unknown capture": (
+        "catalog: catalog.yaml\ncaptures: [cap-a, cap-x]\nstages: {}\n",
+        r"bad.yaml:2:19 captures\[1\]: no capture 'cap-x' in the catalog; did you mean 'cap-[a-d]'\?"),
     "bad yaml": (
         "catalog: catalog.yaml\nstages: {a: [1, 2}\n",
         r"bad.yaml:2:18 invalid YAML"),
@@ -90,11 +81,11 @@ def test_all_errors_are_collected(toy_project, registry):
 
 
 def test_bad_catalog_driver_points_into_the_catalog(toy_project, registry):
-    (toy_project / "catalog.yaml").write_text("sources:\n  x:\n    driver: toy-rmap\n    args: {sed: 1}\n")
+    (toy_project / "catalog.yaml").write_text("captures:\n  x:\n    driver: toy-rmap\n    args: {sed: 1}\n")
     with pytest.raises(ConfigErrors) as info:
         compile_text(toy_project, "catalog: catalog.yaml\nstages: {}\n", registry)
     text = str(info.value)
-    assert "catalog.yaml:3:5 sources.x.driver: unknown driver 'toy-rmap'; did you mean 'toy-ramp'?" in text
+    assert "catalog.yaml:3:5 captures.x.driver: unknown driver 'toy-rmap'; did you mean 'toy-ramp'?" in text
 
 
 def test_validate_command_exit_codes(toy_project, capsys):
@@ -109,9 +100,9 @@ def test_validate_command_exit_codes(toy_project, capsys):
 
 MORE_CASES = {
     "key paths keep capitalised names": (
-        HEAD + "  Scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_source:\n"
+        HEAD + "  Scaled:\n    plugin: toy-scale\n    inputs: {lf: source}\n    per_capture:\n"
                "      cap-a: {factor: x}\n",
-        r"bad.yaml:8:15 stages.Scaled.per_source.cap-a.factor: Input should be a valid number"),
+        r"bad.yaml:8:15 stages.Scaled.per_capture.cap-a.factor: Input should be a valid number"),
     "nested unknown key gets a did-you-mean": (
         HEAD + "  s:\n    plugin: toy-scale\n    inputs: {lf: source}\n    params: {factro: 2}\n",
         r"unknown key 'factro'; did you mean 'factor'\?"),
@@ -121,9 +112,9 @@ MORE_CASES = {
     "hidden node name": (
         HEAD + "  .hidden:\n    plugin: toy-scale\n    inputs: {lf: source}\n",
         r"must not start with '.'"),
-    "source listed twice": (
-        "catalog: catalog.yaml\nsources: [cap-a, cap-a]\nstages: {}\n",
-        r"bad.yaml:2:18 sources\[1\]: source 'cap-a' is listed twice"),
+    "capture listed twice": (
+        "catalog: catalog.yaml\ncaptures: [cap-a, cap-a]\nstages: {}\n",
+        r"bad.yaml:2:19 captures\[1\]: capture 'cap-a' is listed twice"),
     "recursive alias": (
         "catalog: catalog.yaml\nstages: &s {a: *s}\n",
         r"bad.yaml:\d+:\d+ recursive YAML alias"),
@@ -182,16 +173,16 @@ def test_yaml_merge_keys_and_null_sections(toy_project, registry):
 
 
 CATALOG_CASES = {
-    "bad yaml": ("sources:\n  x: {driver: toy-ramp\n", r"catalog.yaml:3:1 invalid YAML"),
-    "unknown driver": ("sources:\n  x:\n    driver: toy-rmap\n",
-                       r"catalog.yaml:3:5 sources.x.driver: unknown driver 'toy-rmap'; did you mean 'toy-ramp'\?"),
-    "bad args": ("sources:\n  x:\n    driver: toy-ramp\n    args: {seed: many, Views: 3}\n",
-                 r"catalog.yaml:4:12 sources.x.args.seed: Input should be a valid integer.*\n"
-                 r".*catalog.yaml:4:24 sources.x.args.Views: unknown key 'Views'; did you mean 'views'\?"),
-    "unknown source key": ("sources:\n  x:\n    driver: toy-ramp\n    argz: {}\n",
-                           r"catalog.yaml:4:5 sources.x.argz: unknown key 'argz'; did you mean 'args'\?"),
-    "source name that is a path": ("sources:\n  a/b:\n    driver: toy-ramp\n",
-                                   r"catalog.yaml:2:3 sources.a/b: name 'a/b' contains a path separator"),
+    "bad yaml": ("captures:\n  x: {driver: toy-ramp\n", r"catalog.yaml:3:1 invalid YAML"),
+    "unknown driver": ("captures:\n  x:\n    driver: toy-rmap\n",
+                       r"catalog.yaml:3:5 captures.x.driver: unknown driver 'toy-rmap'; did you mean 'toy-ramp'\?"),
+    "bad args": ("captures:\n  x:\n    driver: toy-ramp\n    args: {seed: many, Views: 3}\n",
+                 r"catalog.yaml:4:12 captures.x.args.seed: Input should be a valid integer.*\n"
+                 r".*catalog.yaml:4:24 captures.x.args.Views: unknown key 'Views'; did you mean 'views'\?"),
+    "unknown capture key": ("captures:\n  x:\n    driver: toy-ramp\n    argz: {}\n",
+                           r"catalog.yaml:4:5 captures.x.argz: unknown key 'argz'; did you mean 'args'\?"),
+    "capture name that is a path": ("captures:\n  a/b:\n    driver: toy-ramp\n",
+                                   r"catalog.yaml:2:3 captures.a/b: name 'a/b' contains a path separator"),
 }
 
 
@@ -213,15 +204,15 @@ def test_catalog_errors_are_located_in_the_catalog(case, toy_project, registry, 
     assert lines[:-1] and all(line.startswith("error: ") for line in lines[:-1]), out.err
 
 
-def test_sources_on_the_command_line_are_reported_as_such(toy_project, capsys):
-    code = main(["run", str(toy_project / "pipeline.yaml"), "--sources", "cap-a,cap-zz"])
+def test_captures_on_the_command_line_are_reported_as_such(toy_project, capsys):
+    code = main(["run", str(toy_project / "pipeline.yaml"), "--captures", "cap-a,cap-zz"])
     assert code == 2
     err = capsys.readouterr().err
-    assert "error: command line --sources: no source 'cap-zz' in the catalog; did you mean" in err
+    assert "error: command line --captures: no capture 'cap-zz' in the catalog; did you mean" in err
     assert "pipeline.yaml:" not in err
     assert not (toy_project / "work").exists(), "nothing was run"
-    assert main(["run", str(toy_project / "pipeline.yaml"), "--no-progress", "--sources", "cap-a,cap-a,"]) == 0
-    assert "3 computed, 0 reused" in capsys.readouterr().out, "a repeated source runs once"
+    assert main(["run", str(toy_project / "pipeline.yaml"), "--no-progress", "--captures", "cap-a,cap-a,"]) == 0
+    assert "3 computed, 0 reused" in capsys.readouterr().out, "a repeated capture runs once"
 
 
 def test_validate_warns_about_captures_that_will_fail(toy_project, capsys, monkeypatch):

@@ -50,7 +50,7 @@ def lfgraph_register_stages(register):
 
 PIPELINE = """\
 catalog: catalog.yaml
-sources: [cap-a, cap-b]
+captures: [cap-a, cap-b]
 workdir: work
 stages:
   slow:

@@ -38,32 +38,23 @@ KERN_INIT = textwrap.dedent('''
         from kernplug.read.reader import NpyReader
         register(NpyReader)
 ''')
-KERN_SCALE = textwrap.dedent('''
-    from lfgraph import Stage
 
-    class KernScale(Stage):
-        id = "kern-scale"
-        version = "1"
-        inputs = ("lf",)
 
-        def run(self, inputs, params, ctx):
-            from kernplug.kernels.gain import gain
-            ds = inputs["lf"].copy()
-            ds["lf"] = gain(ds["lf"])
-            return ds
-''')
+def stage_module(cls: str, stage_id: str, run_body: str) -> str:
+    """The source of a module with one stage ``cls`` (version 1, input ``lf``) whose ``run`` is ``run_body``."""
+    head = (f"from lfgraph import Stage\n\n\nclass {cls}(Stage):\n    id = {stage_id!r}\n    version = '1'\n"
+            f"    inputs = ('lf',)\n\n    def run(self, inputs, params, ctx):\n")
+    return head + textwrap.indent(textwrap.dedent(run_body), " " * 8)
+
+
+KERN_SCALE = stage_module("KernScale", "kern-scale", """\
+    from kernplug.kernels.gain import gain
+    ds = inputs["lf"].copy()
+    ds["lf"] = gain(ds["lf"])
+    return ds
+""")
 KERN_GAIN = "def gain(x):\n    return x * 2.0\n"
-KERN_OTHER = textwrap.dedent('''
-    from lfgraph import Stage
-
-    class KernOther(Stage):
-        id = "kern-other"
-        version = "1"
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            return inputs["lf"].copy()
-''')
+KERN_OTHER = stage_module("KernOther", "kern-other", 'return inputs["lf"].copy()\n')
 NPY_READER = textwrap.dedent('''
     import numpy as np
     from lfgraph import Params, Reader
@@ -123,7 +114,7 @@ def _touch(path, text):
 
 def test_editing_a_kernel_recomputes_its_stage_and_dependents_only(kernplug, toy_project, tmp_path):
     pipe = toy_project / "pipeline.yaml"
-    pipe.write_text("catalog: catalog.yaml\nsources: [cap-a]\nworkdir: work\nstages:\n"
+    pipe.write_text("catalog: catalog.yaml\ncaptures: [cap-a]\nworkdir: work\nstages:\n"
                     "  k: {plugin: kern-scale, inputs: {lf: source}}\n"
                     "  other: {plugin: kern-other, inputs: {lf: source}}\n"
                     "  mean: {plugin: toy-mean, inputs: {lf: k}}\n")
@@ -176,7 +167,7 @@ def test_a_reader_without_source_files_still_sees_its_input_change(kernplug, toy
     folder.mkdir()
     (folder / "a.txt").write_text("one")
     (toy_project / "catalog.yaml").write_text(
-        f"sources:\n  cap-f:\n    driver: toy-npy\n    args: {{path: {data}, folder: extra}}\n")
+        f"captures:\n  cap-f:\n    driver: toy-npy\n    args: {{path: {data}, folder: extra}}\n")
     pipe = toy_project / "pipeline.yaml"
     pipe.write_text("catalog: catalog.yaml\nworkdir: work\nstages:\n"
                     "  scaled: {plugin: toy-scale, inputs: {lf: source}}\n")
@@ -191,7 +182,7 @@ def test_a_reader_without_source_files_still_sees_its_input_change(kernplug, toy
 
 
 SCENES = """\
-sources:
+captures:
   scene:
     driver: synthetic-scene
     args: {views: 5, size: [40, 60], objects: [{name: near, alpha: 0.6, rect: [8, 32, 6, 26]},
@@ -259,5 +250,5 @@ def test_a_yaml_date_in_capture_metadata_is_a_located_config_error(toy_plugin, t
     with pytest.raises(ConfigErrors) as err:
         compile_pipeline(toy_project / "pipeline.yaml", load_plugins().registry)
     message = str(err.value)
-    assert re.search(r"catalog\.yaml:7:\d+ sources\.cap-a\.metadata\.taken: a date \(datetime\.date\(2024, 5, 1\)\) "
+    assert re.search(r"catalog\.yaml:7:\d+ captures\.cap-a\.metadata\.taken: a date \(datetime\.date\(2024, 5, 1\)\) "
                      r"is not a JSON value \(quote it", message), message

@@ -7,7 +7,6 @@ group result from each capture. The truth is recomputed from the toy reader's se
 
 import re
 import textwrap
-import warnings
 
 import numpy as np
 import pytest
@@ -19,7 +18,6 @@ from lfgraph.config.errors import ConfigErrors
 from lfgraph.run.execute import run_plan
 from lfgraph.run.graph import build_graph
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED
-from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.stores import read_attrs
 
 GROUP_PLUGIN = textwrap.dedent('''
@@ -62,7 +60,7 @@ GROUP_PLUGIN = textwrap.dedent('''
 ''')
 
 CATALOG = """\
-sources:
+captures:
   scene-a: {driver: toy-ramp, args: {seed: 11}, metadata: {role: scene}}
   scene-b: {driver: toy-ramp, args: {seed: 12}, metadata: {role: scene}}
   cal-1: {driver: toy-ramp, args: {seed: 21}}
@@ -98,20 +96,15 @@ def mean_image(seed):
 
 
 @pytest.fixture
-def project(tmp_path, install_plugin):
+def project(write_project, install_plugin):
     install_plugin("groupplug", {"groupplug": "groupplug"}, {"groupplug": GROUP_PLUGIN})
-    proj = tmp_path / "proj"
-    proj.mkdir()
-    (proj / "catalog.yaml").write_text(CATALOG)
-    (proj / "pipeline.yaml").write_text(PIPELINE)
-    return proj
+    return write_project(CATALOG, PIPELINE)
 
 
 @pytest.fixture
-def registry(project):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
+def registry(project, registry):
+    """The registry with the group plugin (installed by ``project`` before the plugins load)."""
+    return registry
 
 
 def statuses(results):
@@ -120,7 +113,7 @@ def statuses(results):
 
 def test_group_node_runs_once_over_its_members_and_feeds_per_capture_nodes(project, registry):
     plan = compile_pipeline(project / "pipeline.yaml", registry)
-    # without `sources:`, the selection is the groups' members ("other" is in no group)
+    # without `captures:`, the selection is the groups' members ("other" is in no group)
     assert plan.captures == ["scene-a", "scene-b", "cal-1", "cal-2", "cal-3"]
     assert plan.groups.members == {"poses": ["cal-1", "cal-2", "cal-3"], "scenes": ["scene-a", "scene-b"]}
     results = run_plan(plan, progress=False)
@@ -193,11 +186,11 @@ def test_validate_lists_groups_and_inspect_shows_the_members(project, capsys, to
 
 
 def test_explicit_list_groups_and_a_command_line_selection(project, registry):
-    text = PIPELINE.replace('{glob: "cal-*", kind: poses}', "{sources: [cal-3, cal-1], kind: poses}")
+    text = PIPELINE.replace('{glob: "cal-*", kind: poses}', "{captures: [cal-3, cal-1], kind: poses}")
     (project / "pipeline.yaml").write_text(text)
     plan = compile_pipeline(project / "pipeline.yaml", registry)
     assert plan.groups.members["poses"] == ["cal-3", "cal-1"]  # the list's order
-    plan = compile_pipeline(project / "pipeline.yaml", registry, sources=["cal-1", "cal-3", "scene-b"])
+    plan = compile_pipeline(project / "pipeline.yaml", registry, captures=["cal-1", "cal-3", "scene-b"])
     assert plan.groups.members["scenes"] == ["scene-b"]
 
 
@@ -211,20 +204,20 @@ CASES = {
         r"bad.yaml:11:5 stages.gather.group: unknown group 'posse'; did you mean 'poses'\? \(groups: poses\)"),
     "empty group": (
         HEAD + "groups:\n  poses: {glob: 'pose-*', kind: poses}\nstages:\n" + MEAN + GATHER.format(group="poses"),
-        r"bad.yaml:4:3 groups.poses: group 'poses' is empty \(it matches no catalog source\)"),
+        r"bad.yaml:4:3 groups.poses: group 'poses' is empty \(it matches no capture of the catalog\)"),
     "wrong kind": (
         HEAD + "groups:\n  poses: {glob: 'cal-*', kind: depth-sweep}\nstages:\n" + MEAN + GATHER.format(group="poses"),
         r"bad.yaml:11:5 stages.gather.group: stage 'toy-gather' runs over groups of kind 'poses'; "
         r"'poses' is a group of kind 'depth-sweep'"),
     "too few members": (
-        HEAD + "groups:\n  poses: {sources: [cal-1], kind: poses}\nstages:\n" + MEAN + GATHER.format(group="poses"),
+        HEAD + "groups:\n  poses: {captures: [cal-1], kind: poses}\nstages:\n" + MEAN + GATHER.format(group="poses"),
         r"bad.yaml:11:5 stages.gather.group: stage 'toy-gather' needs at least 2 captures; group 'poses' has 1"),
     "unknown member": (
-        HEAD + "groups:\n  poses: {sources: [cal-1, cal-22], kind: poses}\nstages:\n" + MEAN + GATHER.format(group="poses"),
-        r"bad.yaml:4:\d+ groups.poses.sources\[1\]: no source 'cal-22' in the catalog; did you mean 'cal-2'\?"),
+        HEAD + "groups:\n  poses: {captures: [cal-1, cal-22], kind: poses}\nstages:\n" + MEAN + GATHER.format(group="poses"),
+        r"bad.yaml:4:\d+ groups.poses.captures\[1\]: no capture 'cal-22' in the catalog; did you mean 'cal-2'\?"),
     "two selectors": (
-        HEAD + "groups:\n  poses: {glob: 'cal-*', sources: [cal-1]}\nstages:\n" + MEAN,
-        r"bad.yaml:4:3 groups.poses: a group needs exactly one of sources, glob, metadata \(got sources, glob\)"),
+        HEAD + "groups:\n  poses: {glob: 'cal-*', captures: [cal-1]}\nstages:\n" + MEAN,
+        r"bad.yaml:4:3 groups.poses: a group needs exactly one of captures, glob, metadata \(got captures, glob\)"),
     "cycle through a group": (
         HEAD + "groups:\n  poses: {glob: 'cal-*', kind: poses}\nstages:\n"
         "  mean:\n    plugin: toy-offset\n    inputs: {image: source, reference: gather}\n" + GATHER.format(group="poses"),

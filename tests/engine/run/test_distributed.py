@@ -11,14 +11,14 @@ def _catalog_text(*, rendezvous: bool) -> str:
     """Six captures; with ``rendezvous`` cap-0 and cap-1 each wait for the other to have started."""
     args = {0: ", set_event: started-0, wait_event: started-1",
             1: ", set_event: started-1, wait_event: started-0"} if rendezvous else {}
-    return "sources:\n" + "".join(
+    return "captures:\n" + "".join(
         f"  cap-{i}:\n    driver: toy-ramp\n    args: {{seed: {i}{args.get(i, '')}}}\n" for i in range(6))
 
 
 def _rendezvous_catalog(proj):
     (proj / "catalog.yaml").write_text(_catalog_text(rendezvous=True))
     (proj / "pipeline.yaml").write_text((proj / "pipeline.yaml").read_text().replace(
-        "sources: [cap-a, cap-b, cap-c, cap-d]\n", ""))
+        "captures: [cap-a, cap-b, cap-c, cap-d]\n", ""))
 
 
 def test_local_cluster_matches_threads_and_uses_both_workers(toy_project, tmp_path, capsys):
@@ -79,7 +79,7 @@ def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys, mon
                                      dashboard_address=None) as cluster:
         code = main(["run", str(toy_project / "pipeline.yaml"), "--no-progress",
                      "--scheduler", cluster.scheduler_address, "--workdir", str(tmp_path / "w"),
-                     "--sources", "cap-a,cap-bad"])
+                     "--captures", "cap-a,cap-bad"])
     out = capsys.readouterr().out
     assert code == 1, out
     assert "3 computed, 0 reused, 1 failed, 2 skipped; 1/2 captures ok" in out

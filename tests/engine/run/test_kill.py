@@ -39,9 +39,9 @@ def _pipeline(proj: Path, started: Path, release: Path) -> Path:
     # only cap-b's step waits (announcing itself first); the other captures flow through
     path = proj / "kill.yaml"
     path.write_text(
-        "catalog: catalog.yaml\nsources: [cap-a, cap-b, cap-c, cap-d]\nworkdir: work\nstages:\n"
+        "catalog: catalog.yaml\ncaptures: [cap-a, cap-b, cap-c, cap-d]\nworkdir: work\nstages:\n"
         "  step:\n    plugin: fault-wait\n    inputs: {lf: source}\n"
-        f"    per_source: {{cap-b: {{started: '{started}', release: '{release}'}}}}\n"
+        f"    per_capture: {{cap-b: {{started: '{started}', release: '{release}'}}}}\n"
         "  mean:\n    plugin: toy-mean\n    inputs: {lf: step}\n")
     return path
 
@@ -84,22 +84,24 @@ def kill_project(toy_project, fault_plugin, tmp_path):
     return toy_project, pipeline, started, release
 
 
-def _reference(proj: Path, pipeline: Path, release: Path, tmp_path: Path) -> Path:
-    """The uninterrupted threads run (in this process: no start-up cost)."""
+def _reference(kill_project, tmp_path: Path) -> Path:
+    """The uninterrupted threads run (in this process: no start-up cost); its start markers are
+    removed and the release taken back, for the run under test."""
     from lfgraph.cli import main
 
+    _, pipeline, started, release = kill_project
     release.touch()
     ref = tmp_path / "reference"
     assert main(["run", str(pipeline), "--no-progress", "--workdir", str(ref), "--scheduler", "threads"]) == 0
     release.unlink()
+    for f in started.iterdir():
+        f.unlink()
     return ref
 
 
 def test_a_worker_sigkilled_mid_stage_on_an_external_scheduler(kill_project, tmp_path):
     proj, pipeline, started, release = kill_project
-    ref = _reference(proj, pipeline, release, tmp_path)
-    for f in started.iterdir():
-        f.unlink()
+    ref = _reference(kill_project, tmp_path)
     sched_file = tmp_path / "scheduler.json"
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "3"}
     procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
@@ -145,9 +147,7 @@ def test_a_worker_sigkilled_mid_stage_on_an_external_scheduler(kill_project, tmp
 
 def test_lfgraph_run_sigkilled_mid_stage_then_rerun_matches_an_uninterrupted_run(kill_project, tmp_path):
     proj, pipeline, started, release = kill_project
-    ref = _reference(proj, pipeline, release, tmp_path)
-    for f in started.iterdir():
-        f.unlink()
+    ref = _reference(kill_project, tmp_path)
     work = tmp_path / "killed"
     run = subprocess.Popen([sys.executable, "-m", "lfgraph", "run", str(pipeline), "--no-progress",
                             "--workdir", str(work), "--scheduler", "threads"],

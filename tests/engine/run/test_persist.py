@@ -14,7 +14,7 @@ from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.stores import read_attrs
 
 CATALOG = """\
-sources:
+captures:
   cap-a: {driver: toy-ramp, args: {seed: 1}}
   cap-b: {driver: toy-ramp, args: {seed: 2}}
 """
@@ -43,19 +43,8 @@ stages:
 
 
 @pytest.fixture
-def registry(toy_plugin):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
-
-
-@pytest.fixture
-def project(tmp_path, toy_plugin):
-    proj = tmp_path / "proj"
-    proj.mkdir()
-    (proj / "catalog.yaml").write_text(CATALOG)
-    (proj / "pipeline.yaml").write_text(PIPELINE)
-    return proj
+def project(write_project):
+    return write_project(CATALOG, PIPELINE)
 
 
 def truth(seed: int):
@@ -266,7 +255,7 @@ def test_an_in_memory_output_is_freed_once_its_readers_have_run(tmp_path, toy_pl
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         registry = load_plugins().registry
-    (tmp_path / "catalog.yaml").write_text("sources:\n  cap-a: {driver: toy-ramp, args: {seed: 1}}\n")
+    (tmp_path / "catalog.yaml").write_text("captures:\n  cap-a: {driver: toy-ramp, args: {seed: 1}}\n")
     (tmp_path / "pipeline.yaml").write_text(
         "catalog: catalog.yaml\nworkdir: work\nstages:\n"
         "  made: {plugin: toy-make, inputs: {lf: source}, persist: false}\n"

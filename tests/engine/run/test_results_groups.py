@@ -54,7 +54,7 @@ GRID = "{start: -1.2, stop: 1.2, step: 0.2}"
 
 
 def catalog(fail: str = "") -> str:
-    lines = ["sources:"]
+    lines = ["captures:"]
     for i, (name, (near, far)) in enumerate(ALPHAS.items()):
         driver = "view-folder" if name == fail else "synthetic-scene"
         args = ('{path: does-not-exist, pattern: "v_{row}_{col}.png"}' if name == fail else

@@ -1,6 +1,5 @@
 """Running pipelines: stores, caching, failure isolation, schedulers."""
 
-import warnings
 
 import numpy as np
 import pytest
@@ -10,15 +9,7 @@ from lfgraph.cli import main
 from lfgraph.plan.compile import compile_pipeline
 from lfgraph.run.execute import run_plan
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, SKIPPED
-from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.stores import is_complete, read_attrs
-
-
-@pytest.fixture
-def registry(toy_plugin):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
 
 
 def statuses(results):
@@ -66,7 +57,7 @@ def test_failing_capture_does_not_stop_the_others(toy_project, registry, capsys)
     assert main(["run", str(pipeline), "--no-progress"]) == 0
     before = {p: read_attrs(p) for p in (toy_project / "work").glob("*/*.zarr")}
     capsys.readouterr()
-    code = main(["run", str(pipeline), "--no-progress", "--sources", "cap-a,cap-bad,cap-b"])
+    code = main(["run", str(pipeline), "--no-progress", "--captures", "cap-a,cap-bad,cap-b"])
     out = capsys.readouterr().out
     assert code == 1
     assert "FAILED cap-bad/source: ValueError: capture cap-bad: told to fail" in out
@@ -77,7 +68,7 @@ def test_failing_capture_does_not_stop_the_others(toy_project, registry, capsys)
     after = {p: read_attrs(p) for p in (toy_project / "work").glob("*/*.zarr")}
     for p, attrs in before.items():
         assert after[p] == attrs, f"{p} changed"
-    results = run_plan(compile_pipeline(pipeline, registry, sources=["cap-bad", "cap-a"]), progress=False)
+    results = run_plan(compile_pipeline(pipeline, registry, captures=["cap-bad", "cap-a"]), progress=False)
     s = statuses(results)
     assert s[("cap-bad", "source")] == FAILED and s[("cap-bad", "mean")] == SKIPPED
     assert s[("cap-a", "mean")] == REUSED
@@ -85,7 +76,7 @@ def test_failing_capture_does_not_stop_the_others(toy_project, registry, capsys)
 
 def test_fail_fast_stops_with_error(toy_project, capsys):
     code = main(["run", str(toy_project / "pipeline.yaml"), "--no-progress", "--fail-fast",
-                 "--sources", "cap-bad"])
+                 "--captures", "cap-bad"])
     assert code == 1
     assert "cap-bad/source: ValueError: capture cap-bad: told to fail" in capsys.readouterr().err
 
@@ -108,10 +99,10 @@ def test_unknown_scheduler_is_an_error(toy_project, registry):
         run_plan(plan, scheduler="gpu", progress=False)
 
 
-def test_per_source_params_override_one_capture(toy_project, registry):
+def test_per_capture_params_override_one_capture(toy_project, registry):
     pipeline = toy_project / "pipeline.yaml"
     pipeline.write_text(pipeline.read_text().replace(
-        "    params: {factor: 3.0}\n", "    params: {factor: 3.0}\n    per_source: {cap-b: {factor: 5.0}}\n"))
+        "    params: {factor: 3.0}\n", "    params: {factor: 3.0}\n    per_capture: {cap-b: {factor: 5.0}}\n"))
     plan = compile_pipeline(pipeline, registry)
     assert plan.tasks[("cap-a", "scaled")].params.factor == 3.0
     assert plan.tasks[("cap-b", "scaled")].params.factor == 5.0
@@ -125,7 +116,7 @@ def test_per_source_params_override_one_capture(toy_project, registry):
 def test_task_names_that_would_collide_stay_separate_nodes(toy_project, registry):
     # node 'a-b' of capture 'c' and node 'a' of capture 'b-c' both read "a-b-c"
     (toy_project / "catalog.yaml").write_text(
-        "sources:\n  c:\n    driver: toy-ramp\n    args: {seed: 1}\n"
+        "captures:\n  c:\n    driver: toy-ramp\n    args: {seed: 1}\n"
         "  b-c:\n    driver: toy-ramp\n    args: {seed: 2}\n")
     (toy_project / "pipeline.yaml").write_text(
         "catalog: catalog.yaml\nworkdir: work\nstages:\n"

@@ -22,7 +22,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarnin
 
 ALPHAS = [-0.5, 0.0, 0.5]
 CATALOG = """\
-sources:
+captures:
   scene:
     driver: synthetic-scene
     args: {seed: 3, views: 5, size: [24, 32],

@@ -23,7 +23,7 @@ def fault_project(toy_project, fault_plugin):
 
 def _pipeline(proj: Path, stage: str) -> Path:
     path = proj / "faults.yaml"
-    path.write_text("catalog: catalog.yaml\nsources: [cap-a, cap-b, cap-c]\nworkdir: work\nstages:\n"
+    path.write_text("catalog: catalog.yaml\ncaptures: [cap-a, cap-b, cap-c]\nworkdir: work\nstages:\n"
                     + textwrap.indent(stage, "  ") + "  mean:\n    plugin: toy-mean\n    inputs: {lf: step}\n")
     return path
 
@@ -36,7 +36,7 @@ def test_base_exceptions_fail_the_node_and_its_dependents_only(fault_project, ca
 step:
   plugin: fault-raise
   inputs: {{lf: source}}
-  per_source: {{cap-b: {{what: {what}}}}}
+  per_capture: {{cap-b: {{what: {what}}}}}
 """
     code = main(["run", str(_pipeline(fault_project, stage)), "--no-progress"])
     out, err = capsys.readouterr()

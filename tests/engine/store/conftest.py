@@ -4,10 +4,11 @@ and a project whose stage waits at a gate the test opens (two real runs on one w
 from __future__ import annotations
 
 import socket
-import textwrap
 
 import numpy as np
 import pytest
+
+from lfgraph.testing.toyplugins import GATE_PLUGIN
 
 
 @pytest.fixture(scope="module")
@@ -40,49 +41,6 @@ def s3(s3_endpoint, monkeypatch):
     return client, bucket
 
 
-GATE_PLUGIN = textwrap.dedent('''
-    import os
-    import time
-    from pathlib import Path
-
-    import numpy as np
-
-    from lfgraph import Params, Stage, hookimpl
-
-
-    class GateParams(Params):
-        started: str
-        release: str
-        log: str
-
-
-    class Gate(Stage):
-        id = "toy-gate"
-        version = "1"
-        description = "log a run, say it started, wait to be released, double the light field"
-        Params = GateParams
-        inputs = ("lf",)
-
-        def run(self, inputs, params, ctx):
-            with open(params.log, "a") as f:
-                f.write(f"{ctx.capture} {os.getpid()}\\n")
-            Path(params.started).touch()
-            deadline = time.monotonic() + 90  # bounds a hang only
-            while not os.path.exists(params.release):
-                if time.monotonic() > deadline:
-                    raise TimeoutError("the test never released the gate")
-                time.sleep(0.01)
-            ds = inputs["lf"].copy()
-            ds["lf"] = ds["lf"] * np.float32(2.0)
-            return ds
-
-
-    @hookimpl
-    def lfgraph_register_stages(register):
-        register(Gate)
-''')
-
-
 @pytest.fixture
 def gate_project(toy_project, install_plugin, toy_only):
     install_plugin("gateplug", {"gate": "gateplug"}, {"gateplug": GATE_PLUGIN})
@@ -90,7 +48,7 @@ def gate_project(toy_project, install_plugin, toy_only):
     events.mkdir()
     (toy_project / "pipeline.yaml").write_text(f"""\
 catalog: catalog.yaml
-sources: [cap-a]
+captures: [cap-a]
 workdir: work
 stages:
   gate:

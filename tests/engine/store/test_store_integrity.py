@@ -9,7 +9,6 @@ import os
 import pickle
 import subprocess
 import sys
-import warnings
 
 import numpy as np
 import pytest
@@ -23,19 +22,11 @@ from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED, NodeResult
 from lfgraph.store.integrity import CorruptStore, UnsafeStore, check_metadata, check_store
 from lfgraph.model import ATTR_FINGERPRINT
 from lfgraph.store.ownership import NotOwned
-from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.stores import is_complete, read_attrs, write_store
 
 
-@pytest.fixture
-def registry(toy_plugin):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
-
-
 def _run(proj, registry, **kw):
-    plan = compile_pipeline(proj / "pipeline.yaml", registry, sources=["cap-a"])
+    plan = compile_pipeline(proj / "pipeline.yaml", registry, captures=["cap-a"])
     return {r.node: r for r in run_plan(plan, progress=False, **kw)}
 
 
@@ -64,7 +55,7 @@ def test_a_flipped_bit_is_found_by_inspect_verify_naming_store_and_chunk(tmp_pat
 
 def test_a_node_reading_a_corrupt_input_fails_naming_store_and_chunk(toy_project, registry):
     _run(toy_project, registry)
-    plan = compile_pipeline(toy_project / "pipeline.yaml", registry, sources=["cap-a"])
+    plan = compile_pipeline(toy_project / "pipeline.yaml", registry, captures=["cap-a"])
     scaled = toy_project / "work" / "cap-a" / "scaled.zarr"
     chunk = sorted(p for p in (scaled / "lf" / "c").rglob("*") if p.is_file())[4]
     _flip_a_bit(chunk)  # after its producer finished: the reader's checksums must catch it

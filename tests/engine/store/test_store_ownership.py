@@ -15,7 +15,7 @@ from lfgraph.store.ownership import WorkdirRefused, prepare_workdir
 
 
 def _run(proj, capsys, *extra):
-    code = main(["run", str(proj / "pipeline.yaml"), "--no-progress", "--sources", "cap-a", *extra])
+    code = main(["run", str(proj / "pipeline.yaml"), "--no-progress", "--captures", "cap-a", *extra])
     out = capsys.readouterr()
     return code, out.out + out.err
 

@@ -1,12 +1,10 @@
 """Stores and side files: atomic replacement, completion marks, fingerprints, crash leftovers."""
 
 import json
-import os
 import shutil
 import subprocess
 import sys
 import threading
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,20 +17,12 @@ from lfgraph.plan.compile import compile_pipeline
 from lfgraph.run.execute import run_plan
 from lfgraph.run.outcomes import COMPUTED, FAILED, REUSED
 from lfgraph.model import ATTR_COMPLETE, ATTR_FINGERPRINT
-from lfgraph.plugins.loading import load_plugins
 from lfgraph.store.ownership import write_marker
 from lfgraph.store.stores import is_complete, read_attrs, write_store
 
 
-@pytest.fixture
-def registry(toy_plugin):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return load_plugins().registry
-
-
 def _run(proj, registry, **kw):
-    results = run_plan(compile_pipeline(proj / "pipeline.yaml", registry, sources=kw.pop("sources", ["cap-a"])),
+    results = run_plan(compile_pipeline(proj / "pipeline.yaml", registry, captures=kw.pop("captures", ["cap-a"])),
                        progress=False, **kw)
     return {(r.capture, r.node): r for r in results}
 

@@ -134,23 +134,7 @@ def test_real_f01_poses_agree_with_lftoolbox(tmp_path, monkeypatch):
     ref = read_calinfo(data / "CalInfo.json")
     assert ref.names == ["raw10", "raw1", "raw2", "raw3", "raw4", "raw5", "raw6", "raw7", "raw8"]
     names = sorted(ref.names)
-    catalog = "sources:\n" + "".join(
-        f"  f01-{n}: {{driver: image-file, args: {{path: '{data / (n + '__Decoded_Thumb.png')}'}}, "
-        f"metadata: {{lftoolbox_pose: {n}}}}}\n" for n in names)
-    (tmp_path / "catalog.yaml").write_text(catalog)
-    (tmp_path / "pipeline.yaml").write_text(textwrap.dedent(f"""\
-        catalog: catalog.yaml
-        workdir: work
-        groups:
-          f01: {{glob: "f01-*", kind: checkerboard-poses}}
-        stages:
-          corners: {{plugin: checkerboard-corners, members_of: f01, inputs: {{lf: source}},
-                    params: {{pattern: [22, 19], square_mm: [4.0, 4.1]}}}}
-          calibration: {{plugin: camera-calibration, group: f01, inputs: {{corners: corners}}}}
-          compare: {{plugin: lftoolbox-pose-comparison, group: f01, inputs: {{calibration: calibration}},
-                    params: {{calinfo: '{data / "CalInfo.json"}'}}}}
-        """))
-    assert main(["run", str(tmp_path / "pipeline.yaml"), "--no-progress"]) == 0
+    assert main(["run", str(_f01_project(tmp_path, names, compare_with=data / "CalInfo.json")), "--no-progress"]) == 0
     cmp = xr.open_zarr(tmp_path / "work" / "_groups" / "f01" / "compare.zarr")
     assert cmp.sizes["pose"] == 9
     assert list(cmp["reference_pose"].values) == names  # each capture matched to its FileList entry
@@ -161,11 +145,17 @@ def test_real_f01_poses_agree_with_lftoolbox(tmp_path, monkeypatch):
     assert float(cal["rms"]) < 0.5 and cal["reprojection_rms"].sizes["pose"] == 9
 
 
-def _f01_project(tmp_path, names, pattern="[22, 19]"):
+def _f01_project(tmp_path, names, pattern="[22, 19]", *, compare_with=None):
+    """F01's thumbnails ``names`` as captures; corners → calibration over them, and with
+    ``compare_with`` (a CalInfo.json) the LFToolbox comparison, each capture naming its pose."""
     data = shared_data(F01)
-    catalog = "sources:\n" + "".join(
-        f"  f01-{n}: {{driver: image-file, args: {{path: '{data / (n + '__Decoded_Thumb.png')}'}}}}\n" for n in names)
+    pose = (lambda n: f", metadata: {{lftoolbox_pose: {n}}}") if compare_with else (lambda n: "")
+    catalog = "captures:\n" + "".join(
+        f"  f01-{n}: {{driver: image-file, args: {{path: '{data / (n + '__Decoded_Thumb.png')}'}}{pose(n)}}}\n"
+        for n in names)
     (tmp_path / "catalog.yaml").write_text(catalog)
+    compare = (f"  compare: {{plugin: lftoolbox-pose-comparison, group: f01, inputs: {{calibration: calibration}}, "
+               f"params: {{calinfo: '{compare_with}'}}}}\n") if compare_with else ""
     (tmp_path / "pipeline.yaml").write_text(textwrap.dedent(f"""\
         catalog: catalog.yaml
         workdir: work
@@ -174,7 +164,7 @@ def _f01_project(tmp_path, names, pattern="[22, 19]"):
         stages:
           corners: {{plugin: checkerboard-corners, inputs: {{lf: source}}, params: {{pattern: {pattern}, square_mm: [4.0, 4.1]}}}}
           calibration: {{plugin: camera-calibration, group: f01, inputs: {{corners: corners}}}}
-        """))
+        """) + compare)
     return tmp_path / "pipeline.yaml"
 
 

@@ -74,10 +74,10 @@ def chain(tmp_path_factory):
         render_central_view(root / f"pose-{i}.png", cam, [board(z, c, r, sq)])
         sources[f"pose-{i}"] = {"driver": "image-file", "args": {"path": str(root / f"pose-{i}.png")},
                                 "metadata": {"board": {"pattern": [8, 6], "square_mm": sq * 1000}, "fov_board": i == 1}}
-    (root / "catalog.yaml").write_text(json.dumps({"sources": sources}))
+    (root / "catalog.yaml").write_text(json.dumps({"captures": sources}))
     pipeline = {
         "catalog": "catalog.yaml", "workdir": "work",
-        "groups": {"poses": {"glob": "pose-*", "kind": "checkerboard-poses"}, "one": {"sources": [UNDISTORT]}},
+        "groups": {"poses": {"glob": "pose-*", "kind": "checkerboard-poses"}, "one": {"captures": [UNDISTORT]}},
         "stages": {
             "corners": {"plugin": "checkerboard-corners", "inputs": {"lf": "source"}},
             "calibration": {"plugin": "camera-calibration", "group": "poses", "inputs": {"corners": "corners"}},

@@ -85,7 +85,7 @@ def test_nine_f01_poses_report_their_leave_one_out_spread(f01):
 
 def _f01_catalog(tmp_path, entries):
     data = shared_data(F01)
-    (tmp_path / "catalog.yaml").write_text("sources:\n" + "".join(
+    (tmp_path / "catalog.yaml").write_text("captures:\n" + "".join(
         f"  {name}: {{driver: image-file, args: {{path: '{data / (stem + '__Decoded_Thumb.png')}'}}}}\n"
         for name, stem in entries))
     (tmp_path / "pipeline.yaml").write_text(textwrap.dedent("""\
@@ -132,7 +132,7 @@ def synthetic():
     from lfgraph_plugins.synthetic_camera.params import CameraParams, DecodeGrid, SceneParams
 
     root = Path(__file__).resolve().parents[3]
-    sources = yaml.safe_load((root / "calibration-catalog.yaml").read_text())["sources"]
+    sources = yaml.safe_load((root / "calibration-catalog.yaml").read_text())["captures"]
     chosen = ["calib-pose-01", "calib-pose-03", "calib-pose-05", "calib-pose-07", "calib-pose-09", "calib-pose-11"]
     args = sources[chosen[0]]["args"]
     base = CameraParams(distortion=tuple(args["camera"]["distortion"]), noise=False, decode=DecodeGrid(n_views=1))

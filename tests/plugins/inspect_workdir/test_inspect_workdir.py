@@ -27,7 +27,7 @@ NODES = ["source", "inner", "stack", "depth", "search"]
 
 def _pipeline(root, *, seed=SCENE["seed"], stack_step=STACK_ALPHA["step"], name="pipeline.yaml"):
     (root / f"catalog-{seed}.yaml").write_text(textwrap.dedent(f"""
-        sources:
+        captures:
           scene:
             driver: synthetic-scene
             args: {json.dumps({**SCENE, "seed": seed})}
@@ -107,22 +107,17 @@ def test_without_a_pipeline_the_workdir_tells_complete_and_says_staleness_needs_
     assert "--pipeline" in out and "staleness" in out
 
 
-def test_a_changed_param_makes_that_node_and_its_dependents_stale(project, capsys):
-    changed = _pipeline(project, stack_step=0.25, name="changed.yaml")
+@pytest.mark.parametrize("change, stale", [
+    ({"stack_step": 0.25}, {"stack", "depth"}),  # a param: that node and its dependents
+    ({"seed": SCENE["seed"] + 1}, {"source", "stack", "depth", "search"}),  # the capture: every stored node
+], ids=["param", "capture"])
+def test_a_change_makes_the_stored_nodes_it_reaches_stale(project, capsys, change, stale):
+    changed = _pipeline(project, **change, name="changed.yaml")
     code, out, err = _inspect(capsys, project / "work", "--pipeline", changed)
     assert code == 0, err
     states = {n: s for n, (s, _) in _table(out).items()}
-    assert states == {"source": "complete", "stack": "stale", "depth": "stale", "search": "complete",
-                      "inner": "not persisted"}
-
-
-def test_a_changed_source_makes_every_stored_node_stale(project, capsys):
-    changed = _pipeline(project, seed=SCENE["seed"] + 1, name="changed.yaml")
-    code, out, err = _inspect(capsys, project / "work", "--pipeline", changed)
-    assert code == 0, err
-    states = {n: s for n, (s, _) in _table(out).items()}
-    assert states == {"source": "stale", "stack": "stale", "depth": "stale", "search": "stale",
-                      "inner": "not persisted"}
+    stored = {n: "stale" if n in stale else "complete" for n in ("source", "stack", "depth", "search")}
+    assert states == {**stored, "inner": "not persisted"}
 
 
 def test_a_deleted_store_is_missing_and_a_corrupt_marker_incomplete(project, capsys):

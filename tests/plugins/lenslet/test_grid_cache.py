@@ -78,7 +78,7 @@ def test_a_batch_sharing_one_white_image_estimates_its_grid_once(tmp_path):
 
     cat = tmp_path / "catalog.yaml"
     cat.write_text(textwrap.dedent("""\
-        sources:
+        captures:
           a: {driver: synthetic-lytro, args: {size: [12, 16], seed: 0, ideal_lf: false}}
           b: {driver: synthetic-lytro, args: {size: [12, 16], seed: 1, ideal_lf: false}}
           c: {driver: synthetic-lytro, args: {size: [12, 16], seed: 2, ideal_lf: false}}

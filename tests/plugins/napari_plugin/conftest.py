@@ -16,7 +16,7 @@ from napari_scene import ALPHA, SCENE_ARGS, SEARCH_ALPHA
 def scene_workdir(tmp_path_factory):
     root = tmp_path_factory.mktemp("napari-workdir")
     (root / "catalog.yaml").write_text(textwrap.dedent(f"""
-        sources:
+        captures:
           scene:
             driver: synthetic-scene
             args: {SCENE_ARGS}

@@ -28,7 +28,7 @@ OBJECTS = [  # name, true α, rect [y0, y1, x0, x1] in centre-view pixels
 BACKGROUND_ALPHA = 1.4
 SIZE = (110, 204)
 CATALOG = f"""\
-sources:
+captures:
   scene:
     driver: synthetic-scene
     args:

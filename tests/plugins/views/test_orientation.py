@@ -20,7 +20,7 @@ from lfgraph_plugins.readers.stage import Hci4dReader, ViewFolderReader
 from lfgraph_plugins.views.orientation_stage import CheckOrientation, OrientationWarning
 
 ROOT = Path(__file__).resolve().parents[3]
-CATALOG = yaml.safe_load((ROOT / "data-catalog.yaml").read_text())["sources"]
+CATALOG = yaml.safe_load((ROOT / "data-catalog.yaml").read_text())["captures"]
 CTX = StageContext(capture="cap", node="check")
 F01_OLD_PATTERN = "IMG_0001_{frame:03d}_{row:02d}_{col:02d}.png"  # the entry before the fix
 

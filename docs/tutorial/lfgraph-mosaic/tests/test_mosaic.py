@@ -53,7 +53,7 @@ def test_the_epi_line_has_the_dot_s_disparity_as_slope():
 def write_project(tmp_path, image, *, views=(NU, NV), command="run"):
     cv2.imwrite(str(tmp_path / "capture.png"), image)
     (tmp_path / "catalog.yaml").write_text(
-        "sources:\n  dots:\n    driver: mosaic\n"
+        "captures:\n  dots:\n    driver: mosaic\n"
         f"    args: {{path: capture.png, views: [{views[0]}, {views[1]}]}}\n")
     (tmp_path / "pipeline.yaml").write_text(
         "catalog: catalog.yaml\nworkdir: work\nstages:\n"
