@@ -12,16 +12,11 @@ stage / kernel (issue 12 item 4: ≤ 2×); α per ROI, new and old, and the refo
 
 from __future__ import annotations
 
-import numpy as np
-
 import node_bench as nb
 
 
 def main() -> None:
-    a = nb.args(__doc__)
-    sha = nb.baseline_package(a.baseline)
-    cap = nb.ensure_data(a.data)
-    ds = nb.load_store(cap, "corrected")
+    a, sha, ds = nb.node_input(__doc__, "corrected")
     from lfgraph.model import lf_arrays
     from lfgraph.params import AlphaRange, alpha_values
     from lfgraph_plugins.refocus.grid import PAPER_ALPHA
@@ -34,17 +29,12 @@ def main() -> None:
     grid = alpha_values(AlphaRange(**PAPER_ALPHA))
     ctx = nb.context("search")
     new_stage, old_stage = AlphaSearch(), old_stage_mod.AlphaSearch()
-    cases = {
-        "kernel new": lambda: search_alpha(lf, u=u, v=v, rois=rois, alphas=grid, weight=w),
-        f"kernel old {sha}": lambda: old_kernel.search_alpha(lf, u=u, v=v, rois=rois, alphas=grid, weight=w),
-        "stage new": lambda: new_stage.run({"lf": ds}, new_stage.Params(), ctx),
-        f"stage old {sha}": lambda: old_stage.run({"lf": ds}, old_stage.Params(), ctx),
-    }
     print(f"alpha-search on {dict(ds['lf'].sizes)} float32, ROIs {rois}")
-    t = nb.interleave(cases, a.runs)
-    nb.report(t, [(f"kernel old {sha}", "kernel new"), (f"stage old {sha}", "stage new"), ("stage new", "kernel new"),
-                  (f"stage old {sha}", f"kernel old {sha}")])
-    new, old = t["stage new"]["result"], t[f"stage old {sha}"]["result"]
+    new, old = nb.kernel_and_stage(
+        sha, a.runs, kernel=lambda: search_alpha(lf, u=u, v=v, rois=rois, alphas=grid, weight=w),
+        old_kernel=lambda: old_kernel.search_alpha(lf, u=u, v=v, rois=rois, alphas=grid, weight=w),
+        stage=lambda: new_stage.run({"lf": ds}, new_stage.Params(), ctx),
+        old_stage=lambda: old_stage.run({"lf": ds}, old_stage.Params(), ctx))
     for i, name in enumerate(new["roi"].values):
         an, ao = float(new["alpha_refined"][i]), float(old["alpha_refined"][i])
         print(f"  {name}: α new {an:+.5f}, old {ao:+.5f}, |Δ| {abs(an - ao):.2e}; grid argmax "

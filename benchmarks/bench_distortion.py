@@ -12,16 +12,11 @@ difference of today's corrected light field from the old one and its PSNR.
 
 from __future__ import annotations
 
-import numpy as np
-
 import node_bench as nb
 
 
 def main() -> None:
-    a = nb.args(__doc__)
-    sha = nb.baseline_package(a.baseline)
-    cap = nb.ensure_data(a.data)
-    ds = nb.load_store(cap, "vignetting")
+    a, sha, ds = nb.node_input(__doc__, "vignetting")
     from lfgraph_plugins.aberration.distortion import RadialDistortion, undistort_views
     from lfgraph_plugins.aberration.stage import DistortionCorrection
 
@@ -33,21 +28,13 @@ def main() -> None:
     old_model = old_kernel.RadialDistortion.for_image(shape, **params)
     ctx = nb.context("corrected")
     new_stage, old_stage = DistortionCorrection(), old_stage_mod.DistortionCorrection()
-    cases = {
-        "kernel new": lambda: undistort_views(lf, model, weight=w),
-        f"kernel old {sha}": lambda: old_kernel.undistort_views(lf, old_model, weight=w),
-        "stage new": lambda: new_stage.run({"lf": ds}, new_stage.Params(**params), ctx),
-        f"stage old {sha}": lambda: old_stage.run({"lf": ds}, old_stage.Params(**params), ctx),
-    }
     print(f"distortion-correction (lanczos) on {dict(ds['lf'].sizes)} float32 ({lf.nbytes / 1e9:.2f} GB)")
-    t = nb.interleave(cases, a.runs)
-    nb.report(t, [(f"kernel old {sha}", "kernel new"), (f"stage old {sha}", "stage new"), ("stage new", "kernel new"),
-                  (f"stage old {sha}", f"kernel old {sha}")])
-    new, old = t["stage new"]["result"], t[f"stage old {sha}"]["result"]
-    for k in ("lf", "weight", "R_percent"):
-        d = float(np.max(np.abs(new[k].values - old[k].values)))
-        extra = f", PSNR {nb.psnr(new[k].values, old[k].values):.1f} dB" if k == "lf" else ""
-        print(f"  {k}: max |new − old| {d:.3g}{extra}")
+    new, old = nb.kernel_and_stage(
+        sha, a.runs, kernel=lambda: undistort_views(lf, model, weight=w),
+        old_kernel=lambda: old_kernel.undistort_views(lf, old_model, weight=w),
+        stage=lambda: new_stage.run({"lf": ds}, new_stage.Params(**params), ctx),
+        old_stage=lambda: old_stage.run({"lf": ds}, old_stage.Params(**params), ctx))
+    nb.print_differences(new, old, ("lf", "weight", "R_percent"))
 
 
 if __name__ == "__main__":

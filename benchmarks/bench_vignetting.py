@@ -20,10 +20,7 @@ import node_bench as nb
 
 
 def main() -> None:
-    a = nb.args(__doc__)
-    sha = nb.baseline_package(a.baseline)
-    cap = nb.ensure_data(a.data)
-    ds = nb.load_store(cap, "decode")
+    a, sha, ds = nb.node_input(__doc__, "decode")
     from lfgraph_plugins.aberration.stage import VignettingCorrection
     from lfgraph_plugins.aberration.vignetting import correct_dim_views
 
@@ -34,22 +31,14 @@ def main() -> None:
     lf_kept_copy = np.ascontiguousarray(lf_kept)  # the old kernel was given a fancy-indexed copy
     ctx = nb.context("vignetting")
     new_stage, old_stage = VignettingCorrection(), old_stage_mod.VignettingCorrection()
-    cases = {
-        "kernel new": lambda: correct_dim_views(lf_kept, u, v, threshold=params["threshold"]),
-        f"kernel old {sha}": lambda: old_kernel.correct_dim_views(lf_kept_copy, u, v, threshold=params["threshold"]),
-        "stage new": lambda: new_stage.run({"lf": ds}, new_stage.Params(**params), ctx),
-        f"stage old {sha}": lambda: old_stage.run({"lf": ds}, old_stage.Params(**params), ctx),
-    }
     print(f"vignetting-correction on {dict(ds['lf'].sizes)} float32 ({ds['lf'].nbytes / 1e9:.2f} GB)")
-    t = nb.interleave(cases, a.runs)
-    nb.report(t, [(f"kernel old {sha}", "kernel new"), (f"stage old {sha}", "stage new"), ("stage new", "kernel new"),
-                  (f"stage old {sha}", f"kernel old {sha}")])
-    new, old = t["stage new"]["result"], t[f"stage old {sha}"]["result"]
+    new, old = nb.kernel_and_stage(
+        sha, a.runs, kernel=lambda: correct_dim_views(lf_kept, u, v, threshold=params["threshold"]),
+        old_kernel=lambda: old_kernel.correct_dim_views(lf_kept_copy, u, v, threshold=params["threshold"]),
+        stage=lambda: new_stage.run({"lf": ds}, new_stage.Params(**params), ctx),
+        old_stage=lambda: old_stage.run({"lf": ds}, old_stage.Params(**params), ctx))
     print(f"dim views corrected: {int(new['dehazed'].values.sum())} (old {int(old['dehazed'].values.sum())})")
-    for k in ("lf", "weight", "gain", "mean_ratio_before", "mean_ratio_after"):
-        d = float(np.max(np.abs(new[k].values - old[k].values)))
-        extra = f", PSNR {nb.psnr(new[k].values, old[k].values):.1f} dB" if k == "lf" else ""
-        print(f"  {k}: max |new − old| {d:.3g}{extra}")
+    nb.print_differences(new, old, ("lf", "weight", "gain", "mean_ratio_before", "mean_ratio_after"))
 
 
 if __name__ == "__main__":

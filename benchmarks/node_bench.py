@@ -158,3 +158,29 @@ def context(node: str):
     from lfgraph import StageContext
 
     return StageContext(capture="capture-0", node=node)
+
+
+def node_input(doc: str, node: str):
+    """The command line, the baseline extracted and ``node``'s store loaded: ``(args, sha, dataset)``."""
+    a = args(doc)
+    sha = baseline_package(a.baseline)
+    return a, sha, load_store(ensure_data(a.data), node)
+
+
+def kernel_and_stage(sha: str, runs: int, *, kernel, old_kernel, stage, old_stage):
+    """Time today's and the baseline's kernel and stage (zero-argument callables) interleaved, print
+    the medians and the ratios old / new, stage / kernel; return ``(new, old)`` stage outputs."""
+    old_k, old_s = f"kernel old {sha}", f"stage old {sha}"
+    t = interleave({"kernel new": kernel, old_k: old_kernel, "stage new": stage, old_s: old_stage}, runs)
+    report(t, [(old_k, "kernel new"), (old_s, "stage new"), ("stage new", "kernel new"), (old_s, old_k)])
+    return t["stage new"]["result"], t[old_s]["result"]
+
+
+def print_differences(new, old, variables) -> None:
+    """The largest ``|new − old|`` of each variable (and the PSNR of ``lf``)."""
+    import numpy as np
+
+    for k in variables:
+        d = float(np.max(np.abs(new[k].values - old[k].values)))
+        extra = f", PSNR {psnr(new[k].values, old[k].values):.1f} dB" if k == "lf" else ""
+        print(f"  {k}: max |new − old| {d:.3g}{extra}")

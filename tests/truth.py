@@ -77,3 +77,24 @@ def measured_disparity(lf: np.ndarray, u: np.ndarray, v: np.ndarray, roi, *, mar
     _, dx = phase_shift(luma(lf[mu, 0][crop]), luma(lf[mu, -1][crop]))
     dy, _ = phase_shift(luma(lf[0, mv][crop]), luma(lf[-1, mv][crop]))
     return float(np.mean([dx / (v[-1] - v[0]), dy / (u[-1] - u[0])]))
+
+
+def smooth_texture(shape, seed: int = 0) -> np.ndarray:
+    """A seeded random texture, Gaussian-blurred (σ 1.2 px) and stretched to [0, 1]."""
+    import scipy.ndimage as ndi
+
+    tex = ndi.gaussian_filter(np.random.default_rng(seed).random(shape), 1.2)
+    return (tex - tex.min()) / np.ptp(tex)
+
+
+def shifted_copies(tex: np.ndarray, d: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(lf, offsets)``: ``n × n`` views, view ``(u, v)`` = ``tex`` displaced by ``d·(u, v)`` (cubic
+    shift), so the light field is sharp at α = d by definition; offsets ``-(n−1)/2 … (n−1)/2``."""
+    import scipy.ndimage as ndi
+
+    off = np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+    lf = np.empty((n, n) + tex.shape + (1,), np.float32)
+    for i, du in enumerate(off):
+        for j, dv in enumerate(off):
+            lf[i, j, :, :, 0] = ndi.shift(tex, (d * du, d * dv), order=3, mode="nearest")
+    return lf, off

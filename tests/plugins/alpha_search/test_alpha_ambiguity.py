@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.ndimage as ndi
 import xarray as xr
+
+from truth import shifted_copies, smooth_texture
 
 from lfgraph import StageContext
 from lfgraph.model import make_light_field, view_offsets
@@ -18,23 +19,12 @@ from lfgraph_plugins.refocus.rois import RefocusRois
 GRID = AlphaRange(start=-2.0, stop=2.0, step=0.21).values()
 
 
-def _texture(shape, seed=0):
-    rng = np.random.default_rng(seed)
-    tex = ndi.gaussian_filter(rng.random(shape), 1.2)
-    return (tex - tex.min()) / np.ptp(tex)
-
-
 def _shifted(d, *, n=5, shape=(40, 48), black_cols=None):
     """View (u, v) = a texture displaced by d·(u, v): sharp at α = d (scene parameter)."""
-    tex = _texture(shape)
+    tex = smooth_texture(shape)
     if black_cols is not None:
         tex[:, black_cols] = 0.0
-    off = view_offsets(n)
-    lf = np.empty((n, n) + shape + (1,), np.float32)
-    for i, du in enumerate(off):
-        for j, dv in enumerate(off):
-            lf[i, j, :, :, 0] = ndi.shift(tex, (d * du, d * dv), order=3, mode="nearest")
-    return lf, off
+    return shifted_copies(tex, d, n)
 
 
 def test_all_black_views_give_no_alpha():
@@ -47,7 +37,7 @@ def test_all_black_views_give_no_alpha():
 
 
 def test_a_single_view_light_field_gives_no_alpha():
-    lf = _texture((24, 28))[None, None, :, :, None].astype(np.float32)  # 1 × 1 views: α changes nothing
+    lf = smooth_texture((24, 28))[None, None, :, :, None].astype(np.float32)  # 1 × 1 views: α changes nothing
     res = search_alpha(lf, u=[0.0], v=[0.0], rois={"all": [2, 22, 2, 26]}, alphas=GRID)
     assert np.isnan(res.alpha_refined[0]) and res.status == (FLAT,)
     assert "refocusing does not change the ROI" in res.reason[0]

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import scipy.ndimage as ndi
 
+from truth import shifted_copies, smooth_texture
+
 from lfgraph import StageContext
 from lfgraph.model import make_light_field, view_offsets
 from lfgraph.params import AlphaRange, check_roi
@@ -25,15 +27,7 @@ GRID = AlphaRange(**PAPER_ALPHA).values()
 
 def _shifted_copies(d, *, n=7, shape=(64, 72), seed=0):
     """View (u, v) = texture displaced by d·(u, v) (cubic shift): sharp at α = d by definition."""
-    rng = np.random.default_rng(seed)
-    tex = ndi.gaussian_filter(rng.random(shape), 1.2)
-    tex = (tex - tex.min()) / np.ptp(tex)
-    off = view_offsets(n)
-    lf = np.empty((n, n) + shape + (1,), np.float32)
-    for i, du in enumerate(off):
-        for j, dv in enumerate(off):
-            lf[i, j, :, :, 0] = ndi.shift(tex, (d * du, d * dv), order=3, mode="nearest")
-    return lf, off
+    return shifted_copies(smooth_texture(shape, seed), d, n)
 
 
 @pytest.mark.parametrize("d, grid_best", [(0.70, 0.73), (-1.15, -1.16)])

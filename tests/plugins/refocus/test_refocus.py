@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 import pytest
@@ -22,40 +24,38 @@ def _random_lf(nu, nv, ny=19, nx=27, nc=3, seed=0):
     return lf, weight
 
 
-def _scipy_reference(lf, alphas, u, v, weight=None):
-    """Σ shift(w·L) / Σ shift(w) with scipy.ndimage.shift (exact bilinear, float64)."""
+def _scipy_shift(img, dy, dx):
+    """``img`` sampled at ``p + (dy, dx)``: scipy.ndimage.shift (exact bilinear, float64)."""
+    # output[p] = input[p − s], so s = −(dy, dx)
+    return ndi.shift(img, (-dy, -dx) + (0,) * (img.ndim - 2), order=1, mode="nearest")
+
+
+def _cv2_shift(img, dy, dx):
+    """The same with cv2.warpAffine(INTER_LINEAR, BORDER_REPLICATE), M = [[1,0,−dx],[0,1,−dy]]."""
+    m = np.array([[1, 0, -dx], [0, 1, -dy]], np.float64)
+    out = cv2.warpAffine(np.ascontiguousarray(img), m, img.shape[1::-1], flags=cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(img.shape)
+
+
+def _reference(lf, alphas, u, v, weight=None, *, shift, dtype):
+    """Σ shift(w·L) / Σ shift(w), every view sampled at p + α·(u, v) by ``shift``, weights in ``dtype``."""
     nu, nv, ny, nx, nc = lf.shape
-    w = np.ones((nu, nv, ny, nx)) if weight is None else weight.astype(np.float64)
+    w = np.ones((nu, nv, ny, nx), dtype) if weight is None else weight.astype(dtype)
     out = np.zeros((len(alphas), ny, nx, nc))
     for k, a in enumerate(alphas):
         num = np.zeros((ny, nx, nc))
         den = np.zeros((ny, nx))
         for i in range(nu):
             for j in range(nv):
-                # output[p] = input[p − s], so s = −α·(u, v) samples the view at p + α·(u, v).
-                s = (-a * u[i], -a * v[j])
-                num += ndi.shift(lf[i, j] * w[i, j, :, :, None], s + (0,), order=1, mode="nearest")
-                den += ndi.shift(w[i, j], s, order=1, mode="nearest")
+                num += shift(lf[i, j] * w[i, j, :, :, None], a * u[i], a * v[j])
+                den += shift(w[i, j], a * u[i], a * v[j])
         out[k] = np.where(den[..., None] >= 1e-6, num / np.maximum(den, 1e-300)[..., None], 0)
     return out
 
 
-def _cv2_reference(lf, alphas, u, v, weight=None):
-    """The same with cv2.warpAffine(INTER_LINEAR, BORDER_REPLICATE), M = [[1,0,−αv],[0,1,−αu]]."""
-    nu, nv, ny, nx, nc = lf.shape
-    w = np.ones((nu, nv, ny, nx), np.float32) if weight is None else weight
-    out = np.zeros((len(alphas), ny, nx, nc))
-    for k, a in enumerate(alphas):
-        num = np.zeros((ny, nx, nc))
-        den = np.zeros((ny, nx))
-        for i in range(nu):
-            for j in range(nv):
-                m = np.array([[1, 0, -a * v[j]], [0, 1, -a * u[i]]], np.float64)
-                flags = dict(flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-                num += cv2.warpAffine(np.ascontiguousarray(lf[i, j] * w[i, j, :, :, None]), m, (nx, ny), **flags)
-                den += cv2.warpAffine(np.ascontiguousarray(w[i, j]), m, (nx, ny), **flags)
-        out[k] = num / den[..., None]
-    return out
+_scipy_reference = functools.partial(_reference, shift=_scipy_shift, dtype=np.float64)
+_cv2_reference = functools.partial(_reference, shift=_cv2_shift, dtype=np.float32)
 
 
 @pytest.mark.parametrize("views", [(3, 3), (4, 4), (5, 2)])
