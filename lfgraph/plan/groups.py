@@ -161,7 +161,7 @@ def _check_stage_groups(node, stage_spec, stage, spec, doc, layout, errors) -> N
         return
     if stage_spec.group is None:
         return
-    if not stage.group_stage:
+    if not (stage.group_stage or stage.group_form):
         errors.append(doc.error(path + ("group",), f"stage {stage.id!r} runs per capture, not over a group"
                                                    f" (to run it for a group's members only, use members_of)"))
         return

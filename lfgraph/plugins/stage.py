@@ -117,6 +117,9 @@ class Stage:
         Runs once over a group of captures (``group:`` in the pipeline). Each input fed by a
         per-capture node arrives as a ``{member: Dataset}`` mapping in member order; an input
         fed by a group node (or any input of a per-capture stage) arrives as one Dataset.
+    group_form : bool
+        A per-capture stage that can also run once over a group (``group:`` in the pipeline):
+        its inputs then arrive as a group stage's do, and ``ctx.group`` is set.
     group_kinds : tuple of str
         The group ``kind`` values a group stage accepts (empty: any group).
     min_members : int
@@ -135,6 +138,7 @@ class Stage:
     metadata_keys: ClassVar[tuple[str, ...] | None] = None
     outputs: ClassVar[dict[str, tuple[str, ...]]] = {}
     group_stage: ClassVar[bool] = False
+    group_form: ClassVar[bool] = False  # per capture, or once over a group when the pipeline says `group:`
     group_kinds: ClassVar[tuple[str, ...]] = ()
     min_members: ClassVar[int] = 1
 
