@@ -142,3 +142,8 @@ def test_a_failing_member_gives_the_group_row_a_skipped_status_naming_it(project
     failed = [r for r in rows if r["capture"] == "scene-b"]
     assert len(failed) == 1 and failed[0]["status"].startswith("source failed: ")
     assert [r["status"] for r in rows if r["capture"] in ("scene-a", "scene-c")] == ["ok"] * 4
+    # lfgraph inspect WORKDIR reads the group node's failure back under its task key
+    from lfgraph.run.workdir_scan import last_failures
+
+    assert last_failures(project / "work")[("_groups/scenes", "alphas")] == (
+        "skipped in the last run: upstream scene-b/search skipped")
