@@ -82,7 +82,7 @@ class Plan:
     distributions: dict[type, str] = field(default_factory=dict)
     #: stage class → its code identity (computed once per plan, for the stages it uses)
     codes: dict[type, dict] = field(default_factory=dict)
-    #: the pipeline's ``storage_options:`` (fsspec options of URLs: workdir and catalog sources); never shown
+    #: the pipeline's ``storage_options:`` (fsspec options of URLs: workdir and captures); never shown
     storage_options: dict = field(default_factory=dict, repr=False)
 
 

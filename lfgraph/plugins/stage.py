@@ -35,7 +35,7 @@ class StageContext:
     Attributes
     ----------
     capture : str
-        The capture (catalog source) name.
+        The capture's name: its key in the catalog's ``captures:``.
     node : str
         The pipeline's name for this stage.
     metadata : dict

@@ -6,7 +6,7 @@
 on ``PYTHONPATH`` for subprocesses). :data:`TOY_PLUGIN` is the source of ``toyplug`` (a seeded
 reader ``toy-ramp`` and stages ``toy-scale``, ``toy-mean``, ``toy-note``), :data:`TOY_CATALOG` a
 catalog over it, :data:`GATE_PLUGIN` the source of ``gateplug`` (``toy-gate``: a stage a test
-holds until it releases it). lfgraph's engine tests and ``benchmarks/audit_stores.py`` use them.
+holds until it releases it; it needs ``toyplug`` beside it). lfgraph's engine tests and ``benchmarks/audit_stores.py`` use them.
 """
 
 from __future__ import annotations
@@ -160,7 +160,8 @@ GATE_PLUGIN = textwrap.dedent('''
 
     import numpy as np
 
-    from lfgraph import Params, Stage, hookimpl
+    from lfgraph import Params, hookimpl
+    from toyplug import ToyStage  # installed beside it
 
 
     class GateParams(Params):
@@ -169,12 +170,10 @@ GATE_PLUGIN = textwrap.dedent('''
         log: str = ""  # file a line "capture pid" is appended to, once per run
 
 
-    class Gate(Stage):
+    class Gate(ToyStage):
         id = "toy-gate"
-        version = "1"
         description = "log a run, say it started, wait to be released, double the light field"
         Params = GateParams
-        inputs = ("lf",)
 
         def run(self, inputs, params, ctx):
             if params.log:
