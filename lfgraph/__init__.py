@@ -23,14 +23,15 @@ from lfgraph.plugins.stage import Params, Reader, Stage, StageContext
 deprecation.install()  # the module paths of the release before the layers (lfgraph.plugins.stage …)
 
 
-def open(path, *, white=None, reader=None, decode=False):  # noqa: A001 - lfgraph.open, like xarray's
-    """Open a capture (any installed reader's) or an lfgraph store as an ``xarray.Dataset``.
+def open(path, *, white=None, reader=None, decode=False, storage_options=None):  # noqa: A001 - like xarray's
+    """Open a capture (any installed reader's) or an lfgraph store — a folder, or a URL such as
+    ``s3://bucket/w/cap/node.zarr`` — as an ``xarray.Dataset``.
 
     See :func:`lfgraph.opening.open_any` for the parameters.
     """
     from lfgraph.opening import open_any
 
-    return open_any(path, white=white, reader=reader, decode=decode)
+    return open_any(path, white=white, reader=reader, decode=decode, storage_options=storage_options)
 
 
 __all__ = ["hookimpl", "open", "Params", "Reader", "Stage", "StageContext"]

@@ -21,19 +21,23 @@ def is_store(path: Path) -> bool:
     return path.is_dir() and ((path / "zarr.json").is_file() or (path / ".zgroup").is_file())
 
 
-def open_any(path, *, white=None, reader: str | None = None, decode: bool = False):
+def open_any(path, *, white=None, reader: str | None = None, decode: bool = False, storage_options=None):
     """Open a capture or a store with the conventions' dims.
 
     Parameters
     ----------
     path : str or Path
-        A capture file / folder, or a zarr store.
+        A capture file / folder, or a zarr store; or a store's URL on object storage
+        (``s3://bucket/w/cap/node.zarr``, ``memory://…``; ``file://`` is a local path), opened by
+        :func:`open_remote_verified`.
     white : str or Path, keyword-only, optional
         White images for a raw capture (a folder or a ``caldata-*.tar``).
     reader : str, keyword-only, optional
         The reader id (default: the first installed reader whose ``guess_can_open`` says yes).
     decode : bool, keyword-only
         Decode a raw capture to its light field.
+    storage_options : dict, keyword-only, optional
+        fsspec options of a URL (endpoint, region …); else the ``AWS_*`` environment.
 
     Returns
     -------
@@ -50,8 +54,12 @@ def open_any(path, *, white=None, reader: str | None = None, decode: bool = Fals
     """
     from lfgraph.plugins.loading import default_plugins
     from lfgraph.plugins.stage import StageContext
+    from lfgraph.store.location import file_url_path, url_scheme
 
-    path = Path(path).expanduser()
+    scheme = url_scheme(path)
+    if scheme not in (None, "file"):
+        return open_remote_verified(path, storage_options)
+    path = Path(file_url_path(path) if scheme == "file" else path).expanduser()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file or folder")
     if is_store(path):
@@ -100,6 +108,31 @@ def open_verified(path: Path):
         if found is None:
             raise
         raise found from None
+    return _chunked_as_written(ds)
+
+
+def open_remote_verified(url: str, storage_options=None):
+    """A store on object storage as :func:`open_verified` opens a local one: checked first (the
+    complete marker, the manifest against the listing, the allow-list), lazy and chunked as
+    written, each chunk's CRC-32C checked as it is read.
+
+    Raises
+    ------
+    lfgraph.store.integrity.StoreError
+        Naming the URL and the cause (not lfgraph's, not complete, changed, unreachable, an
+        unknown protocol or a missing fsspec backend).
+    """
+    from lfgraph.store.objectfs import RemoteLocation, filesystem_class, remote_errors
+    from lfgraph.store.remote import open_remote_store
+
+    location = RemoteLocation(str(url).rstrip("/"), dict(storage_options or {}))
+    filesystem_class(location)
+    with remote_errors(location.url):
+        ds = open_remote_store(location)
+    return _chunked_as_written(ds)
+
+
+def _chunked_as_written(ds):
     sizes: dict[str, int] = {}
     for var in ds.variables.values():
         for dim, size in (var.encoding.get("preferred_chunks") or {}).items():

@@ -28,9 +28,10 @@ def add_parsers(sub, context: CommandContext) -> None:
     """Add ``inspect`` to the ``lfgraph`` subparsers."""
     ins = context.add_parser(sub, "inspect", help="show a store's dims, shapes, chunks, attrs and provenance",
                              description=DESCRIPTION)
-    ins.add_argument("store", type=Path, metavar="STORE_OR_WORKDIR",
+    ins.add_argument("store", type=_store_arg, metavar="STORE_OR_WORKDIR",
                      help="a store folder, e.g. work/demo/<capture>/<node>.zarr, or a workdir: its "
-                          "captures × nodes with state, size and age")
+                          "captures × nodes with state, size and age; or a store's URL on object storage "
+                          "(s3://bucket/w/<capture>/<node>.zarr; endpoint and keys from the AWS_* environment)")
     ins.add_argument("--pipeline", type=Path, metavar="P.yaml",
                      help="with a workdir: compile this pipeline and tell which stores are stale "
                           "(params, inputs or code changed), missing, failed last run or not persisted")
@@ -45,6 +46,14 @@ def add_parsers(sub, context: CommandContext) -> None:
     ins.set_defaults(func=partial(_cmd_inspect, context=context))
 
 
+def _store_arg(text: str):
+    """A local path, or the text of a URL (``Path`` would fold ``s3://`` into ``s3:/``)."""
+    from lfgraph.store.location import file_url_path, url_scheme
+
+    scheme = url_scheme(text)
+    return Path(text) if scheme is None else Path(file_url_path(text)) if scheme == "file" else text
+
+
 def _cmd_inspect(args, *, context: CommandContext) -> int:
     """A store's description, read under its read lock (a concurrent run cannot replace it meanwhile)."""
     import contextlib
@@ -53,6 +62,10 @@ def _cmd_inspect(args, *, context: CommandContext) -> int:
 
     from lfgraph.cli.inspect_workdir import inspect_workdir, is_workdir, write_thumbnail
 
+    if isinstance(args.store, str):  # a URL: lfgraph.cli.inspect_remote
+        from lfgraph.cli.inspect_remote import inspect_remote
+
+        return inspect_remote(args, lambda url, ds: _run_checks(url, context, ds))
     if args.pipeline is not None or is_workdir(args.store):
         return inspect_workdir(args, context)
     if args.png is not None:
@@ -116,13 +129,14 @@ def _inspect(args) -> int:
     return 0
 
 
-def _run_checks(store: Path, context: CommandContext) -> int:
+def _run_checks(store: Path | str, context: CommandContext, ds=None) -> int:
     """``inspect --check``: every plugin's :func:`~lfgraph.hookspecs.lfgraph_check_store`, via pluggy."""
     import xarray as xr
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ds = xr.open_zarr(str(store), zarr_format=3)
+    if ds is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = xr.open_zarr(str(store), zarr_format=3)
     try:
         found = [c for c in context.plugins().manager.hook.lfgraph_check_store(dataset=ds, store=store) if c]
     except ValueError as exc:

@@ -1,7 +1,8 @@
 """The napari reader (npe2 ``readers`` contribution): lfgraph stores, workdirs and raw captures.
 
 * a store (``<node>.zarr`` written by lfgraph) → its layers (:func:`.layers.dataset_layers`),
-  read through :func:`lfgraph.open`, i.e. the engine's verified reading;
+  read through :func:`lfgraph.open`, i.e. the engine's verified reading; also a store's URL on
+  object storage (``s3://bucket/w/<capture>/<node>.zarr``, endpoint and keys from ``AWS_*``);
 * a workdir (a folder with lfgraph's ownership marker) → the layers of every complete store of
   every capture that holds a light field, focal stack or α map;
 * a raw capture any installed reader opens (a Lytro ``.LFR`` …) → its decoded light field
@@ -42,6 +43,22 @@ def read_store(path: Path, *, name: str | None = None) -> list[LayerData]:
     if "lf" not in ds.data_vars and "rois" in ds.attrs and _is_store(search):
         layers += roi_layers(ds, name=name, search=lfgraph.open(search), ndim=2)
     return layers
+
+
+def read_store_url(url: str) -> list[LayerData]:
+    """The layers of one lfgraph store on object storage (``s3://…/<capture>/<node>.zarr``), read
+    by :func:`lfgraph.open` — the same checks as a local store (marker, manifest, chunk CRC)."""
+    import lfgraph
+
+    parts = url.rstrip("/").rsplit("/", 2)
+    name = f"{parts[-2]}/{parts[-1][:-len('.zarr')]}"
+    return dataset_layers(lfgraph.open(url), name=name)
+
+
+def _is_store_url(path: str) -> bool:
+    """A ``scheme://…/<node>.zarr`` text other than ``file://`` (``lfgraph.open`` reads it)."""
+    head, sep, _ = path.partition("://")
+    return bool(sep) and head.isalnum() and head.lower() != "file" and path.rstrip("/").endswith(".zarr")
 
 
 def read_workdir(path: Path) -> list[LayerData]:
@@ -85,6 +102,8 @@ def get_reader(path: str | list[str]) -> Callable[[str], list[LayerData]] | None
         if len(path) != 1:
             return None
         path = path[0]
+    if isinstance(path, str) and _is_store_url(path):  # a store on object storage
+        return lambda _: read_store_url(path)
     p = Path(path)
     if _is_store(p):  # before the workdir test: a store carries the ownership marker too
         return lambda _: read_store(p)
