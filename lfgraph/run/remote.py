@@ -13,8 +13,9 @@ store is committed. Each input store's ``write_id`` is read when it is opened an
 the node's store is committed: an input rewritten meanwhile by another run (``--force``) fails
 the node instead of committing a store computed from a mix.
 
-The stages' cache (lenslet grids) is a local folder of this machine (:func:`local_cache`), a
-cache and nothing else (its entries are keyed by content, see the decode stage).
+The stages' cache (the lenslet-grid database) is a local folder of this machine
+(:func:`local_cache`), a cache and nothing else (its entries are keyed by the white image's
+content).
 """
 
 from __future__ import annotations
@@ -73,7 +74,11 @@ def prepare_remote_run(plan, *, claim: bool = False) -> Path:
 
 
 def local_cache(location: RemoteLocation) -> Path:
-    """This machine's cache folder for the stages of a workdir on object storage."""
+    """This machine's cache folder for the stages of a workdir on object storage: one folder per
+    workdir cache URL (``{workdir}/.lfgraph-cache``, every node of the workdir shares it), under
+    ``$TMPDIR``. Its entries are keyed by content (the lenslet-grid database: the white image's
+    sha256, the estimation parameters and the estimator's code), so a local folder can only ever
+    serve the entry the stage would compute; its ``fcntl`` locks work, being local."""
     digest = hashlib.sha256(location.url.encode()).hexdigest()[:16]
     return Path(tempfile.gettempdir()) / f"lfgraph-cache-{digest}"
 
@@ -121,7 +126,7 @@ def _compute(task, now: Attempt, memory: dict, force, lease) -> None:
     scratch = Path(tempfile.mkdtemp(prefix="lfgraph-node-"))
     try:
         files = scratch / f"{task.node}.files"
-        ctx = dataclasses.replace(task.context, artifact_dir=files, cache_dir=local_cache(task.store))
+        ctx = dataclasses.replace(task.context, artifact_dir=files, cache_dir=local_cache(task.context.cache_dir))
         staged = dataclasses.replace(task, context=ctx)  # side files counted in the local scratch
         out, seen = _run_stage(staged, memory, force)
         _check_inputs_unchanged(seen)
@@ -174,7 +179,7 @@ def remote_in_memory_output(task, memory: dict, force, attempt: Attempt | None =
     scratch = Path(tempfile.mkdtemp(prefix="lfgraph-node-"))
     try:
         files = scratch / f"{task.node}.files"
-        ctx = dataclasses.replace(task.context, artifact_dir=files, cache_dir=local_cache(task.store))
+        ctx = dataclasses.replace(task.context, artifact_dir=files, cache_dir=local_cache(task.context.cache_dir))
         staged = dataclasses.replace(task, context=ctx)
         with remote_errors(task.store.url):
             out, _ = _run_stage(staged, memory, force)

@@ -16,7 +16,6 @@ bucket that does not exist, credentials that are refused.
 from __future__ import annotations
 
 import contextlib
-import errno
 import json
 import os
 import posixpath
@@ -66,6 +65,11 @@ def fs_options(location: "RemoteLocation") -> dict[str, Any]:
     return options
 
 
+#: S3 error codes of throttling and of a busy or failing server (retried by botocore, then reported).
+THROTTLING = frozenset({"SlowDown", "Throttling", "ThrottlingException", "RequestLimitExceeded", "ServiceUnavailable",
+                        "InternalError", "RequestTimeout"})
+
+
 def _network_error(exc: BaseException) -> bool:
     """True for an error of the connection or the server (not of the data or the caller)."""
     try:
@@ -81,10 +85,10 @@ def _network_error(exc: BaseException) -> bool:
         return True
     cause = exc.__cause__ or exc.__context__
     if isinstance(exc, OSError) and not isinstance(exc, (FileNotFoundError, PermissionError, FileExistsError)):
-        code = str(((getattr(cause, "response", None) or {}).get("Error") or {}).get("Code", ""))
-        return exc.errno in (errno.EIO, errno.ETIMEDOUT, errno.EBUSY) and (
-            code in ("SlowDown", "ServiceUnavailable", "InternalError", "RequestTimeout", "503", "500")
-            or isinstance(cause, kinds))
+        response = getattr(cause, "response", None) or {}
+        status = int((response.get("ResponseMetadata") or {}).get("HTTPStatusCode") or 0)
+        code = str((response.get("Error") or {}).get("Code", ""))
+        return status >= 500 or code in THROTTLING or isinstance(cause, kinds)
     return False
 
 

@@ -58,18 +58,38 @@ def prepare_remote_workdir(location: RemoteLocation, *, claim: bool = False) -> 
 
 
 def check_remote_plan_paths(tasks) -> None:
-    """Raise :class:`NotOwned` naming every node prefix (store, side files) holding objects without
-    lfgraph's marker, before a run writes anything."""
+    """Raise :class:`NotOwned` naming every node prefix (store, side files) holding objects lfgraph
+    did not write — objects without lfgraph's marker, or beside a complete marker that does not
+    list them — before a run writes anything (as :func:`lfgraph.store.ownership.check_plan_paths`)."""
     problems = []
     fs = None
     for task in tasks:
-        for location in (task.store, task.context.artifact_dir):
+        stores = [task.store] if getattr(task, "persist", True) else []  # never written: not checked
+        for location in stores + [task.context.artifact_dir]:
             fs = fs or connect(location, check=False)
-            if list_objects(fs, location) and _marker(fs, location) is None:
-                problems.append(location.url)
+            problem = _foreign(fs, location)
+            if problem is not None:
+                problems.append(problem)
     if problems:
-        more = f" (and {len(problems) - 1} more: {'; '.join(problems[1:6])})" if len(problems) > 1 else ""
-        raise NotOwned(problems[0], f"objects under this prefix were not written by lfgraph; {HINT}{more}")
+        more = f" (and {len(problems) - 1} more: {'; '.join(p[0] for p in problems[1:6])})" if len(problems) > 1 else ""
+        raise NotOwned(problems[0][0], f"{problems[0][1]}; {HINT}{more}")
+
+
+def _foreign(fs, location: RemoteLocation) -> tuple[str, str] | None:
+    """``(url, why)`` of the first object under the prefix lfgraph did not write, else ``None``."""
+    objects = list_objects(fs, location)
+    if not objects:
+        return None
+    marker = _marker(fs, location)
+    if marker is None:
+        return location.url, "objects under this prefix were not written by lfgraph (no lfgraph marker)"
+    listed = marker.get("files")
+    if marker.get("state") != "complete" or not isinstance(listed, (dict, list)):
+        return None  # an interrupted write of lfgraph's own: replaced by the next write
+    extra = sorted(set(objects) - set(listed))
+    if extra:
+        return f"{location.url}/{extra[0]}", f"not written by lfgraph (not in {location.name}/{MARKER})"
+    return None
 
 
 def upload_files(local: Path, location: RemoteLocation) -> None:

@@ -26,19 +26,29 @@ def s3_endpoint():
 
 
 @pytest.fixture
-def s3(s3_endpoint, monkeypatch):
-    """The standard AWS_* environment pointing at the server, and a fresh bucket: ``(client, name)``."""
+def point_aws_at(monkeypatch):
+    """A function: the standard AWS_* environment pointing at an endpoint, and a fresh bucket there
+    (``(client, name)``)."""
     import boto3
     import s3fs
 
-    s3fs.S3FileSystem.clear_instance_cache()  # an instance of another module's server (another port)
-    for name, value in {"AWS_ENDPOINT_URL": s3_endpoint, "AWS_ACCESS_KEY_ID": "testing",
-                        "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
-        monkeypatch.setenv(name, value)
-    client = boto3.client("s3")
-    bucket = f"lfgraph-{np.random.default_rng().integers(1 << 40):x}"
-    client.create_bucket(Bucket=bucket)
-    return client, bucket
+    def point(endpoint: str):
+        s3fs.S3FileSystem.clear_instance_cache()  # an instance of another module's server (another port)
+        for name, value in {"AWS_ENDPOINT_URL": endpoint, "AWS_ACCESS_KEY_ID": "testing",
+                            "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}.items():
+            monkeypatch.setenv(name, value)
+        client = boto3.client("s3")
+        bucket = f"lfgraph-{np.random.default_rng().integers(1 << 40):x}"
+        client.create_bucket(Bucket=bucket)
+        return client, bucket
+
+    return point
+
+
+@pytest.fixture
+def s3(s3_endpoint, point_aws_at):
+    """The standard AWS_* environment pointing at the server, and a fresh bucket: ``(client, name)``."""
+    return point_aws_at(s3_endpoint)
 
 
 @pytest.fixture

@@ -158,3 +158,32 @@ def test_the_layered_scene_pipeline_on_s3_equals_the_local_run(tmp_path, bucket,
     search = xr.open_zarr(FsspecStore.from_url(f"s3://{name}/w/scene/search.zarr", read_only=True))
     found_alpha = dict(zip(search["roi"].values.tolist(), search["alpha_refined"].values.tolist()))
     assert found_alpha == pytest.approx({"near": 0.8, "far": -0.6}, abs=0.05)  # the scene's own α
+
+
+def test_claim_workdir_and_foreign_objects_in_a_node_prefix_behave_as_on_disk(toy_project, bucket, monkeypatch,
+                                                                              capsys):
+    """--claim-workdir marks a prefix holding others' objects and leaves them alone; an object in a
+    node's prefix lfgraph did not write refuses the run (claim or not), naming it — as a folder does."""
+    client, name = bucket
+    monkeypatch.chdir(toy_project)
+    local = toy_project / "theirs"
+    local.mkdir()
+    (local / "data.csv").write_text("a,b\n")
+    client.put_object(Bucket=name, Key="theirs/data.csv", Body=b"a,b\n")
+    assert run(toy_project, str(local)) == 2 and run(toy_project, f"s3://{name}/theirs") == 2
+    err = capsys.readouterr().err
+    assert "--claim-workdir" in err and err.count("nothing was run") == 2
+    assert run(toy_project, str(local), "--claim-workdir") == 0
+    assert run(toy_project, f"s3://{name}/theirs", "--claim-workdir") == 0
+    assert (local / "data.csv").read_text() == "a,b\n"
+    assert client.get_object(Bucket=name, Key="theirs/data.csv")["Body"].read() == b"a,b\n"
+    assert json.loads(client.get_object(Bucket=name, Key=f"theirs/{MARKER}")["Body"].read())["kind"] == "workdir"
+    capsys.readouterr()
+    (local / "cap-a" / "scaled.zarr" / "thesis.tex").write_text("mine")
+    client.put_object(Bucket=name, Key="theirs/cap-a/scaled.zarr/thesis.tex", Body=b"mine")
+    for workdir in (str(local), f"s3://{name}/theirs"):
+        assert run(toy_project, workdir, "--claim-workdir") == 2
+        err = capsys.readouterr().err
+        assert f"{workdir}/cap-a/scaled.zarr/thesis.tex: not written by lfgraph (not in scaled.zarr/{MARKER})" in err
+    assert client.get_object(Bucket=name, Key="theirs/cap-a/scaled.zarr/thesis.tex")["Body"].read() == b"mine"
+    assert (local / "cap-a" / "scaled.zarr" / "thesis.tex").read_text() == "mine"
