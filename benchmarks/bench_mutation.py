@@ -183,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         print(mutation_report.summary_line(res), flush=True)
     if not args.no_page:
         page = REPO / "docs" / "benchmarks" / "bench_mutation.md"
-        page.write_text(mutation_report.page(RESULTS), encoding="utf-8")
+        page.write_text(mutation_report.page(RESULTS, MODULES), encoding="utf-8")
         print(f"wrote {page.relative_to(REPO)}")
     return 1 if failed else 0
 

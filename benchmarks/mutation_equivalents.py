@@ -142,6 +142,12 @@ mutated function fails. The run is one worker under `nice -n 15`, each module's 
 its fast tests (listed in `benchmarks/bench_mutation.py`, `MODULES`). mutmut does not mutate
 decorated functions, so numba kernels (`@numba.njit`) and properties are outside its reach.
 
+A module's full run is the command without `--sample`; where the table says "seeded sample",
+that many mutants drawn at random (the seed given) of the module's total were run, because a
+full run of the larger modules takes hours on this shared 2-core machine (the end-to-end tests
+that cover calibration and panorama take seconds per mutant); the sample's kill rate estimates
+the module's, within about ±11 points (95 % interval, near 85 %) for 40 mutants, ±5 for 200.
+
 Goal: ≥ 85 % of the mutants killed per module, and every survivor killed by a test or shown
 equivalent (the reason is in `benchmarks/mutation_equivalents.py` and in the table below).
 The table is rewritten by the benchmark from each module's newest log in `benchmarks/results/`."""

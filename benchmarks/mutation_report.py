@@ -150,8 +150,8 @@ def _cell(text: str) -> str:
     return "`" + text.strip().replace("|", "\\|").replace("`", "'")[:110] + "`" if text.strip() else ""
 
 
-def page(results: Path) -> str:
-    """The results page, from the newest log of each module."""
+def page(results: Path, modules=()) -> str:
+    """The results page, from the newest log of each module (``modules`` with none are listed as not measured)."""
     rows = _latest(results)
     out = [mutation_equivalents.PAGE_HEAD, "",
            "| module | date | commit | load (uptime) | mutants | killed | survived | timeouts | equivalent "
@@ -164,6 +164,9 @@ def page(results: Path) -> str:
         out.append(f"| {r['module']} | {r['date']} | {r['commit']} | {load} | {size} | {killed} | {survived} "
                    f"| {timeouts} | {eq} | {100.0 * killed / max(total, 1):.1f} % | {pct:.1f} % "
                    f"| `benchmarks/results/{r['log_file']}` |")
+    missing = [m for m in modules if m not in {r["module"] for r in rows}]
+    if missing:
+        out += ["", "Not measured yet (no log in `benchmarks/results/`): " + ", ".join(missing) + "."]
     out += ["", "## Every remaining survivor", "",
             "| file:line | mutation (original → mutant) | status | why equivalent |", "|---|---|---|---|"]
     for r in rows:

@@ -4,6 +4,7 @@ second run of the writer."""
 
 import base64
 import json
+import os
 from importlib import resources
 
 import cv2
@@ -186,7 +187,9 @@ def test_the_flat_projection_keywords_of_before_and_their_misuse(tmp_path):
     assert [str(w.message) for w in caught] == [
         "write_viewer() with projection='kind', focal_px= and centre= is deprecated (they go in the next release): "
         "pass projection=Projection(kind, focal_px, centre)"]
-    assert caught[0].category is DeprecationWarning and caught[0].filename == __file__  # the caller's line
+    assert caught[0].category is DeprecationWarning
+    if "MUTANT_UNDER_TEST" not in os.environ:  # mutmut's trampoline adds a frame between caller and callee
+        assert caught[0].filename == __file__  # the warning names the caller's line
     scene = _scene(tmp_path)
     assert (scene["projection"], scene["focal_px"], scene["cx"], scene["cy"]) == ("cylinder", 12.0, (W - 1) / 2,
                                                                                  (H - 1) / 2)
