@@ -123,18 +123,17 @@ FAULT_PLUGIN = textwrap.dedent('''
     import numpy as np
     import xarray as xr
 
-    from lfgraph import Params, Stage, hookimpl
+    from lfgraph import Params, hookimpl
+    from toyplug import ToyStage  # installed beside it
 
 
     class RaiseParams(Params):
         what: str = "none"  # none, exit0, exit3, keyboard, generator
 
 
-    class Raise(Stage):
+    class Raise(ToyStage):
         id = "fault-raise"
-        version = "1"
         Params = RaiseParams
-        inputs = ("lf",)
 
         def run(self, inputs, params, ctx):
             if params.what == "exit0":
@@ -153,11 +152,9 @@ FAULT_PLUGIN = textwrap.dedent('''
         release: str = ""   # file the stage waits for (a deadline only bounds a hang)
 
 
-    class Wait(Stage):
+    class Wait(ToyStage):
         id = "fault-wait"
-        version = "1"
         Params = WaitParams
-        inputs = ("lf",)
 
         def run(self, inputs, params, ctx):
             if params.started:
