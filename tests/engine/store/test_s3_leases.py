@@ -97,3 +97,20 @@ def test_a_marker_replaced_mid_write_is_never_marked_complete(s3):
         json.loads(theirs)
     with pytest.raises(Exception, match="never completed"):
         check_remote_store(store)
+
+
+def test_an_input_rewritten_while_a_node_read_it_fails_the_commit(s3):
+    """A concurrent --force run rewrote an input store after the node opened it: the node's own
+    store is not committed from a mix (the input's write_id changed)."""
+    from lfgraph.run.remote import _check_inputs_unchanged
+    from lfgraph.store.integrity import StoreError
+
+    client, bucket = s3
+    source = RemoteLocation(f"s3://{bucket}/w/cap/source.zarr")
+    write_remote_store(light_field(1), source, provenance={})
+    opened = check_remote_store(source)["write_id"]
+    _check_inputs_unchanged({source: opened})  # unchanged: no error
+    write_remote_store(light_field(2), source, provenance={})  # the other run's rewrite
+    assert check_remote_store(source)["write_id"] != opened
+    with pytest.raises(StoreError, match=f"^{source.url}: this input was rewritten by another lfgraph run"):
+        _check_inputs_unchanged({source: opened})
