@@ -106,4 +106,5 @@ nav:
       - bench_synthetic_camera: benchmarks/bench_synthetic_camera.md
       - bench_vignetting: benchmarks/bench_vignetting.md
       - bench_vr_scene: benchmarks/bench_vr_scene.md
+      - bench_waves: benchmarks/bench_waves.md
       - check_bit_identical: benchmarks/check_bit_identical.md

@@ -46,6 +46,9 @@ def add_parsers(sub, context: CommandContext) -> None:
                           "or a scheduler address tcp://HOST:PORT")
     run.add_argument("--workers", type=positive_int, default=None, metavar="N",
                      help="number of workers; alone it starts a dask.distributed LocalCluster")
+    run.add_argument("--max-in-flight", type=positive_int, default=None, metavar="N",
+                     help="run the batch in waves, at most N captures at a time (default: on dask.distributed "
+                          "twice the cluster's worker threads; on a local scheduler the whole batch as one graph)")
     context.add_switches(run, {"--force": "recompute every node", "--fail-fast": "stop at the first failing node"})
     run.add_argument("--captures", default=None, metavar="A,B",
                      help="comma-separated captures of the catalog (overrides the pipeline's selection)")
@@ -136,6 +139,7 @@ def _cmd_run(args, *, context: CommandContext) -> int:
     from lfgraph.plan.compile import compile_pipeline
     from lfgraph.run.execute import run_plan
     from lfgraph.run.outcomes import NodeFailed
+    from lfgraph.run.results import ResultsStream
     from lfgraph.run.schedulers import ClusterOptions
     from lfgraph.store.integrity import StoreError
     from lfgraph.run.summary import one_line
@@ -158,11 +162,13 @@ def _cmd_run(args, *, context: CommandContext) -> int:
         print(f"error: --workdir {exc}\nnothing was run.", file=sys.stderr)
         return 2
     start = time.perf_counter()
+    stream = ResultsStream(plan)  # results.csv rewritten as captures finish (in waves)
     try:
         results = run_plan(plan, scheduler=scheduler, workers=args.workers, force=args.force,
                            fail_fast=args.fail_fast, progress=False if args.no_progress else None,
                            cluster=ClusterOptions(dashboard=args.dashboard, performance_report=report_file,
-                                                  on_client=on_client),
+                                                  on_client=on_client, max_in_flight=args.max_in_flight,
+                                                  on_capture=stream.add),
                            claim_workdir=args.claim_workdir)
     except StoreError as exc:  # workdir refused or a path lfgraph did not write: nothing was run
         print(f"error: {exc}\nnothing was run.", file=sys.stderr)
@@ -176,10 +182,11 @@ def _cmd_run(args, *, context: CommandContext) -> int:
         print(f"error: the {scheduler} scheduler failed: {type(exc).__name__}: {one_line(str(exc))}",
               file=sys.stderr)
         return 1
-    return _report_run(args, plan, results, wall=time.perf_counter() - start, report_file=report_file)
+    return _report_run(args, plan, results, wall=time.perf_counter() - start, report_file=report_file,
+                       rows=stream.rows(complete=True))
 
 
-def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -> int:
+def _report_run(args, plan, results, *, wall: float, report_file: Path | None, rows=None) -> int:
     """Print what a run did (lines, summary or JSON); return its exit code."""
     from lfgraph.run.outcomes import FAILED, INTERRUPTED, was_interrupted
     from lfgraph.run.summary import format_summary, one_line
@@ -191,7 +198,7 @@ def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -
         for r in results:
             if r.status == FAILED:
                 print(f"--- {r.capture}/{r.node}\n{r.detail or r.error}", file=sys.stderr)
-    csv_path, rows = _write_results(plan, results)
+    csv_path, rows = _write_results(plan, results, rows)
     profile = _write_profile(plan, results) if args.profile else None
     if args.json:
         from lfgraph.run.results import summary_dict
@@ -217,12 +224,13 @@ def _report_run(args, plan, results, *, wall: float, report_file: Path | None) -
     return 1 if any(r.status == FAILED for r in results) else 0
 
 
-def _write_results(plan, results):
-    """``{workdir}/results.csv`` (one row per capture × ROI); ``(None, rows)`` if it cannot be written."""
+def _write_results(plan, results, rows=None):
+    """``{workdir}/results.csv`` (one row per capture × ROI; ``rows`` if the run streamed them all);
+    ``(None, rows)`` if it cannot be written."""
     from lfgraph.store.integrity import StoreError
     from lfgraph.run.results import gather_rows, write_results_csv
 
-    rows = gather_rows(plan, results)
+    rows = gather_rows(plan, results) if rows is None else rows
     try:
         return write_results_csv(plan.workdir, rows), rows
     except StoreError as exc:  # a results.csv lfgraph did not write

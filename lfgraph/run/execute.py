@@ -1,5 +1,6 @@
-"""The run: a plan's one Dask graph (:mod:`lfgraph.run.graph`) computed locally or on
-dask.distributed, with the workdir checked first, progress on stderr and Ctrl-C handled.
+"""The run: a plan's Dask graph (:mod:`lfgraph.run.graph`) computed locally — the whole batch
+as one graph, or in waves — or on dask.distributed in waves of a bounded number of captures
+(:mod:`lfgraph.run.waves`), with the workdir checked first, progress on stderr and Ctrl-C handled.
 
 Each node is one task that opens its inputs' stores, runs the stage's pure function and writes
 its own store (:mod:`lfgraph.run.node`). A failing node fails its capture's dependents (reported
@@ -17,6 +18,7 @@ at once.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import time
 
@@ -26,8 +28,9 @@ from lfgraph.core import progress as progress_display
 from lfgraph.plan.compile import Plan
 from lfgraph.run.graph import build_graph
 from lfgraph.run.outcomes import NodeResult
-from lfgraph.run.schedulers import (ClusterOptions, check_scheduler, interruptible, local_progress, run_distributed,
-                                    scheduler_context)
+from lfgraph.run.schedulers import ClusterOptions, check_scheduler, interruptible, local_progress, scheduler_context
+from lfgraph.run.waves import (WaveOptions, check_max_in_flight, default_max_in_flight, run_distributed_waves,
+                               run_local_waves)
 from lfgraph.run.remote import is_remote, prepare_remote_run
 from lfgraph.store.ownership import check_plan_paths, prepare_workdir
 
@@ -67,6 +70,7 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
     dependents ``skipped``; the other captures carry on.
     """
     check_scheduler(scheduler)
+    check_max_in_flight(cluster.max_in_flight)
     if is_remote(plan.workdir):  # object storage: lfgraph.run.remote
         flag_dir = prepare_remote_run(plan, claim=claim_workdir)
     else:
@@ -75,26 +79,31 @@ def run_plan(plan: Plan, *, scheduler: str = "threads", workers: int | None = No
         flag_dir = plan.workdir
     with interruptible(flag_dir) as interrupt_file:
         # --force: recompute every store not written since this run started (by a concurrent run)
-        work_keys: dict = {}
-        graph = build_graph(plan, force=time.time() if force else False, fail_fast=fail_fast,
-                            interrupt_file=interrupt_file, work_keys=work_keys)
-        keys = list(graph)
+        opts = WaveOptions(cluster.max_in_flight or 0, force=time.time() if force else False, fail_fast=fail_fast,
+                           interrupt_file=interrupt_file, on_capture=cluster.on_capture)
         with scheduler_context(scheduler, workers, dashboard=cluster.dashboard) as (client, local):
             if client is None and cluster.performance_report is not None:
                 raise ValueError("a performance report needs a dask.distributed run "
                                  "(--workers N, --scheduler distributed or a scheduler address)")
-            board = progress_display.Progress(len(keys)) if progress is not False else contextlib.nullcontext()
+            board = progress_display.Progress(len(plan.tasks)) if progress is not False else contextlib.nullcontext()
             with board as bar:
                 if client is not None:
-                    return _run_on_client(plan, client, graph, keys, bar=bar, fail_fast=fail_fast, cluster=cluster)
+                    if not opts.max_in_flight:
+                        opts = dataclasses.replace(opts, max_in_flight=default_max_in_flight(client))
+                    return _run_on_client(plan, client, opts, bar=bar, cluster=cluster)
+                if opts.max_in_flight:
+                    return run_local_waves(plan, opts, local, bar=bar, progress=local_progress)
+                work_keys: dict = {}  # the whole batch as one graph: today's local fast path
+                graph = build_graph(plan, force=opts.force, fail_fast=fail_fast, interrupt_file=interrupt_file,
+                                    work_keys=work_keys)
+                keys = list(graph)
                 with local_progress(bar, work_keys):
                     values = dask.compute(*[graph[k] for k in keys], **local)
         return list(values)
 
 
-def _run_on_client(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool,
-                   cluster: ClusterOptions) -> list[NodeResult]:
-    """The dask.distributed run, inside dask's performance report when one is asked for."""
+def _run_on_client(plan: Plan, client, opts: WaveOptions, *, bar, cluster: ClusterOptions) -> list[NodeResult]:
+    """The dask.distributed run in waves, inside dask's performance report when one is asked for."""
     if cluster.on_client is not None:
         cluster.on_client(client)
     report = contextlib.nullcontext()
@@ -103,4 +112,4 @@ def _run_on_client(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fas
 
         report = dask_report(filename=os.fspath(cluster.performance_report))
     with report:
-        return run_distributed(plan, client, graph, keys, bar=bar, fail_fast=fail_fast)
+        return run_distributed_waves(plan, client, opts, bar=bar)

@@ -11,8 +11,11 @@ from lfgraph.run.outcomes import InMemory, NodeResult, result_of
 
 
 def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = False,
-                interrupt_file: str | None = None, work_keys: dict | None = None) -> dict:
-    """Return ``{(capture, node): dask.delayed}`` for the whole plan: one graph.
+                interrupt_file: str | None = None, work_keys: dict | None = None,
+                only: list | None = None, done: dict | None = None, names: set | None = None) -> dict:
+    """Return ``{(capture, node): dask.delayed}`` for the whole plan (one graph), or for the
+    tasks ``only`` (in dependency order: one wave of :mod:`lfgraph.run.waves`), whose upstream
+    tasks outside ``only`` have finished: ``done`` holds their :class:`NodeResult`.
 
     Task keys read ``node-capture``; names that would collide (``a-b`` × ``c`` and ``a`` ×
     ``b-c``) get a numeric suffix, so no task ever replaces another in the graph. A node that
@@ -25,7 +28,9 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
     """
     delayed: dict = {}
     feeds: dict = {}  # what dependents take: the InMemory task of a node that is not persisted
-    used: set[str] = set()
+    used: set[str] = set() if names is None else names  # the task keys taken (across waves too)
+    done = done or {}
+    todo = plan.tasks.items() if only is None else ((k, plan.tasks[k]) for k in only)
 
     def unique(base: str) -> str:
         key, n = base, 1
@@ -35,10 +40,12 @@ def build_graph(plan: Plan, *, force: bool | float = False, fail_fast: bool = Fa
         used.add(key)
         return key
 
-    for (capture, node), task in plan.tasks.items():  # dependency order: upstream tasks come first
+    for (capture, node), task in todo:  # dependency order: upstream tasks come first
         # an in-memory upstream's result task too: so it runs before this one, and the dataset,
-        # which both hold, is freed as soon as its readers are done (not when the run ends)
-        deps = [feeds[k] for k in task.upstream] + [delayed[k] for k in task.upstream if feeds[k] is not delayed[k]]
+        # which both hold, is freed as soon as its readers are done (not when the run ends);
+        # an upstream of an earlier wave is its result (its dataset, if not stored, is recomputed)
+        deps = [feeds[k] if k in feeds else done[k] for k in task.upstream] + [
+            delayed[k] for k in task.upstream if k in feeds and feeds[k] is not delayed[k]]
         key = unique(f"{node}-{capture}")
         sealed = _Sealed(task)
         if task.persist:

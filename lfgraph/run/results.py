@@ -84,6 +84,47 @@ def _rows_of(plan, by_key: dict, capture: str) -> list[dict[str, Any]]:
     return [{"capture": capture, "roi": roi, "status": status, **cols} for roi, cols in per_roi.items()]
 
 
+class ResultsStream:
+    """``results.csv`` as a batch runs in waves: each finished capture's rows (:meth:`add`), the
+    file rewritten atomically with every capture finished so far, in the order of the final
+    file — so an interrupted batch leaves a valid ``results.csv`` of what it completed.
+
+    Rewrites are spaced so that they cost at most about 1/:attr:`SPACING` of the run's time (a
+    rewrite of ``n`` rows takes ``O(n)``); the first finished capture is written at once. A file
+    that cannot be written stops the stream (the final write after the run reports why).
+    """
+
+    SPACING = 20.0
+
+    def __init__(self, plan):
+        self.plan = plan
+        self.by_capture: dict[str, list[dict[str, Any]]] = {}
+        self.order = list(dict.fromkeys([*plan.captures, *(c for c, _ in plan.tasks)]))
+        self._next = 0.0
+        self._broken = False
+
+    def add(self, capture: str, results: list) -> None:
+        """A capture (or group) finished with these node results: take its rows, maybe rewrite."""
+        import time
+
+        self.by_capture[capture] = _rows_of(self.plan, {(r.capture, r.node): r for r in results}, capture)
+        now = time.perf_counter()
+        if self._broken or now < self._next:
+            return
+        try:
+            write_results_csv(self.plan.workdir, self.rows())
+        except Exception:  # noqa: BLE001 - reported by the final write, never a failure mid-run
+            self._broken = True
+        self._next = time.perf_counter() + self.SPACING * (time.perf_counter() - now)
+
+    def rows(self, *, complete: bool = False) -> list[dict[str, Any]] | None:
+        """The rows so far in the final order; with ``complete``, ``None`` unless every capture
+        and group has finished."""
+        if complete and len(self.by_capture) < len(self.order):
+            return None
+        return [row for c in self.order if c in self.by_capture for row in self.by_capture[c]]
+
+
 def open_unchunked(path: Path):
     """A complete store opened lazily without dask (reading a few ``(roi,)`` values needs none)."""
     import xarray as xr

@@ -1,5 +1,5 @@
-"""Where a plan runs: the scheduler choices, a dask.distributed run (results fetched as they
-finish, lost tasks reported), dask's local schedulers with progress, and Ctrl-C handling.
+"""Where a plan runs: the scheduler choices, the retry counts of a dask.distributed run,
+dask's local schedulers with progress, and Ctrl-C handling (the waves: :mod:`lfgraph.run.waves`).
 
 Used by :func:`lfgraph.run.execute.run_plan`; nothing here knows a stage.
 """
@@ -14,12 +14,9 @@ import socket
 import sys
 import threading
 import time
-from typing import TYPE_CHECKING, Callable, Iterator
+from typing import Callable, Iterator
 
-from lfgraph.run.outcomes import FAILED, SKIPPED, NodeResult, result_of, skipped_reason
-
-if TYPE_CHECKING:
-    from lfgraph.plan.compile import Plan
+from lfgraph.run.outcomes import NodeResult, result_of
 
 #: Set when a second Ctrl-C asks to stop at once: the KeyboardInterrupt is then not a node's failure.
 HARD_STOP = threading.Event()
@@ -37,11 +34,19 @@ class ClusterOptions:
         Write dask's HTML performance report of the run there.
     on_client : callable, optional
         Called with the ``distributed.Client`` once it is connected (e.g. to print its dashboard).
+    max_in_flight : int, optional
+        Run the batch in waves (:mod:`lfgraph.run.waves`), at most this many captures (or groups)
+        at a time, on any scheduler. Default: on dask.distributed twice the cluster's worker
+        threads; on dask's local schedulers the whole batch as one graph.
+    on_capture : callable, optional
+        In waves, called with ``(capture, [NodeResult, ...])`` as each capture (or group) finishes.
     """
 
     dashboard: bool = False
     performance_report: str | os.PathLike | None = None
     on_client: Callable | None = None
+    max_in_flight: int | None = None
+    on_capture: Callable | None = None
 
 
 SCHEDULERS = ("threads", "processes", "synchronous", "distributed")
@@ -87,46 +92,7 @@ def interruptible(workdir) -> Iterator[str | None]:
             flag.unlink()
 
 
-def run_distributed(plan: Plan, client, graph: dict, keys: list, *, bar, fail_fast: bool) -> list[NodeResult]:
-    from distributed import as_completed
-
-    futures = client.compute([graph[k] for k in keys])
-    index = {future.key: i for i, future in enumerate(futures)}
-    fetched: dict[int, NodeResult] = {}
-    # results are fetched as they finish: a worker that dies later cannot take them along
-    for future, value in as_completed(futures, with_results=True, raise_errors=False):
-        i = index[future.key]
-        if bar is not None:
-            ok = isinstance(value, NodeResult)
-            bar.finish(keys[i], value.status if ok else "lost", value.seconds if ok else None)
-        if isinstance(value, NodeResult):
-            fetched[i] = value
-        elif fail_fast:
-            raise value if isinstance(value, BaseException) else future.exception()
-    retried = _lost_counts(client, [f.key for f in futures])
-    for i, future in enumerate(futures):
-        if i in fetched and retried.get(str(future.key)):
-            fetched[i] = dataclasses.replace(fetched[i], retries=retried[str(future.key)])
-    results: dict[tuple[str, str], NodeResult] = {}
-    for i, (key, future) in enumerate(zip(keys, futures)):
-        capture, node = key
-        if i in fetched:
-            results[key] = fetched[i]
-            continue
-        try:  # a result lost before it was fetched is recomputed (a cheap reuse)
-            results[key] = future.result()
-            continue
-        except Exception as exc:  # noqa: BLE001 - the task itself was lost (e.g. KilledWorker)
-            error = exc
-        bad = [results[u] for u in plan.tasks[key].upstream if results[u].status in (FAILED, SKIPPED)]
-        if bad:
-            results[key] = NodeResult(capture, node, SKIPPED, 0.0, "", skipped_reason(plan.tasks[key], bad))
-        else:
-            results[key] = NodeResult(capture, node, FAILED, 0.0, "", f"{type(error).__name__}: {error}")
-    return [results[k] for k in keys]
-
-
-def _lost_counts(client, keys: list) -> dict:
+def lost_counts(client, keys: list) -> dict:
     """Per task key, how often the scheduler saw its worker die while it ran (``suspicious``)."""
     wanted = [str(k) for k in keys]
 

@@ -65,13 +65,15 @@ def test_run_on_an_existing_scheduler_address(toy_project, tmp_path, capsys, mon
         "{seed: 5, fail: true}", "{seed: 5, crash: true, wait_event: cap-a-fetched}"))
     real_as_completed = distributed.as_completed
 
-    def as_completed_then_signal(futures, **kwargs):
+    class as_completed_then_signal(real_as_completed):  # the stream of completed futures, as the run reads it
         fetched = 0
-        for future, value in real_as_completed(futures, **kwargs):
-            yield future, value
-            fetched += getattr(value, "capture", None) == "cap-a"
-            if fetched == 3:
+
+        def __next__(self):
+            future, value = super().__next__()
+            self.fetched += getattr(value, "capture", None) == "cap-a"
+            if self.fetched == 3:
                 distributed.Event("cap-a-fetched", client=future.client).set()
+            return future, value
 
     monkeypatch.setattr(distributed, "as_completed", as_completed_then_signal)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
