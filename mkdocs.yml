@@ -61,6 +61,7 @@ nav:
       - Stores: guide/stores.md
       - "A workdir at a glance: lfgraph inspect": guide/inspect.md
       - Workdirs on object storage (S3): guide/object-storage.md
+      - "Clusters with object storage: jobqueue, Kubernetes, Coiled": guide/deployment.md
       - Faults and hostile input: guide/robustness.md
       - "Reliability: bad evidence refused": guide/reliability.md
       - Groups: guide/groups.md
@@ -89,6 +90,7 @@ nav:
       - bench_batch_memory: benchmarks/bench_batch_memory.md
       - bench_calibration: benchmarks/bench_calibration.md
       - bench_capture: benchmarks/bench_capture.md
+      - bench_capture_s3: benchmarks/bench_capture_s3.md
       - bench_decode: benchmarks/bench_decode.md
       - bench_decode_command: benchmarks/bench_decode_command.md
       - bench_dehaze: benchmarks/bench_dehaze.md

@@ -236,8 +236,8 @@ def _write_results(plan, results, rows=None):
     except StoreError as exc:  # a results.csv lfgraph did not write
         print(f"error: {exc}", file=sys.stderr)
         return None, rows
-    except OSError as exc:
-        print(f"error: cannot write {plan.workdir / 'results.csv'}: {exc}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - a disk error, or object storage unreachable (botocore's own classes)
+        print(f"error: cannot write {plan.workdir / 'results.csv'}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return None, rows
 
 
