@@ -130,6 +130,10 @@ EQUIVALENT: list[tuple[str, str, str, str, str]] = [
      'if f == path / "zarr.json":',
      'if f == path / "XXzarr.jsonXX":',
      "the root's zarr.json is then read a second time in the loop: it is a group (checked just above), and only arrays are kept"),
+    ('lfgraph_plugins/viewer/page.py', 'write_viewer',
+     '"src": "data:image/jpeg;base64," + base64.b64encode(data).decode("ascii")})',
+     '"src": "data:image/jpeg;base64," + base64.b64encode(data).decode("ASCII")})',
+     'codec names are case-insensitive: the same decoder (the line was in write_viewer before 94b7a22)'),
 ]
 
 PAGE_HEAD = """# bench_mutation
