@@ -86,7 +86,7 @@ def write_project(folder: Path, n: int) -> Path:
     (info / "entry_points.txt").write_text("[lfgraph]\nbenchwaves = benchwaves\n")
     (site / "benchwaves.py").write_text(PLUGIN)
     with open(folder / "catalog.yaml", "w") as f:
-        f.write("sources:\n")
+        f.write("captures:\n")
         for i in range(n):
             f.write(f"  c{i:06d}: {{driver: bench-tiny, args: {{seed: {i}}}}}\n")
     pipeline = folder / "pipeline.yaml"

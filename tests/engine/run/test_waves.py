@@ -116,7 +116,7 @@ def project(tmp_path, install_plugin, monkeypatch):
     marks, kill = tmp_path / "marks", tmp_path / "kill-armed"
     marks.mkdir()
     # only cap-06 may kill the run (when the test arms it)
-    lines = ["sources:"] + [f"  {c}: {{driver: wave-cheap, args: {{seed: {i + 1}, marks: '{marks}', "
+    lines = ["captures:"] + [f"  {c}: {{driver: wave-cheap, args: {{seed: {i + 1}, marks: '{marks}', "
                             f"kill: '{kill if i == 6 else ''}'}}}}" for i, c in enumerate(CAPTURES)]
     (tmp_path / "catalog.yaml").write_text("\n".join(lines) + "\n")
     (tmp_path / "p.yaml").write_text(
