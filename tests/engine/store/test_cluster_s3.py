@@ -422,7 +422,7 @@ def test_the_demo_pipeline_on_the_cluster_reads_its_capture_from_s3_and_equals_t
     shutil.rmtree(tmp_path / "camera")  # the inputs are only in the bucket now
     demo = (ROOT / "pipelines" / "demo.yaml").read_text()
     demo = demo.replace("catalog: ../data-catalog.yaml", "catalog: demo-catalog.yaml")
-    demo = demo.replace("sources: [synthetic-illum]", "sources: [illum]").replace("workdir: ../work/demo", "workdir: work")
+    demo = demo.replace("[synthetic-illum]", "[illum]").replace("workdir: ../work/demo", "workdir: work")
     (tmp_path / "demo.yaml").write_text(demo)
     code, local = run("demo.yaml", str(tmp_path / "local"), scheduler="threads")
     assert code == 0 and local["counts"]["computed"] == len(DEMO_NODES), local
