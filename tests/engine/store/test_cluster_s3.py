@@ -193,7 +193,7 @@ class Cluster:
         return [w for w in self.workers if w.poll() is None]
 
     def wait_for_workers(self, n: int):
-        with distributed.Client(self.address, timeout=DEADLINE) as client:
+        with distributed.Client(self.address, timeout=DEADLINE, set_as_default=False) as client:
             client.wait_for_workers(n, timeout=DEADLINE)
 
     def close(self):
@@ -201,6 +201,17 @@ class Cluster:
             if p.poll() is None:
                 p.kill()
             p.wait(timeout=30)
+
+
+@pytest.fixture(autouse=True)
+def _dask_scheduler_setting_is_left_as_found():
+    """Every test here leaves dask's global scheduler setting as it found it (a leaked
+    'dask.distributed' fails every later test that computes with dask)."""
+    import dask
+
+    before = dask.config.get("scheduler", None)
+    yield
+    assert dask.config.get("scheduler", None) == before
 
 
 @pytest.fixture(scope="module")
@@ -226,7 +237,10 @@ def site(tmp_path_factory):
 def cluster(s3_server, site, tmp_path_factory):
     """Scheduler + two workers sharing no folder with each other or the client (module-wide)."""
     aws = {"AWS_ENDPOINT_URL": s3_server.url, "AWS_ACCESS_KEY_ID": "testing", "AWS_SECRET_ACCESS_KEY": "testing",
-           "AWS_DEFAULT_REGION": "us-east-1", "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "3"}
+           "AWS_DEFAULT_REGION": "us-east-1", "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "3",
+           # a stopped endpoint fails after 2 attempts, and the rerun takes over its dead leases after
+           # 5 s instead of the default 60 s (the lease rules themselves are tested in test_s3_leases.py)
+           "LFGRAPH_S3_MAX_ATTEMPTS": "2", "LFGRAPH_LEASE_SECONDS": "5"}
     env = {**os.environ, **aws, "PYTHONPATH": os.pathsep.join([str(site), *sys.path]), DISABLE_ENV: DISABLED}
     cl = Cluster(tmp_path_factory.mktemp("cluster"), env)
     try:
@@ -325,7 +339,10 @@ def _control(cluster, started: str, act) -> threading.Thread:
 
     def body():
         try:
-            with distributed.Client(cluster.address, timeout=DEADLINE) as client:
+            # set_as_default=False: a Client made in this thread while the run's own Client is open
+            # would otherwise restore dask's global scheduler setting out of order when they close,
+            # leaving 'dask.distributed' as the scheduler of every later test in the session
+            with distributed.Client(cluster.address, timeout=DEADLINE, set_as_default=False) as client:
                 if not distributed.Event(started, client=client).wait(timeout=DEADLINE):
                     raise AssertionError(f"{started} never set")
                 act(int(distributed.Variable(started, client=client).get(timeout=DEADLINE)), client)
